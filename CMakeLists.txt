@@ -1,0 +1,84 @@
+cmake_minimum_required(VERSION 3.25)
+project(vrc VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(VRC_BUILD_TESTS "Build the test suite" ON)
+option(VRC_BUILD_EXAMPLES "Build vrc-render and the examples" ON)
+
+include(GNUInstallDirs)
+find_package(OpenCL REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(PNG REQUIRED)
+
+# Kernels are embedded into the library: an installed libvrc needs no source tree.
+file(GLOB_RECURSE VRC_KERNEL_FILES CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/kernels/*.cl ${CMAKE_CURRENT_SOURCE_DIR}/kernels/*.h)
+set(VRC_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)
+add_custom_command(
+  OUTPUT ${VRC_EMBEDDED}
+  COMMAND ${CMAKE_COMMAND} -DKERNEL_DIR=${CMAKE_CURRENT_SOURCE_DIR}/kernels -DOUTPUT=${VRC_EMBEDDED}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  DEPENDS ${VRC_KERNEL_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  COMMENT "Embedding OpenCL kernels")
+
+file(GLOB_RECURSE VRC_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.cpp)
+# One set of objects, two libraries: the shared libvrc that users link (only the C API exported)
+# and a static copy the tests link so they can reach internal classes.
+add_library(vrc_objects OBJECT ${VRC_LIB_SOURCES} ${VRC_EMBEDDED})
+target_include_directories(vrc_objects
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  ${CMAKE_CURRENT_SOURCE_DIR}/lib ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
+target_compile_definitions(vrc_objects PUBLIC CL_TARGET_OPENCL_VERSION=120
+  PRIVATE VRC_BUILDING_LIBRARY VRC_VERSION_STRING="${PROJECT_VERSION}")
+target_compile_options(vrc_objects PRIVATE -Wall -Wextra -Wno-unused-parameter)
+set(VRC_DEPS OpenCL::OpenCL embree OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json PNG::PNG)
+target_link_libraries(vrc_objects PUBLIC ${VRC_DEPS})
+set_target_properties(vrc_objects PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
+add_library(vrc SHARED $<TARGET_OBJECTS:vrc_objects>)
+target_include_directories(vrc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(vrc PRIVATE ${VRC_DEPS})
+set_target_properties(vrc PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+
+add_library(vrc_static STATIC $<TARGET_OBJECTS:vrc_objects>)
+target_include_directories(vrc_static PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           ${CMAKE_CURRENT_SOURCE_DIR}/lib ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
+target_compile_definitions(vrc_static PUBLIC CL_TARGET_OPENCL_VERSION=120)
+target_link_libraries(vrc_static PUBLIC ${VRC_DEPS})
+
+if(VRC_BUILD_EXAMPLES)
+  find_package(CLI11 REQUIRED)
+  add_executable(vrc-render examples/cli/vrc_render.cpp)
+  target_link_libraries(vrc-render PRIVATE vrc CLI11::CLI11 nlohmann_json::nlohmann_json)
+  add_executable(vrc-minimal-c examples/c/minimal.c)
+  target_link_libraries(vrc-minimal-c PRIVATE vrc)
+  install(TARGETS vrc-render RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+if(VRC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Install: library, header, CMake package so that outside projects can find_package(vrc).
+include(CMakePackageConfigHelpers)
+install(TARGETS vrc EXPORT vrcTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES include/vrc.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT vrcTargets NAMESPACE vrc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrc)
+configure_package_config_file(cmake/vrcConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/vrcConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrc)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/vrcConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/vrcConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/vrcConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrc)

@@ -1,0 +1,140 @@
+/* vrc — volumetric radiance caching. Stable C API (C99 and C++).
+ *
+ * Objects are opaque, reference-counted handles: vrcNew* returns a handle with one reference,
+ * vrcRetain* adds one, vrcRelease* drops one and frees the object at zero. Options are set by
+ * name (see docs/c-api.md for every name, type, unit and default); an unknown name is an error.
+ * Every function records its outcome for the calling thread: vrcGetError returns the first
+ * unqueried error and its message, also when a vrcNew* returned NULL. Every call is safe after
+ * an error; a failed call changes nothing.
+ */
+#ifndef VRC_H
+#define VRC_H
+
+#include <stddef.h>
+#include <stdint.h>
+#ifndef __cplusplus
+#include <stdbool.h>
+#endif
+
+#if defined(_WIN32)
+#  if defined(VRC_BUILDING_LIBRARY)
+#    define VRC_API __declspec(dllexport)
+#  else
+#    define VRC_API __declspec(dllimport)
+#  endif
+#else
+#  define VRC_API __attribute__((visibility("default")))
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define VRC_VERSION_MAJOR 0
+#define VRC_VERSION_MINOR 1
+#define VRC_VERSION_PATCH 0
+
+typedef enum VRCError {
+  VRC_ERROR_NONE = 0,
+  VRC_ERROR_UNKNOWN = 1,
+  VRC_ERROR_INVALID_ARGUMENT = 2,  /* a NULL/wrong handle, a bad value, an unknown option name */
+  VRC_ERROR_INVALID_OPERATION = 3, /* e.g. rendering an uncommitted scene */
+  VRC_ERROR_OUT_OF_MEMORY = 4,
+  VRC_ERROR_NO_DEVICE = 5,         /* no OpenCL device matches the request */
+  VRC_ERROR_DEVICE = 6,            /* the OpenCL runtime failed (build log in the message) */
+  VRC_ERROR_IO = 7,                /* a file could not be read or written */
+  VRC_ERROR_PARSE = 8,             /* malformed scene description */
+  VRC_ERROR_CANCELLED = 9          /* the progress callback asked to stop */
+} VRCError;
+
+typedef struct VRCDeviceImpl* VRCDevice;
+typedef struct VRCSceneImpl* VRCScene;
+typedef struct VRCRendererImpl* VRCRenderer;
+
+/* OpenCL handle types, declared the way CL/cl.h declares them, so this header needs no CL headers. */
+struct _cl_context;
+struct _cl_device_id;
+struct _cl_command_queue;
+
+/* Called on every error, on the thread that raised it, before the call returns. */
+typedef void (*VRCErrorFunction)(void* user, VRCError code, const char* message);
+/* Called with progress in [0,1]; return false to cancel (the call then returns VRC_ERROR_CANCELLED). */
+typedef bool (*VRCProgressFunction)(void* user, double progress);
+
+/* ---- library ---------------------------------------------------------------------------- */
+
+/* The library version as "MAJOR.MINOR.PATCH". */
+VRC_API const char* vrcGetVersion(void);
+/* First unqueried error of the calling thread (device may be NULL); *message (optional) stays valid
+ * until the next vrc call on this thread. Querying clears the error. */
+VRC_API VRCError vrcGetError(VRCDevice device, const char** message);
+
+/* ---- devices ---------------------------------------------------------------------------- */
+
+/* Number of OpenCL devices on all platforms, or -1 on error. */
+VRC_API int vrcGetDeviceCount(void);
+/* Writes a one-line description of device index i ("P:D platform / device") into buf. */
+VRC_API VRCError vrcGetDeviceDescription(int index, char* buf, size_t size);
+/* A device by spec: NULL or "" or "default" uses $VRC_DEVICE, else the first device; "cpu", "gpu",
+ * or "P:D" (platform index : device index). Returns NULL on failure. */
+VRC_API VRCDevice vrcNewDevice(const char* spec);
+/* A device on a caller's OpenCL context, device and queue (each retained; vrc never creates another
+ * context). The queue must belong to the context and the device. Returns NULL on failure. */
+VRC_API VRCDevice vrcNewDeviceFromCL(struct _cl_context* context, struct _cl_device_id* device,
+                                     struct _cl_command_queue* queue);
+VRC_API void vrcRetainDevice(VRCDevice device);
+VRC_API void vrcReleaseDevice(VRCDevice device);
+/* Calls f on every error raised by calls on this device (NULL removes it). */
+VRC_API VRCError vrcSetDeviceErrorFunction(VRCDevice device, VRCErrorFunction f, void* user);
+/* A property string of the device: "name", "platform", "type" ("cpu"/"gpu"/"other"), "spec" ("P:D"). */
+VRC_API const char* vrcGetDeviceString(VRCDevice device, const char* name);
+
+/* ---- scenes ----------------------------------------------------------------------------- */
+
+VRC_API VRCScene vrcNewScene(VRCDevice device);
+VRC_API void vrcRetainScene(VRCScene scene);
+VRC_API void vrcReleaseScene(VRCScene scene);
+/* Adds everything a JSON scene file describes (docs/scene-format.md); relative paths in it are
+ * resolved against the file's folder. On error the scene is unchanged. */
+VRC_API VRCError vrcSceneLoadFile(VRCScene scene, const char* path);
+/* The same from a string; base_dir (may be NULL: the working directory) resolves relative paths. */
+VRC_API VRCError vrcSceneLoadString(VRCScene scene, const char* json, const char* base_dir);
+/* Adds a triangle mesh: positions (3 floats per vertex), indices (3 per triangle, counter-clockwise
+ * seen from the front), diffuse albedo (RGB in [0,1]), emitted radiance (RGB >= 0; non-zero makes
+ * the mesh a one-sided area light on its front side). */
+VRC_API VRCError vrcSceneAddMesh(VRCScene scene, const float* positions, size_t vertex_count,
+                                 const uint32_t* indices, size_t triangle_count,
+                                 const float albedo[3], const float emission[3]);
+/* Sets the perspective camera (horizontal field of view in degrees, resolution in pixels). */
+VRC_API VRCError vrcSceneSetCamera(VRCScene scene, const float origin[3], const float target[3],
+                                   const float up[3], float fov_degrees, int width, int height);
+/* Validates the scene and uploads it to the device. Needed after every change, before rendering. */
+VRC_API VRCError vrcCommitScene(VRCScene scene);
+
+/* ---- renderers -------------------------------------------------------------------------- */
+
+/* A renderer running integrator "pt" (reference volumetric path tracer). NULL on failure. */
+VRC_API VRCRenderer vrcNewRenderer(VRCDevice device, const char* integrator);
+VRC_API void vrcRetainRenderer(VRCRenderer renderer);
+VRC_API void vrcReleaseRenderer(VRCRenderer renderer);
+/* The committed scene to render (retained). */
+VRC_API VRCError vrcSetRendererScene(VRCRenderer renderer, VRCScene scene);
+/* Integer and float options by name ("spp", "seed", "max_scatter", "max_depth", ...). */
+VRC_API VRCError vrcSetRenderer1i(VRCRenderer renderer, const char* name, int value);
+VRC_API VRCError vrcSetRenderer1f(VRCRenderer renderer, const char* name, float value);
+VRC_API VRCError vrcGetRenderer1i(VRCRenderer renderer, const char* name, int* value);
+VRC_API VRCError vrcGetRenderer1f(VRCRenderer renderer, const char* name, float* value);
+VRC_API VRCError vrcSetRendererProgressFunction(VRCRenderer renderer, VRCProgressFunction f, void* user);
+/* Renders the whole image (blocking). */
+VRC_API VRCError vrcRender(VRCRenderer renderer);
+/* Image size of the last render. */
+VRC_API VRCError vrcGetFramebufferSize(VRCRenderer renderer, int* width, int* height);
+/* Copies the last image as linear RGB floats, row-major, top row first; rgb holds 3*width*height. */
+VRC_API VRCError vrcGetFramebuffer(VRCRenderer renderer, float* rgb, size_t float_count);
+/* Statistics of the last render as a JSON object (NUL-terminated, valid until the next render). */
+VRC_API const char* vrcGetRendererStats(VRCRenderer renderer);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* VRC_H */

@@ -1,0 +1,85 @@
+/* Data layouts shared by the host (C++) and the kernels (OpenCL C). Every struct is built from
+ * 4-byte scalars and 16-byte vectors only, so both compilers lay it out identically. */
+#ifndef VRC_SHARED_TYPES_H
+#define VRC_SHARED_TYPES_H
+
+#ifdef __OPENCL_VERSION__
+typedef float4 vrc_float4;
+typedef uint vrc_uint;
+#else
+#include <CL/cl.h>
+typedef cl_float4 vrc_float4;
+typedef cl_uint vrc_uint;
+#endif
+
+/* Triangle with precomputed edges. material < 0: not a surface (a medium boundary, medium >= 0).
+ * light >= 0: this triangle is area light number `light`. */
+typedef struct {
+  vrc_float4 v0, e1, e2; /* e1 = v1 - v0, e2 = v2 - v0; w unused */
+  int material;
+  int medium;   /* >= 0: boundary of media[medium]; front side faces out of it */
+  int light;
+  int pad;
+} vrc_triangle;
+
+/* Flattened binary BVH in depth-first order. Leaf (count > 0): triangles [first, first+count).
+ * Inner (count == 0): left child is the next node, right child is node `first`. */
+typedef struct {
+  float lo[3];
+  int first;
+  float hi[3];
+  int count;
+} vrc_bvh_node;
+
+typedef struct {
+  vrc_float4 albedo;   /* diffuse reflectance */
+  vrc_float4 emission; /* radiance of the front side */
+} vrc_material;
+
+#define VRC_MEDIUM_HOMOGENEOUS 0
+
+typedef struct {
+  vrc_float4 sigma_t; /* 1/m */
+  vrc_float4 sigma_s; /* 1/m */
+  float g;            /* Henyey-Greenstein asymmetry */
+  int parent;         /* the medium this one sits in (-1: vacuum): where a ray goes when it exits */
+  int kind;
+  int pad;
+} vrc_medium;
+
+#define VRC_LIGHT_POINT 0
+#define VRC_LIGHT_COSINE 1
+#define VRC_LIGHT_SPOT 2
+#define VRC_LIGHT_DIRECTIONAL 3
+#define VRC_LIGHT_AREA 4
+
+typedef struct {
+  vrc_float4 position;  /* point-like lights */
+  vrc_float4 direction; /* unit axis (cosine, spot); travel direction (directional) */
+  vrc_float4 intensity; /* W/sr; W/m^2 (directional); radiance (area) */
+  int type;
+  int triangle;         /* area: index into the triangle array */
+  float cos_cutoff;     /* spot */
+  float cos_beam;       /* spot */
+  float cutoff;         /* spot, radians */
+  float inv_transition; /* spot: 1 / (cutoff - beam_width), radians */
+  float pmf;            /* probability of choosing this light */
+  float cdf;            /* sum of pmf up to and including this light */
+} vrc_light;
+
+typedef struct {
+  vrc_float4 cam_origin;
+  vrc_float4 cam_right;   /* scaled by tan(fov/2) */
+  vrc_float4 cam_up;      /* scaled by tan(fov/2) * height / width */
+  vrc_float4 cam_forward; /* unit */
+  vrc_float4 bounds_lo, bounds_hi; /* scene bounding box (directional lights, ray offsets) */
+  int width, height;
+  int camera_medium; /* medium containing the camera, -1: vacuum */
+  int light_count;
+  int triangle_count;
+  int node_count;
+  int medium_count;
+  float ray_epsilon; /* offset for secondary rays, scaled to the scene */
+} vrc_scene_info;
+
+#endif

@@ -1,0 +1,83 @@
+// An OpenCL device vrc runs on: its context and queue (owned or the caller's, retained),
+// program builds from the embedded kernel sources with a binary cache, and buffers.
+#pragma once
+#define CL_TARGET_OPENCL_VERSION 120
+#include <CL/cl.h>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace vrc {
+
+// Throws vrc::Error(VRC_ERROR_DEVICE, "<what>: <CL error name>") when err != CL_SUCCESS.
+void check_cl(cl_int err, const char* what);
+const char* cl_error_name(cl_int err);
+
+class Device {
+ public:
+  // spec: "" / "default" -> $VRC_DEVICE if set, else the first device; "cpu", "gpu", "P:D".
+  static std::shared_ptr<Device> create(const std::string& spec);
+  // Wraps the caller's objects (retained here, released in the destructor).
+  static std::shared_ptr<Device> from_cl(cl_context context, cl_device_id device, cl_command_queue queue);
+  // One line per device: "P:D <platform> / <device> (<type>)".
+  static std::vector<std::string> list();
+  ~Device();
+  Device(const Device&) = delete;
+  Device& operator=(const Device&) = delete;
+
+  cl_context context() const { return context_; }
+  cl_device_id id() const { return device_; }
+  cl_command_queue queue() const { return queue_; }
+  const std::string& name() const { return name_; }
+  const std::string& platform() const { return platform_; }
+  const std::string& type() const { return type_; }  // "cpu", "gpu" or "other"
+  const std::string& spec() const { return spec_; }  // "P:D", or "interop"
+
+  // The program built from kernels/<main_file> (its #include "..." lines expanded from the
+  // embedded sources) with `options`. Built once per device, source hash and options; binaries are
+  // cached on disk under $VRC_CACHE_DIR (default ~/.cache/vrc). Throws with the build log on failure.
+  cl_program program(const std::string& main_file, const std::string& options = "");
+  // The full preprocessed source text of kernels/<main_file> (includes expanded, each once).
+  static std::string expand_source(const std::string& main_file);
+
+ private:
+  Device() = default;
+  cl_context context_ = nullptr;
+  cl_device_id device_ = nullptr;
+  cl_command_queue queue_ = nullptr;
+  std::string name_, platform_, type_, spec_, driver_version_;
+  std::mutex mutex_;
+  std::map<std::string, cl_program> programs_;
+};
+
+// A device buffer (RAII). Empty uploads allocate one element so kernels always get a valid pointer.
+class Buffer {
+ public:
+  Buffer() = default;
+  Buffer(Device& device, size_t bytes, cl_mem_flags flags = CL_MEM_READ_WRITE);
+  template <class T>
+  static Buffer upload(Device& device, const std::vector<T>& data, cl_mem_flags flags = CL_MEM_READ_ONLY) {
+    Buffer b(device, data.empty() ? sizeof(T) : data.size() * sizeof(T), flags);
+    if (!data.empty()) b.write(device, data.data(), data.size() * sizeof(T));
+    return b;
+  }
+  ~Buffer();
+  Buffer(Buffer&& o) noexcept;
+  Buffer& operator=(Buffer&& o) noexcept;
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+  void write(Device& device, const void* data, size_t bytes, size_t offset = 0);
+  void read(Device& device, void* data, size_t bytes, size_t offset = 0) const;
+  void fill_zero(Device& device);
+  cl_mem mem() const { return mem_; }
+  const cl_mem* arg() const { return &mem_; }
+  size_t bytes() const { return bytes_; }
+
+ private:
+  cl_mem mem_ = nullptr;
+  size_t bytes_ = 0;
+};
+
+}  // namespace vrc

@@ -1,0 +1,60 @@
+// A renderer: one integrator (by name) over one committed scene, options by name.
+#pragma once
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace vrc {
+
+class Device;
+class DeviceScene;
+
+using ProgressFn = std::function<bool(double)>;  // return false to cancel
+
+struct RenderStats {
+  double time_s = 0;
+  double samples_per_second = 0;  // camera samples (paths) per second
+  long long samples = 0;
+};
+
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  // Renders `spp` samples per pixel into rgb (3 floats per pixel, row-major, top row first).
+  virtual void render(const DeviceScene& scene, const std::map<std::string, double>& options,
+                      const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) = 0;
+};
+
+class Renderer {
+ public:
+  Renderer(std::shared_ptr<Device> device, const std::string& integrator);  // throws on unknown name
+  // Options by name; unknown names, wrong types and out-of-range values throw VRC_ERROR_INVALID_ARGUMENT.
+  void set_int(const std::string& name, int value);
+  void set_float(const std::string& name, float value);
+  int get_int(const std::string& name) const;
+  float get_float(const std::string& name) const;
+  void set_scene(std::shared_ptr<const DeviceScene> scene);
+  void set_progress(ProgressFn f) { progress_ = std::move(f); }
+  void render();  // throws VRC_ERROR_CANCELLED if the progress function returned false
+  int width() const { return width_; }
+  int height() const { return height_; }
+  const std::vector<float>& framebuffer() const { return rgb_; }
+  const std::string& stats_json() const { return stats_json_; }
+  const std::string& integrator_name() const { return integrator_name_; }
+
+ private:
+  struct Option { bool is_int; double value, min, max; };
+  std::shared_ptr<Device> device_;
+  std::string integrator_name_;
+  std::unique_ptr<Integrator> integrator_;
+  std::map<std::string, Option> options_;
+  std::shared_ptr<const DeviceScene> scene_;
+  ProgressFn progress_;
+  std::vector<float> rgb_;
+  int width_ = 0, height_ = 0;
+  std::string stats_json_ = "{}";
+};
+
+}  // namespace vrc

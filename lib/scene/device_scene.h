@@ -1,0 +1,51 @@
+// A committed scene: the Scene validated and turned into what the integrators trace —
+// flat triangles, the device BVH (built with Embree's rtcBuildBVH), lights, media — on one device,
+// plus an Embree scene for host rays.
+#pragma once
+#include <memory>
+#include <vector>
+#include "device/device.h"
+#include "scene/scene.h"
+#include "shared/types.h"
+
+typedef struct RTCDeviceTy* RTCDevice;
+typedef struct RTCSceneTy* RTCScene;
+
+namespace vrc {
+
+class DeviceScene {
+ public:
+  // Validates `scene` (throws vrc::Error) and uploads it to `device`.
+  DeviceScene(std::shared_ptr<Device> device, const Scene& scene);
+  ~DeviceScene();
+  DeviceScene(const DeviceScene&) = delete;
+  DeviceScene& operator=(const DeviceScene&) = delete;
+
+  const Scene& scene() const { return scene_; }
+  Device& device() const { return *device_; }
+  const vrc_scene_info& info() const { return info_; }
+  RTCScene embree_scene() const { return rtc_scene_; }
+
+  // Host copies of what lives on the device (the FP64 references and tests read them).
+  std::vector<vrc_triangle> triangles;
+  std::vector<vrc_bvh_node> bvh_nodes;
+  std::vector<vrc_material> materials;
+  std::vector<vrc_medium> media;
+  std::vector<vrc_light> lights;
+
+  Buffer triangles_buf, bvh_buf, materials_buf, media_buf, lights_buf;
+
+ private:
+  void build_triangles();
+  void build_media();
+  void build_lights();
+  void build_bvh();
+  void build_embree();
+  std::shared_ptr<Device> device_;
+  Scene scene_;
+  vrc_scene_info info_{};
+  RTCDevice rtc_device_ = nullptr;
+  RTCScene rtc_scene_ = nullptr;
+};
+
+}  // namespace vrc

@@ -1,0 +1,87 @@
+// The scene description: what is in the world, nothing about how it is rendered.
+// Plain data; Scene::validate() checks every invariant the renderers rely on.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+#include "math/vec3.h"
+
+namespace vrc {
+
+struct Camera {
+  vec3 origin{0, 0, 5};
+  vec3 target{0, 0, 0};
+  vec3 up{0, 1, 0};
+  float fov_degrees = 45.0f;  // horizontal field of view
+  int width = 64;
+  int height = 64;
+};
+
+// Diffuse surface; emission > 0 makes every triangle of the mesh a one-sided area light
+// emitting on its front side (the side its counter-clockwise winding normal points to).
+struct Material {
+  vec3 albedo{0.5f};
+  vec3 emission{0.0f};  // radiance, W / (m^2 sr) per channel
+};
+
+struct Mesh {
+  std::string name;
+  std::vector<vec3> positions;
+  std::vector<uint32_t> indices;  // 3 per triangle
+  int material = -1;              // index into Scene::materials; -1 for a medium boundary
+  int medium = -1;                // >= 0: this closed mesh is the boundary of Scene::media[medium]
+                                  // (index-matched, light passes; outward-facing normals)
+  size_t triangle_count() const { return indices.size() / 3; }
+};
+
+enum class MediumKind { Homogeneous };  // grids (OpenVDB) come later
+
+struct Medium {
+  std::string name;
+  MediumKind kind = MediumKind::Homogeneous;
+  vec3 sigma_t{1.0f};   // extinction, 1/m per channel
+  vec3 albedo{0.8f};    // sigma_s / sigma_t per channel, in [0,1]
+  float g = 0.0f;       // Henyey-Greenstein asymmetry, |g| < 1 (0: isotropic)
+  int boundary = -1;    // index into Scene::meshes of the closed boundary mesh
+};
+
+enum class LightType { Point, Cosine, Spot, Directional };
+
+// Delta lights. Area lights are emissive meshes (Material::emission).
+struct Light {
+  LightType type = LightType::Point;
+  vec3 position{0.0f};
+  vec3 direction{0, -1, 0};      // cosine/spot axis, or the direction a directional light travels
+  vec3 intensity{1.0f};          // W/sr (point, cosine on-axis, spot centre); W/m^2 irradiance (directional)
+  float cutoff_angle = 20.0f;    // spot: degrees, Mitsuba 3 semantics
+  float beam_width = 15.0f;      // spot: degrees (Mitsuba 3 default: 3/4 of cutoff)
+};
+
+struct Scene {
+  Camera camera;
+  std::vector<Material> materials;
+  std::vector<Mesh> meshes;
+  std::vector<Medium> media;
+  std::vector<Light> lights;
+
+  // Throws vrc::Error (VRC_ERROR_INVALID_ARGUMENT) with a readable message on the first problem:
+  // NaN/negative coefficients, |g| >= 1, degenerate (zero-area) emissive triangles, out-of-range
+  // indices, zero resolution, a camera with coincident origin/target, ...
+  void validate() const;
+};
+
+// Shape helpers (lib/scene/shapes.cpp). Normals face outward / along cross(u, v).
+Mesh make_rectangle(const vec3& center, const vec3& half_u, const vec3& half_v);
+Mesh make_box(const vec3& min_corner, const vec3& max_corner);
+Mesh make_sphere(const vec3& center, float radius, int segments = 48);
+// Triangulated OBJ ('v' and 'f' records, polygons fanned). Throws VRC_ERROR_IO / VRC_ERROR_PARSE.
+Mesh load_obj(const std::string& path);
+
+// Adds the contents of a JSON scene (docs/scene-format.md) to `scene`. Relative paths resolve
+// against base_dir. Throws vrc::Error (VRC_ERROR_PARSE for malformed JSON or unknown keys,
+// VRC_ERROR_INVALID_ARGUMENT for bad values, VRC_ERROR_IO for missing files); on throw, `scene`
+// is unchanged.
+void load_scene_json(Scene& scene, const std::string& json_text, const std::string& base_dir);
+void load_scene_file(Scene& scene, const std::string& path);
+
+}  // namespace vrc
