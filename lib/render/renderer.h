@@ -17,6 +17,7 @@ struct RenderStats {
   double time_s = 0;
   double samples_per_second = 0;  // camera samples (paths) per second
   long long samples = 0;
+  long long invalid_samples = 0;  // non-finite samples dropped (should stay 0; reported, never hidden)
 };
 
 class Integrator {

@@ -1,0 +1,90 @@
+/* Light selection, light sampling and emission for every light kind. */
+#ifndef VRC_DEVICE_LIGHTS_H
+#define VRC_DEVICE_LIGHTS_H
+#include "device/sampling.h"
+#include "device/bvh.h"
+
+/* Light index with probability pmf (binary search over the cumulative pmf). */
+VRC_FN int vrc_pick_light(const vrc_scene* s, float u, float* pmf) {
+  int lo = 0, hi = s->info->light_count - 1;
+  while (lo < hi) {
+    int mid = (lo + hi) / 2;
+    if (s->lights[mid].cdf <= u) lo = mid + 1; else hi = mid;
+  }
+  *pmf = s->lights[lo].pmf;
+  return lo;
+}
+
+VRC_FN bool vrc_light_is_point_like(int type) {
+  return type == VRC_LIGHT_POINT || type == VRC_LIGHT_COSINE || type == VRC_LIGHT_SPOT;
+}
+
+/* Radiant intensity of a point-like light toward unit direction w (pointing away from the light). */
+VRC_FN float3 vrc_point_light_intensity(__global const vrc_light* l, float3 w) {
+  float3 I = vrc_f3(l->intensity);
+  if (l->type == VRC_LIGHT_POINT) return I;
+  float c = dot(vrc_f3(l->direction), w);
+  if (l->type == VRC_LIGHT_COSINE) return I * fmax(0.0f, c);
+  /* Spot, Mitsuba 3 convention: 1 inside the beam, linear in angle to 0 at the cutoff. */
+  if (c <= l->cos_cutoff) return (float3)(0.0f);
+  if (c >= l->cos_beam) return I;
+  return I * ((l->cutoff - acos(c)) * l->inv_transition);
+}
+
+typedef struct {
+  float3 wi;    /* unit direction from the shading point toward the light */
+  float dist;   /* distance to the light sample (INFINITY: directional) */
+  float3 L;     /* incident radiance divided by the solid-angle pdf (delta lights: intensity / r^2) */
+  float pdf;    /* solid-angle pdf of the sample, 0 for delta lights (no MIS) */
+} vrc_light_sample;
+
+/* Samples light l as seen from x. L is 0 when the light does not face x. */
+VRC_FN vrc_light_sample vrc_sample_light(const vrc_scene* s, __global const vrc_light* l, float3 x, float u1,
+                                         float u2) {
+  vrc_light_sample ls;
+  ls.pdf = 0.0f;
+  float min_r = s->info->ray_epsilon;
+  if (l->type == VRC_LIGHT_DIRECTIONAL) {
+    ls.wi = -vrc_f3(l->direction);
+    ls.dist = INFINITY;
+    ls.L = vrc_f3(l->intensity);
+    return ls;
+  }
+  if (l->type == VRC_LIGHT_AREA) {
+    __global const vrc_triangle* tri = &s->tris[l->triangle];
+    float3 e1 = vrc_f3(tri->e1), e2 = vrc_f3(tri->e2);
+    float3 y = vrc_sample_triangle(u1, u2, vrc_f3(tri->v0), e1, e2);
+    float3 n = cross(e1, e2);
+    float area = 0.5f * length(n);
+    n = normalize(n);
+    float3 v = y - x;
+    float r = fmax(length(v), min_r);
+    ls.wi = v / r;
+    ls.dist = r;
+    float cos_l = -dot(n, ls.wi);
+    if (cos_l <= 0.0f) {
+      ls.L = (float3)(0.0f);
+      return ls;
+    }
+    ls.pdf = r * r / (area * cos_l);
+    ls.L = vrc_f3(l->intensity) / ls.pdf;
+    return ls;
+  }
+  float3 v = vrc_f3(l->position) - x;
+  float r = fmax(length(v), min_r);
+  ls.wi = v / r;
+  ls.dist = r;
+  ls.L = vrc_point_light_intensity(l, -ls.wi) / (r * r);
+  return ls;
+}
+
+/* Solid-angle pdf with which NEE would have chosen the point hit on area-light triangle `tri`
+ * at distance t along a ray with direction d (used for MIS of BSDF/phase-sampled hits). */
+VRC_FN float vrc_area_light_pdf(const vrc_scene* s, __global const vrc_triangle* tri, float3 d, float t) {
+  float3 n = cross(vrc_f3(tri->e1), vrc_f3(tri->e2));
+  float area2 = length(n);
+  float cos_l = fabs(dot(n, d)) / area2;
+  return s->lights[tri->light].pmf * t * t / (0.5f * area2 * cos_l);
+}
+
+#endif

@@ -1,0 +1,223 @@
+/* Reference volumetric path tracer (integrator "pt"): unbiased, one work item per pixel.
+ *
+ * Per medium segment [0, tmax] of a ray:
+ *  - free-flight distance sampling (one RGB channel chosen uniformly, pdf averaged over channels:
+ *    chromatic media stay unbiased);
+ *  - one light chosen by power; a point-like light (point, cosine, spot) is connected to the segment
+ *    with two techniques, the distance-sampled point and an equiangular point (Kulla & Fajardo 2012),
+ *    combined by the balance heuristic; area and directional lights are connected from the
+ *    distance-sampled scattering point, area lights with MIS against phase sampling.
+ * Surfaces are diffuse: NEE (MIS for area lights) plus cosine-weighted continuation.
+ * Path filter: max_scatter >= 0 keeps only paths with at most that many medium scattering events;
+ * once a path has used them all it crosses media with their transmittance only.
+ */
+#include "shared/types.h"
+#include "shared/rng.h"
+#include "shared/phase.h"
+#include "device/math.h"
+#include "device/sampling.h"
+#include "device/bvh.h"
+#include "device/medium.h"
+#include "device/lights.h"
+
+typedef struct {
+  int max_scatter; /* < 0: unlimited */
+  int max_depth;   /* interactions (surface bounces + medium scatterings) per path */
+  int rr_depth;    /* Russian roulette from this many interactions on */
+} vrc_path_limits;
+
+VRC_FN float vrc_balance(float a, float b) { return a / (a + b); }
+
+/* Density of free-flight sampling at distance t, averaged over the three channel choices. */
+VRC_FN float vrc_distance_pdf(float3 sigma_t, float3 tr) { return vrc_mean3(sigma_t * tr); }
+
+/* Contribution to the segment integral at distance t from point-like light l (before 1/pdf):
+ * Tr(o -> x) sigma_s p(d, wi) I(-wi) / r^2 Tr(x -> light). */
+VRC_FN float3 vrc_segment_light(const vrc_scene* s, float3 o, float3 d, float t, __global const vrc_light* l,
+                                int medium, float3 tr_t, float3 sigma_s, float g) {
+  float3 x = o + t * d;
+  float3 v = vrc_f3(l->position) - x;
+  float r = fmax(length(v), s->info->ray_epsilon);
+  float3 wi = v / r;
+  float3 I = vrc_point_light_intensity(l, -wi);
+  if (vrc_max3(I) <= 0.0f) return (float3)(0.0f);
+  float3 tr_light = vrc_transmittance(s, x, wi, r, medium);
+  return tr_t * sigma_s * vrc_hg_eval(dot(d, wi), g) * I / (r * r) * tr_light;
+}
+
+VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium, vrc_rng* rng,
+                              vrc_path_limits lim) {
+  const float eps = s->info->ray_epsilon;
+  const int light_count = s->info->light_count;
+  float3 L = (float3)(0.0f), beta = (float3)(1.0f);
+  int n_scatter = 0, depth = 0, crossings = 0;
+  float tmin = 0.0f;
+  float prev_pdf = 0.0f; /* solid-angle pdf of the last sampled direction; 0: camera ray, no MIS */
+
+  for (;;) {
+    vrc_hit hit = vrc_intersect(s, o, d, tmin, INFINITY);
+    if (hit.tri < 0) medium = -1; /* every medium is bounded: a miss means we have left them all */
+
+    if (medium >= 0) {
+      __global const vrc_medium* M = &s->media[medium];
+      float3 sigma_t = vrc_f3(M->sigma_t), sigma_s = vrc_f3(M->sigma_s);
+      float g = M->g, tmax = hit.t;
+      if (lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) {
+        beta *= vrc_medium_tr(s, medium, tmax); /* no scattering left to spend: attenuation only */
+      } else {
+        int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);
+        float sc = vrc_channel(sigma_t, c);
+        float ta = sc > 0.0f ? -log(1.0f - vrc_rng_float(rng)) / sc : INFINITY;
+        bool scatter = ta < tmax;
+        float3 tr_a = vrc_medium_tr(s, medium, scatter ? ta : tmax);
+        float pdf_a = vrc_distance_pdf(sigma_t, tr_a);
+
+        if (light_count > 0) {
+          float pmf;
+          __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
+          float ul = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
+          if (vrc_light_is_point_like(l->type)) {
+            vrc_equiangular e = vrc_equiangular_setup(o, d, vrc_f3(l->position), tmax, eps);
+            float3 sum = (float3)(0.0f);
+            if (scatter) {
+              float3 f = vrc_segment_light(s, o, d, ta, l, medium, tr_a, sigma_s, g);
+              sum += f / (pdf_a + vrc_equiangular_pdf(&e, ta));
+            }
+            float tb = vrc_equiangular_sample(&e, ul);
+            if (tb >= 0.0f && tb <= tmax) {
+              float3 tr_b = vrc_medium_tr(s, medium, tb);
+              float3 f = vrc_segment_light(s, o, d, tb, l, medium, tr_b, sigma_s, g);
+              sum += f / (vrc_distance_pdf(sigma_t, tr_b) + vrc_equiangular_pdf(&e, tb));
+            }
+            L += beta * sum / pmf;
+          } else if (scatter) {
+            float3 x = o + ta * d;
+            vrc_light_sample ls = vrc_sample_light(s, l, x, ul, u2);
+            if (vrc_max3(ls.L) > 0.0f) {
+              float ph = vrc_hg_eval(dot(d, ls.wi), g);
+              float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, ph) : 1.0f;
+              float dist = ls.pdf > 0.0f ? ls.dist - eps : ls.dist;
+              float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium);
+              L += beta * (tr_a * sigma_s / pdf_a) * ph * ls.L * tr_l * (w / pmf);
+            }
+          }
+        }
+
+        if (scatter) {
+          beta *= tr_a * sigma_s / pdf_a;
+          o += ta * d;
+          ++n_scatter;
+          if (++depth > lim.max_depth) break;
+          float3 nd = vrc_sample_hg(vrc_rng_float(rng), vrc_rng_float(rng), d, g);
+          prev_pdf = vrc_hg_eval(dot(d, nd), g);
+          d = nd;
+          tmin = 0.0f;
+          if (depth >= lim.rr_depth) {
+            float q = fmin(vrc_max3(beta), 0.95f);
+            if (vrc_rng_float(rng) >= q) break;
+            beta /= q;
+          }
+          continue;
+        }
+        float p_pass = vrc_mean3(tr_a);
+        if (p_pass <= 0.0f) break; /* the ray cannot get through: nothing to carry on */
+        beta *= tr_a / p_pass;
+      }
+    }
+
+    if (hit.tri < 0) break;
+    __global const vrc_triangle* tri = &s->tris[hit.tri];
+    float3 x = o + hit.t * d;
+    if (tri->medium >= 0) { /* index-matched boundary: only the medium changes */
+      medium = vrc_medium_after(s, tri, d);
+      o = x;
+      tmin = eps;
+      if (++crossings > 4 * VRC_MAX_CROSSINGS) break;
+      continue;
+    }
+
+    float3 n = vrc_triangle_normal(tri);
+    bool front = dot(d, n) < 0.0f;
+    __global const vrc_material* mat = &s->materials[tri->material];
+    if (tri->light >= 0 && front) {
+      float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(s, tri, d, hit.t)) : 1.0f;
+      L += beta * vrc_f3(mat->emission) * w;
+    }
+    float3 albedo = vrc_f3(mat->albedo);
+    if (vrc_max3(albedo) <= 0.0f) break;
+    if (++depth > lim.max_depth) break;
+    float3 ns = front ? n : -n;
+    float3 xo = x + ns * eps;
+
+    if (light_count > 0) {
+      float pmf;
+      __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
+      float u1 = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
+      vrc_light_sample ls = vrc_sample_light(s, l, xo, u1, u2);
+      float cos_i = dot(ns, ls.wi);
+      if (cos_i > 0.0f && vrc_max3(ls.L) > 0.0f) {
+        float bsdf_pdf = cos_i * VRC_INV_PI;
+        float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, bsdf_pdf) : 1.0f;
+        float dist = ls.pdf > 0.0f ? ls.dist - 2.0f * eps : ls.dist;
+        float3 tr_l = vrc_transmittance(s, xo, ls.wi, dist, medium);
+        L += beta * albedo * (VRC_INV_PI * cos_i) * ls.L * tr_l * (w / pmf);
+      }
+    }
+
+    float3 nd = vrc_sample_cosine_hemisphere(vrc_rng_float(rng), vrc_rng_float(rng), ns);
+    prev_pdf = fmax(dot(ns, nd), 1e-8f) * VRC_INV_PI;
+    beta *= albedo;
+    o = xo;
+    d = nd;
+    tmin = 0.0f;
+    if (depth >= lim.rr_depth) {
+      float q = fmin(vrc_max3(beta), 0.95f);
+      if (vrc_rng_float(rng) >= q) break;
+      beta /= q;
+    }
+  }
+  return L;
+}
+
+/* Primary ray through a jittered point of pixel (px, py); row 0 is the top of the image. */
+VRC_FN float3 vrc_camera_dir(__constant const vrc_scene_info* info, int px, int py, float u1, float u2) {
+  float sx = 2.0f * ((float)px + u1) / (float)info->width - 1.0f;
+  float sy = 1.0f - 2.0f * ((float)py + u2) / (float)info->height;
+  return normalize(vrc_f3(info->cam_forward) + sx * vrc_f3(info->cam_right) + sy * vrc_f3(info->cam_up));
+}
+
+/* Adds samples [sample_begin, sample_begin + sample_count) of every pixel to accum, one sample at a
+ * time, so the sum is the same however the samples are split into launches. */
+__kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
+                     __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
+                     __global const vrc_medium* media, __global const vrc_light* lights, __global float4* accum,
+                     __global int* invalid_samples, uint seed, int sample_begin, int sample_count,
+                     int max_scatter, int max_depth, int rr_depth) {
+  int pixel = get_global_id(0);
+  if (pixel >= info->width * info->height) return;
+  vrc_scene s;
+  s.info = info;
+  s.tris = tris;
+  s.nodes = nodes;
+  s.materials = materials;
+  s.media = media;
+  s.lights = lights;
+  vrc_path_limits lim;
+  lim.max_scatter = max_scatter;
+  lim.max_depth = max_depth;
+  lim.rr_depth = rr_depth;
+  int px = pixel % info->width, py = pixel / info->width;
+  float4 sum = accum[pixel];
+  for (int k = 0; k < sample_count; ++k) {
+    vrc_rng rng = vrc_rng_seed((vrc_ulong)pixel, (vrc_ulong)(sample_begin + k), (vrc_ulong)seed);
+    float u1 = vrc_rng_float(&rng), u2 = vrc_rng_float(&rng);
+    float3 d = vrc_camera_dir(info, px, py, u1, u2);
+    float3 L = vrc_pt_radiance(&s, vrc_f3(info->cam_origin), d, info->camera_medium, &rng, lim);
+    if (!vrc_finite3(L)) { /* never let one bad sample poison an image: drop it and count it */
+      atomic_inc(invalid_samples);
+      L = (float3)(0.0f);
+    }
+    sum += (float4)(L, 0.0f);
+  }
+  accum[pixel] = sum;
+}

@@ -1,0 +1,20 @@
+/* Portability layer for code shared by host C++ and OpenCL C kernels. */
+#ifndef VRC_SHARED_COMMON_H
+#define VRC_SHARED_COMMON_H
+
+#ifdef __OPENCL_VERSION__
+typedef ulong vrc_ulong;
+#define VRC_FN inline
+#else
+#include <cmath>
+#include <cstdint>
+typedef uint64_t vrc_ulong;
+typedef uint32_t vrc_u32;
+#define VRC_FN inline
+#endif
+
+#define VRC_PI 3.14159265358979323846f
+#define VRC_INV_PI 0.31830988618379067154f
+#define VRC_INV_4PI 0.07957747154594766788f
+
+#endif

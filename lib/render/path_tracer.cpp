@@ -1,0 +1,87 @@
+#include "render/path_tracer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include "api/error.h"
+#include "device/device.h"
+#include "scene/device_scene.h"
+
+namespace vrc {
+
+PathTracer::PathTracer(Device& device) : device_(device) {
+  cl_int err = CL_SUCCESS;
+  kernel_ = clCreateKernel(device_.program("pt.cl"), "vrc_pt", &err);
+  check_cl(err, "clCreateKernel(vrc_pt)");
+}
+
+PathTracer::~PathTracer() {
+  if (kernel_) clReleaseKernel(kernel_);
+}
+
+void PathTracer::render(const DeviceScene& scene, const std::map<std::string, double>& options,
+                        const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) {
+  const vrc_scene_info& info = scene.info();
+  const int spp = int(options.at("spp"));
+  const cl_uint seed = cl_uint(int(options.at("seed")));
+  const cl_int max_scatter = cl_int(options.at("max_scatter"));
+  const cl_int max_depth = cl_int(options.at("max_depth"));
+  const cl_int rr_depth = cl_int(options.at("rr_depth"));
+  const size_t pixels = size_t(info.width) * size_t(info.height);
+
+  Buffer info_buf(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
+  info_buf.write(device_, &info, sizeof(info));
+  Buffer accum(device_, pixels * sizeof(cl_float4));
+  accum.fill_zero(device_);
+  Buffer invalid(device_, sizeof(cl_int));
+  invalid.fill_zero(device_);
+
+  int arg = 0;
+  auto set = [&](size_t size, const void* value) { check_cl(clSetKernelArg(kernel_, arg++, size, value), "clSetKernelArg(vrc_pt)"); };
+  set(sizeof(cl_mem), info_buf.arg());
+  set(sizeof(cl_mem), scene.triangles_buf.arg());
+  set(sizeof(cl_mem), scene.bvh_buf.arg());
+  set(sizeof(cl_mem), scene.materials_buf.arg());
+  set(sizeof(cl_mem), scene.media_buf.arg());
+  set(sizeof(cl_mem), scene.lights_buf.arg());
+  set(sizeof(cl_mem), accum.arg());
+  set(sizeof(cl_mem), invalid.arg());
+  set(sizeof(cl_uint), &seed);
+  const int sample_begin_arg = arg;
+  arg += 2;
+  set(sizeof(cl_int), &max_scatter);
+  set(sizeof(cl_int), &max_depth);
+  set(sizeof(cl_int), &rr_depth);
+
+  // Launch a growing number of samples per pixel at a time: early feedback, then few launches.
+  auto start = std::chrono::steady_clock::now();
+  int done = 0, batch = 1;
+  while (done < spp) {
+    cl_int begin = done, count = std::min(batch, spp - done);
+    check_cl(clSetKernelArg(kernel_, sample_begin_arg, sizeof(cl_int), &begin), "clSetKernelArg(vrc_pt)");
+    check_cl(clSetKernelArg(kernel_, sample_begin_arg + 1, sizeof(cl_int), &count), "clSetKernelArg(vrc_pt)");
+    size_t global = pixels;
+    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, nullptr, 0, nullptr, nullptr),
+             "clEnqueueNDRangeKernel(vrc_pt)");
+    check_cl(clFinish(device_.queue()), "clFinish(vrc_pt)");
+    done += count;
+    double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (elapsed < 0.5) batch = std::min(batch * 2, 64);
+    if (progress && !progress(double(done) / double(spp))) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
+  }
+  stats.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  std::vector<cl_float4> sum(pixels);
+  accum.read(device_, sum.data(), pixels * sizeof(cl_float4));
+  cl_int bad = 0;
+  invalid.read(device_, &bad, sizeof(bad));
+  rgb.resize(3 * pixels);
+  const float inv = 1.0f / float(spp);
+  for (size_t i = 0; i < pixels; ++i)
+    for (int c = 0; c < 3; ++c) rgb[3 * i + c] = sum[i].s[c] * inv;
+  stats.samples = (long long)pixels * spp;
+  stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
+  stats.invalid_samples = bad;
+}
+
+}  // namespace vrc

@@ -1,0 +1,251 @@
+#include "scene/device_scene.h"
+
+#include <embree3/rtcore.h>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include "api/error.h"
+#include "geometry/device_bvh.h"
+#include "geometry/point_in_mesh.h"
+
+namespace vrc {
+namespace {
+
+cl_float4 f4(const vec3& v, float w = 0.0f) {
+  cl_float4 r;
+  r.s[0] = v.x;
+  r.s[1] = v.y;
+  r.s[2] = v.z;
+  r.s[3] = w;
+  return r;
+}
+
+float luminance(const vec3& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
+
+constexpr float kDegrees = 3.14159265358979323846f / 180.0f;
+
+}  // namespace
+
+DeviceScene::DeviceScene(std::shared_ptr<Device> device, const Scene& scene) : device_(std::move(device)), scene_(scene) {
+  scene_.validate();
+  rtc_device_ = rtcNewDevice("threads=0");
+  if (!rtc_device_) fail(VRC_ERROR_UNKNOWN, "Embree device creation failed");
+  try {
+    build_triangles();
+    build_bvh();
+    build_lights();
+    build_media();
+    build_embree();
+    Device& d = *device_;
+    triangles_buf = Buffer::upload(d, triangles);
+    bvh_buf = Buffer::upload(d, bvh_nodes);
+    materials_buf = Buffer::upload(d, materials);
+    media_buf = Buffer::upload(d, media);
+    lights_buf = Buffer::upload(d, lights);
+  } catch (...) {
+    if (rtc_scene_) rtcReleaseScene(rtc_scene_);
+    rtcReleaseDevice(rtc_device_);
+    throw;
+  }
+}
+
+DeviceScene::~DeviceScene() {
+  if (rtc_scene_) rtcReleaseScene(rtc_scene_);
+  if (rtc_device_) rtcReleaseDevice(rtc_device_);
+}
+
+void DeviceScene::build_triangles() {
+  triangles.clear();
+  vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+  for (const Mesh& m : scene_.meshes) {
+    for (size_t t = 0; t < m.triangle_count(); ++t) {
+      const vec3& a = m.positions[m.indices[3 * t]];
+      const vec3& b = m.positions[m.indices[3 * t + 1]];
+      const vec3& c = m.positions[m.indices[3 * t + 2]];
+      vrc_triangle tri{};
+      tri.v0 = f4(a);
+      tri.e1 = f4(b - a);
+      tri.e2 = f4(c - a);
+      tri.material = m.medium >= 0 ? -1 : m.material;
+      tri.medium = m.medium;
+      tri.light = -1;
+      triangles.push_back(tri);
+      lo = min(lo, min(a, min(b, c)));
+      hi = max(hi, max(a, max(b, c)));
+    }
+  }
+  const Camera& cam = scene_.camera;
+  lo = min(lo, cam.origin);
+  hi = max(hi, cam.origin);
+  for (const Light& l : scene_.lights)
+    if (l.type != LightType::Directional) {
+      lo = min(lo, l.position);
+      hi = max(hi, l.position);
+    }
+  float extent = max_component(hi - lo);
+  float magnitude = std::max(max_component(max(-lo, hi)), 1.0f);
+  vrc_scene_info& info = info_;
+  info.bounds_lo = f4(lo);
+  info.bounds_hi = f4(hi);
+  // Secondary rays start this far from surfaces: large enough for float32 at the scene's coordinate
+  // magnitude, small against its extent.
+  info.ray_epsilon = std::max(1e-4f * std::max(extent, 1e-3f), 4e-6f * magnitude);
+
+  vec3 forward = normalize(cam.target - cam.origin);
+  vec3 right = normalize(cross(forward, cam.up));
+  vec3 up = cross(right, forward);
+  float tan_half = std::tan(0.5f * cam.fov_degrees * kDegrees);
+  info.cam_origin = f4(cam.origin);
+  info.cam_forward = f4(forward);
+  info.cam_right = f4(right * tan_half);
+  info.cam_up = f4(up * (tan_half * float(cam.height) / float(cam.width)));
+  info.width = cam.width;
+  info.height = cam.height;
+}
+
+void DeviceScene::build_bvh() {
+  std::vector<int> order;
+  build_device_bvh(rtc_device_, triangles, bvh_nodes, order);
+  info_.triangle_count = static_cast<int>(triangles.size());
+  info_.node_count = static_cast<int>(bvh_nodes.size());
+}
+
+void DeviceScene::build_lights() {
+  lights.clear();
+  materials.clear();
+  for (const Material& m : scene_.materials) materials.push_back({f4(m.albedo), f4(m.emission)});
+
+  // Selection probability proportional to emitted power, so bright lights get the samples.
+  std::vector<float> power;
+  vec3 lo(info_.bounds_lo.s[0], info_.bounds_lo.s[1], info_.bounds_lo.s[2]);
+  vec3 hi(info_.bounds_hi.s[0], info_.bounds_hi.s[1], info_.bounds_hi.s[2]);
+  float scene_radius = 0.5f * length(hi - lo);
+  for (const Light& l : scene_.lights) {
+    vrc_light d{};
+    d.position = f4(l.position);
+    d.direction = f4(normalize(l.direction));
+    d.intensity = f4(l.intensity);
+    d.triangle = -1;
+    float solid_angle = 4.0f * 3.14159265f;
+    switch (l.type) {
+      case LightType::Point: d.type = VRC_LIGHT_POINT; break;
+      case LightType::Cosine: d.type = VRC_LIGHT_COSINE; solid_angle = 3.14159265f; break;
+      case LightType::Spot: {
+        d.type = VRC_LIGHT_SPOT;
+        d.cutoff = l.cutoff_angle * kDegrees;
+        float beam = std::min(l.beam_width, l.cutoff_angle) * kDegrees;
+        d.cos_cutoff = std::cos(d.cutoff);
+        d.cos_beam = std::cos(beam);
+        d.inv_transition = d.cutoff > beam ? 1.0f / (d.cutoff - beam) : 0.0f;
+        solid_angle = 2.0f * 3.14159265f * (1.0f - std::cos(0.5f * (d.cutoff + beam)));
+        break;
+      }
+      case LightType::Directional:
+        d.type = VRC_LIGHT_DIRECTIONAL;
+        solid_angle = 3.14159265f * std::max(scene_radius * scene_radius, 1e-6f);
+        break;
+    }
+    lights.push_back(d);
+    power.push_back(luminance(l.intensity) * solid_angle);
+  }
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    vrc_triangle& t = triangles[i];
+    if (t.material < 0) continue;
+    const Material& m = scene_.materials[t.material];
+    if (max_component(m.emission) <= 0.0f) continue;
+    vec3 e1(t.e1.s[0], t.e1.s[1], t.e1.s[2]), e2(t.e2.s[0], t.e2.s[1], t.e2.s[2]);
+    float area = 0.5f * length(cross(e1, e2));
+    vrc_light d{};
+    d.type = VRC_LIGHT_AREA;
+    d.triangle = static_cast<int>(i);
+    d.intensity = f4(m.emission);
+    t.light = static_cast<int>(lights.size());
+    lights.push_back(d);
+    power.push_back(luminance(m.emission) * area * 3.14159265f);
+  }
+  double total = 0;
+  for (float p : power) total += std::max(p, 0.0f);
+  double cdf = 0;
+  for (size_t i = 0; i < lights.size(); ++i) {
+    // A light of zero power is never chosen; if all are zero, choose uniformly (an all-black image).
+    double p = total > 0 ? std::max(power[i], 0.0f) / total : 1.0 / double(lights.size());
+    cdf += p;
+    lights[i].pmf = static_cast<float>(p);
+    lights[i].cdf = i + 1 == lights.size() ? 1.0f : static_cast<float>(cdf);
+  }
+  info_.light_count = static_cast<int>(lights.size());
+}
+
+void DeviceScene::build_media() {
+  media.clear();
+  const size_t n = scene_.media.size();
+  std::vector<double> volume(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Medium& m = scene_.media[i];
+    vrc_medium d{};
+    d.sigma_t = f4(m.sigma_t);
+    d.sigma_s = f4(m.sigma_t * m.albedo);
+    d.g = m.g;
+    d.kind = VRC_MEDIUM_HOMOGENEOUS;
+    d.parent = -1;
+    media.push_back(d);
+    const Mesh& b = scene_.meshes[m.boundary];
+    vec3 lo = b.positions[0], hi = b.positions[0];
+    for (const vec3& p : b.positions) { lo = min(lo, p); hi = max(hi, p); }
+    vec3 e = hi - lo;
+    volume[i] = double(e.x) * e.y * e.z;
+  }
+  // The innermost medium containing a point: the smallest (by bounding volume) whose boundary holds it.
+  auto innermost = [&](const vec3& p, int exclude) {
+    int best = -1;
+    for (size_t i = 0; i < n; ++i) {
+      if (int(i) == exclude) continue;
+      if (!point_in_mesh(scene_.meshes[scene_.media[i].boundary], p)) continue;
+      if (best < 0 || volume[i] < volume[best]) best = int(i);
+    }
+    return best;
+  };
+  for (size_t i = 0; i < n; ++i) {
+    const Mesh& b = scene_.meshes[scene_.media[i].boundary];
+    // A point just inside the boundary's first triangle stands for the whole medium.
+    vec3 a = b.positions[b.indices[0]], c1 = b.positions[b.indices[1]], c2 = b.positions[b.indices[2]];
+    vec3 centroid = (a + c1 + c2) / 3.0f;
+    vec3 normal = normalize(cross(c1 - a, c2 - a));
+    media[i].parent = innermost(centroid - normal * (10.0f * info_.ray_epsilon), int(i));
+  }
+  info_.medium_count = static_cast<int>(n);
+  info_.camera_medium = innermost(scene_.camera.origin, -1);
+}
+
+void DeviceScene::build_embree() {
+  rtc_scene_ = rtcNewScene(rtc_device_);
+  if (!triangles.empty()) {
+    RTCGeometry g = rtcNewGeometry(rtc_device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                          3 * sizeof(float), 3 * triangles.size()));
+    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                               3 * sizeof(unsigned), triangles.size()));
+    if (!v || !idx) {
+      rtcReleaseGeometry(g);
+      fail(VRC_ERROR_OUT_OF_MEMORY, "Embree geometry allocation failed");
+    }
+    // The same (reordered) triangle order as the device, so primID indexes `triangles` directly.
+    for (size_t i = 0; i < triangles.size(); ++i) {
+      const vrc_triangle& t = triangles[i];
+      for (int k = 0; k < 3; ++k) {
+        v[9 * i + k] = t.v0.s[k];
+        v[9 * i + 3 + k] = t.v0.s[k] + t.e1.s[k];
+        v[9 * i + 6 + k] = t.v0.s[k] + t.e2.s[k];
+      }
+      idx[3 * i] = unsigned(3 * i);
+      idx[3 * i + 1] = unsigned(3 * i + 1);
+      idx[3 * i + 2] = unsigned(3 * i + 2);
+    }
+    rtcCommitGeometry(g);
+    rtcAttachGeometry(rtc_scene_, g);
+    rtcReleaseGeometry(g);
+  }
+  rtcCommitScene(rtc_scene_);
+}
+
+}  // namespace vrc

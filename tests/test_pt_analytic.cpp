@@ -1,0 +1,152 @@
+// The path tracer against closed forms and exact quadrature: attenuation, single scattering from a
+// point light (equiangular + distance sampling MIS, the max_scatter path filter), and a furnace in
+// which multiple scattering must conserve radiance exactly.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include "device/device.h"
+#include "render/renderer.h"
+#include "scene/device_scene.h"
+#include "scene/scene.h"
+
+using namespace vrc;
+
+namespace {
+
+std::shared_ptr<Device> test_device() {
+  static std::shared_ptr<Device> d = Device::create("");
+  return d;
+}
+
+void add_surface(Scene& s, Mesh m, vec3 albedo, vec3 emission) {
+  s.materials.push_back({albedo, emission});
+  m.material = int(s.materials.size()) - 1;
+  s.meshes.push_back(std::move(m));
+}
+
+void add_medium(Scene& s, Mesh boundary, vec3 sigma_t, vec3 albedo, float g) {
+  Medium m;
+  m.sigma_t = sigma_t;
+  m.albedo = albedo;
+  m.g = g;
+  m.boundary = int(s.meshes.size());
+  boundary.medium = int(s.media.size());
+  boundary.material = -1;
+  s.meshes.push_back(std::move(boundary));
+  s.media.push_back(m);
+}
+
+std::vector<float> render(const Scene& s, int spp, int max_scatter, int seed = 0) {
+  auto scene = std::make_shared<DeviceScene>(test_device(), s);
+  Renderer r(test_device(), "pt");
+  r.set_int("spp", spp);
+  r.set_int("max_scatter", max_scatter);
+  r.set_int("seed", seed);
+  r.set_scene(scene);
+  r.render();
+  return r.framebuffer();
+}
+
+// A camera that sees (almost) a single ray: 1x1 pixel, a tiny field of view.
+Camera single_ray_camera(vec3 origin, vec3 target) {
+  Camera c;
+  c.origin = origin;
+  c.target = target;
+  c.up = vec3(0, 1, 0);
+  c.fov_degrees = 1e-3f;
+  c.width = c.height = 1;
+  return c;
+}
+
+// Composite Simpson on [a, b] with n (even) intervals, in double.
+double simpson(const std::function<double(double)>& f, double a, double b, int n) {
+  double h = (b - a) / n, sum = f(a) + f(b);
+  for (int i = 1; i < n; ++i) sum += f(a + i * h) * (i % 2 ? 4.0 : 2.0);
+  return sum * h / 3.0;
+}
+
+double hg(double cos_theta, double g) {
+  double d = 1 + g * g - 2 * g * cos_theta;
+  return (1 - g * g) / (4 * M_PI * d * std::sqrt(d));
+}
+
+}  // namespace
+
+TEST(PathTracerAnalytic, AttenuationOnlyIsBeerLambert) {
+  // An emitter (radiance 1, black) seen through 1.5 m of fog with sigma_t = (0.5, 1, 2):
+  // with max_scatter = 0 the pixel is exactly exp(-sigma_t * 1.5).
+  Scene s;
+  s.camera = single_ray_camera(vec3(0, 0, 0), vec3(0, 0, 5));
+  add_surface(s, make_rectangle(vec3(0, 0, 5), vec3(1, 0, 0), vec3(0, -1, 0)), vec3(0), vec3(1));
+  add_medium(s, make_box(vec3(-1, -1, 2), vec3(1, 1, 3.5f)), vec3(0.5f, 1, 2), vec3(0.9f), 0.3f);
+  auto img = render(s, 16, 0);
+  EXPECT_NEAR(img[0], std::exp(-0.75), 1e-5);
+  EXPECT_NEAR(img[1], std::exp(-1.5), 1e-5);
+  EXPECT_NEAR(img[2], std::exp(-3.0), 1e-5);
+}
+
+TEST(PathTracerAnalytic, SingleScatteringFromPointLightMatchesQuadrature) {
+  // Camera inside a fog box looking down +z; a point light off the ray. With max_scatter = 1 the
+  // pixel is the single-scattering integral, computed here in double by Simpson's rule.
+  const double sigma_t = 0.6, albedo = 0.7, I = 3.0, zmax = 4.0;
+  const double lx = 0.0, ly = 0.5, lz = 1.5;
+  for (float g : {0.0f, 0.7f}) {
+    Scene s;
+    s.camera = single_ray_camera(vec3(0, 0, 0), vec3(0, 0, 1));
+    add_medium(s, make_box(vec3(-3, -3, -1), vec3(3, 3, float(zmax))), vec3(float(sigma_t)), vec3(float(albedo)), g);
+    Light l;
+    l.type = LightType::Point;
+    l.position = vec3(float(lx), float(ly), float(lz));
+    l.intensity = vec3(float(I));
+    s.lights.push_back(l);
+    auto f = [&](double t) {
+      double dx = lx, dy = ly, dz = lz - t;
+      double r2 = dx * dx + dy * dy + dz * dz, r = std::sqrt(r2);
+      return std::exp(-sigma_t * t) * sigma_t * albedo * hg(dz / r, g) * I * std::exp(-sigma_t * r) / r2;
+    };
+    double exact = simpson(f, 0.0, zmax, 20000);
+    const int spp = 40000;
+    auto img = render(s, spp, 1);
+    // Equiangular sampling makes this estimator's relative std. deviation per sample well below 1,
+    // so at 40000 samples 1% is > 4 standard errors.
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(img[c], exact, 0.01 * exact) << "g = " << g << " channel " << c;
+  }
+}
+
+TEST(PathTracerAnalytic, FurnaceConservesRadiance) {
+  // A closed box whose walls emit radiance 1 inward, filled (almost) with a non-absorbing medium:
+  // every camera ray must see exactly 1 however often light scatters (albedo 1, any g).
+  Scene s;
+  s.camera.origin = vec3(0.1f, -0.2f, 0.3f);
+  s.camera.target = vec3(0.5f, 0.2f, -1.0f);
+  s.camera.fov_degrees = 70;
+  s.camera.width = s.camera.height = 8;
+  const float h = 1.0f;
+  // Six inward-facing emitters (front = cross(u, v) points into the box).
+  add_surface(s, make_rectangle(vec3(0, -h, 0), vec3(h, 0, 0), vec3(0, 0, -h)), vec3(0), vec3(1));  // floor, up
+  add_surface(s, make_rectangle(vec3(0, h, 0), vec3(h, 0, 0), vec3(0, 0, h)), vec3(0), vec3(1));    // ceiling, down
+  add_surface(s, make_rectangle(vec3(-h, 0, 0), vec3(0, h, 0), vec3(0, 0, h)), vec3(0), vec3(1));   // +x
+  add_surface(s, make_rectangle(vec3(h, 0, 0), vec3(0, 0, h), vec3(0, h, 0)), vec3(0), vec3(1));    // -x
+  add_surface(s, make_rectangle(vec3(0, 0, -h), vec3(h, 0, 0), vec3(0, h, 0)), vec3(0), vec3(1));   // +z
+  add_surface(s, make_rectangle(vec3(0, 0, h), vec3(0, h, 0), vec3(h, 0, 0)), vec3(0), vec3(1));    // -z
+  add_medium(s, make_box(vec3(-0.95f), vec3(0.95f)), vec3(2.0f, 3.0f, 4.0f), vec3(1.0f), 0.5f);
+  auto img = render(s, 64, -1);
+  double mean[3] = {0, 0, 0};
+  for (size_t i = 0; i < img.size(); ++i) mean[i % 3] += img[i] / (img.size() / 3);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean[c], 1.0, 0.02) << "channel " << c;
+}
+
+TEST(PathTracerAnalytic, SameSeedSameBitsDifferentSeedDifferentNoise) {
+  Scene s;
+  s.camera.width = s.camera.height = 8;
+  add_surface(s, make_rectangle(vec3(0, -1, 0), vec3(3, 0, 0), vec3(0, 0, -3)), vec3(0.5f), vec3(0));
+  add_medium(s, make_box(vec3(-2, -0.9f, -2), vec3(2, 1, 2)), vec3(1), vec3(0.8f), 0.2f);
+  Light l;
+  l.position = vec3(0, 0.5f, 0);
+  l.intensity = vec3(2);
+  s.lights.push_back(l);
+  auto a = render(s, 8, -1, 7), b = render(s, 8, -1, 7), c = render(s, 8, -1, 8);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
