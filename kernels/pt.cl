@@ -53,6 +53,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
   int n_scatter = 0, depth = 0, crossings = 0;
   float tmin = 0.0f;
   float prev_pdf = 0.0f; /* solid-angle pdf of the last sampled direction; 0: camera ray, no MIS */
+  float travelled = 0.0f; /* distance from the last scattering vertex to the current ray origin */
 
   for (;;) {
     vrc_hit hit = vrc_intersect(s, o, d, tmin, INFINITY);
@@ -112,6 +113,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
           prev_pdf = vrc_hg_eval(dot(d, nd), g);
           d = nd;
           tmin = 0.0f;
+          travelled = 0.0f;
           if (depth >= lim.rr_depth) {
             float q = fmin(vrc_max3(beta), 0.95f);
             if (vrc_rng_float(rng) >= q) break;
@@ -131,6 +133,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
     if (tri->medium >= 0) { /* index-matched boundary: only the medium changes */
       medium = vrc_medium_after(s, tri, d);
       o = x;
+      travelled += hit.t;
       tmin = eps;
       if (++crossings > 4 * VRC_MAX_CROSSINGS) break;
       continue;
@@ -140,7 +143,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
     bool front = dot(d, n) < 0.0f;
     __global const vrc_material* mat = &s->materials[tri->material];
     if (tri->light >= 0 && front) {
-      float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(s, tri, d, hit.t)) : 1.0f;
+      float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(s, tri, d, travelled + hit.t)) : 1.0f;
       L += beta * vrc_f3(mat->emission) * w;
     }
     float3 albedo = vrc_f3(mat->albedo);
@@ -170,6 +173,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
     o = xo;
     d = nd;
     tmin = 0.0f;
+    travelled = 0.0f;
     if (depth >= lim.rr_depth) {
       float q = fmin(vrc_max3(beta), 0.95f);
       if (vrc_rng_float(rng) >= q) break;

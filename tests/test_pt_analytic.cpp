@@ -131,7 +131,8 @@ TEST(PathTracerAnalytic, FurnaceConservesRadiance) {
   add_surface(s, make_rectangle(vec3(0, 0, -h), vec3(h, 0, 0), vec3(0, h, 0)), vec3(0), vec3(1));   // +z
   add_surface(s, make_rectangle(vec3(0, 0, h), vec3(0, h, 0), vec3(h, 0, 0)), vec3(0), vec3(1));    // -z
   add_medium(s, make_box(vec3(-0.95f), vec3(0.95f)), vec3(2.0f, 3.0f, 4.0f), vec3(1.0f), 0.5f);
-  auto img = render(s, 64, -1);
+  // Chromatic sigma_t makes per-channel path weights vary: 256 spp keeps 2% beyond 3 std. errors.
+  auto img = render(s, 256, -1);
   double mean[3] = {0, 0, 0};
   for (size_t i = 0; i < img.size(); ++i) mean[i % 3] += img[i] / (img.size() / 3);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean[c], 1.0, 0.02) << "channel " << c;
