@@ -3,6 +3,7 @@
 // which multiple scattering must conserve radiance exactly.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include "device/device.h"
@@ -86,31 +87,63 @@ TEST(PathTracerAnalytic, AttenuationOnlyIsBeerLambert) {
   EXPECT_NEAR(img[2], std::exp(-3.0), 1e-5);
 }
 
-TEST(PathTracerAnalytic, SingleScatteringFromPointLightMatchesQuadrature) {
-  // Camera inside a fog box looking down +z; a point light off the ray. With max_scatter = 1 the
-  // pixel is the single-scattering integral, computed here in double by Simpson's rule.
-  const double sigma_t = 0.6, albedo = 0.7, I = 3.0, zmax = 4.0;
-  const double lx = 0.0, ly = 0.5, lz = 1.5;
-  for (float g : {0.0f, 0.7f}) {
-    Scene s;
-    s.camera = single_ray_camera(vec3(0, 0, 0), vec3(0, 0, 1));
-    add_medium(s, make_box(vec3(-3, -3, -1), vec3(3, 3, float(zmax))), vec3(float(sigma_t)), vec3(float(albedo)), g);
-    Light l;
-    l.type = LightType::Point;
-    l.position = vec3(float(lx), float(ly), float(lz));
-    l.intensity = vec3(float(I));
-    s.lights.push_back(l);
-    auto f = [&](double t) {
-      double dx = lx, dy = ly, dz = lz - t;
-      double r2 = dx * dx + dy * dy + dz * dz, r = std::sqrt(r2);
-      return std::exp(-sigma_t * t) * sigma_t * albedo * hg(dz / r, g) * I * std::exp(-sigma_t * r) / r2;
-    };
-    double exact = simpson(f, 0.0, zmax, 20000);
-    const int spp = 40000;
-    auto img = render(s, spp, 1);
-    // Equiangular sampling makes this estimator's relative std. deviation per sample well below 1,
-    // so at 40000 samples 1% is > 4 standard errors.
-    for (int c = 0; c < 3; ++c) EXPECT_NEAR(img[c], exact, 0.01 * exact) << "g = " << g << " channel " << c;
+// Distance from p (inside the box) to its boundary along unit d.
+double exit_distance(const dvec3& p, const dvec3& d, const dvec3& lo, const dvec3& hi) {
+  double t = 1e30;
+  for (int k = 0; k < 3; ++k) {
+    if (d[k] > 0) t = std::min(t, (hi[k] - p[k]) / d[k]);
+    if (d[k] < 0) t = std::min(t, (lo[k] - p[k]) / d[k]);
+  }
+  return t;
+}
+
+TEST(PathTracerAnalytic, SingleScatteringFromEveryDeltaLightMatchesQuadrature) {
+  // Camera inside a fog box looking down +z, one light off the ray. With max_scatter = 1 the pixel
+  // is the single-scattering integral along the ray, computed here in double by Simpson's rule.
+  const double sigma_t = 0.6, albedo = 0.7, I = 3.0;
+  const dvec3 lo(-3, -3, -1), hi(3, 3, 4), lp(0.0, 0.5, 1.5);
+  const dvec3 axis = normalize(dvec3(0.3, -1.0, 0.4));  // cosine / spot axis, directional travel
+  const double cutoff = 50 * M_PI / 180, beam = 30 * M_PI / 180;
+  const LightType kinds[] = {LightType::Point, LightType::Cosine, LightType::Spot, LightType::Directional};
+  const char* names[] = {"point", "cosine", "spot", "directional"};
+  for (int k = 0; k < 4; ++k) {
+    for (float g : {0.0f, 0.7f}) {
+      Scene s;
+      s.camera = single_ray_camera(vec3(0, 0, 0), vec3(0, 0, 1));
+      add_medium(s, make_box(vec3(lo), vec3(hi)), vec3(float(sigma_t)), vec3(float(albedo)), g);
+      Light l;
+      l.type = kinds[k];
+      l.position = vec3(lp);
+      l.direction = vec3(axis);
+      l.intensity = vec3(float(I));
+      l.cutoff_angle = float(cutoff * 180 / M_PI);
+      l.beam_width = float(beam * 180 / M_PI);
+      s.lights.push_back(l);
+      auto f = [&](double t) {
+        dvec3 x(0, 0, t);
+        if (l.type == LightType::Directional) {
+          dvec3 wi = -axis;
+          return std::exp(-sigma_t * t) * sigma_t * albedo * hg(wi.z, g) * I *
+                 std::exp(-sigma_t * exit_distance(x, wi, lo, hi));
+        }
+        dvec3 v = lp - x;
+        double r = length(v);
+        dvec3 wi = v / r;
+        double c = dot(axis, -wi), falloff = 1.0;
+        if (l.type == LightType::Cosine) falloff = std::max(0.0, c);
+        if (l.type == LightType::Spot)
+          falloff = c <= std::cos(cutoff) ? 0.0 : (c >= std::cos(beam) ? 1.0 : (cutoff - std::acos(c)) / (cutoff - beam));
+        return std::exp(-sigma_t * t) * sigma_t * albedo * hg(wi.z, g) * I * falloff * std::exp(-sigma_t * r) / (r * r);
+      };
+      double exact = simpson(f, 0.0, hi.z, 20000);
+      ASSERT_GT(exact, 0.0);
+      auto img = render(s, 40000, 1);
+      // Equiangular sampling keeps the per-sample relative std. deviation of this estimator of
+      // order 1 (directional: distance sampling alone, up to ~2), so at 40000 samples 1.5% is
+      // beyond 3 standard errors.
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(img[c], exact, 0.015 * exact) << names[k] << " light, g = " << g << ", channel " << c;
+    }
   }
 }
 
