@@ -62,6 +62,9 @@ if(VRC_BUILD_EXAMPLES)
   target_link_libraries(vrc-render PRIVATE vrc CLI11::CLI11 nlohmann_json::nlohmann_json)
   add_executable(vrc-minimal-c examples/c/minimal.c)
   target_link_libraries(vrc-minimal-c PRIVATE vrc)
+  set_target_properties(vrc-minimal-c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+  # The installed vrc-render finds the installed libvrc beside it, wherever the prefix is.
+  set_target_properties(vrc-render PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
   install(TARGETS vrc-render RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 

@@ -134,6 +134,16 @@ VRC_API VRCError vrcGetFramebuffer(VRCRenderer renderer, float* rgb, size_t floa
 /* Statistics of the last render as a JSON object (NUL-terminated, valid until the next render). */
 VRC_API const char* vrcGetRendererStats(VRCRenderer renderer);
 
+/* ---- images ----------------------------------------------------------------------------- */
+
+/* Writes linear RGB floats (3 per pixel, row-major, top row first) to path; the format follows the
+ * extension: ".exr" (32-bit float R, G, B) or ".png" (8-bit sRGB, values clamped to [0,1]); any other
+ * extension is VRC_ERROR_INVALID_ARGUMENT, and so is any NaN or infinite value (nothing is written). */
+VRC_API VRCError vrcWriteImage(const char* path, const float* rgb, int width, int height);
+/* Reads the R, G, B channels of an EXR file as linear floats (layout as above). With rgb NULL it
+ * only returns the size; else float_count must be at least 3*width*height. */
+VRC_API VRCError vrcReadImage(const char* path, float* rgb, size_t float_count, int* width, int* height);
+
 #ifdef __cplusplus
 }
 #endif

@@ -3,6 +3,7 @@
 #pragma once
 #define CL_TARGET_OPENCL_VERSION 120
 #include <CL/cl.h>
+#include <atomic>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -41,6 +42,21 @@ class Device {
   cl_program program(const std::string& main_file, const std::string& options = "");
   // The full preprocessed source text of kernels/<main_file> (includes expanded, each once).
   static std::string expand_source(const std::string& main_file);
+  // What program() does once the source is expanded: in-memory map, disk cache, source build.
+  // `label` names the source in build errors (program() passes "kernels/<main_file>").
+  // The program belongs to the Device (released with it).
+  cl_program program_from_source(const std::string& source, const std::string& options,
+                                 const std::string& label);
+  // One uncached build of `source` with `options` plus -cl-std=CL1.2; the caller owns the result.
+  // Throws VRC_ERROR_DEVICE "building <label> for <device> failed:\n<build log>".
+  cl_program build_source(const std::string& source, const std::string& options,
+                          const std::string& label = "<source>");
+  // Programs this Device loaded from the disk cache / compiled from source so far.
+  int cache_loads() const { return cache_loads_; }
+  int source_builds() const { return source_builds_; }
+  // The binary cache folder now in effect ($VRC_CACHE_DIR, $XDG_CACHE_HOME/vrc, $HOME/.cache/vrc),
+  // or "" when none can be determined.
+  static std::string cache_dir();
 
  private:
   Device() = default;
@@ -50,6 +66,7 @@ class Device {
   std::string name_, platform_, type_, spec_, driver_version_;
   std::mutex mutex_;
   std::map<std::string, cl_program> programs_;
+  std::atomic<int> cache_loads_{0}, source_builds_{0};
 };
 
 // A device buffer (RAII). Empty uploads allocate one element so kernels always get a valid pointer.

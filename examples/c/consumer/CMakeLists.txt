@@ -1,0 +1,15 @@
+# A project outside the vrc tree that uses an installed vrc, the way a user would:
+#   cmake -S examples/c/consumer -B build-consumer -DCMAKE_PREFIX_PATH=/path/to/vrc/prefix
+#   cmake --build build-consumer && build-consumer/minimal minimal.exr
+# tests/install_test.sh does exactly this against a fresh `cmake --install`.
+cmake_minimum_required(VERSION 3.16)
+project(vrc_consumer LANGUAGES C)
+
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+
+find_package(vrc REQUIRED)
+
+add_executable(minimal ${CMAKE_CURRENT_SOURCE_DIR}/../minimal.c)
+target_link_libraries(minimal PRIVATE vrc::vrc)

@@ -1,0 +1,319 @@
+// vrc-render: renders a JSON scene to an EXR (plus a tonemapped PNG beside it) through the C API.
+//
+//   vrc-render SCENE.json -o OUT.exr [--integrator pt] [--spp N] [--seed S] [--device D]
+//              [--max-scatter K] [--max-depth D] [--stats STATS.json] [--list-devices] [--quiet]
+//
+// Every failure prints exactly one line, "vrc-render: <message>", on stderr and exits with status 1
+// (with --verbose, a device build log may follow that line).
+#include <vrc.h>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <chrono>
+#include <climits>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace {
+
+constexpr const char* kProgram = "vrc-render";
+
+// A failure to report: `message` is the one line printed; `detail` (a device build log, say) is
+// printed after it only with --verbose.
+struct Failure {
+  std::string message;
+  std::string detail;
+};
+
+[[noreturn]] void fail(const std::string& message) { throw Failure{message, ""}; }
+
+// Turns the calling thread's pending vrc error into a Failure.
+[[noreturn]] void fail_vrc(VRCDevice device, const char* what) {
+  const char* message = nullptr;
+  const VRCError code = vrcGetError(device, &message);
+  std::string text = message && *message ? std::string(message) : std::string();
+  if (text.empty())
+    text = std::string(what) + " failed" + (code != VRC_ERROR_NONE ? " (error " + std::to_string(code) + ")" : "");
+  Failure f;
+  const size_t eol = text.find('\n');
+  f.message = text.substr(0, eol);
+  if (eol != std::string::npos && code == VRC_ERROR_DEVICE) f.detail = text.substr(eol + 1);
+  throw f;
+}
+
+void check(VRCError err, VRCDevice device, const char* what) {
+  if (err != VRC_ERROR_NONE) fail_vrc(device, what);
+}
+
+bool ends_with_nocase(const std::string& s, const std::string& suffix) {
+  if (s.size() < suffix.size()) return false;
+  return std::equal(suffix.rbegin(), suffix.rend(), s.rbegin(),
+                    [](char a, char b) { return std::tolower(static_cast<unsigned char>(a)) ==
+                                                std::tolower(static_cast<unsigned char>(b)); });
+}
+
+// Fails early (before a long render) when the folder a file goes into does not exist.
+void check_writable_folder(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path parent = fs::path(path).parent_path();
+  std::error_code ec;
+  if (!parent.empty() && !fs::is_directory(parent, ec))
+    fail("cannot write '" + path + "': folder '" + parent.string() + "' does not exist");
+}
+
+// "12.3k", "4.56M": a rate in the summary line.
+std::string si(double v) {
+  const char* suffix = "";
+  if (v >= 1e9) { v /= 1e9; suffix = "G"; }
+  else if (v >= 1e6) { v /= 1e6; suffix = "M"; }
+  else if (v >= 1e3) { v /= 1e3; suffix = "k"; }
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3g%s", v, suffix);
+  return buf;
+}
+
+// The handles of one run, released in reverse order of creation.
+struct Handles {
+  VRCDevice device = nullptr;
+  VRCScene scene = nullptr;
+  VRCRenderer renderer = nullptr;
+  Handles() = default;
+  Handles(const Handles&) = delete;
+  Handles& operator=(const Handles&) = delete;
+  ~Handles() {
+    if (renderer) vrcReleaseRenderer(renderer);
+    if (scene) vrcReleaseScene(scene);
+    if (device) vrcReleaseDevice(device);
+  }
+};
+
+// Ctrl-C asks the renderer to stop through the progress function; a second one kills as usual.
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_sigint(int) {
+  g_interrupted = 1;
+  std::signal(SIGINT, SIG_DFL);
+}
+
+// A progress bar on stderr, redrawn in place with '\r' (only when stderr is a terminal). The
+// callback may come from any thread, so drawing is serialised.
+class ProgressBar {
+ public:
+  ProgressBar() : start_(std::chrono::steady_clock::now()) {}
+  void enable(bool on) {
+    enabled_ = on;
+    start_ = std::chrono::steady_clock::now();
+  }
+
+  static bool callback(void* user, double progress) {
+    static_cast<ProgressBar*>(user)->update(progress);
+    return g_interrupted == 0;
+  }
+
+  void update(double progress) {
+    if (!enabled_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    progress = std::min(1.0, std::max(0.0, progress));
+    const int percent = static_cast<int>(progress * 100.0);
+    const auto now = std::chrono::steady_clock::now();
+    if (drawn_ && percent == last_percent_ && now - last_draw_ < std::chrono::milliseconds(250)) return;
+    last_percent_ = percent;
+    last_draw_ = now;
+    constexpr int kWidth = 40;
+    const int filled = static_cast<int>(progress * kWidth);
+    std::string bar(static_cast<size_t>(filled), '#');
+    bar.append(static_cast<size_t>(kWidth - filled), '.');
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    std::fprintf(stderr, "\r[%s] %3d%% %6.1f s", bar.c_str(), percent, elapsed);
+    std::fflush(stderr);
+    drawn_ = true;
+  }
+
+  // After a successful render: a full bar and the newline that ends it.
+  void finish() {
+    if (!enabled_) return;
+    update(1.0);
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::fputc('\n', stderr);
+    drawn_ = false;
+  }
+
+  // Before an error message: wipe the bar so the message is the only line.
+  void erase() {
+    if (!enabled_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (drawn_) std::fputs("\r\033[K", stderr);
+    drawn_ = false;
+  }
+
+ private:
+  bool enabled_ = false;
+  std::mutex mutex_;
+  std::chrono::steady_clock::time_point start_, last_draw_;
+  int last_percent_ = -1;
+  bool drawn_ = false;
+};
+
+struct Args {
+  std::string scene, output, integrator = "pt", device, stats;
+  int spp = 0, seed = 0, max_scatter = 0, max_depth = 0;
+  bool spp_set = false, seed_set = false, max_scatter_set = false, max_depth_set = false;
+  bool list_devices = false, quiet = false, verbose = false;
+};
+
+int list_devices() {
+  const int n = vrcGetDeviceCount();
+  if (n < 0) fail_vrc(nullptr, "listing devices");
+  if (n == 0) fail("no OpenCL devices found (is an ICD such as pocl-opencl-icd installed?)");
+  for (int i = 0; i < n; ++i) {
+    char buf[512];
+    check(vrcGetDeviceDescription(i, buf, sizeof buf), nullptr, "describing a device");
+    std::printf("%s\n", buf);
+  }
+  return 0;
+}
+
+int render(const Args& args, ProgressBar& progress) {
+  if (args.scene.empty()) fail("a scene file is required (vrc-render SCENE.json -o OUT.exr)");
+  if (args.output.empty()) fail("an output file is required (-o OUT.exr)");
+  if (!ends_with_nocase(args.output, ".exr")) fail("the output '" + args.output + "' must end in .exr");
+  if (args.spp_set && args.spp < 1) fail("--spp must be at least 1, got " + std::to_string(args.spp));
+  const std::string png = args.output.substr(0, args.output.size() - 4) + ".png";
+  check_writable_folder(args.output);
+  if (!args.stats.empty()) check_writable_folder(args.stats);
+
+  Handles h;
+  h.device = vrcNewDevice(args.device.empty() ? nullptr : args.device.c_str());
+  if (!h.device) fail_vrc(nullptr, "creating the device");
+  const char* name = vrcGetDeviceString(h.device, "name");
+  if (!name) fail_vrc(h.device, "querying the device name");
+  const std::string device_name = name;
+
+  h.scene = vrcNewScene(h.device);
+  if (!h.scene) fail_vrc(h.device, "creating the scene");
+  check(vrcSceneLoadFile(h.scene, args.scene.c_str()), h.device, "loading the scene");
+  check(vrcCommitScene(h.scene), h.device, "committing the scene");
+
+  h.renderer = vrcNewRenderer(h.device, args.integrator.c_str());
+  if (!h.renderer) fail_vrc(h.device, "creating the renderer");
+  check(vrcSetRendererScene(h.renderer, h.scene), h.device, "setting the scene");
+  if (args.spp_set) check(vrcSetRenderer1i(h.renderer, "spp", args.spp), h.device, "setting spp");
+  if (args.seed_set) check(vrcSetRenderer1i(h.renderer, "seed", args.seed), h.device, "setting seed");
+  if (args.max_scatter_set)
+    check(vrcSetRenderer1i(h.renderer, "max_scatter", args.max_scatter), h.device, "setting max_scatter");
+  if (args.max_depth_set)
+    check(vrcSetRenderer1i(h.renderer, "max_depth", args.max_depth), h.device, "setting max_depth");
+  check(vrcSetRendererProgressFunction(h.renderer, &ProgressBar::callback, &progress), h.device,
+        "setting the progress function");
+
+  const auto start = std::chrono::steady_clock::now();
+  check(vrcRender(h.renderer), h.device, "rendering");
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  progress.finish();
+
+  int width = 0, height = 0, spp = 0;
+  check(vrcGetFramebufferSize(h.renderer, &width, &height), h.device, "querying the image size");
+  check(vrcGetRenderer1i(h.renderer, "spp", &spp), h.device, "querying spp");
+  std::vector<float> rgb(size_t(3) * size_t(width) * size_t(height));
+  check(vrcGetFramebuffer(h.renderer, rgb.data(), rgb.size()), h.device, "reading the image");
+  check(vrcWriteImage(args.output.c_str(), rgb.data(), width, height), h.device, "writing the image");
+  check(vrcWriteImage(png.c_str(), rgb.data(), width, height), h.device, "writing the PNG");
+
+  const char* stats_text = vrcGetRendererStats(h.renderer);
+  if (!stats_text) fail_vrc(h.device, "reading the render statistics");
+  nlohmann::json stats = nlohmann::json::parse(stats_text, nullptr, /*allow_exceptions=*/false);
+  if (!stats.is_object()) fail("the renderer returned statistics that are not a JSON object");
+  // What the summary and the stats file need, filled from the CLI's own view where the renderer
+  // left something out (its own values win).
+  stats.emplace("integrator", args.integrator);
+  stats.emplace("width", width);
+  stats.emplace("height", height);
+  stats.emplace("spp", spp);
+  stats.emplace("time_s", wall_s);
+  stats.emplace("device", device_name);
+  stats["output"] = args.output;
+  const double time_s = stats["time_s"].is_number() ? stats["time_s"].get<double>() : wall_s;
+  const double samples = double(width) * double(height) * double(spp);
+  const double rate = stats.contains("samples_per_second") && stats["samples_per_second"].is_number()
+                          ? stats["samples_per_second"].get<double>()
+                          : (time_s > 0 ? samples / time_s : 0.0);
+
+  if (!args.stats.empty()) {
+    errno = 0;
+    std::ofstream out(args.stats, std::ios::trunc);
+    if (!out) fail("cannot write '" + args.stats + "': " + (errno ? std::strerror(errno) : "cannot open file"));
+    out << stats.dump(2) << '\n';
+    out.close();
+    if (!out) fail("cannot write '" + args.stats + "': write failed");
+  }
+
+  if (!args.quiet) {
+    char time_buf[32];
+    std::snprintf(time_buf, sizeof time_buf, "%.3f", time_s);
+    std::printf("rendered %dx%d, %d spp in %s s (%s samples/s) on %s -> %s\n", width, height, spp, time_buf,
+                si(rate).c_str(), device_name.c_str(), args.output.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  CLI::App app{"Renders a vrc JSON scene (docs/scene-format.md) to an EXR and a tonemapped PNG beside it.",
+               kProgram};
+  app.add_option("scene", args.scene, "scene file (JSON)");
+  app.add_option("-o,--output", args.output, "output image (.exr); a PNG with the same name is written too");
+  app.add_option("--integrator", args.integrator, "integrator name")->capture_default_str();
+  auto* spp = app.add_option("--spp", args.spp, "samples per pixel (>= 1)");
+  auto* seed = app.add_option("--seed", args.seed, "random seed");
+  app.add_option("--device", args.device, "OpenCL device: default, cpu, gpu or P:D (see --list-devices)");
+  auto* max_scatter = app.add_option("--max-scatter", args.max_scatter, "most scattering events per path");
+  auto* max_depth = app.add_option("--max-depth", args.max_depth, "most path vertices (bounces)");
+  app.add_option("--stats", args.stats, "write render statistics as JSON to this file");
+  app.add_flag("--list-devices", args.list_devices, "list the OpenCL devices and exit");
+  app.add_flag("-q,--quiet", args.quiet, "no progress bar and no summary line");
+  app.add_flag("-v,--verbose", args.verbose, "print device build logs after an error");
+  app.set_version_flag("--version", std::string(vrcGetVersion()));
+
+  ProgressBar progress;  // outlives the try block: the error path erases it
+  try {
+    try {
+      app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+      if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);  // --help, --version
+      const std::string what = e.what();
+      fail(what.substr(0, what.find('\n')));
+    }
+    args.spp_set = spp->count() > 0;
+    args.seed_set = seed->count() > 0;
+    args.max_scatter_set = max_scatter->count() > 0;
+    args.max_depth_set = max_depth->count() > 0;
+    if (args.list_devices) return list_devices();
+
+    std::signal(SIGINT, on_sigint);
+    progress.enable(!args.quiet && isatty(STDERR_FILENO));
+    return render(args, progress);
+  } catch (const Failure& f) {
+    progress.erase();
+    std::fprintf(stderr, "%s: %s\n", kProgram, f.message.c_str());
+    if (args.verbose && !f.detail.empty()) std::fprintf(stderr, "%s\n", f.detail.c_str());
+    return 1;
+  } catch (const std::exception& e) {
+    progress.erase();
+    const std::string what = e.what();
+    std::fprintf(stderr, "%s: %s\n", kProgram, what.substr(0, what.find('\n')).c_str());
+    return 1;
+  }
+}

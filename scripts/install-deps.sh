@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs what vrc needs to build and test on Debian 12. Idempotent: when every package is
+# already installed it changes nothing and needs no network; otherwise it runs apt-get update and
+# installs the missing ones. Works as root (no sudo needed) or as a user with sudo.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config git ca-certificates
+  pocl-opencl-icd ocl-icd-opencl-dev opencl-headers clinfo
+  libembree-dev libopenvdb-dev libboost-dev libboost-iostreams-dev libopenexr-dev libtbb-dev
+  libgtest-dev nlohmann-json3-dev libcli11-dev libpng-dev
+)
+
+missing=()
+for pkg in "${PACKAGES[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)
+  [[ "$status" == "install ok installed" ]] || missing+=("$pkg")
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages are installed"
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+
+if [[ $(id -u) -eq 0 ]]; then
+  as_root=()
+elif command -v sudo >/dev/null 2>&1; then
+  as_root=(sudo)
+else
+  echo "install-deps: missing packages (${missing[*]}) and not root, no sudo: run this as root" >&2
+  exit 1
+fi
+
+export DEBIAN_FRONTEND=noninteractive
+# The package lists are needed to install anything; a minimal image often ships without them.
+"${as_root[@]}" apt-get update
+"${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${missing[@]}"
+echo "install-deps: done"

@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Renders every tests/scenes/*.json with Mitsuba 3 into tests/data/<name>.exr (float32 RGB) and
+tests/data/<name>_reference.json (spp, timing, mean, and the noise of the reference itself).
+
+    python3 scripts/make_references.py                  # all scenes, default spp
+    python3 scripts/make_references.py --spp 4096 fog_point camera_in_fog
+
+Each reference is the average of two independent halves of spp/2 samples per pixel. Half h
+(h = 0, 1) is rendered in passes k = 0, 1, ... with Mitsuba seed 2k + h, so half 0 starts at seed 0
+and half 1 at seed 1 and no seed is used twice. The JSON reports, over all pixels and channels,
+
+    relmse_half_vs_half = mean( (A - B)^2 / (((A + B) / 2)^2 + eps) ),  eps = 0.01
+    mse_half_vs_half    = mean( (A - B)^2 )
+
+A and B are independent with the same variance, so E[(A - B)^2] = 2 Var(half) = 4 Var(ref):
+relmse_reference = relmse_half_vs_half / 4 estimates the reference's own relMSE against the
+truth, and relvar_per_sample = relmse_half_vs_half * spp / 4 is the relative variance of one
+Mitsuba sample per pixel (an N-spp Mitsuba render has relMSE about relvar_per_sample / N).
+"""
+import argparse
+import glob
+import hashlib
+import json
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+import mitsuba_scene as ms  # noqa: E402
+
+DEFAULT_SPP = 32768
+RELMSE_EPS = 0.01
+
+
+def relmse(a, b, eps=RELMSE_EPS):
+    ref = 0.5 * (a + b)
+    return float(np.mean((a - b) ** 2 / (ref * ref + eps)))
+
+
+def render_reference(scene_path, spp, variant, rr_depth, pass_spp):
+    mi = ms.setup_mitsuba(variant)
+    mi_scene, scene = ms.load_mitsuba_scene(scene_path, spp=1, rr_depth=rr_depth)
+    w, h = scene["camera"]["width"], scene["camera"]["height"]
+    if spp % 2:
+        raise SystemExit("spp must be even (two halves)")
+    half = spp // 2
+    if pass_spp is None:
+        pass_spp = max(1, min(half, ms.MAX_PATHS_PER_PASS // (w * h)))
+    passes = max(1, (half + pass_spp - 1) // pass_spp)
+    if half % passes:
+        raise SystemExit(f"spp/2 = {half} is not a multiple of the pass count {passes}")
+    t0 = time.time()
+    halves = [ms.render_passes(mi_scene, half, [2 * k + hh for k in range(passes)]) for hh in (0, 1)]
+    dt = time.time() - t0
+    a, b = halves
+    ref = 0.5 * (a + b)
+    rm = relmse(a, b)
+    info = {
+        "scene": os.path.relpath(scene_path, ROOT),
+        "scene_sha256": hashlib.sha256(open(scene_path, "rb").read()).hexdigest(),
+        "width": w, "height": h,
+        "spp": spp,
+        "variant": variant,
+        "mitsuba_version": mi.__version__,
+        "drjit_version": __import__("drjit").__version__,
+        "integrator": {"type": "volpath", "max_depth": -1, "rr_depth": rr_depth, "hide_emitters": False},
+        "sampler": "independent",
+        "seeds": f"half 0: seeds 0,2,..,{2 * passes - 2}; half 1: seeds 1,3,..,{2 * passes - 1}; "
+                 f"{passes} passes of {half // passes} spp per half",
+        "time_s": round(dt, 2),
+        "samples_per_second": round(w * h * spp / dt),
+        "threads": os.cpu_count(),
+        "machine": platform.processor() or platform.machine(),
+        "mean_rgb": [round(float(x), 6) for x in ref.reshape(-1, 3).mean(0)],
+        "max": round(float(ref.max()), 6),
+        "relmse_eps": RELMSE_EPS,
+        "relmse_half_vs_half": float(f"{rm:.6g}"),
+        "mse_half_vs_half": float(f"{float(np.mean((a - b) ** 2)):.6g}"),
+        "relmse_reference": float(f"{rm / 4:.6g}"),
+        "relvar_per_sample": float(f"{rm * spp / 4:.6g}"),
+        "mean_rgb_half0": [round(float(x), 6) for x in a.reshape(-1, 3).mean(0)],
+        "mean_rgb_half1": [round(float(x), 6) for x in b.reshape(-1, 3).mean(0)],
+    }
+    return ref, info
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("names", nargs="*", help="scene names (default: every tests/scenes/*.json)")
+    ap.add_argument("--spp", type=int, default=DEFAULT_SPP, help=f"total spp per scene (default {DEFAULT_SPP})")
+    ap.add_argument("--variant", default=ms.DEFAULT_VARIANT)
+    ap.add_argument("--rr-depth", type=int, default=5)
+    ap.add_argument("--pass-spp", type=int, default=None, help="spp per mi.render call (default: 4M paths)")
+    ap.add_argument("--scenes-dir", default=os.path.join(ROOT, "tests", "scenes"))
+    ap.add_argument("--out-dir", default=os.path.join(ROOT, "tests", "data"))
+    a = ap.parse_args(argv)
+    paths = sorted(glob.glob(os.path.join(a.scenes_dir, "*.json")))
+    if a.names:
+        paths = [p for p in paths if os.path.splitext(os.path.basename(p))[0] in a.names]
+        if len(paths) != len(a.names):
+            raise SystemExit(f"unknown scene name among {a.names}")
+    os.makedirs(a.out_dir, exist_ok=True)
+    command = "python3 scripts/make_references.py" + ("" if a.spp == DEFAULT_SPP else f" --spp {a.spp}") + \
+        ("" if not a.names else " " + " ".join(a.names))
+    total = 0.0
+    for p in paths:
+        name = os.path.splitext(os.path.basename(p))[0]
+        img, info = render_reference(p, a.spp, a.variant, a.rr_depth, a.pass_spp)
+        info["command"] = command
+        ms.write_exr(os.path.join(a.out_dir, name + ".exr"), img)
+        with open(os.path.join(a.out_dir, name + "_reference.json"), "w") as f:
+            json.dump(info, f, indent=2)
+            f.write("\n")
+        total += info["time_s"]
+        print(json.dumps({"name": name, "mean_rgb": info["mean_rgb"], "time_s": info["time_s"],
+                          "relmse_half_vs_half": info["relmse_half_vs_half"]}), flush=True)
+    print(json.dumps({"total_time_s": round(total, 1), "scenes": len(paths)}))
+
+
+if __name__ == "__main__":
+    main()

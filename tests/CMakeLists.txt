@@ -1,0 +1,37 @@
+# The test suite: one gtest binary from every tests/*.cpp, plus the command-line and install tests.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Compiled kernels are cached here, so each kernel is built once for the whole suite.
+set(VRC_TEST_ENV "VRC_CACHE_DIR=${CMAKE_BINARY_DIR}/kernel-cache")
+
+file(GLOB VRC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(VRC_TEST_SOURCES)
+  add_executable(vrc_tests ${VRC_TEST_SOURCES})
+  target_link_libraries(vrc_tests PRIVATE vrc_static GTest::gtest_main)
+  target_compile_definitions(vrc_tests PRIVATE VRC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               VRC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  target_compile_options(vrc_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  gtest_discover_tests(vrc_tests DISCOVERY_TIMEOUT 120
+                       PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}")
+endif()
+
+if(TARGET vrc-render)
+  # Each bad input exits 1 with one line on stderr; a good run writes EXR + PNG + stats.
+  add_test(NAME cli.bad_inputs
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.sh $<TARGET_FILE:vrc-render> ${PROJECT_SOURCE_DIR} bad)
+  add_test(NAME cli.good_run
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.sh $<TARGET_FILE:vrc-render> ${PROJECT_SOURCE_DIR} good)
+  set_tests_properties(cli.bad_inputs cli.good_run PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
+endif()
+
+if(TARGET vrc-minimal-c)
+  add_test(NAME example.minimal_c COMMAND vrc-minimal-c ${CMAKE_CURRENT_BINARY_DIR}/minimal.exr)
+  set_tests_properties(example.minimal_c PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
+endif()
+
+# cmake --install into a temporary prefix, then build examples/c/consumer against it and run it.
+add_test(NAME install.consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_C_COMPILER})
+set_tests_properties(install.consumer PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 900)

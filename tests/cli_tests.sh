@@ -1,0 +1,158 @@
+#!/usr/bin/env bash
+# Tests of the vrc-render command line: every bad input exits with status 1 and exactly one line,
+# "vrc-render: <message>", on stderr (and writes no image); a good run writes the EXR, the PNG and
+# the statistics file with the required keys, and prints the one-line summary.
+#
+#   tests/cli_tests.sh PATH/TO/vrc-render SOURCE_DIR [CASE]
+#
+# CASE selects one group: "bad" or "good" (default: both). ctest runs each group as its own test.
+set -uo pipefail
+
+if [[ $# -lt 2 ]]; then
+  echo "usage: $0 VRC_RENDER SOURCE_DIR [bad|good|all]" >&2
+  exit 2
+fi
+VRC=$1
+SRC=$2
+GROUP=${3:-all}
+TINY="$SRC/tests/scenes/cli_tiny.json"
+[[ -x "$VRC" ]] || { echo "not an executable: $VRC" >&2; exit 2; }
+[[ -f "$TINY" ]] || { echo "missing scene: $TINY" >&2; exit 2; }
+
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/vrc-cli-tests.XXXXXX")
+trap 'rm -rf "$WORK"' EXIT
+failures=0
+passes=0
+
+pass() { passes=$((passes + 1)); echo "ok   $1"; }
+failed() {
+  failures=$((failures + 1))
+  echo "FAIL $1: $2"
+  if [[ -s "$WORK/stderr" ]]; then sed 's/^/     stderr| /' "$WORK/stderr"; fi
+  if [[ -s "$WORK/stdout" ]]; then sed 's/^/     stdout| /' "$WORK/stdout"; fi
+}
+
+# expect_fail NAME PATTERN ARGS...: vrc-render ARGS exits 1, prints nothing on stdout, exactly one
+# line on stderr that starts with "vrc-render: " (and matches the grep -E PATTERN unless it is
+# empty), and leaves no image behind.
+expect_fail() {
+  local name=$1 pattern=$2
+  shift 2
+  rm -f "$WORK/out.exr" "$WORK/out.png"
+  "$VRC" "$@" >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  local rc=$?
+  local lines
+  lines=$(wc -l <"$WORK/stderr")
+  if [[ $rc -ne 1 ]]; then failed "$name" "exit status $rc, expected 1"; return; fi
+  if [[ $lines -ne 1 || -n "$(tail -c1 "$WORK/stderr")" ]]; then
+    failed "$name" "expected exactly one line on stderr, got $lines newline(s)"; return
+  fi
+  if ! grep -q '^vrc-render: .' "$WORK/stderr"; then failed "$name" "stderr does not start with 'vrc-render: '"; return; fi
+  if [[ -n "$pattern" ]] && ! grep -qE -- "$pattern" "$WORK/stderr"; then
+    failed "$name" "message does not match /$pattern/"; return
+  fi
+  if [[ -s "$WORK/stdout" ]]; then failed "$name" "unexpected output on stdout"; return; fi
+  if [[ -e "$WORK/out.exr" || -e "$WORK/out.png" ]]; then failed "$name" "an image was written"; return; fi
+  pass "$name"
+}
+
+# scene NAME JSON: writes a scene file under $WORK and prints its path.
+scene() {
+  printf '%s\n' "$2" >"$WORK/$1.json"
+  printf '%s' "$WORK/$1.json"
+}
+
+CAM='"camera": {"origin": [0, 1, 4], "target": [0, 0.5, 0], "fov": 40, "width": 16, "height": 16}'
+FLOOR='{"type": "rectangle", "center": [0, 0, 0], "u": [2, 0, 0], "v": [0, 0, -2], "albedo": 0.6}'
+BOX='"shape": {"type": "box", "min": [-1, 0, -1], "max": [1, 1.5, 1]}'
+LIGHT='"lights": [{"type": "point", "position": [0, 1.2, 0], "intensity": 4}]'
+
+run_bad() {
+  local out="$WORK/out.exr"
+  expect_fail "missing scene file" "" "$WORK/no-such-scene.json" -o "$out"
+  expect_fail "malformed JSON" "" "$(scene malformed '{"camera": {"width": 16,, }')" -o "$out"
+  expect_fail "unknown key (named in the message)" "colour_of_fog" \
+    "$(scene unknown_key "{$CAM, \"shapes\": [$FLOOR], \"colour_of_fog\": 1, $LIGHT}")" -o "$out"
+  expect_fail "negative sigma_t" "" \
+    "$(scene negative_sigma_t "{$CAM, \"shapes\": [$FLOOR], \"media\": [{\"sigma_t\": -0.5, $BOX}], $LIGHT}")" -o "$out"
+  expect_fail "|g| = 1" "" \
+    "$(scene g_one "{$CAM, \"shapes\": [$FLOOR], \"media\": [{\"sigma_t\": 0.5, \"g\": 1.0, $BOX}], $LIGHT}")" -o "$out"
+  expect_fail "|g| > 1" "" \
+    "$(scene g_minus "{$CAM, \"shapes\": [$FLOOR], \"media\": [{\"sigma_t\": 0.5, \"g\": -1.5, $BOX}], $LIGHT}")" -o "$out"
+  expect_fail "zero-area light" "" \
+    "$(scene zero_area_light "{$CAM, \"shapes\": [$FLOOR, {\"type\": \"rectangle\", \"center\": [0, 2, 0], \"u\": [0.5, 0, 0], \"v\": [0, 0, 0], \"emission\": 10}]}")" -o "$out"
+  expect_fail "zero resolution" "" \
+    "$(scene zero_resolution "{\"camera\": {\"width\": 0, \"height\": 16}, \"shapes\": [$FLOOR], $LIGHT}")" -o "$out"
+  expect_fail "unknown integrator" "" "$TINY" -o "$out" --integrator no-such-integrator
+  expect_fail "bad --device 9:9" "" "$TINY" -o "$out" --device 9:9
+  expect_fail "bad --spp 0" "" "$TINY" -o "$out" --spp 0
+  expect_fail "non-numeric --spp" "" "$TINY" -o "$out" --spp many
+  expect_fail "unknown option" "" "$TINY" -o "$out" --no-such-option
+  expect_fail "no output given" "" "$TINY"
+  expect_fail "no scene given" "" -o "$out"
+  expect_fail "output not .exr" "" "$TINY" -o "$WORK/out.tiff"
+  expect_fail "output folder missing" "" "$TINY" -o "$WORK/no/such/folder/out.exr"
+}
+
+hex4() { od -An -tx1 -N4 "$1" | tr -d ' \n'; }
+
+run_good() {
+  local dir="$WORK/good"
+  mkdir -p "$dir"
+  "$VRC" "$TINY" -o "$dir/tiny.exr" --spp 2 --seed 3 --stats "$dir/stats.json" \
+    >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  local rc=$?
+  if [[ $rc -ne 0 ]]; then
+    failed "good run" "exit status $rc"
+  elif [[ "$(hex4 "$dir/tiny.exr" 2>/dev/null)" != "762f3101" ]]; then
+    failed "good run" "tiny.exr missing or not an EXR"
+  elif [[ "$(hex4 "$dir/tiny.png" 2>/dev/null)" != "89504e47" ]]; then
+    failed "good run" "tiny.png missing or not a PNG"
+  elif [[ ! -s "$dir/stats.json" ]]; then
+    failed "good run" "stats.json missing"
+  elif [[ $(wc -l <"$WORK/stdout") -ne 1 ]] ||
+       ! grep -qE '^rendered 16x16, 2 spp in [0-9.]+ s \([0-9.]+[kMG]? samples/s\) on .+ -> .*tiny\.exr$' "$WORK/stdout"; then
+    failed "good run" "summary line not as expected"
+  else
+    local key missing=""
+    for key in integrator width height spp time_s device output; do
+      grep -q "\"$key\":" "$dir/stats.json" || missing="$missing $key"
+    done
+    if [[ -n "$missing" ]]; then
+      failed "good run" "stats.json lacks:$missing"
+    elif ! grep -qE '"width": 16,?$' "$dir/stats.json" || ! grep -qE '"spp": 2,?$' "$dir/stats.json"; then
+      failed "good run" "stats.json width/spp do not match the render"
+    else
+      pass "good run writes EXR, PNG, stats and the summary"
+    fi
+  fi
+
+  "$VRC" "$TINY" -o "$dir/quiet.exr" --spp 1 --quiet >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  rc=$?
+  if [[ $rc -ne 0 ]]; then failed "--quiet" "exit status $rc"
+  elif [[ -s "$WORK/stdout" ]]; then failed "--quiet" "printed on stdout"
+  elif [[ ! -s "$dir/quiet.exr" || ! -s "$dir/quiet.png" ]]; then failed "--quiet" "images missing"
+  else pass "--quiet prints nothing and writes the images"; fi
+
+  "$VRC" --list-devices >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  rc=$?
+  if [[ $rc -ne 0 ]]; then failed "--list-devices" "exit status $rc"
+  elif ! grep -qE '^[0-9]+:[0-9]+ ' "$WORK/stdout"; then failed "--list-devices" "no 'P:D ...' line"
+  else pass "--list-devices"; fi
+
+  "$VRC" --help >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  rc=$?
+  if [[ $rc -ne 0 ]]; then failed "--help" "exit status $rc"
+  elif ! grep -q -- '--spp' "$WORK/stdout"; then failed "--help" "help text lacks --spp"
+  else pass "--help"; fi
+}
+
+case "$GROUP" in
+  bad) run_bad ;;
+  good) run_good ;;
+  all) run_bad; run_good ;;
+  *) echo "unknown group: $GROUP" >&2; exit 2 ;;
+esac
+
+echo "$passes passed, $failures failed"
+[[ $failures -eq 0 ]]
