@@ -111,6 +111,24 @@ VRC_API VRCError vrcSceneSetCamera(VRCScene scene, const float origin[3], const 
 /* Validates the scene and uploads it to the device. Needed after every change, before rendering. */
 VRC_API VRCError vrcCommitScene(VRCScene scene);
 
+/* ---- batched in-scattering queries (no cache) ---------------------------------------- */
+
+/* Components of the in-scattered radiance Li = Ls + Lm (bits of a mask). */
+#define VRC_COMPONENT_SS_LIGHTS 0x1u   /* single scattering straight from the lights */
+#define VRC_COMPONENT_SS_SURFACES 0x2u /* single scattering of light reflected once by surfaces */
+#define VRC_COMPONENT_MS 0x4u          /* multiple scattering */
+
+/* In-scattered radiance Li(x, omega) at `count` points of a committed scene (3 floats each) and its
+ * gradient with respect to x, estimated with `samples` light samples per point (stratified), value
+ * and gradient from the same samples. directions (3 floats each, the travel direction of the camera
+ * ray, need not be normalized) may be NULL: the direction-free (isotropic-phase) value. Outputs:
+ * radiance 3 per point (RGB); gradient (may be NULL) 9 per point, d/dx d/dy d/dz of R, then G, then B.
+ * Points outside every medium get 0. Same seed, same results. Only VRC_COMPONENT_SS_LIGHTS is
+ * available in this version; other bits are an error. */
+VRC_API VRCError vrcQueryInScattering(VRCScene scene, const float* points, const float* directions, size_t count,
+                                      unsigned int components, int samples, unsigned int seed, float* radiance,
+                                      float* gradient);
+
 /* ---- renderers -------------------------------------------------------------------------- */
 
 /* A renderer running integrator "pt" (reference volumetric path tracer). NULL on failure. */

@@ -3,6 +3,7 @@
 #define VRC_DEVICE_LIGHTS_H
 #include "device/sampling.h"
 #include "device/bvh.h"
+#include "shared/light_terms.h"
 
 /* Light index with probability pmf (binary search over the cumulative pmf). */
 VRC_FN int vrc_pick_light(const vrc_scene* s, float u, float* pmf) {
@@ -21,14 +22,11 @@ VRC_FN bool vrc_light_is_point_like(int type) {
 
 /* Radiant intensity of a point-like light toward unit direction w (pointing away from the light). */
 VRC_FN float3 vrc_point_light_intensity(__global const vrc_light* l, float3 w) {
-  float3 I = vrc_f3(l->intensity);
-  if (l->type == VRC_LIGHT_POINT) return I;
+  if (l->type == VRC_LIGHT_POINT) return vrc_f3(l->intensity);
   float c = dot(vrc_f3(l->direction), w);
-  if (l->type == VRC_LIGHT_COSINE) return I * fmax(0.0f, c);
-  /* Spot, Mitsuba 3 convention: 1 inside the beam, linear in angle to 0 at the cutoff. */
-  if (c <= l->cos_cutoff) return (float3)(0.0f);
-  if (c >= l->cos_beam) return I;
-  return I * ((l->cutoff - acos(c)) * l->inv_transition);
+  float profile = l->type == VRC_LIGHT_COSINE ? fmax(0.0f, c)
+                                              : vrc_spot_profile(c, l->cos_cutoff, l->cos_beam, l->cutoff, l->inv_transition);
+  return vrc_f3(l->intensity) * profile;
 }
 
 typedef struct {

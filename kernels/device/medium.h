@@ -39,4 +39,79 @@ VRC_FN float3 vrc_transmittance(const vrc_scene* s, float3 p, float3 d, float di
   return (float3)(0.0f);
 }
 
+/* sigma_t of medium m (vacuum: 0). */
+VRC_FN float3 vrc_sigma_t(const vrc_scene* s, int m) { return m < 0 ? (float3)(0.0f) : vrc_f3(s->media[m].sigma_t); }
+
+/* The medium containing x: the first boundary along a fixed ray (surfaces skipped) tells, by the
+ * side it is hit from, whether x is inside that medium or in the one around it. -1: vacuum. */
+VRC_FN int vrc_locate_medium(const vrc_scene* s, float3 x) {
+  const float3 d = (float3)(0.57735027f, 0.58708465f, 0.56810385f);
+  float3 o = x;
+  float tmin = 0.0f;
+  for (int i = 0; i < 4 * VRC_MAX_CROSSINGS; ++i) {
+    vrc_hit hit = vrc_intersect(s, o, d, tmin, INFINITY);
+    if (hit.tri < 0) return -1;
+    __global const vrc_triangle* tri = &s->tris[hit.tri];
+    if (tri->medium >= 0) {
+      float3 n = cross(vrc_f3(tri->e1), vrc_f3(tri->e2));
+      return dot(d, n) > 0.0f ? tri->medium : s->media[tri->medium].parent;
+    }
+    o += hit.t * d;
+    tmin = s->info->ray_epsilon;
+  }
+  return -1;
+}
+
+/* Optical depth tau (per channel) of the connection from x toward a light along unit wi, over
+ * `dist` (or to infinity when `infinite`: directional lights), and its gradient with respect to x
+ * (dtau[c] for channel c), visibility held constant. For a segment to a light point y at distance r,
+ *   grad tau = -(tau / r) wi + sum over boundary crossings of (1 - t_b) jump(sigma_t) n / |n.wi|,
+ * the crossing term being the integral of (1 - t) grad sigma_t for a step in sigma_t at parameter t_b
+ * (n oriented along wi); for a fixed direction to infinity only the crossing terms remain, without
+ * the (1 - t_b). `stop_short`: the light is a surface (area light), stop before hitting it.
+ * Returns false when a surface blocks the connection. */
+VRC_FN bool vrc_optical_depth(const vrc_scene* s, float3 x, float3 wi, float dist, int infinite, int stop_short,
+                              int medium, float3* tau, float3* dtau) {
+  const float eps = s->info->ray_epsilon;
+  float3 p = x;
+  float travelled = 0.0f;
+  *tau = (float3)(0.0f);
+  dtau[0] = dtau[1] = dtau[2] = (float3)(0.0f);
+  for (int i = 0; i <= VRC_MAX_CROSSINGS; ++i) {
+    float remaining = infinite ? INFINITY : dist - travelled - (stop_short ? eps : 0.0f);
+    vrc_hit hit = vrc_intersect(s, p, wi, eps, remaining);
+    float3 sigma = vrc_sigma_t(s, medium);
+    if (hit.tri < 0) {
+      /* A directional connection still inside a medium has leaked out of its bounds: block it. */
+      if (infinite) return medium < 0;
+      *tau += sigma * (dist - travelled);
+      break;
+    }
+    __global const vrc_triangle* tri = &s->tris[hit.tri];
+    if (tri->medium < 0) return false;
+    *tau += sigma * hit.t;
+    travelled += hit.t;
+    int next = vrc_medium_after(s, tri, wi);
+    float3 jump = vrc_sigma_t(s, next) - sigma;
+    float3 n = vrc_triangle_normal(tri);
+    float cn = dot(n, wi);
+    float3 n_along = cn > 0.0f ? n : -n;
+    /* Grazing crossings make the gradient singular; the bound keeps it finite (documented). */
+    float scale = (infinite ? 1.0f : fmax(0.0f, 1.0f - travelled / dist)) / fmax(fabs(cn), 1e-3f);
+    dtau[0] += n_along * (jump.x * scale);
+    dtau[1] += n_along * (jump.y * scale);
+    dtau[2] += n_along * (jump.z * scale);
+    medium = next;
+    p += hit.t * wi;
+    if (i == VRC_MAX_CROSSINGS) return false;
+  }
+  if (!infinite) {
+    float inv = 1.0f / dist;
+    dtau[0] -= wi * (tau->x * inv);
+    dtau[1] -= wi * (tau->y * inv);
+    dtau[2] -= wi * (tau->z * inv);
+  }
+  return true;
+}
+
 #endif

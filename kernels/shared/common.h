@@ -13,8 +13,14 @@ typedef uint32_t vrc_u32;
 #define VRC_FN inline
 #endif
 
+#ifdef __OPENCL_VERSION__
 #define VRC_PI 3.14159265358979323846f
 #define VRC_INV_PI 0.31830988618379067154f
 #define VRC_INV_4PI 0.07957747154594766788f
+#else /* double on the host, where the FP64 reference uses them */
+#define VRC_PI 3.14159265358979323846
+#define VRC_INV_PI 0.31830988618379067154
+#define VRC_INV_4PI 0.07957747154594766788
+#endif
 
 #endif

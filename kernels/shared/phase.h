@@ -3,27 +3,28 @@
 #ifndef VRC_SHARED_PHASE_H
 #define VRC_SHARED_PHASE_H
 #include "shared/common.h"
+#include "shared/real.h"
 
 /* Below this |g| the medium is treated as isotropic (the HG sampling formula divides by g). */
 #define VRC_HG_ISOTROPIC_EPS 1e-4f
 
-VRC_FN float vrc_hg_eval(float cos_theta, float g) {
-  float denom = 1.0f + g * g - 2.0f * g * cos_theta;
-  return VRC_INV_4PI * (1.0f - g * g) / (denom * sqrt(denom));
+VRC_FN vrc_real vrc_hg_eval(vrc_real cos_theta, vrc_real g) {
+  vrc_real denom = 1 + g * g - 2 * g * cos_theta;
+  return (vrc_real)VRC_INV_4PI * (1 - g * g) / (denom * sqrt(denom));
 }
 
-/* d p / d cos_theta, for gradients of single scattering (issue: single scattering). */
-VRC_FN float vrc_hg_dcos(float cos_theta, float g) {
-  float denom = 1.0f + g * g - 2.0f * g * cos_theta;
-  return VRC_INV_4PI * 3.0f * g * (1.0f - g * g) / (denom * denom * sqrt(denom));
+/* d p / d cos_theta, for the gradient of the phase term. */
+VRC_FN vrc_real vrc_hg_dcos(vrc_real cos_theta, vrc_real g) {
+  vrc_real denom = 1 + g * g - 2 * g * cos_theta;
+  return (vrc_real)VRC_INV_4PI * 3 * g * (1 - g * g) / (denom * denom * sqrt(denom));
 }
 
 /* cos_theta of a direction sampled with density vrc_hg_eval (inversion of the HG CDF). */
-VRC_FN float vrc_hg_sample_cos(float u, float g) {
-  if (fabs(g) < VRC_HG_ISOTROPIC_EPS) return 1.0f - 2.0f * u;
-  float s = (1.0f - g * g) / (1.0f - g + 2.0f * g * u);
-  float c = (1.0f + g * g - s * s) / (2.0f * g);
-  return fmin(1.0f, fmax(-1.0f, c));
+VRC_FN vrc_real vrc_hg_sample_cos(vrc_real u, vrc_real g) {
+  if (fabs(g) < VRC_HG_ISOTROPIC_EPS) return 1 - 2 * u;
+  vrc_real s = (1 - g * g) / (1 - g + 2 * g * u);
+  vrc_real c = (1 + g * g - s * s) / (2 * g);
+  return fmin((vrc_real)1, fmax((vrc_real)-1, c));
 }
 
 #endif

@@ -7,6 +7,9 @@
 typedef float4 vrc_float4;
 typedef uint vrc_uint;
 #else
+#ifndef CL_TARGET_OPENCL_VERSION
+#define CL_TARGET_OPENCL_VERSION 120
+#endif
 #include <CL/cl.h>
 typedef cl_float4 vrc_float4;
 typedef cl_uint vrc_uint;

@@ -12,6 +12,7 @@
 #include "api/handles.h"
 #include "io/image_io.h"
 #include "vrc.h"
+#include "render/single_scatter.h"
 
 #ifndef VRC_VERSION_STRING
 #define VRC_STRINGIFY2(x) #x
@@ -444,6 +445,52 @@ VRC_API VRCError vrcSceneAddMesh(VRCScene scene, const float* positions, size_t 
     s->scene.materials.push_back(material);
     s->scene.meshes.push_back(std::move(mesh));
     s->dirty = true;
+  });
+}
+
+VRC_API VRCError vrcQueryInScattering(VRCScene scene, const float* points, const float* directions, size_t count,
+                                      unsigned int components, int samples, unsigned int seed, float* radiance,
+                                      float* gradient) {
+  return guard_code(__func__, [&](Call& call) {
+    VRCSceneImpl* s = get_scene(call, scene);
+    require_pointer(points, "points");
+    require_pointer(radiance, "radiance");
+    require(count > 0, "count is 0");
+    require(count <= (size_t(1) << 28), "count " + std::to_string(count) + " is too large for one batch");
+    require(samples >= 1 && samples <= (1 << 20), "samples must lie in [1, 2^20], got " + std::to_string(samples));
+    require(components != 0, "components is 0: ask for at least one component");
+    require((components & ~(VRC_COMPONENT_SS_LIGHTS | VRC_COMPONENT_SS_SURFACES | VRC_COMPONENT_MS)) == 0,
+            "components has unknown bits");
+    require(components == VRC_COMPONENT_SS_LIGHTS,
+            "only VRC_COMPONENT_SS_LIGHTS can be queried in this version of vrc");
+    for (size_t i = 0; i < 3 * count; ++i) {
+      require(std::isfinite(points[i]), "points: point " + std::to_string(i / 3) + " has a non-finite coordinate");
+      if (directions)
+        require(std::isfinite(directions[i]), "directions: direction " + std::to_string(i / 3) + " is not finite");
+    }
+    if (directions)
+      for (size_t i = 0; i < count; ++i) {
+        const float* d = directions + 3 * i;
+        require(d[0] != 0.0f || d[1] != 0.0f || d[2] != 0.0f, "directions: direction " + std::to_string(i) + " is zero");
+      }
+    std::shared_ptr<const DeviceScene> committed;
+    {
+      std::lock_guard<std::mutex> lock(s->mutex);
+      require(s->committed != nullptr && !s->dirty, "scene is not committed (vrcCommitScene after the last edit)",
+              VRC_ERROR_INVALID_OPERATION);
+      committed = s->committed;
+    }
+    InScatterBatch batch;
+    batch.points = points;
+    batch.directions = directions;
+    batch.count = count;
+    batch.samples = samples;
+    batch.seed = seed;
+    // Into temporaries first: a failed query leaves the caller's buffers untouched.
+    std::vector<float> value(3 * count), grad(gradient ? 9 * count : 0);
+    single_scatter_device(*committed, batch, value.data(), gradient ? grad.data() : nullptr);
+    std::copy(value.begin(), value.end(), radiance);
+    if (gradient) std::copy(grad.begin(), grad.end(), gradient);
   });
 }
 

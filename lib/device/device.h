@@ -1,7 +1,9 @@
 // An OpenCL device vrc runs on: its context and queue (owned or the caller's, retained),
 // program builds from the embedded kernel sources with a binary cache, and buffers.
 #pragma once
+#ifndef CL_TARGET_OPENCL_VERSION
 #define CL_TARGET_OPENCL_VERSION 120
+#endif
 #include <CL/cl.h>
 #include <atomic>
 #include <map>

@@ -1,0 +1,24 @@
+// Single scattering from lights at a batch of points: Ls(x, omega) and grad_x Ls, on the device
+// (kernels/ss.cl) and, for tests, the same estimator in FP64 on the host.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace vrc {
+
+class DeviceScene;
+
+struct InScatterBatch {
+  const float* points = nullptr;      // 3 per point
+  const float* directions = nullptr;  // 3 per point (camera-ray travel direction), or null: direction-free
+  size_t count = 0;
+  int samples = 16;                   // light samples per point
+  uint32_t seed = 0;
+};
+
+// value: 3 per point (RGB); gradient: 9 per point, d/dx d/dy d/dz of R, then of G, then of B.
+void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient);
+void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, double* value, double* gradient);
+
+}  // namespace vrc
