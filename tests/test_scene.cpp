@@ -232,7 +232,9 @@ TEST(SceneJson, WrongTypesNameTheKeyPath) {
   expect_load_error(R"({"lights": {"type": "point"}})", VRC_ERROR_PARSE, {"lights", "expected an array"});
   expect_load_error(R"({"shapes": [3]})", VRC_ERROR_PARSE, {"shapes[0]", "expected an object"});
   expect_load_error(R"({"lights": [{"type": "point", "position": [0, true, 0]}]})", VRC_ERROR_PARSE,
-                    {"lights[0].position"});
+                    {"lights[0].position[1]", "expected a number", "boolean"});
+  expect_load_error(R"({"shapes": [{"type": "obj", "file": "x.obj", "scale": "big"}]})", VRC_ERROR_PARSE,
+                    {"shapes[0].scale", "a number or an array of 3 numbers"});
 }
 
 TEST(SceneJson, UnknownTypesAndMissingKeys) {
@@ -359,6 +361,8 @@ TEST(SceneJson, CameraValues) {
 TEST(SceneJson, ZeroResolution) {
   expect_load_error(R"({"camera": {"width": 0}})", VRC_ERROR_INVALID_ARGUMENT, {"camera", "width = 0", "[1, 16384]"});
   expect_load_error(R"({"camera": {"height": -4}})", VRC_ERROR_INVALID_ARGUMENT, {"camera", "height = -4"});
+  // Range-checked before conversion to int: no wrap-around.
+  expect_load_error(R"({"camera": {"width": 4294967297}})", VRC_ERROR_INVALID_ARGUMENT, {"camera", "width = 4294967297"});
 }
 
 TEST(SceneValidate, ZeroResolution) {
@@ -659,6 +663,32 @@ TEST(SceneJson, ObjTranslateScaleAndMirroring) {
 
 // ========================================== whole scenes ==========================================
 
+// Every scene file shipped with the project loads and validates.
+TEST(SceneJson, ShippedSceneFilesLoad) {
+#ifdef VRC_SOURCE_DIR
+  const fs::path root(VRC_SOURCE_DIR);
+#else
+  const fs::path root = fs::path(__FILE__).parent_path().parent_path();
+#endif
+  int count = 0;
+  for (const char* folder : {"examples/scenes", "tests/scenes"}) {
+    if (!fs::is_directory(root / folder)) continue;
+    for (const auto& entry : fs::directory_iterator(root / folder)) {
+      if (entry.path().extension() != ".json") continue;
+      Scene s;
+      try {
+        load_scene_file(s, entry.path().string());
+        s.validate();
+      } catch (const Error& e) {
+        ADD_FAILURE() << e.what();
+      }
+      EXPECT_FALSE(s.meshes.empty()) << entry.path();
+      ++count;
+    }
+  }
+  EXPECT_GT(count, 0) << "no scene files under " << root;
+}
+
 TEST(SceneJson, FullExampleScene) {
   TempDir dir;
   dir.write("cube.obj", kCubeObj);
@@ -775,7 +805,12 @@ TEST(SceneJson, ColourAcceptsNumberOrArray) {
 
 // The example in docs/scene-format.md must load.
 TEST(SceneJson, DocumentedExampleLoads) {
-  const fs::path doc = fs::path(__FILE__).parent_path().parent_path() / "docs" / "scene-format.md";
+#ifdef VRC_SOURCE_DIR
+  const fs::path root(VRC_SOURCE_DIR);
+#else
+  const fs::path root = fs::path(__FILE__).parent_path().parent_path();
+#endif
+  const fs::path doc = root / "docs" / "scene-format.md";
   std::ifstream in(doc);
   ASSERT_TRUE(in) << "cannot read " << doc;
   std::stringstream text;

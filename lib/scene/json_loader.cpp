@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -29,6 +30,14 @@ std::string child_path(const std::string& path, const std::string& key) {
 }
 std::string element_path(const std::string& path, size_t index) { return path + "[" + std::to_string(index) + "]"; }
 std::string where(const std::string& path) { return path.empty() ? "at top level" : "in " + path; }
+
+// A JSON number as read (double precision; integers print without a fraction).
+std::string fmt_number(double v) {
+  if (!std::isfinite(v)) return fmt(static_cast<float>(v));
+  char buf[64];
+  const auto result = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, result.ptr);
+}
 
 std::string type_text(const json& v) {
   if (v.is_array()) return "an array of " + std::to_string(v.size());
@@ -201,7 +210,7 @@ class Fields {
     const json& v = raw(key);
     if (!v.is_number()) type_error(at(key), "an integer", v);
     const double d = v.get<double>();
-    if (!std::isfinite(d) || std::floor(d) != d) fail(VRC_ERROR_PARSE, at(key) + ": expected an integer, got " + fmt(float(d)));
+    if (!std::isfinite(d) || std::floor(d) != d) fail(VRC_ERROR_PARSE, at(key) + ": expected an integer, got " + fmt_number(d));
     out = d;
     return true;
   }
@@ -214,24 +223,15 @@ class Fields {
   }
   bool vector3(const char* key, vec3& out) const {
     if (!has(key)) return false;
-    const json& v = raw(key);
-    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() || !v[2].is_number())
-      type_error(at(key), "an array of 3 numbers", v);
-    out = vec3(static_cast<float>(v[0].get<double>()), static_cast<float>(v[1].get<double>()),
-               static_cast<float>(v[2].get<double>()));
+    out = three_numbers(key, "an array of 3 numbers");
     return true;
   }
   // A number s (meaning [s, s, s]) or an array of 3 numbers.
   bool colour(const char* key, vec3& out) const {
     if (!has(key)) return false;
     const json& v = raw(key);
-    if (v.is_number()) {
-      out = vec3(static_cast<float>(v.get<double>()));
-      return true;
-    }
-    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() || !v[2].is_number())
-      type_error(at(key), "a number or an array of 3 numbers", v);
-    return vector3(key, out);
+    out = v.is_number() ? vec3(static_cast<float>(v.get<double>())) : three_numbers(key, "a number or an array of 3 numbers");
+    return true;
   }
   const json& array(const char* key) const {
     const json& v = raw(key);
@@ -240,6 +240,17 @@ class Fields {
   }
 
  private:
+  vec3 three_numbers(const char* key, const char* expected) const {
+    const json& v = raw(key);
+    if (!v.is_array() || v.size() != 3) type_error(at(key), expected, v);
+    float c[3];
+    for (size_t i = 0; i < 3; ++i) {
+      if (!v[i].is_number()) type_error(element_path(at(key), i), "a number", v[i]);
+      c[i] = static_cast<float>(v[i].get<double>());
+    }
+    return vec3(c[0], c[1], c[2]);
+  }
+
   const json& obj_;
   std::string path_;
 };
@@ -292,7 +303,7 @@ Mesh build_geometry(const Fields& f, const std::string& type, const std::string&
     require_finite(center, label, "center");
     if (!(std::isfinite(radius) && radius > 0.0f)) bad_value(label, "radius = " + fmt(radius) + " must be > 0");
     if (!(segments >= 3 && segments <= kMaxSegments))
-      bad_value(label, "segments = " + fmt(float(segments)) + " must be in [3, " + std::to_string(kMaxSegments) + "]");
+      bad_value(label, "segments = " + fmt_number(segments) + " must be in [3, " + std::to_string(kMaxSegments) + "]");
     return make_sphere(center, radius, static_cast<int>(segments));
   }
   // obj
@@ -301,12 +312,7 @@ Mesh build_geometry(const Fields& f, const std::string& type, const std::string&
   f.need("file");
   f.string("file", file);
   f.vector3("translate", translate);
-  if (f.has("scale")) {
-    const json& s = f.raw("scale");
-    if (!s.is_number() && !(s.is_array() && s.size() == 3 && s[0].is_number() && s[1].is_number() && s[2].is_number()))
-      type_error(f.at("scale"), "a number or an array of 3 numbers", s);
-    f.colour("scale", scale);  // same shape as a colour: number or 3-array
-  }
+  f.colour("scale", scale);  // a number or a vec3, read like a colour
   require_finite(translate, label, "translate");
   if (!all_finite(scale) || scale.x == 0.0f || scale.y == 0.0f || scale.z == 0.0f)
     bad_value(label, "scale = " + fmt_colour(scale) + " must be finite and non-zero in every component");
@@ -487,7 +493,7 @@ void load_camera(Scene& s, const json& value) {
     double n = 0;
     if (!f.integer(key, n)) continue;
     if (!(n >= 1 && n <= scene_detail::kMaxResolution))
-      bad_value("camera", std::string(key) + " = " + fmt(float(n)) + " must be in [1, " +
+      bad_value("camera", std::string(key) + " = " + fmt_number(n) + " must be in [1, " +
                               std::to_string(scene_detail::kMaxResolution) + "]");
     (key[0] == 'w' ? camera.width : camera.height) = static_cast<int>(n);
   }

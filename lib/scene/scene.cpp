@@ -14,7 +14,7 @@ namespace vrc {
 namespace scene_detail {
 
 std::string squote(const std::string& text) {
-  constexpr size_t kMaxShown = 160;
+  constexpr size_t kMaxShown = 1024;
   std::string out = "'";
   size_t shown = 0;
   for (char ch : text) {
