@@ -38,7 +38,7 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
                                  __global const vrc_medium* media, __global const vrc_light* lights,
                                  __global const float4* points, __global const float4* directions,
                                  int has_directions, int count, int samples, uint seed, __global float4* out_value,
-                                 __global float4* out_gradient) {
+                                 __global float4* out_gradient, __global float4* out_metric) {
   int i = get_global_id(0);
   if (i >= count) return;
   vrc_scene s;
@@ -52,6 +52,11 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
   float3 x = points[i].xyz;
   float3 value = (float3)(0.0f);
   float3 grad[3] = {(float3)(0.0f), (float3)(0.0f), (float3)(0.0f)};
+  /* For the valid-radius metrics, in luminance: the sum over samples of |grad f_k / pdf| and the
+   * Hessian estimate. */
+  float grad_abs = 0.0f;
+  vrc_sym3 hess = vrc_sym3_zero();
+  const float3 lum = (float3)(0.2126f, 0.7152f, 0.0722f);
   int medium = vrc_locate_medium(&s, x);
   /* Outside every medium nothing scatters: Ls is 0. */
   if (medium >= 0 && info->light_count > 0) {
@@ -122,10 +127,24 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
       grad[0] += g0;
       grad[1] += g1;
       grad[2] += g2;
+      grad_abs += length(lum.x * g0 + lum.y * g1 + lum.z * g2);
+      /* H(f Tr) = Tr [H_f - (g_f dtau^T + dtau g_f^T) + f (dtau dtau^T - H_tau)], with H_tau of a
+       * single homogeneous segment at the connection's mean extinction, (tau / r) P / r (crossing
+       * terms' derivatives neglected: this feeds a radius metric, not an estimate). */
+      for (int c = 0; c < 3; ++c) {
+        float3 dt = c == 0 ? dtau[0] : (c == 1 ? dtau[1] : dtau[2]);
+        float w = vrc_channel(tr_I, c) * vrc_channel(lum, c);
+        vrc_sym3 Hc = vrc_sym3_axpy(f.H, 1.0f, vrc_sym3_outer2(f.g, dt, -1.0f), 1.0f);
+        Hc = vrc_sym3_axpy(Hc, 1.0f, vrc_sym3_outer(dt, f.v), 1.0f);
+        if (!infinite) Hc = vrc_sym3_axpy(Hc, 1.0f, vrc_sym3_projector(wi, -f.v * vrc_channel(tau, c) / (r * r)), 1.0f);
+        hess = vrc_sym3_axpy(hess, 1.0f, Hc, w);
+      }
     }
   }
   out_value[i] = (float4)(value, 0.0f);
   out_gradient[3 * i + 0] = (float4)(grad[0], 0.0f);
   out_gradient[3 * i + 1] = (float4)(grad[1], 0.0f);
   out_gradient[3 * i + 2] = (float4)(grad[2], 0.0f);
+  out_metric[2 * i] = (float4)(grad_abs, hess.xx, hess.yy, hess.zz);
+  out_metric[2 * i + 1] = (float4)(hess.xy, hess.xz, hess.yz, 0.0f);
 }

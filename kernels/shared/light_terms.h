@@ -1,46 +1,114 @@
-/* The factors of the single-scattering integrand, each with its gradient with respect to the
- * shading point x (ARCHITECTURE.md section 1), shared by the kernels (FP32) and the FP64 host
+/* The factors of the single-scattering integrand, each with its gradient and Hessian with respect
+ * to the shading point x (ARCHITECTURE.md section 1), shared by the kernels (FP32) and the FP64 host
  * reference. Conventions: y is the light point, r = |y - x|, wi = (y - x) / r points to the light,
- * omega is the travel direction of the camera ray (so the phase cosine is dot(omega, wi)).
- * Moving x changes wi: grad_x wi = -(I - wi wi^T) / r. */
+ * w = -wi points from the light to x, P = I - wi wi^T, omega is the travel direction of the camera ray
+ * (so the phase cosine is dot(omega, wi)). Moving x turns w: grad_x w = P / r. */
 #ifndef VRC_SHARED_LIGHT_TERMS_H
 #define VRC_SHARED_LIGHT_TERMS_H
 #include "shared/phase.h"
 #include "shared/real.h"
 
-/* A scalar and its gradient with respect to x. */
+/* Symmetric 3x3 matrix. */
+typedef struct {
+  vrc_real xx, yy, zz, xy, xz, yz;
+} vrc_sym3;
+
+VRC_FN vrc_sym3 vrc_sym3_zero(void) {
+  vrc_sym3 m;
+  m.xx = m.yy = m.zz = m.xy = m.xz = m.yz = 0;
+  return m;
+}
+
+/* s * (a b^T + b a^T) / 2 ... written as the symmetric part of s a b^T, times 2: s (a b^T + b a^T). */
+VRC_FN vrc_sym3 vrc_sym3_outer2(vrc_real3 a, vrc_real3 b, vrc_real s) {
+  vrc_sym3 m;
+  m.xx = 2 * s * a.x * b.x;
+  m.yy = 2 * s * a.y * b.y;
+  m.zz = 2 * s * a.z * b.z;
+  m.xy = s * (a.x * b.y + a.y * b.x);
+  m.xz = s * (a.x * b.z + a.z * b.x);
+  m.yz = s * (a.y * b.z + a.z * b.y);
+  return m;
+}
+
+/* s a a^T */
+VRC_FN vrc_sym3 vrc_sym3_outer(vrc_real3 a, vrc_real s) { return vrc_sym3_outer2(a, a, s / 2); }
+
+/* s (I - w w^T) */
+VRC_FN vrc_sym3 vrc_sym3_projector(vrc_real3 w, vrc_real s) {
+  vrc_sym3 m = vrc_sym3_outer(w, -s);
+  m.xx += s;
+  m.yy += s;
+  m.zz += s;
+  return m;
+}
+
+/* a * sa + b * sb */
+VRC_FN vrc_sym3 vrc_sym3_axpy(vrc_sym3 a, vrc_real sa, vrc_sym3 b, vrc_real sb) {
+  vrc_sym3 m;
+  m.xx = a.xx * sa + b.xx * sb;
+  m.yy = a.yy * sa + b.yy * sb;
+  m.zz = a.zz * sa + b.zz * sb;
+  m.xy = a.xy * sa + b.xy * sb;
+  m.xz = a.xz * sa + b.xz * sb;
+  m.yz = a.yz * sa + b.yz * sb;
+  return m;
+}
+
+/* A scalar with its gradient and Hessian with respect to x. */
 typedef struct {
   vrc_real v;
   vrc_real3 g;
+  vrc_sym3 H;
 } vrc_dual;
 
-VRC_FN vrc_dual vrc_dual_make(vrc_real v, vrc_real3 g) {
+VRC_FN vrc_dual vrc_dual_make(vrc_real v, vrc_real3 g, vrc_sym3 H) {
   vrc_dual d;
   d.v = v;
   d.g = g;
+  d.H = H;
   return d;
 }
 
-VRC_FN vrc_dual vrc_dual_const(vrc_real v) { return vrc_dual_make(v, VRC_REAL3(0, 0, 0)); }
+VRC_FN vrc_dual vrc_dual_const(vrc_real v) { return vrc_dual_make(v, VRC_REAL3(0, 0, 0), vrc_sym3_zero()); }
 
-/* Product rule. */
-VRC_FN vrc_dual vrc_dual_mul(vrc_dual a, vrc_dual b) { return vrc_dual_make(a.v * b.v, a.g * b.v + b.g * a.v); }
-
-/* Geometry term of a point: 1 / r^2, gradient 2 wi / r^3. */
-VRC_FN vrc_dual vrc_inv_r2_term(vrc_real3 wi, vrc_real r) {
-  vrc_real inv_r2 = 1 / (r * r);
-  return vrc_dual_make(inv_r2, wi * (2 * inv_r2 / r));
+/* Product rule to second order: H(ab) = a H_b + b H_a + g_a g_b^T + g_b g_a^T. */
+VRC_FN vrc_dual vrc_dual_mul(vrc_dual a, vrc_dual b) {
+  vrc_sym3 H = vrc_sym3_axpy(a.H, b.v, b.H, a.v);
+  H = vrc_sym3_axpy(H, 1, vrc_sym3_outer2(a.g, b.g, 1), 1);
+  return vrc_dual_make(a.v * b.v, a.g * b.v + b.g * a.v, H);
 }
 
-/* HG phase p(dot(omega, wi)); gradient -p'(c) (omega - c wi) / r. Direction-free (isotropic)
- * evaluation and fixed light directions (directional lights) have no gradient. */
+/* f(c) for c a dual, given f(c), f'(c), f''(c): chain rule to second order. */
+VRC_FN vrc_dual vrc_dual_chain(vrc_dual c, vrc_real f, vrc_real df, vrc_real d2f) {
+  return vrc_dual_make(f, c.g * df, vrc_sym3_axpy(vrc_sym3_outer(c.g, d2f), 1, c.H, df));
+}
+
+/* Geometry term of a point: 1 / r^2; gradient 2 wi / r^3; Hessian 2 (4 wi wi^T - I) / r^4. */
+VRC_FN vrc_dual vrc_inv_r2_term(vrc_real3 wi, vrc_real r) {
+  vrc_real inv_r2 = 1 / (r * r);
+  vrc_sym3 H = vrc_sym3_projector(wi, -2 * inv_r2 * inv_r2);
+  H = vrc_sym3_axpy(H, 1, vrc_sym3_outer(wi, 6 * inv_r2 * inv_r2), 1);
+  return vrc_dual_make(inv_r2, wi * (2 * inv_r2 / r), H);
+}
+
+/* c = k . w for a fixed vector k: gradient P k / r = (k - c w) / r;
+ * Hessian -(w g^T + g w^T) / r - c P / r^2. */
+VRC_FN vrc_dual vrc_cosine_to_x(vrc_real3 k, vrc_real3 w, vrc_real r) {
+  vrc_real c = dot(k, w);
+  vrc_real3 g = (k - w * c) * (1 / r);
+  vrc_sym3 H = vrc_sym3_axpy(vrc_sym3_outer2(w, g, -1 / r), 1, vrc_sym3_projector(w, -c / (r * r)), 1);
+  return vrc_dual_make(c, g, H);
+}
+
+/* HG phase p(dot(omega, wi)) = p(-omega . w). Direction-free (isotropic) evaluation and fixed light
+ * directions (directional lights) do not depend on x. */
 VRC_FN vrc_dual vrc_phase_term(vrc_real3 omega, vrc_real3 wi, vrc_real r, vrc_real g, int isotropic,
                                int fixed_direction) {
   if (isotropic) return vrc_dual_const((vrc_real)VRC_INV_4PI);
-  vrc_real c = dot(omega, wi);
-  vrc_real p = vrc_hg_eval(c, g);
-  if (fixed_direction) return vrc_dual_const(p);
-  return vrc_dual_make(p, (omega - wi * c) * (-vrc_hg_dcos(c, g) / r));
+  if (fixed_direction) return vrc_dual_const(vrc_hg_eval(dot(omega, wi), g));
+  vrc_dual c = vrc_cosine_to_x(-omega, -wi, r);
+  return vrc_dual_chain(c, vrc_hg_eval(c.v, g), vrc_hg_dcos(c.v, g), vrc_hg_d2cos(c.v, g));
 }
 
 /* Mitsuba 3 spot profile in terms of c = cos(angle to the axis): 1 inside the beam, linear in angle
@@ -52,33 +120,32 @@ VRC_FN vrc_real vrc_spot_profile(vrc_real c, vrc_real cos_cutoff, vrc_real cos_b
   return (cutoff - acos(c)) * inv_transition;
 }
 
-/* Angular emission profile of a point-like light toward x: 1 (point), max(0, a.w) (cosine),
- * spot profile (spot), with w = -wi the direction from the light to x; grad_x(a.w) = (a - w (a.w)) / r. */
+/* Angular emission profile of a point-like light toward x: 1 (point), max(0, a.w) (cosine), the
+ * spot profile of a.w (spot). */
 VRC_FN vrc_dual vrc_emission_profile_term(int type, vrc_real3 axis, vrc_real3 wi, vrc_real r, vrc_real cos_cutoff,
                                           vrc_real cos_beam, vrc_real cutoff, vrc_real inv_transition) {
   if (type == VRC_LIGHT_POINT) return vrc_dual_const(1);
-  vrc_real3 w = -wi;
-  vrc_real c = dot(axis, w);
-  vrc_real3 grad_c = (axis - w * c) * (1 / r);
-  if (type == VRC_LIGHT_COSINE) return c > 0 ? vrc_dual_make(c, grad_c) : vrc_dual_const(0);
-  vrc_real f = vrc_spot_profile(c, cos_cutoff, cos_beam, cutoff, inv_transition);
-  if (c <= cos_cutoff || c >= cos_beam) return vrc_dual_const(f);
-  /* d/dc (cutoff - acos c) = 1 / sqrt(1 - c^2) */
-  return vrc_dual_make(f, grad_c * (inv_transition / sqrt(fmax(1 - c * c, (vrc_real)1e-12))));
+  vrc_dual c = vrc_cosine_to_x(axis, -wi, r);
+  if (type == VRC_LIGHT_COSINE) return c.v > 0 ? c : vrc_dual_const(0);
+  vrc_real f = vrc_spot_profile(c.v, cos_cutoff, cos_beam, cutoff, inv_transition);
+  if (c.v <= cos_cutoff || c.v >= cos_beam) return vrc_dual_const(f);
+  /* d/dc (cutoff - acos c) = (1 - c^2)^(-1/2); d2/dc2 = c (1 - c^2)^(-3/2) */
+  vrc_real s2 = fmax(1 - c.v * c.v, (vrc_real)1e-12), s = sqrt(s2);
+  return vrc_dual_chain(c, f, inv_transition / s, inv_transition * c.v / (s2 * s));
 }
 
-/* Cosine at an area-light point with unit normal n: cos' = -n.wi (0 behind the one-sided emitter);
- * gradient (n - wi (wi.n)) / r. */
+/* Cosine at an area-light point with unit normal n: cos' = -n.wi = n.w (0 behind the one-sided
+ * emitter). */
 VRC_FN vrc_dual vrc_area_cosine_term(vrc_real3 n, vrc_real3 wi, vrc_real r) {
-  vrc_real c = -dot(n, wi);
-  if (c <= 0) return vrc_dual_const(0);
-  return vrc_dual_make(c, (n - wi * dot(wi, n)) * (1 / r));
+  vrc_dual c = vrc_cosine_to_x(n, -wi, r);
+  return c.v > 0 ? c : vrc_dual_const(0);
 }
 
 /* Unoccluded estimate of a light's contribution at x, for choosing lights in proportion to it:
  * power-like luminance times profile / r^2 times the attenuation through x's own medium
- * (sigma: its mean extinction), floored so that a light that can contribute is never impossible
- * to choose. Area lights use their centroid, with r^2 kept >= area so nearby ones are not overrated. */
+ * (sigma: its mean extinction, capped so no estimate underflows to an impossible choice). Area
+ * lights use their centroid, with r^2 kept >= area so nearby ones are not overrated, and a cosine
+ * floor so a light seen edge-on from its centroid stays possible. */
 VRC_FN vrc_real vrc_light_importance(int type, vrc_real luminance, vrc_real3 position, vrc_real3 axis,
                                      vrc_real cos_cutoff, vrc_real cos_beam, vrc_real cutoff, vrc_real inv_transition,
                                      vrc_real area, vrc_real3 x, vrc_real sigma, vrc_real r_min) {

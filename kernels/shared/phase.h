@@ -19,6 +19,12 @@ VRC_FN vrc_real vrc_hg_dcos(vrc_real cos_theta, vrc_real g) {
   return (vrc_real)VRC_INV_4PI * 3 * g * (1 - g * g) / (denom * denom * sqrt(denom));
 }
 
+/* d^2 p / d cos_theta^2, for the Hessian of the phase term. */
+VRC_FN vrc_real vrc_hg_d2cos(vrc_real cos_theta, vrc_real g) {
+  vrc_real denom = 1 + g * g - 2 * g * cos_theta;
+  return (vrc_real)VRC_INV_4PI * 15 * g * g * (1 - g * g) / (denom * denom * denom * sqrt(denom));
+}
+
 /* cos_theta of a direction sampled with density vrc_hg_eval (inversion of the HG CDF). */
 VRC_FN vrc_real vrc_hg_sample_cos(vrc_real u, vrc_real g) {
   if (fabs(g) < VRC_HG_ISOTROPIC_EPS) return 1 - 2 * u;

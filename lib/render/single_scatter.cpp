@@ -6,7 +6,8 @@
 
 namespace vrc {
 
-void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient) {
+void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient,
+                           float* metric) {
   Device& device = scene.device();
   const size_t n = batch.count;
   if (n == 0) return;
@@ -19,7 +20,8 @@ void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch
   Buffer info_buf(device, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
   info_buf.write(device, &scene.info(), sizeof(vrc_scene_info));
   Buffer points_buf = Buffer::upload(device, points), dirs_buf = Buffer::upload(device, dirs);
-  Buffer value_buf(device, n * sizeof(cl_float4)), grad_buf(device, 3 * n * sizeof(cl_float4));
+  Buffer value_buf(device, n * sizeof(cl_float4)), grad_buf(device, 3 * n * sizeof(cl_float4)),
+      metric_buf(device, 2 * n * sizeof(cl_float4));
 
   cl_int err = CL_SUCCESS;
   cl_kernel kernel = clCreateKernel(device.program("ss.cl"), "vrc_single_scatter", &err);
@@ -45,6 +47,7 @@ void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch
     set(sizeof(cl_uint), &seed);
     set(sizeof(cl_mem), value_buf.arg());
     set(sizeof(cl_mem), grad_buf.arg());
+    set(sizeof(cl_mem), metric_buf.arg());
     size_t global = n;
     check_cl(clEnqueueNDRangeKernel(device.queue(), kernel, 1, nullptr, &global, nullptr, 0, nullptr, nullptr),
              "clEnqueueNDRangeKernel(vrc_single_scatter)");
@@ -57,12 +60,17 @@ void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch
   std::vector<cl_float4> v(n), g(3 * n);
   value_buf.read(device, v.data(), n * sizeof(cl_float4));
   grad_buf.read(device, g.data(), 3 * n * sizeof(cl_float4));
+  std::vector<cl_float4> m(metric ? 2 * n : 0);
+  if (metric) metric_buf.read(device, m.data(), 2 * n * sizeof(cl_float4));
   for (size_t i = 0; i < n; ++i)
     for (int c = 0; c < 3; ++c) {
       value[3 * i + c] = v[i].s[c];
       if (gradient)
         for (int k = 0; k < 3; ++k) gradient[9 * i + 3 * c + k] = g[3 * i + c].s[k];
     }
+  if (metric)
+    for (size_t i = 0; i < n; ++i)
+      for (int k = 0; k < kMetricFloats; ++k) metric[kMetricFloats * i + k] = m[2 * i + k / 4].s[k % 4];
 }
 
 }  // namespace vrc

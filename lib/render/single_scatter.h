@@ -18,7 +18,12 @@ struct InScatterBatch {
 };
 
 // value: 3 per point (RGB); gradient: 9 per point, d/dx d/dy d/dz of R, then of G, then of B.
-void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient);
-void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, double* value, double* gradient);
+// metric (may be null): 7 per point, for the valid-radius metrics, in luminance: the sum over samples
+// of |grad f_k| / pdf_k / n, then the Hessian estimate xx yy zz xy xz yz.
+constexpr int kMetricFloats = 7;
+void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient,
+                           float* metric = nullptr);
+void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, double* value, double* gradient,
+                         double* metric = nullptr);
 
 }  // namespace vrc

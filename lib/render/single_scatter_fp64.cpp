@@ -131,12 +131,16 @@ struct HostScene {
 
 }  // namespace
 
-void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, double* value, double* gradient) {
+void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, double* value, double* gradient,
+                         double* metric) {
   HostScene hs{scene, double(scene.info().ray_epsilon)};
   const int light_count = int(scene.lights.size());
   for (size_t i = 0; i < batch.count; ++i) {
     vrc_real3 x{batch.points[3 * i], batch.points[3 * i + 1], batch.points[3 * i + 2]};
     vrc_real3 val{}, grad[3] = {};
+    double grad_abs = 0;
+    vrc_sym3 hess = vrc_sym3_zero();
+    const double lum[3] = {0.2126, 0.7152, 0.0722};
     int medium = hs.locate_medium(x);
     if (medium >= 0 && light_count > 0) {
       double g = scene.media[medium].g;
@@ -206,11 +210,31 @@ void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, 
         grad[0] += (f.g - dtau[0] * f.v) * tr_I.x;
         grad[1] += (f.g - dtau[1] * f.v) * tr_I.y;
         grad[2] += (f.g - dtau[2] * f.v) * tr_I.z;
+        vrc_real3 gc[3] = {(f.g - dtau[0] * f.v) * tr_I.x, (f.g - dtau[1] * f.v) * tr_I.y,
+                           (f.g - dtau[2] * f.v) * tr_I.z};
+        grad_abs += length(gc[0] * lum[0] + gc[1] * lum[1] + gc[2] * lum[2]);
+        const double tau_c[3] = {tau.x, tau.y, tau.z}, tr_c[3] = {tr_I.x, tr_I.y, tr_I.z};
+        for (int c = 0; c < 3; ++c) {  // as in kernels/ss.cl
+          vrc_sym3 Hc = vrc_sym3_axpy(f.H, 1, vrc_sym3_outer2(f.g, dtau[c], -1), 1);
+          Hc = vrc_sym3_axpy(Hc, 1, vrc_sym3_outer(dtau[c], f.v), 1);
+          if (!infinite) Hc = vrc_sym3_axpy(Hc, 1, vrc_sym3_projector(wi, -f.v * tau_c[c] / (r * r)), 1);
+          hess = vrc_sym3_axpy(hess, 1, Hc, tr_c[c] * lum[c]);
+        }
       }
     }
     value[3 * i] = val.x;
     value[3 * i + 1] = val.y;
     value[3 * i + 2] = val.z;
+    if (metric) {
+      double* m = metric + kMetricFloats * i;
+      m[0] = grad_abs;
+      m[1] = hess.xx;
+      m[2] = hess.yy;
+      m[3] = hess.zz;
+      m[4] = hess.xy;
+      m[5] = hess.xz;
+      m[6] = hess.yz;
+    }
     if (gradient)
       for (int c = 0; c < 3; ++c) {
         gradient[9 * i + 3 * c] = grad[c].x;

@@ -1,0 +1,36 @@
+// A loose octree of cache records: a record of radius R lives in the deepest node (containing its
+// centre) whose half-size is >= R, so it lies inside that node's bounds grown by the half-size.
+// Lookups only read; inserts happen between lookup phases (the wave scheduler), so many threads may
+// look up at once without locks.
+#pragma once
+#include <cstdint>
+#include <vector>
+#include "cache/record.h"
+
+namespace vrc {
+
+class RecordOctree {
+ public:
+  RecordOctree(const vec3& lo, const vec3& hi);
+  void insert(const CacheRecord& record);
+  // The blend of every record of `medium` covering x (|x - x_i| < R_i); false when none covers.
+  bool lookup(const vec3& x, int medium, vec3& value) const;
+  // Number of records covering x (debug views).
+  int coverage(const vec3& x, int medium) const;
+  const std::vector<CacheRecord>& records() const { return records_; }
+  size_t size() const { return records_.size(); }
+
+ private:
+  struct Node {
+    vec3 center;
+    float half;
+    int32_t child[8];
+    std::vector<uint32_t> items;
+  };
+  template <class F>
+  void visit(const vec3& x, F&& f) const;
+  std::vector<Node> nodes_;
+  std::vector<CacheRecord> records_;
+};
+
+}  // namespace vrc

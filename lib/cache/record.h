@@ -1,0 +1,28 @@
+// A radiance-cache record and its extrapolation (ARCHITECTURE.md section 2).
+#pragma once
+#include <array>
+#include "math/vec3.h"
+
+namespace vrc {
+
+struct CacheRecord {
+  vec3 position;
+  vec3 value;                    // RGB in-scattered radiance at position
+  std::array<vec3, 3> gradient;  // gradient[c] = grad of channel c with respect to position
+  float radius = 0;              // valid radius R (world units)
+  int medium = -1;               // records only serve queries in their own medium
+};
+
+// L_c(x) = L_c exp((x - x_i).grad L_c / L_c) per channel: positive, and exact for the exponential
+// fall-off that media produce. A channel at 0 extrapolates linearly, clamped at 0 (its gradient
+// is then 0 or points into the positive side). The exponent is capped so it cannot overflow.
+vec3 extrapolate(const CacheRecord& r, const vec3& x);
+
+// The blending weight of a record at distance d: (1 - (d/R)^2)^2, smooth and 0 at R, so a blend of
+// records is continuous in space wherever at least one covers.
+inline float blend_weight(float d, float radius) {
+  float s = 1.0f - (d * d) / (radius * radius);
+  return s > 0.0f ? s * s : 0.0f;
+}
+
+}  // namespace vrc
