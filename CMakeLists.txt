@@ -10,6 +10,7 @@ endif()
 
 option(VRC_BUILD_TESTS "Build the test suite" ON)
 option(VRC_BUILD_EXAMPLES "Build vrc-render and the examples" ON)
+option(VRC_BUILD_BENCH "Build the benchmarks" ON)
 
 include(GNUInstallDirs)
 find_package(OpenCL REQUIRED)
@@ -71,6 +72,10 @@ endif()
 if(VRC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(VRC_BUILD_BENCH)
+  add_subdirectory(bench)
 endif()
 
 # Install: library, header, CMake package so that outside projects can find_package(vrc).

@@ -131,7 +131,8 @@ VRC_API VRCError vrcQueryInScattering(VRCScene scene, const float* points, const
 
 /* ---- renderers -------------------------------------------------------------------------- */
 
-/* A renderer running integrator "pt" (reference volumetric path tracer). NULL on failure. */
+/* A renderer running integrator "pt" (reference volumetric path tracer) or "rc" (radiance cache).
+ * NULL on failure. */
 VRC_API VRCRenderer vrcNewRenderer(VRCDevice device, const char* integrator);
 VRC_API void vrcRetainRenderer(VRCRenderer renderer);
 VRC_API void vrcReleaseRenderer(VRCRenderer renderer);
@@ -149,6 +150,10 @@ VRC_API VRCError vrcRender(VRCRenderer renderer);
 VRC_API VRCError vrcGetFramebufferSize(VRCRenderer renderer, int* width, int* height);
 /* Copies the last image as linear RGB floats, row-major, top row first; rgb holds 3*width*height. */
 VRC_API VRCError vrcGetFramebuffer(VRCRenderer renderer, float* rgb, size_t float_count);
+/* Copies an auxiliary image of the last render (same size and layout as the framebuffer): for "rc",
+ * "records" (record centres and valid radii projected into the image) and "heatmap" (records
+ * covering each pixel's march points, blue = none to red = the maximum, cache.heatmap_max in the stats). */
+VRC_API VRCError vrcGetRendererImage(VRCRenderer renderer, const char* name, float* rgb, size_t float_count);
 /* Statistics of the last render as a JSON object (NUL-terminated, valid until the next render). */
 VRC_API const char* vrcGetRendererStats(VRCRenderer renderer);
 

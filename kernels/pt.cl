@@ -63,8 +63,10 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
       __global const vrc_medium* M = &s->media[medium];
       float3 sigma_t = vrc_f3(M->sigma_t), sigma_s = vrc_f3(M->sigma_s);
       float g = M->g, tmax = hit.t;
-      if (lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) {
-        beta *= vrc_medium_tr(s, medium, tmax); /* no scattering left to spend: attenuation only */
+      /* A scattering vertex here would be interaction depth + 1: with none left to spend (either
+       * limit), the segment only attenuates. */
+      if ((lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) || depth >= lim.max_depth) {
+        beta *= vrc_medium_tr(s, medium, tmax);
       } else {
         int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);
         float sc = vrc_channel(sigma_t, c);
@@ -108,7 +110,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
           beta *= tr_a * sigma_s / pdf_a;
           o += ta * d;
           ++n_scatter;
-          if (++depth > lim.max_depth) break;
+          ++depth;
           float3 nd = vrc_sample_hg(vrc_rng_float(rng), vrc_rng_float(rng), d, g);
           prev_pdf = vrc_hg_eval(dot(d, nd), g);
           d = nd;

@@ -33,6 +33,50 @@ VRC_FN float vrc_ss_importance(const vrc_scene* s, __global const vrc_light* l, 
                               area, x, sigma, s->info->ray_epsilon);
 }
 
+/* The light connection of sample k of n at point i: a light chosen with probability proportional
+ * to its importance at x (total: their sum), and a point on it. Returns 0 when the sample
+ * contributes nothing (rounding at the top of the CDF). Shared by both kernels of this file, so the
+ * visibility probes see exactly the connections the estimate used. */
+typedef struct {
+  __global const vrc_light* light;
+  float3 y;  /* light point (unused for directional lights) */
+  float pdf; /* of choosing the light and the point (area measure for area lights) */
+} vrc_ss_choice;
+
+VRC_FN int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total, int i, int k, int samples, uint seed,
+                         vrc_ss_choice* out) {
+  unsigned int key = (unsigned int)vrc_splitmix64(((vrc_ulong)seed << 32) ^ (vrc_ulong)i);
+  vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed);
+  float u_light = vrc_stratified(k, samples, key, 0, &rng);
+  float u1 = vrc_stratified(k, samples, key, 1, &rng), u2 = vrc_stratified(k, samples, key, 2, &rng);
+  /* Light j with probability importance_j / total. */
+  float target = u_light * total, acc = 0.0f, q = 0.0f;
+  int j = 0;
+  for (; j < s->info->light_count; ++j) {
+    q = vrc_ss_importance(s, &s->lights[j], x, sigma);
+    acc += q;
+    if (target < acc && q > 0.0f) break;
+  }
+  if (j == s->info->light_count) return 0; /* an O(ulp) loss */
+  out->light = &s->lights[j];
+  out->pdf = q / total;
+  out->y = vrc_f3(out->light->position);
+  if (out->light->type == VRC_LIGHT_AREA) {
+    __global const vrc_triangle* tri = &s->tris[out->light->triangle];
+    float3 e1 = vrc_f3(tri->e1), e2 = vrc_f3(tri->e2);
+    out->y = vrc_sample_triangle(u1, u2, vrc_f3(tri->v0), e1, e2);
+    out->pdf /= 0.5f * length(cross(e1, e2));
+  }
+  return 1;
+}
+
+/* Total light importance at x, in x's medium of mean extinction sigma. */
+VRC_FN float vrc_ss_total_importance(const vrc_scene* s, float3 x, float sigma) {
+  float total = 0.0f;
+  for (int j = 0; j < s->info->light_count; ++j) total += vrc_ss_importance(s, &s->lights[j], x, sigma);
+  return total;
+}
+
 __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
                                  __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
                                  __global const vrc_medium* media, __global const vrc_light* lights,
@@ -64,24 +108,12 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
     float3 omega = has_directions ? normalize(directions[i].xyz) : (float3)(0.0f, 0.0f, 1.0f);
     int isotropic = !has_directions || fabs(g) < VRC_HG_ISOTROPIC_EPS;
     float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
-    float total = 0.0f;
-    for (int j = 0; j < info->light_count; ++j) total += vrc_ss_importance(&s, &lights[j], x, sigma);
-    unsigned int key = (unsigned int)vrc_splitmix64(((vrc_ulong)seed << 32) ^ (vrc_ulong)i);
+    float total = vrc_ss_total_importance(&s, x, sigma);
     for (int k = 0; k < samples && total > 0.0f; ++k) {
-      vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed);
-      float u_light = vrc_stratified(k, samples, key, 0, &rng);
-      float u1 = vrc_stratified(k, samples, key, 1, &rng), u2 = vrc_stratified(k, samples, key, 2, &rng);
-      /* Light j with probability importance_j / total. */
-      float target = u_light * total, acc = 0.0f, q = 0.0f;
-      int j = 0;
-      for (; j < info->light_count; ++j) {
-        q = vrc_ss_importance(&s, &lights[j], x, sigma);
-        acc += q;
-        if (target < acc && q > 0.0f) break;
-      }
-      if (j == info->light_count) continue; /* rounding at the top end: skip, an O(ulp) loss */
-      __global const vrc_light* l = &lights[j];
-      float pdf = q / total;
+      vrc_ss_choice ch;
+      if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, &ch)) continue;
+      __global const vrc_light* l = ch.light;
+      float pdf = ch.pdf;
 
       float3 wi;
       float r;
@@ -94,22 +126,14 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
       } else {
         float3 y;
         vrc_dual profile;
+        y = ch.y;
+        float3 v = y - x;
+        r = fmax(length(v), info->ray_epsilon);
+        wi = v / r;
         if (area_light) {
           __global const vrc_triangle* tri = &tris[l->triangle];
-          float3 e1 = vrc_f3(tri->e1), e2 = vrc_f3(tri->e2);
-          y = vrc_sample_triangle(u1, u2, vrc_f3(tri->v0), e1, e2);
-          float3 n = cross(e1, e2);
-          float area = 0.5f * length(n);
-          pdf /= area;
-          float3 v = y - x;
-          r = fmax(length(v), info->ray_epsilon);
-          wi = v / r;
-          profile = vrc_area_cosine_term(n / (2.0f * area), wi, r);
+          profile = vrc_area_cosine_term(vrc_triangle_normal(tri), wi, r);
         } else {
-          y = vrc_f3(l->position);
-          float3 v = y - x;
-          r = fmax(length(v), info->ray_epsilon);
-          wi = v / r;
           profile = vrc_emission_profile_term(l->type, vrc_f3(l->direction), wi, r, l->cos_cutoff, l->cos_beam,
                                               l->cutoff, l->inv_transition);
         }
@@ -147,4 +171,73 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
   out_gradient[3 * i + 2] = (float4)(grad[2], 0.0f);
   out_metric[2 * i] = (float4)(grad_abs, hess.xx, hess.yy, hess.zz);
   out_metric[2 * i + 1] = (float4)(hess.xy, hess.xz, hess.yz, 0.0f);
+}
+
+/* Whether the connection from p to the light point of choice ch is free of surfaces. */
+VRC_FN int vrc_ss_visible(const vrc_scene* s, float3 p, const vrc_ss_choice* ch, int medium) {
+  float3 tau, dtau[3];
+  if (ch->light->type == VRC_LIGHT_DIRECTIONAL)
+    return vrc_optical_depth(s, p, -vrc_f3(ch->light->direction), INFINITY, 1, 0, medium, &tau, dtau);
+  float3 v = ch->y - p;
+  float r = fmax(length(v), s->info->ray_epsilon);
+  return vrc_optical_depth(s, p, v / r, r, 0, ch->light->type == VRC_LIGHT_AREA, medium, &tau, dtau);
+}
+
+/* The gradient holds visibility constant, so a record must not reach across a shadow boundary or a
+ * medium boundary. For each record (point i, radius radii[i]) this probes the six points
+ * x +- R e_axis: if one lies in another medium, or sees any of the record's first (up to 32) light
+ * connections differently from x, R is halved, up to `halvings` times. Uses the same connections
+ * (same seed, same point index) as vrc_single_scatter. */
+__kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
+                                    __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
+                                    __global const vrc_medium* media, __global const vrc_light* lights,
+                                    __global const float4* points, __global float* radii, int count, int samples,
+                                    uint seed, int halvings) {
+  int i = get_global_id(0);
+  if (i >= count) return;
+  vrc_scene s;
+  s.info = info;
+  s.tris = tris;
+  s.nodes = nodes;
+  s.materials = materials;
+  s.media = media;
+  s.lights = lights;
+  float3 x = points[i].xyz;
+  int medium = vrc_locate_medium(&s, x);
+  if (medium < 0 || info->light_count == 0) return;
+  float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
+  float total = vrc_ss_total_importance(&s, x, sigma);
+  if (total <= 0.0f) return;
+  const int n = min(samples, 32);
+  vrc_ss_choice ch[32];
+  uint valid = 0, visible = 0;
+  for (int k = 0; k < n; ++k) {
+    if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, &ch[k])) continue;
+    valid |= 1u << k;
+    if (vrc_ss_visible(&s, x, &ch[k], medium)) visible |= 1u << k;
+  }
+  float R = radii[i];
+  for (int level = 0; level < halvings; ++level) {
+    int consistent = 1;
+    for (int a = 0; a < 6 && consistent; ++a) {
+      float3 e = (float3)(a == 0 ? 1.0f : (a == 1 ? -1.0f : 0.0f), a == 2 ? 1.0f : (a == 3 ? -1.0f : 0.0f),
+                          a == 4 ? 1.0f : (a == 5 ? -1.0f : 0.0f));
+      float3 p = x + R * e;
+      if (vrc_locate_medium(&s, p) != medium) {
+        consistent = 0;
+        break;
+      }
+      for (int k = 0; k < n; ++k) {
+        if (!(valid & (1u << k))) continue;
+        int vis = vrc_ss_visible(&s, p, &ch[k], medium);
+        if (vis != ((visible >> k) & 1u)) {
+          consistent = 0;
+          break;
+        }
+      }
+    }
+    if (consistent) break;
+    R *= 0.5f;
+  }
+  radii[i] = R;
 }

@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -170,6 +171,11 @@ struct Args {
   int spp = 0, seed = 0, max_scatter = 0, max_depth = 0;
   bool spp_set = false, seed_set = false, max_scatter_set = false, max_depth_set = false;
   bool list_devices = false, quiet = false, verbose = false;
+  // Integrator options passed through by name, only when given on the command line.
+  std::map<std::string, double> float_options;   // renderer name -> value
+  std::map<std::string, int> int_options;
+  std::string metric;                            // rc: "first" | "second"
+  std::string debug_records, debug_heatmap;      // rc debug views
 };
 
 int list_devices() {
@@ -214,6 +220,15 @@ int render(const Args& args, ProgressBar& progress) {
     check(vrcSetRenderer1i(h.renderer, "max_scatter", args.max_scatter), h.device, "setting max_scatter");
   if (args.max_depth_set)
     check(vrcSetRenderer1i(h.renderer, "max_depth", args.max_depth), h.device, "setting max_depth");
+  for (const auto& [name, value] : args.float_options)
+    check(vrcSetRenderer1f(h.renderer, name.c_str(), float(value)), h.device, ("setting " + name).c_str());
+  for (const auto& [name, value] : args.int_options)
+    check(vrcSetRenderer1i(h.renderer, name.c_str(), value), h.device, ("setting " + name).c_str());
+  if (!args.metric.empty()) {
+    if (args.metric != "first" && args.metric != "second")
+      fail("--metric must be 'first' or 'second', got '" + args.metric + "'");
+    check(vrcSetRenderer1i(h.renderer, "metric", args.metric == "first" ? 1 : 2), h.device, "setting metric");
+  }
   check(vrcSetRendererProgressFunction(h.renderer, &ProgressBar::callback, &progress), h.device,
         "setting the progress function");
 
@@ -229,6 +244,13 @@ int render(const Args& args, ProgressBar& progress) {
   check(vrcGetFramebuffer(h.renderer, rgb.data(), rgb.size()), h.device, "reading the image");
   check(vrcWriteImage(args.output.c_str(), rgb.data(), width, height), h.device, "writing the image");
   check(vrcWriteImage(png.c_str(), rgb.data(), width, height), h.device, "writing the PNG");
+  for (const auto& [view, path] : {std::pair<const char*, std::string>{"records", args.debug_records},
+                                   std::pair<const char*, std::string>{"heatmap", args.debug_heatmap}}) {
+    if (path.empty()) continue;
+    std::vector<float> img(rgb.size());
+    check(vrcGetRendererImage(h.renderer, view, img.data(), img.size()), h.device, (std::string("reading the ") + view + " view").c_str());
+    check(vrcWriteImage(path.c_str(), img.data(), width, height), h.device, ("writing " + path).c_str());
+  }
 
   const char* stats_text = vrcGetRendererStats(h.renderer);
   if (!stats_text) fail_vrc(h.device, "reading the render statistics");
@@ -282,6 +304,25 @@ int main(int argc, char** argv) {
   auto* max_scatter = app.add_option("--max-scatter", args.max_scatter, "most scattering events per path");
   auto* max_depth = app.add_option("--max-depth", args.max_depth, "most path vertices (bounces)");
   app.add_option("--stats", args.stats, "write render statistics as JSON to this file");
+  // rc (radiance cache) options; see docs/c-api.md for defaults and units.
+  struct FloatFlag { const char* flag; const char* name; const char* help; };
+  const FloatFlag float_flags[] = {
+      {"--tolerance", "tolerance", "rc: relative error tolerance of the valid radius"},
+      {"--min-radius-px", "min_radius_px", "rc: smallest record radius in pixels"},
+      {"--max-radius-px", "max_radius_px", "rc: largest record radius in pixels"},
+      {"--min-radius", "min_radius", "rc: smallest record radius in world units"},
+      {"--max-radius", "max_radius", "rc: largest record radius in world units"},
+      {"--steps-per-mfp", "steps_per_mfp", "rc: ray-march steps per mean free path"},
+  };
+  std::vector<std::pair<CLI::Option*, std::string>> float_opts;
+  std::vector<double> float_values(sizeof float_flags / sizeof float_flags[0]);
+  for (size_t i = 0; i < float_values.size(); ++i)
+    float_opts.emplace_back(app.add_option(float_flags[i].flag, float_values[i], float_flags[i].help), float_flags[i].name);
+  int samples = 0;
+  auto* samples_opt = app.add_option("--samples", samples, "rc: light samples per cache record");
+  app.add_option("--metric", args.metric, "rc: valid-radius metric, first or second");
+  app.add_option("--debug-records", args.debug_records, "rc: write the record positions/radii view here (.exr/.png)");
+  app.add_option("--debug-heatmap", args.debug_heatmap, "rc: write the records-per-pixel heat map here (.exr/.png)");
   app.add_flag("--list-devices", args.list_devices, "list the OpenCL devices and exit");
   app.add_flag("-q,--quiet", args.quiet, "no progress bar and no summary line");
   app.add_flag("-v,--verbose", args.verbose, "print device build logs after an error");
@@ -300,6 +341,9 @@ int main(int argc, char** argv) {
     args.seed_set = seed->count() > 0;
     args.max_scatter_set = max_scatter->count() > 0;
     args.max_depth_set = max_depth->count() > 0;
+    for (size_t i = 0; i < float_opts.size(); ++i)
+      if (float_opts[i].first->count() > 0) args.float_options[float_opts[i].second] = float_values[i];
+    if (samples_opt->count() > 0) args.int_options["samples"] = samples;
     if (args.list_devices) return list_devices();
 
     std::signal(SIGINT, on_sigint);

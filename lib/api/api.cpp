@@ -688,6 +688,21 @@ VRC_API VRCError vrcGetFramebuffer(VRCRenderer renderer, float* rgb, size_t floa
   });
 }
 
+VRC_API VRCError vrcGetRendererImage(VRCRenderer renderer, const char* name, float* rgb, size_t float_count) {
+  return guard_code(__func__, [&](Call& call) {
+    VRCRendererImpl* r = get_renderer(call, renderer);
+    require_string(name, "name");
+    require_pointer(rgb, "rgb");
+    auto lock = lock_renderer(r);
+    const std::vector<float>* img = r->renderer.image(name);
+    require(img != nullptr, "the last render of integrator '" + r->renderer.integrator_name() + "' has no image '" +
+                                std::string(name) + "'");
+    require(float_count >= img->size(), "rgb holds " + std::to_string(float_count) + " floats, image '" +
+                                            std::string(name) + "' needs " + std::to_string(img->size()));
+    std::memcpy(rgb, img->data(), img->size() * sizeof(float));
+  });
+}
+
 VRC_API const char* vrcGetRendererStats(VRCRenderer renderer) {
   return guard_value(__func__, static_cast<const char*>(nullptr), [&](Call& call) {
     VRCRendererImpl* r = get_renderer(call, renderer);

@@ -14,6 +14,11 @@
 
 namespace vrc {
 
+// Work-group size of every 1D launch. Fixed, because PoCL compiles a kernel per local size: a
+// runtime-chosen size that follows the global size would recompile for every new batch size.
+// 64 is a multiple of every GPU's SIMD width.
+constexpr size_t kWorkGroupSize = 64;
+
 // Throws vrc::Error(VRC_ERROR_DEVICE, "<what>: <CL error name>") when err != CL_SUCCESS.
 void check_cl(cl_int err, const char* what);
 const char* cl_error_name(cl_int err);

@@ -60,8 +60,8 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
     cl_int begin = done, count = std::min(batch, spp - done);
     check_cl(clSetKernelArg(kernel_, sample_begin_arg, sizeof(cl_int), &begin), "clSetKernelArg(vrc_pt)");
     check_cl(clSetKernelArg(kernel_, sample_begin_arg + 1, sizeof(cl_int), &count), "clSetKernelArg(vrc_pt)");
-    size_t global = pixels;
-    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, nullptr, 0, nullptr, nullptr),
+    size_t local = kWorkGroupSize, global = (pixels + local - 1) / local * local;  // see kWorkGroupSize
+    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, nullptr),
              "clEnqueueNDRangeKernel(vrc_pt)");
     check_cl(clFinish(device_.queue()), "clFinish(vrc_pt)");
     done += count;

@@ -5,6 +5,7 @@
 #include "api/error.h"
 #include "device/device.h"
 #include "render/path_tracer.h"
+#include "render/radiance_cache.h"
 #include "scene/device_scene.h"
 
 namespace vrc {
@@ -12,19 +13,35 @@ namespace vrc {
 Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator)
     : device_(std::move(device)), integrator_name_(integrator) {
   require(device_ != nullptr, "renderer needs a device");
+  // name -> {is_int, default, min, max}; documented in docs/c-api.md.
   if (integrator == "pt") {
     integrator_ = std::make_unique<PathTracer>(*device_);
+    options_ = {
+        {"spp", {true, 16, 1, 1 << 24}},
+        {"seed", {true, 0, -2147483648.0, 2147483647.0}},
+        {"max_scatter", {true, -1, -1, 1 << 20}},
+        {"max_depth", {true, 1024, 1, 1 << 20}},
+        {"rr_depth", {true, 5, 1, 1 << 20}},
+    };
+  } else if (integrator == "rc") {
+    integrator_ = std::make_unique<RadianceCacheIntegrator>(*device_);
+    options_ = {
+        {"spp", {true, 4, 1, 1 << 16}},             // camera rays per pixel
+        {"seed", {true, 0, -2147483648.0, 2147483647.0}},
+        {"samples", {true, 32, 1, 1 << 16}},        // light samples per cache record
+        {"tolerance", {false, 0.05, 1e-5, 10}},     // relative error tolerance of the valid radius
+        {"metric", {true, 2, 1, 2}},                // 1: first-order, 2: second-order (Hessian)
+        {"min_radius", {false, 0, 0, 1e30}},        // world units
+        {"max_radius", {false, 1e30, 0, 1e30}},
+        {"min_radius_px", {false, 0.5, 0, 1e6}},    // pixels, at the record's camera distance
+        {"max_radius_px", {false, 32, 0, 1e6}},
+        {"steps_per_mfp", {false, 4, 0.01, 1e4}},   // ray-march steps per mean free path
+        {"boundary_halvings", {true, 6, 0, 30}},    // radius halvings allowed at shadow/medium boundaries
+        {"rr_depth", {true, 5, 1, 1 << 20}},
+    };
   } else {
-    fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator '" + integrator + "' (available: pt)");
+    fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator '" + integrator + "' (available: pt, rc)");
   }
-  // name -> {is_int, default, min, max}; documented in docs/c-api.md.
-  options_ = {
-      {"spp", {true, 16, 1, 1 << 24}},
-      {"seed", {true, 0, -2147483648.0, 2147483647.0}},
-      {"max_scatter", {true, -1, -1, 1 << 20}},
-      {"max_depth", {true, 1024, 1, 1 << 20}},
-      {"rr_depth", {true, 5, 1, 1 << 20}},
-  };
 }
 
 void Renderer::set_int(const std::string& name, int value) {
@@ -43,6 +60,7 @@ void Renderer::set_float(const std::string& name, float value) {
   require(it != options_.end(), "unknown renderer option '" + name + "' for integrator '" + integrator_name_ + "'");
   Option& o = it->second;
   require(!o.is_int, "renderer option '" + name + "' is an integer: use vrcSetRenderer1i");
+  require(o.min <= o.max, "renderer option '" + name + "' is not settable");
   require(std::isfinite(value) && value >= o.min && value <= o.max,
           "renderer option '" + name + "' = " + std::to_string(value) + " is out of range");
   o.value = value;
@@ -82,8 +100,6 @@ void Renderer::render() {
   j["height"] = height_;
   j["spp"] = int(values["spp"]);
   j["seed"] = int(values["seed"]);
-  j["max_scatter"] = int(values["max_scatter"]);
-  j["max_depth"] = int(values["max_depth"]);
   j["time_s"] = stats.time_s;
   j["samples"] = stats.samples;
   j["samples_per_second"] = stats.samples_per_second;
@@ -91,7 +107,26 @@ void Renderer::render() {
   j["device"] = device_->name();
   j["device_type"] = device_->type();
   j["platform"] = device_->platform();
+  for (const auto& [name, o] : options_)
+    if (!j.contains(name)) j[name] = o.is_int ? nlohmann::json(int(o.value)) : nlohmann::json(o.value);
+  for (const auto& [key, value] : stats.extra) {
+    // "cache.records.ss_lights" -> {"cache": {"records": {"ss_lights": value}}}
+    nlohmann::json* node = &j;
+    size_t begin = 0, dot;
+    while ((dot = key.find('.', begin)) != std::string::npos) {
+      node = &(*node)[key.substr(begin, dot - begin)];
+      begin = dot + 1;
+    }
+    (*node)[key.substr(begin)] = value;
+  }
+  images_.swap(stats.images);
   stats_json_ = j.dump();
+}
+
+
+const std::vector<float>* Renderer::image(const std::string& name) const {
+  auto it = images_.find(name);
+  return it == images_.end() ? nullptr : &it->second;
 }
 
 }  // namespace vrc

@@ -18,6 +18,8 @@ struct RenderStats {
   double samples_per_second = 0;  // camera samples (paths) per second
   long long samples = 0;
   long long invalid_samples = 0;  // non-finite samples dropped (should stay 0; reported, never hidden)
+  std::map<std::string, double> extra;                     // "a.b.c" keys become nested JSON objects
+  std::map<std::string, std::vector<float>> images;        // auxiliary images (debug views), RGB
 };
 
 class Integrator {
@@ -42,6 +44,8 @@ class Renderer {
   int width() const { return width_; }
   int height() const { return height_; }
   const std::vector<float>& framebuffer() const { return rgb_; }
+  // An auxiliary image of the last render by name ("records", "heatmap" for rc); null if none.
+  const std::vector<float>* image(const std::string& name) const;
   const std::string& stats_json() const { return stats_json_; }
   const std::string& integrator_name() const { return integrator_name_; }
 
@@ -56,6 +60,7 @@ class Renderer {
   std::vector<float> rgb_;
   int width_ = 0, height_ = 0;
   std::string stats_json_ = "{}";
+  std::map<std::string, std::vector<float>> images_;
 };
 
 }  // namespace vrc

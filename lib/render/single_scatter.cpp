@@ -5,58 +5,71 @@
 #include "scene/device_scene.h"
 
 namespace vrc {
+namespace {
+
+// Kernel arguments of every ss.cl kernel: the scene info and buffers, then the kernel's own.
+class SceneKernel {
+ public:
+  SceneKernel(const DeviceScene& scene, const char* name) : device_(scene.device()) {
+    info_ = Buffer(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
+    info_.write(device_, &scene.info(), sizeof(vrc_scene_info));
+    cl_int err = CL_SUCCESS;
+    kernel_ = clCreateKernel(device_.program("ss.cl"), name, &err);
+    check_cl(err, name);
+    for (const Buffer* b : {static_cast<const Buffer*>(&info_), &scene.triangles_buf, &scene.bvh_buf, &scene.materials_buf, &scene.media_buf,
+                            &scene.lights_buf})
+      set(sizeof(cl_mem), b->arg());
+  }
+  ~SceneKernel() { clReleaseKernel(kernel_); }
+  SceneKernel(const SceneKernel&) = delete;
+  SceneKernel& operator=(const SceneKernel&) = delete;
+  void set(size_t size, const void* value) { check_cl(clSetKernelArg(kernel_, arg_++, size, value), "clSetKernelArg"); }
+  // One work item per point, in groups of kWorkGroupSize (see there), blocking.
+  void run(size_t n) {
+    size_t local = kWorkGroupSize, global = (n + local - 1) / local * local;
+    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, nullptr),
+             "clEnqueueNDRangeKernel");
+    check_cl(clFinish(device_.queue()), "clFinish");
+  }
+
+ private:
+  Device& device_;
+  cl_kernel kernel_ = nullptr;
+  Buffer info_;
+  cl_uint arg_ = 0;
+};
+
+std::vector<cl_float4> to_float4(const float* xyz, size_t n) {
+  std::vector<cl_float4> out(n);
+  for (size_t i = 0; i < n; ++i) out[i] = {{xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], 0.0f}};
+  return out;
+}
+
+}  // namespace
 
 void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient,
                            float* metric) {
   Device& device = scene.device();
   const size_t n = batch.count;
   if (n == 0) return;
-  std::vector<cl_float4> points(n), dirs(batch.directions ? n : 1);
-  for (size_t i = 0; i < n; ++i) {
-    points[i] = {{batch.points[3 * i], batch.points[3 * i + 1], batch.points[3 * i + 2], 0.0f}};
-    if (batch.directions)
-      dirs[i] = {{batch.directions[3 * i], batch.directions[3 * i + 1], batch.directions[3 * i + 2], 0.0f}};
-  }
-  Buffer info_buf(device, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
-  info_buf.write(device, &scene.info(), sizeof(vrc_scene_info));
+  std::vector<cl_float4> points = to_float4(batch.points, n);
+  std::vector<cl_float4> dirs = batch.directions ? to_float4(batch.directions, n) : std::vector<cl_float4>(1);
   Buffer points_buf = Buffer::upload(device, points), dirs_buf = Buffer::upload(device, dirs);
   Buffer value_buf(device, n * sizeof(cl_float4)), grad_buf(device, 3 * n * sizeof(cl_float4)),
       metric_buf(device, 2 * n * sizeof(cl_float4));
-
-  cl_int err = CL_SUCCESS;
-  cl_kernel kernel = clCreateKernel(device.program("ss.cl"), "vrc_single_scatter", &err);
-  check_cl(err, "clCreateKernel(vrc_single_scatter)");
-  try {
-    const cl_int has_dirs = batch.directions ? 1 : 0, count = cl_int(n), samples = batch.samples;
-    const cl_uint seed = batch.seed;
-    int arg = 0;
-    auto set = [&](size_t size, const void* v) {
-      check_cl(clSetKernelArg(kernel, arg++, size, v), "clSetKernelArg(vrc_single_scatter)");
-    };
-    set(sizeof(cl_mem), info_buf.arg());
-    set(sizeof(cl_mem), scene.triangles_buf.arg());
-    set(sizeof(cl_mem), scene.bvh_buf.arg());
-    set(sizeof(cl_mem), scene.materials_buf.arg());
-    set(sizeof(cl_mem), scene.media_buf.arg());
-    set(sizeof(cl_mem), scene.lights_buf.arg());
-    set(sizeof(cl_mem), points_buf.arg());
-    set(sizeof(cl_mem), dirs_buf.arg());
-    set(sizeof(cl_int), &has_dirs);
-    set(sizeof(cl_int), &count);
-    set(sizeof(cl_int), &samples);
-    set(sizeof(cl_uint), &seed);
-    set(sizeof(cl_mem), value_buf.arg());
-    set(sizeof(cl_mem), grad_buf.arg());
-    set(sizeof(cl_mem), metric_buf.arg());
-    size_t global = n;
-    check_cl(clEnqueueNDRangeKernel(device.queue(), kernel, 1, nullptr, &global, nullptr, 0, nullptr, nullptr),
-             "clEnqueueNDRangeKernel(vrc_single_scatter)");
-    check_cl(clFinish(device.queue()), "clFinish(vrc_single_scatter)");
-  } catch (...) {
-    clReleaseKernel(kernel);
-    throw;
-  }
-  clReleaseKernel(kernel);
+  SceneKernel k(scene, "vrc_single_scatter");
+  const cl_int has_dirs = batch.directions ? 1 : 0, count = cl_int(n), samples = batch.samples;
+  const cl_uint seed = batch.seed;
+  k.set(sizeof(cl_mem), points_buf.arg());
+  k.set(sizeof(cl_mem), dirs_buf.arg());
+  k.set(sizeof(cl_int), &has_dirs);
+  k.set(sizeof(cl_int), &count);
+  k.set(sizeof(cl_int), &samples);
+  k.set(sizeof(cl_uint), &seed);
+  k.set(sizeof(cl_mem), value_buf.arg());
+  k.set(sizeof(cl_mem), grad_buf.arg());
+  k.set(sizeof(cl_mem), metric_buf.arg());
+  k.run(n);
   std::vector<cl_float4> v(n), g(3 * n);
   value_buf.read(device, v.data(), n * sizeof(cl_float4));
   grad_buf.read(device, g.data(), 3 * n * sizeof(cl_float4));
@@ -71,6 +84,26 @@ void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch
   if (metric)
     for (size_t i = 0; i < n; ++i)
       for (int k = 0; k < kMetricFloats; ++k) metric[kMetricFloats * i + k] = m[2 * i + k / 4].s[k % 4];
+}
+
+void shrink_radii_at_boundaries(const DeviceScene& scene, const InScatterBatch& batch, float* radii, int halvings) {
+  Device& device = scene.device();
+  const size_t n = batch.count;
+  if (n == 0) return;
+  Buffer points_buf = Buffer::upload(device, to_float4(batch.points, n));
+  Buffer radii_buf(device, n * sizeof(float));
+  radii_buf.write(device, radii, n * sizeof(float));
+  SceneKernel k(scene, "vrc_visibility_radius");
+  const cl_int count = cl_int(n), samples = batch.samples, h = halvings;
+  const cl_uint seed = batch.seed;
+  k.set(sizeof(cl_mem), points_buf.arg());
+  k.set(sizeof(cl_mem), radii_buf.arg());
+  k.set(sizeof(cl_int), &count);
+  k.set(sizeof(cl_int), &samples);
+  k.set(sizeof(cl_uint), &seed);
+  k.set(sizeof(cl_int), &h);
+  k.run(n);
+  radii_buf.read(device, radii, n * sizeof(float));
 }
 
 }  // namespace vrc

@@ -26,4 +26,9 @@ void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch
 void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, double* value, double* gradient,
                          double* metric = nullptr);
 
+// Shrinks radii (halving up to `halvings` times) until no probe at distance R along the six axes
+// lies in another medium or sees the batch's light connections with a different visibility: the
+// gradient holds visibility constant, so records must not reach across those boundaries.
+void shrink_radii_at_boundaries(const DeviceScene& scene, const InScatterBatch& batch, float* radii, int halvings);
+
 }  // namespace vrc

@@ -1,0 +1,193 @@
+#include "render/radiance_cache.h"
+
+#include <tbb/parallel_for.h>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include "api/error.h"
+#include "cache/octree.h"
+#include "render/camera_pass.h"
+#include "render/single_scatter.h"
+#include "render/wave_scheduler.h"
+#include "scene/device_scene.h"
+
+namespace vrc {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+vec3 v3(const cl_float4& v) { return vec3(v.s[0], v.s[1], v.s[2]); }
+
+// Debug view: every record's centre (red) and valid radius (green circle) projected into the image.
+std::vector<float> record_view(const DeviceScene& scene, const RecordOctree& cache) {
+  const vrc_scene_info& info = scene.info();
+  const int W = info.width, H = info.height;
+  std::vector<float> img(3 * size_t(W) * H, 0.0f);
+  const vec3 o = v3(info.cam_origin), f = v3(info.cam_forward), r = v3(info.cam_right), u = v3(info.cam_up);
+  const float rr = dot(r, r), uu = dot(u, u), pixel_angle = 2.0f * std::sqrt(rr) / float(W);
+  auto plot = [&](int x, int y, int c, float v) {
+    if (x >= 0 && x < W && y >= 0 && y < H) img[3 * (size_t(y) * W + x) + c] = std::max(img[3 * (size_t(y) * W + x) + c], v);
+  };
+  for (const CacheRecord& rec : cache.records()) {
+    vec3 v = rec.position - o;
+    float z = dot(v, f);
+    if (z <= 0.0f) continue;
+    float sx = dot(v, r) / (rr * z), sy = dot(v, u) / (uu * z);
+    float px = 0.5f * (sx + 1.0f) * W, py = 0.5f * (1.0f - sy) * H;
+    float rad = rec.radius / (z * pixel_angle);
+    int steps = std::clamp(int(6.3f * rad), 8, 2048);
+    for (int k = 0; k < steps; ++k) {
+      float a = 6.2831853f * float(k) / float(steps);
+      plot(int(px + rad * std::cos(a)), int(py + rad * std::sin(a)), 1, 0.5f);
+    }
+    plot(int(px), int(py), 0, 1.0f);
+  }
+  return img;
+}
+
+// Debug view: mean number of records covering the march points of each pixel, as a blue-to-red ramp
+// scaled to the largest pixel value (the scale is in the stats: cache.heatmap_max).
+std::vector<float> heat_view(const std::vector<double>& per_pixel, double max_value) {
+  std::vector<float> img(3 * per_pixel.size());
+  for (size_t i = 0; i < per_pixel.size(); ++i) {
+    float t = max_value > 0 ? float(per_pixel[i] / max_value) : 0.0f;
+    img[3 * i] = t;
+    img[3 * i + 1] = 4.0f * t * (1.0f - t);
+    img[3 * i + 2] = 1.0f - t;
+  }
+  return img;
+}
+
+}  // namespace
+
+RadianceCacheIntegrator::RadianceCacheIntegrator(Device& device) : device_(device), surface_(device) {}
+
+void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<std::string, double>& options,
+                                     const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) {
+  auto start = Clock::now();
+  const vrc_scene_info& info = scene.info();
+  const size_t pixels = size_t(info.width) * info.height;
+  const int spp = int(options.at("spp"));
+  const uint32_t seed = uint32_t(int(options.at("seed")));
+
+  // Surface term: exactly the pt path space of one interaction at a surface, none in media.
+  std::map<std::string, double> surface_options = options;
+  surface_options["max_scatter"] = 0;
+  surface_options["max_depth"] = 1;
+  surface_options["rr_depth"] = 1 << 20;
+  RenderStats surface_stats;
+  std::vector<float> surface;
+  auto t0 = Clock::now();
+  surface_.render(scene, surface_options, nullptr, surface, surface_stats);
+  stats.extra["time.surface"] = seconds_since(t0);
+  if (progress && !progress(0.1)) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
+
+  // Camera pass: march points along every camera ray.
+  t0 = Clock::now();
+  CameraPassOptions cp;
+  cp.spp = spp;
+  cp.seed = seed;
+  cp.steps_per_mfp = float(options.at("steps_per_mfp"));
+  std::vector<MarchPoint> march = camera_pass(scene, cp);
+  std::vector<CacheQuery> queries(march.size());
+  for (size_t i = 0; i < march.size(); ++i)
+    queries[i] = {march[i].position, march[i].direction, march[i].depth, march[i].medium};
+  stats.extra["time.camera_pass"] = seconds_since(t0);
+  if (progress && !progress(0.2)) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
+
+  // Fill the single-scattering cache in waves.
+  WaveOptions wo;
+  wo.tolerance = float(options.at("tolerance"));
+  wo.metric = int(options.at("metric")) == 1 ? RadiusMetric::First : RadiusMetric::Second;
+  wo.limits.min_world = float(options.at("min_radius"));
+  wo.limits.max_world = float(options.at("max_radius"));
+  wo.limits.min_px = float(options.at("min_radius_px"));
+  wo.limits.max_px = float(options.at("max_radius_px"));
+  wo.limits.pixel_angle = 2.0f * std::sqrt(dot(v3(info.cam_right), v3(info.cam_right))) / float(info.width);
+  const int samples = int(options.at("samples"));
+  bool anisotropic = false;
+  for (const vrc_medium& m : scene.media) anisotropic |= std::fabs(m.g) >= 1e-4f;
+  int launch = 0;
+  // A fresh stream per wave, the same every run; the refiner reuses the wave's own.
+  auto wave_seed = [&](int wave) { return seed * 0x9E3779B9u + uint32_t(wave); };
+  auto wave_points = [](const std::vector<CacheQuery>& at) {
+    std::vector<float> points(3 * at.size());
+    for (size_t i = 0; i < at.size(); ++i)
+      for (int k = 0; k < 3; ++k) points[3 * i + k] = at[i].position[k];
+    return points;
+  };
+  RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
+                                 std::vector<float>& gradient, std::vector<float>& metric) {
+    std::vector<float> points = wave_points(at), dirs(anisotropic ? 3 * at.size() : 0);
+    for (size_t i = 0; i < dirs.size(); ++i) dirs[i] = at[i / 3].direction[i % 3];
+    value.resize(3 * at.size());
+    gradient.resize(9 * at.size());
+    metric.resize(kMetricFloats * at.size());
+    InScatterBatch b;
+    b.points = points.data();
+    b.directions = anisotropic ? dirs.data() : nullptr;
+    b.count = at.size();
+    b.samples = samples;
+    b.seed = wave_seed(launch);
+    single_scatter_device(scene, b, value.data(), gradient.data(), metric.data());
+    ++launch;
+    if (progress && !progress(0.2 + 0.7 * (1.0 - 1.0 / (1.0 + launch))))
+      fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
+  };
+  const int halvings = int(options.at("boundary_halvings"));
+  RadiusRefiner refine = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii) {
+    if (halvings <= 0) return;
+    std::vector<float> points = wave_points(at);
+    InScatterBatch b;
+    b.points = points.data();
+    b.count = at.size();
+    b.samples = samples;
+    b.seed = wave_seed(launch - 1);  // the connections of the wave just evaluated
+    shrink_radii_at_boundaries(scene, b, radii.data(), halvings);
+  };
+  vec3 lo = v3(info.bounds_lo), hi = v3(info.bounds_hi);
+  RecordOctree cache(lo, hi);
+  WaveStats ws;
+  std::vector<vec3> ls = fill_and_lookup(cache, queries, wo, evaluate, refine, ws);
+
+  // Gather: pixel = surface term + sum over march points of weight * Ls, averaged over camera rays.
+  t0 = Clock::now();
+  rgb = surface;
+  std::vector<double> acc(3 * pixels, 0.0), coverage(pixels, 0.0), count(pixels, 0.0);
+  for (size_t i = 0; i < march.size(); ++i) {
+    const MarchPoint& m = march[i];
+    for (int c = 0; c < 3; ++c) acc[3 * m.pixel + c] += double(m.weight[c]) * ls[i][c];
+  }
+  // Coverage per query is independent; summed per pixel below in a fixed order.
+  std::vector<int> cov(march.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, march.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) cov[i] = cache.coverage(march[i].position, march[i].medium);
+  });
+  for (size_t i = 0; i < march.size(); ++i) {
+    coverage[march[i].pixel] += cov[i];
+    count[march[i].pixel] += 1;
+  }
+  for (size_t p = 0; p < pixels; ++p) {
+    for (int c = 0; c < 3; ++c) rgb[3 * p + c] += float(acc[3 * p + c] / spp);
+    coverage[p] = count[p] > 0 ? coverage[p] / count[p] : 0.0;
+  }
+  double heat_max = *std::max_element(coverage.begin(), coverage.end());
+  ws.lookup_s += seconds_since(t0);
+
+  stats.images["records"] = record_view(scene, cache);
+  stats.images["heatmap"] = heat_view(coverage, heat_max);
+  stats.time_s = seconds_since(start);
+  stats.samples = (long long)pixels * spp;
+  stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
+  stats.invalid_samples = surface_stats.invalid_samples;
+  stats.extra["cache.records.ss_lights"] = double(cache.size());
+  stats.extra["cache.waves"] = ws.waves;
+  stats.extra["cache.queries"] = double(queries.size());
+  stats.extra["cache.heatmap_max"] = heat_max;
+  stats.extra["time.kernels"] = ws.kernel_s;
+  stats.extra["time.insert"] = ws.insert_s;
+  stats.extra["time.lookup"] = ws.lookup_s;
+  if (progress) progress(1.0);
+}
+
+}  // namespace vrc

@@ -1,0 +1,160 @@
+#include "render/wave_scheduler.h"
+
+#include <tbb/parallel_for.h>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+#include "render/single_scatter.h"
+
+namespace vrc {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// 30-bit Morton code of p in the box [lo, lo + extent]^3.
+uint32_t morton(const vec3& p, const vec3& lo, float extent) {
+  auto spread = [](uint32_t v) {
+    v = (v | (v << 16)) & 0x030000FFu;
+    v = (v | (v << 8)) & 0x0300F00Fu;
+    v = (v | (v << 4)) & 0x030C30C3u;
+    v = (v | (v << 2)) & 0x09249249u;
+    return v;
+  };
+  auto q = [&](float x, float l) {
+    float u = (x - l) / extent;
+    return uint32_t(std::clamp(u, 0.0f, 1.0f) * 1023.0f);
+  };
+  return spread(q(p.x, lo.x)) | (spread(q(p.y, lo.y)) << 1) | (spread(q(p.z, lo.z)) << 2);
+}
+
+// The spacing a wave keeps between the misses it accepts: half the largest radius a record there may
+// have, so one wave does not place records that the next would have found covered.
+float predicted_spacing(const CacheQuery& q, const WaveOptions& o) {
+  return 0.5f * clamp_radius(std::numeric_limits<float>::infinity(), o.limits, q.depth);
+}
+
+}  // namespace
+
+std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQuery>& queries,
+                                  const WaveOptions& opt, const RecordEvaluator& evaluate,
+                                  const RadiusRefiner& refine, WaveStats& stats) {
+  std::vector<vec3> result(queries.size());
+  std::vector<uint32_t> pending(queries.size());
+  for (size_t i = 0; i < pending.size(); ++i) pending[i] = uint32_t(i);
+  vec3 lo(1e30f), hi(-1e30f);
+  for (const CacheQuery& q : queries) {
+    lo = min(lo, q.position);
+    hi = max(hi, q.position);
+  }
+  const float extent = std::max(max_component(hi - lo), 1e-6f);
+
+  while (!pending.empty()) {
+    // 1. Look every pending query up; keep the misses (in their original order: deterministic).
+    auto t0 = Clock::now();
+    std::vector<uint8_t> hit(pending.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, pending.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t k = r.begin(); k != r.end(); ++k) {
+        const CacheQuery& q = queries[pending[k]];
+        hit[k] = cache.lookup(q.position, q.medium, result[pending[k]]) ? 1 : 0;
+      }
+    });
+    std::vector<uint32_t> misses;
+    for (size_t k = 0; k < pending.size(); ++k)
+      if (!hit[k]) misses.push_back(pending[k]);
+    stats.lookup_s += seconds_since(t0);
+    if (misses.empty()) break;
+
+    // 2. A well-spread subset: in Morton order, accept a miss only if no accepted one of this wave
+    //    lies within its predicted spacing (a hash grid with the median spacing as cell size).
+    t0 = Clock::now();
+    std::vector<std::pair<uint64_t, uint32_t>> order(misses.size());
+    for (size_t k = 0; k < misses.size(); ++k) {
+      const CacheQuery& q = queries[misses[k]];
+      order[k] = {(uint64_t(uint32_t(q.medium + 1)) << 32) | morton(q.position, lo, extent), misses[k]};
+    }
+    std::sort(order.begin(), order.end());
+    std::vector<float> spacing(misses.size());
+    for (size_t k = 0; k < misses.size(); ++k) spacing[k] = predicted_spacing(queries[misses[k]], opt);
+    std::vector<float> sorted_spacing = spacing;
+    std::nth_element(sorted_spacing.begin(), sorted_spacing.begin() + sorted_spacing.size() / 2, sorted_spacing.end());
+    const float cell = std::max(sorted_spacing[sorted_spacing.size() / 2], 1e-6f * extent);
+    auto key = [&](int x, int y, int z) {
+      return (uint64_t(uint32_t(x) & 0x1FFFFF) << 42) | (uint64_t(uint32_t(y) & 0x1FFFFF) << 21) |
+             uint64_t(uint32_t(z) & 0x1FFFFF);
+    };
+    std::unordered_multimap<uint64_t, uint32_t> grid;
+    std::vector<CacheQuery> wave;
+    std::vector<uint32_t> wave_ids;
+    for (const auto& [code, id] : order) {
+      if (wave.size() >= opt.max_wave) break;
+      const CacheQuery& q = queries[id];
+      float s = predicted_spacing(q, opt);
+      int cx = int(std::floor((q.position.x - lo.x) / cell)), cy = int(std::floor((q.position.y - lo.y) / cell)),
+          cz = int(std::floor((q.position.z - lo.z) / cell));
+      bool free = true;
+      for (int dx = -1; dx <= 1 && free; ++dx)
+        for (int dy = -1; dy <= 1 && free; ++dy)
+          for (int dz = -1; dz <= 1 && free; ++dz) {
+            auto range = grid.equal_range(key(cx + dx, cy + dy, cz + dz));
+            for (auto it = range.first; it != range.second; ++it) {
+              const CacheQuery& a = queries[it->second];
+              if (a.medium == q.medium && length(a.position - q.position) < s) {
+                free = false;
+                break;
+              }
+            }
+          }
+      if (!free) continue;
+      grid.emplace(key(cx, cy, cz), id);
+      wave.push_back(q);
+      wave_ids.push_back(id);
+    }
+    stats.insert_s += seconds_since(t0);
+
+    // 3. Evaluate the wave in one launch.
+    t0 = Clock::now();
+    std::vector<float> value, gradient, metric;
+    evaluate(wave, value, gradient, metric);
+    stats.kernel_s += seconds_since(t0);
+
+    // 4. Radii from the metric, shrunk at boundaries, then insertion.
+    const float lum[3] = {0.2126f, 0.7152f, 0.0722f};
+    std::vector<CacheRecord> records(wave.size());
+    std::vector<float> radii(wave.size());
+    for (size_t k = 0; k < wave.size(); ++k) {
+      CacheRecord& r = records[k];
+      r.position = wave[k].position;
+      r.medium = wave[k].medium;
+      RadiusInput in;
+      for (int c = 0; c < 3; ++c) {
+        r.value[c] = value[3 * k + c];
+        r.gradient[c] = vec3(gradient[9 * k + 3 * c], gradient[9 * k + 3 * c + 1], gradient[9 * k + 3 * c + 2]);
+        in.L += lum[c] * r.value[c];
+        in.gradient += r.gradient[c] * lum[c];
+      }
+      in.gradient_abs = metric[kMetricFloats * k];
+      for (int j = 0; j < 6; ++j) in.hessian[j] = metric[kMetricFloats * k + 1 + j];
+      radii[k] = clamp_radius(metric_radius(opt.metric, in, opt.tolerance), opt.limits, wave[k].depth);
+    }
+    if (refine) {
+      auto tr = Clock::now();
+      refine(wave, radii);
+      stats.kernel_s += seconds_since(tr);
+    }
+    t0 = Clock::now();
+    for (size_t k = 0; k < wave.size(); ++k) {
+      // The record must cover its own query, or the wave would never end.
+      records[k].radius = std::max(radii[k], 1e-6f * extent);
+      cache.insert(records[k]);
+    }
+    stats.insert_s += seconds_since(t0);
+    ++stats.waves;
+    pending.swap(misses);
+  }
+  return result;
+}
+
+}  // namespace vrc

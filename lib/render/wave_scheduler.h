@@ -1,0 +1,45 @@
+// Lazy, view-driven, batched filling of a radiance cache (ARCHITECTURE.md section 2): query every
+// point, pick a well-spread subset of the misses, evaluate it in one kernel launch, insert the new
+// records, re-query the misses; repeat until every point is covered.
+#pragma once
+#include <functional>
+#include <vector>
+#include "cache/octree.h"
+#include "cache/radius.h"
+
+namespace vrc {
+
+struct CacheQuery {
+  vec3 position;
+  vec3 direction;
+  float depth;  // distance from the camera, for the screen-space radius limits
+  int medium;
+};
+
+struct WaveOptions {
+  float tolerance = 0.05f;
+  RadiusMetric metric = RadiusMetric::Second;
+  RadiusLimits limits;
+  size_t max_wave = 1 << 15;  // records per kernel launch at most
+};
+
+struct WaveStats {
+  int waves = 0;
+  double lookup_s = 0, kernel_s = 0, insert_s = 0;
+};
+
+// Evaluates records at the given queries: for each, value (3), gradient (9) and metric inputs.
+using RecordEvaluator = std::function<void(const std::vector<CacheQuery>& at, std::vector<float>& value,
+                                           std::vector<float>& gradient, std::vector<float>& metric)>;
+
+// Shrinks the radii of the records just evaluated at `at` where they would reach across a boundary
+// the gradient cannot see (shadows, media); may be null.
+using RadiusRefiner = std::function<void(const std::vector<CacheQuery>& at, std::vector<float>& radii)>;
+
+// Fills `cache` until every query is covered and returns the cached value at each query.
+// Deterministic: the same queries and evaluator give the same records whatever the thread count.
+std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQuery>& queries,
+                                  const WaveOptions& options, const RecordEvaluator& evaluate,
+                                  const RadiusRefiner& refine, WaveStats& stats);
+
+}  // namespace vrc
