@@ -1,0 +1,11 @@
+# Benchmarks: small programs linked against the internal static library, driven by the scripts here.
+
+# The seed's Figure 1f: valid radius of each metric vs the optimal one on a line (bench/radius-1d).
+add_executable(vrc-bench-radius-1d radius_1d.cpp)
+target_link_libraries(vrc-bench-radius-1d PRIVATE vrc_static)
+target_compile_options(vrc-bench-radius-1d PRIVATE -Wall -Wextra -Wno-unused-parameter)
+
+# Single-scattering kernel throughput (1 vs 16 lights) against Embree shadow rays on the host.
+add_executable(vrc-bench-ss ss_throughput.cpp)
+target_link_libraries(vrc-bench-ss PRIVATE vrc_static TBB::tbb)
+target_compile_options(vrc-bench-ss PRIVATE -Wall -Wextra -Wno-unused-parameter)
