@@ -183,16 +183,19 @@ VRC_FN int vrc_ss_visible(const vrc_scene* s, float3 p, const vrc_ss_choice* ch,
   return vrc_optical_depth(s, p, v / r, r, 0, ch->light->type == VRC_LIGHT_AREA, medium, &tau, dtau);
 }
 
-/* The gradient holds visibility constant, so a record must not reach across a shadow boundary or a
- * medium boundary. For each record (point i, radius radii[i]) this probes the six points
- * x +- R e_axis: if one lies in another medium, or sees any of the record's first (up to 32) light
- * connections differently from x, R is halved, up to `halvings` times. Uses the same connections
- * (same seed, same point index) as vrc_single_scatter. */
+/* The gradient holds visibility constant, so a record must not reach across a shadow boundary.
+ * For each record (point i, radius radii[i]) this probes the six points x +- R e_axis: if one sees
+ * any of the record's first (up to 32) light connections differently from x, R is halved, up to
+ * `halvings` times. Uses the same connections (same seed, same point index) as vrc_single_scatter.
+ * A probe stops just before the first surface or medium boundary on its way: beyond a boundary
+ * the record serves no query (records serve their own medium only), and what lies behind a surface
+ * is not the record's to serve — flags[i] = 1 then tells the cache to check that a query sees the
+ * record's centre before using it. */
 __kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
                                     __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
                                     __global const vrc_medium* media, __global const vrc_light* lights,
-                                    __global const float4* points, __global float* radii, int count, int samples,
-                                    uint seed, int halvings) {
+                                    __global const float4* points, __global float* radii, __global int* flags,
+                                    int count, int samples, uint seed, int halvings) {
   int i = get_global_id(0);
   if (i >= count) return;
   vrc_scene s;
@@ -203,11 +206,13 @@ __kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __glo
   s.media = media;
   s.lights = lights;
   float3 x = points[i].xyz;
+  flags[i] = 0;
   int medium = vrc_locate_medium(&s, x);
   if (medium < 0 || info->light_count == 0) return;
   float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
   float total = vrc_ss_total_importance(&s, x, sigma);
   if (total <= 0.0f) return;
+  const float eps = info->ray_epsilon;
   const int n = min(samples, 32);
   vrc_ss_choice ch[32];
   uint valid = 0, visible = 0;
@@ -222,11 +227,13 @@ __kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __glo
     for (int a = 0; a < 6 && consistent; ++a) {
       float3 e = (float3)(a == 0 ? 1.0f : (a == 1 ? -1.0f : 0.0f), a == 2 ? 1.0f : (a == 3 ? -1.0f : 0.0f),
                           a == 4 ? 1.0f : (a == 5 ? -1.0f : 0.0f));
-      float3 p = x + R * e;
-      if (vrc_locate_medium(&s, p) != medium) {
-        consistent = 0;
-        break;
+      int surface = 0;
+      float reach = vrc_free_distance(&s, x, e, R, &surface);
+      if (reach < R) {
+        flags[i] |= surface;
+        reach = fmax(reach - 2.0f * eps, 0.0f);
       }
+      float3 p = x + reach * e;
       for (int k = 0; k < n; ++k) {
         if (!(valid & (1u << k))) continue;
         int vis = vrc_ss_visible(&s, p, &ch[k], medium);

@@ -62,6 +62,14 @@ VRC_FN int vrc_locate_medium(const vrc_scene* s, float3 x) {
   return -1;
 }
 
+/* Distance along unit d from p to the first triangle (surface or medium boundary) within tmax, or
+ * tmax; *surface tells whether what was hit is a surface. */
+VRC_FN float vrc_free_distance(const vrc_scene* s, float3 p, float3 d, float tmax, int* surface) {
+  vrc_hit hit = vrc_intersect(s, p, d, 0.0f, tmax);
+  *surface = hit.tri >= 0 && s->tris[hit.tri].medium < 0;
+  return hit.tri < 0 ? tmax : hit.t;
+}
+
 /* Optical depth tau (per channel) of the connection from x toward a light along unit wi, over
  * `dist` (or to infinity when `infinite`: directional lights), and its gradient with respect to x
  * (dtau[c] for channel c), visibility held constant. For a segment to a light point y at distance r,

@@ -64,19 +64,28 @@ void RecordOctree::visit(const vec3& x, F&& f) const {
   }
 }
 
-bool RecordOctree::lookup(const vec3& x, int medium, vec3& value) const {
+bool RecordOctree::lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion) const {
   vec3 sum(0.0f);
   float weight = 0.0f;
   visit(x, [&](const CacheRecord& r) {
     if (r.medium != medium) return;
     float w = blend_weight(length(x - r.position), r.radius);
     if (w <= 0.0f) return;
+    if (r.near_surface && occlusion && occlusion->blocked(x, r.position)) return;
     sum += extrapolate(r, x) * w;
     weight += w;
   });
   if (weight <= 0.0f) return false;
   value = sum / weight;
   return true;
+}
+
+float RecordOctree::nearby_radius(const vec3& x, int medium, float fallback) const {
+  float best = fallback;
+  visit(x, [&](const CacheRecord& r) {
+    if (r.medium == medium && length(x - r.position) < 4.0f * r.radius) best = std::min(best, r.radius);
+  });
+  return best;
 }
 
 int RecordOctree::coverage(const vec3& x, int medium) const {

@@ -13,8 +13,11 @@ class RecordOctree {
  public:
   RecordOctree(const vec3& lo, const vec3& hi);
   void insert(const CacheRecord& record);
-  // The blend of every record of `medium` covering x (|x - x_i| < R_i); false when none covers.
-  bool lookup(const vec3& x, int medium, vec3& value) const;
+  // The blend of every record of `medium` covering x (|x - x_i| < R_i, and, for records flagged
+  // near_surface, not hidden from x by a surface when `occlusion` is given); false when none covers.
+  bool lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion = nullptr) const;
+  // The smallest radius among records near x (whose centre is within a few radii), or `fallback`.
+  float nearby_radius(const vec3& x, int medium, float fallback) const;
   // Number of records covering x (debug views).
   int coverage(const vec3& x, int medium) const;
   const std::vector<CacheRecord>& records() const { return records_; }

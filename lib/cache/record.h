@@ -11,6 +11,15 @@ struct CacheRecord {
   std::array<vec3, 3> gradient;  // gradient[c] = grad of channel c with respect to position
   float radius = 0;              // valid radius R (world units)
   int medium = -1;               // records only serve queries in their own medium
+  bool near_surface = false;     // a surface lies within R: serve only queries that see the centre
+};
+
+// Whether a surface blocks the straight way between two points (the cache asks it for records
+// flagged near_surface).
+class SegmentOcclusion {
+ public:
+  virtual ~SegmentOcclusion() = default;
+  virtual bool blocked(const vec3& a, const vec3& b) const = 0;
 };
 
 // L_c(x) = L_c exp((x - x_i).grad L_c / L_c) per channel: positive, and exact for the exponential

@@ -6,6 +6,7 @@
 #include <cmath>
 #include "api/error.h"
 #include "cache/octree.h"
+#include "geometry/surface_occlusion.h"
 #include "render/camera_pass.h"
 #include "render/single_scatter.h"
 #include "render/wave_scheduler.h"
@@ -135,7 +136,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
   };
   const int halvings = int(options.at("boundary_halvings"));
-  RadiusRefiner refine = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii) {
+  RadiusRefiner refine = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
+                            std::vector<uint8_t>& near_surface) {
     if (halvings <= 0) return;
     std::vector<float> points = wave_points(at);
     InScatterBatch b;
@@ -143,12 +145,13 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     b.count = at.size();
     b.samples = samples;
     b.seed = wave_seed(launch - 1);  // the connections of the wave just evaluated
-    shrink_radii_at_boundaries(scene, b, radii.data(), halvings);
+    shrink_radii_at_boundaries(scene, b, radii.data(), halvings, near_surface.data());
   };
   vec3 lo = v3(info.bounds_lo), hi = v3(info.bounds_hi);
   RecordOctree cache(lo, hi);
   WaveStats ws;
-  std::vector<vec3> ls = fill_and_lookup(cache, queries, wo, evaluate, refine, ws);
+  SurfaceOcclusion occlusion(scene);
+  std::vector<vec3> ls = fill_and_lookup(cache, queries, wo, evaluate, refine, &occlusion, ws);
 
   // Gather: pixel = surface term + sum over march points of weight * Ls, averaged over camera rays.
   t0 = Clock::now();

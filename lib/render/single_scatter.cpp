@@ -86,24 +86,32 @@ void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch
       for (int k = 0; k < kMetricFloats; ++k) metric[kMetricFloats * i + k] = m[2 * i + k / 4].s[k % 4];
 }
 
-void shrink_radii_at_boundaries(const DeviceScene& scene, const InScatterBatch& batch, float* radii, int halvings) {
+void shrink_radii_at_boundaries(const DeviceScene& scene, const InScatterBatch& batch, float* radii, int halvings,
+                                uint8_t* near_surface) {
   Device& device = scene.device();
   const size_t n = batch.count;
   if (n == 0) return;
   Buffer points_buf = Buffer::upload(device, to_float4(batch.points, n));
   Buffer radii_buf(device, n * sizeof(float));
   radii_buf.write(device, radii, n * sizeof(float));
+  Buffer flags_buf(device, n * sizeof(cl_int));
   SceneKernel k(scene, "vrc_visibility_radius");
   const cl_int count = cl_int(n), samples = batch.samples, h = halvings;
   const cl_uint seed = batch.seed;
   k.set(sizeof(cl_mem), points_buf.arg());
   k.set(sizeof(cl_mem), radii_buf.arg());
+  k.set(sizeof(cl_mem), flags_buf.arg());
   k.set(sizeof(cl_int), &count);
   k.set(sizeof(cl_int), &samples);
   k.set(sizeof(cl_uint), &seed);
   k.set(sizeof(cl_int), &h);
   k.run(n);
   radii_buf.read(device, radii, n * sizeof(float));
+  if (near_surface) {
+    std::vector<cl_int> flags(n);
+    flags_buf.read(device, flags.data(), n * sizeof(cl_int));
+    for (size_t i = 0; i < n; ++i) near_surface[i] = flags[i] ? 1 : 0;
+  }
 }
 
 }  // namespace vrc

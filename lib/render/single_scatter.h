@@ -28,7 +28,10 @@ void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, 
 
 // Shrinks radii (halving up to `halvings` times) until no probe at distance R along the six axes
 // lies in another medium or sees the batch's light connections with a different visibility: the
-// gradient holds visibility constant, so records must not reach across those boundaries.
-void shrink_radii_at_boundaries(const DeviceScene& scene, const InScatterBatch& batch, float* radii, int halvings);
+// gradient holds visibility constant, so records must not reach across those boundaries. Probes
+// stop at surfaces; near_surface[i] (may be null) is then set: the record may only serve queries
+// that see its centre.
+void shrink_radii_at_boundaries(const DeviceScene& scene, const InScatterBatch& batch, float* radii, int halvings,
+                                uint8_t* near_surface = nullptr);
 
 }  // namespace vrc

@@ -30,17 +30,19 @@ uint32_t morton(const vec3& p, const vec3& lo, float extent) {
   return spread(q(p.x, lo.x)) | (spread(q(p.y, lo.y)) << 1) | (spread(q(p.z, lo.z)) << 2);
 }
 
-// The spacing a wave keeps between the misses it accepts: half the largest radius a record there may
-// have, so one wave does not place records that the next would have found covered.
-float predicted_spacing(const CacheQuery& q, const WaveOptions& o) {
-  return 0.5f * clamp_radius(std::numeric_limits<float>::infinity(), o.limits, q.depth);
+// The spacing a wave keeps between the misses it accepts: half the radius a record there is likely
+// to get — the smallest of the records already nearby, or the largest allowed where there are none —
+// so one wave does not place records that the next would have found covered.
+float predicted_spacing(const RecordOctree& cache, const CacheQuery& q, const WaveOptions& o) {
+  float largest = clamp_radius(std::numeric_limits<float>::infinity(), o.limits, q.depth);
+  return 0.5f * cache.nearby_radius(q.position, q.medium, largest);
 }
 
 }  // namespace
 
 std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQuery>& queries,
                                   const WaveOptions& opt, const RecordEvaluator& evaluate,
-                                  const RadiusRefiner& refine, WaveStats& stats) {
+                                  const RadiusRefiner& refine, const SegmentOcclusion* occlusion, WaveStats& stats) {
   std::vector<vec3> result(queries.size());
   std::vector<uint32_t> pending(queries.size());
   for (size_t i = 0; i < pending.size(); ++i) pending[i] = uint32_t(i);
@@ -58,7 +60,7 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pending.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t k = r.begin(); k != r.end(); ++k) {
         const CacheQuery& q = queries[pending[k]];
-        hit[k] = cache.lookup(q.position, q.medium, result[pending[k]]) ? 1 : 0;
+        hit[k] = cache.lookup(q.position, q.medium, result[pending[k]], occlusion) ? 1 : 0;
       }
     });
     std::vector<uint32_t> misses;
@@ -77,7 +79,10 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     }
     std::sort(order.begin(), order.end());
     std::vector<float> spacing(misses.size());
-    for (size_t k = 0; k < misses.size(); ++k) spacing[k] = predicted_spacing(queries[misses[k]], opt);
+    tbb::parallel_for(size_t(0), misses.size(),
+                      [&](size_t k) { spacing[k] = predicted_spacing(cache, queries[misses[k]], opt); });
+    std::unordered_map<uint32_t, float> spacing_of;
+    for (size_t k = 0; k < misses.size(); ++k) spacing_of[misses[k]] = spacing[k];
     std::vector<float> sorted_spacing = spacing;
     std::nth_element(sorted_spacing.begin(), sorted_spacing.begin() + sorted_spacing.size() / 2, sorted_spacing.end());
     const float cell = std::max(sorted_spacing[sorted_spacing.size() / 2], 1e-6f * extent);
@@ -91,7 +96,7 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     for (const auto& [code, id] : order) {
       if (wave.size() >= opt.max_wave) break;
       const CacheQuery& q = queries[id];
-      float s = predicted_spacing(q, opt);
+      float s = spacing_of[id];
       int cx = int(std::floor((q.position.x - lo.x) / cell)), cy = int(std::floor((q.position.y - lo.y) / cell)),
           cz = int(std::floor((q.position.z - lo.z) / cell));
       bool free = true;
@@ -124,6 +129,7 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     const float lum[3] = {0.2126f, 0.7152f, 0.0722f};
     std::vector<CacheRecord> records(wave.size());
     std::vector<float> radii(wave.size());
+    std::vector<uint8_t> near_surface(wave.size(), 0);
     for (size_t k = 0; k < wave.size(); ++k) {
       CacheRecord& r = records[k];
       r.position = wave[k].position;
@@ -141,13 +147,14 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     }
     if (refine) {
       auto tr = Clock::now();
-      refine(wave, radii);
+      refine(wave, radii, near_surface);
       stats.kernel_s += seconds_since(tr);
     }
     t0 = Clock::now();
     for (size_t k = 0; k < wave.size(); ++k) {
       // The record must cover its own query, or the wave would never end.
       records[k].radius = std::max(radii[k], 1e-6f * extent);
+      records[k].near_surface = near_surface[k] != 0;
       cache.insert(records[k]);
     }
     stats.insert_s += seconds_since(t0);

@@ -34,12 +34,14 @@ using RecordEvaluator = std::function<void(const std::vector<CacheQuery>& at, st
 
 // Shrinks the radii of the records just evaluated at `at` where they would reach across a boundary
 // the gradient cannot see (shadows, media); may be null.
-using RadiusRefiner = std::function<void(const std::vector<CacheQuery>& at, std::vector<float>& radii)>;
+// near_surface[k] = 1 marks a record that may only serve queries that see its centre.
+using RadiusRefiner = std::function<void(const std::vector<CacheQuery>& at, std::vector<float>& radii,
+                                         std::vector<uint8_t>& near_surface)>;
 
 // Fills `cache` until every query is covered and returns the cached value at each query.
 // Deterministic: the same queries and evaluator give the same records whatever the thread count.
 std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQuery>& queries,
                                   const WaveOptions& options, const RecordEvaluator& evaluate,
-                                  const RadiusRefiner& refine, WaveStats& stats);
+                                  const RadiusRefiner& refine, const SegmentOcclusion* occlusion, WaveStats& stats);
 
 }  // namespace vrc

@@ -44,6 +44,7 @@ DeviceScene::DeviceScene(std::shared_ptr<Device> device, const Scene& scene) : d
     lights_buf = Buffer::upload(d, lights);
   } catch (...) {
     if (rtc_scene_) rtcReleaseScene(rtc_scene_);
+    if (rtc_surfaces_) rtcReleaseScene(rtc_surfaces_);
     rtcReleaseDevice(rtc_device_);
     throw;
   }
@@ -51,6 +52,7 @@ DeviceScene::DeviceScene(std::shared_ptr<Device> device, const Scene& scene) : d
 
 DeviceScene::~DeviceScene() {
   if (rtc_scene_) rtcReleaseScene(rtc_scene_);
+  if (rtc_surfaces_) rtcReleaseScene(rtc_surfaces_);
   if (rtc_device_) rtcReleaseDevice(rtc_device_);
 }
 
@@ -217,35 +219,53 @@ void DeviceScene::build_media() {
   info_.camera_medium = innermost(scene_.camera.origin, -1);
 }
 
-void DeviceScene::build_embree() {
-  rtc_scene_ = rtcNewScene(rtc_device_);
-  if (!triangles.empty()) {
-    RTCGeometry g = rtcNewGeometry(rtc_device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                          3 * sizeof(float), 3 * triangles.size()));
-    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                               3 * sizeof(unsigned), triangles.size()));
+namespace {
+
+// One Embree triangle geometry holding the triangles for which keep(i) is true, in their order.
+template <class Keep>
+RTCScene embree_scene_of(RTCDevice device, const std::vector<vrc_triangle>& triangles, Keep keep) {
+  RTCScene scene = rtcNewScene(device);
+  size_t n = 0;
+  for (size_t i = 0; i < triangles.size(); ++i) n += keep(i) ? 1 : 0;
+  if (n > 0) {
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* v = static_cast<float*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * n));
+    auto* idx = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), n));
     if (!v || !idx) {
       rtcReleaseGeometry(g);
+      rtcReleaseScene(scene);
       fail(VRC_ERROR_OUT_OF_MEMORY, "Embree geometry allocation failed");
     }
-    // The same (reordered) triangle order as the device, so primID indexes `triangles` directly.
+    size_t j = 0;
     for (size_t i = 0; i < triangles.size(); ++i) {
+      if (!keep(i)) continue;
       const vrc_triangle& t = triangles[i];
       for (int k = 0; k < 3; ++k) {
-        v[9 * i + k] = t.v0.s[k];
-        v[9 * i + 3 + k] = t.v0.s[k] + t.e1.s[k];
-        v[9 * i + 6 + k] = t.v0.s[k] + t.e2.s[k];
+        v[9 * j + k] = t.v0.s[k];
+        v[9 * j + 3 + k] = t.v0.s[k] + t.e1.s[k];
+        v[9 * j + 6 + k] = t.v0.s[k] + t.e2.s[k];
       }
-      idx[3 * i] = unsigned(3 * i);
-      idx[3 * i + 1] = unsigned(3 * i + 1);
-      idx[3 * i + 2] = unsigned(3 * i + 2);
+      idx[3 * j] = unsigned(3 * j);
+      idx[3 * j + 1] = unsigned(3 * j + 1);
+      idx[3 * j + 2] = unsigned(3 * j + 2);
+      ++j;
     }
     rtcCommitGeometry(g);
-    rtcAttachGeometry(rtc_scene_, g);
+    rtcAttachGeometry(scene, g);
     rtcReleaseGeometry(g);
   }
-  rtcCommitScene(rtc_scene_);
+  rtcCommitScene(scene);
+  return scene;
+}
+
+}  // namespace
+
+void DeviceScene::build_embree() {
+  // The same (reordered) triangle order as the device, so primID indexes `triangles` directly.
+  rtc_scene_ = embree_scene_of(rtc_device_, triangles, [](size_t) { return true; });
+  rtc_surfaces_ = embree_scene_of(rtc_device_, triangles, [&](size_t i) { return triangles[i].medium < 0; });
 }
 
 }  // namespace vrc

@@ -24,7 +24,8 @@ class DeviceScene {
   const Scene& scene() const { return scene_; }
   Device& device() const { return *device_; }
   const vrc_scene_info& info() const { return info_; }
-  RTCScene embree_scene() const { return rtc_scene_; }
+  RTCScene embree_scene() const { return rtc_scene_; }        // every triangle; primID indexes `triangles`
+  RTCScene embree_surfaces() const { return rtc_surfaces_; }  // surfaces only (no medium boundaries)
 
   // Host copies of what lives on the device (the FP64 references and tests read them).
   std::vector<vrc_triangle> triangles;
@@ -46,6 +47,7 @@ class DeviceScene {
   vrc_scene_info info_{};
   RTCDevice rtc_device_ = nullptr;
   RTCScene rtc_scene_ = nullptr;
+  RTCScene rtc_surfaces_ = nullptr;
 };
 
 }  // namespace vrc
