@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Renders every tests/scenes/*.json with Mitsuba 3 into tests/data/<name>.exr (float32 RGB) and
+"""Renders the validation scenes tests/scenes/{fog_point,spot_sphere,cornell_aniso,camera_in_fog}.json
+(--all: every tests/scenes/*.json) with Mitsuba 3 into tests/data/<name>.exr (float32 RGB) and
 tests/data/<name>_reference.json (spp, timing, mean, and the noise of the reference itself).
 
     python3 scripts/make_references.py                  # all scenes, default spp
@@ -34,6 +35,8 @@ sys.path.insert(0, HERE)
 import mitsuba_scene as ms  # noqa: E402
 
 DEFAULT_SPP = 32768
+# The validation scenes (tests/scenes holds other engineers' scenes too; --all renders every one).
+VALIDATION_SCENES = ["fog_point", "spot_sphere", "cornell_aniso", "camera_in_fog"]
 RELMSE_EPS = 0.01
 
 
@@ -91,7 +94,8 @@ def render_reference(scene_path, spp, variant, rr_depth, pass_spp):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("names", nargs="*", help="scene names (default: every tests/scenes/*.json)")
+    ap.add_argument("names", nargs="*", help=f"scene names (default: {' '.join(VALIDATION_SCENES)})")
+    ap.add_argument("--all", action="store_true", help="every tests/scenes/*.json")
     ap.add_argument("--spp", type=int, default=DEFAULT_SPP, help=f"total spp per scene (default {DEFAULT_SPP})")
     ap.add_argument("--variant", default=ms.DEFAULT_VARIANT)
     ap.add_argument("--rr-depth", type=int, default=5)
@@ -99,14 +103,15 @@ def main(argv=None):
     ap.add_argument("--scenes-dir", default=os.path.join(ROOT, "tests", "scenes"))
     ap.add_argument("--out-dir", default=os.path.join(ROOT, "tests", "data"))
     a = ap.parse_args(argv)
-    paths = sorted(glob.glob(os.path.join(a.scenes_dir, "*.json")))
-    if a.names:
-        paths = [p for p in paths if os.path.splitext(os.path.basename(p))[0] in a.names]
-        if len(paths) != len(a.names):
-            raise SystemExit(f"unknown scene name among {a.names}")
+    if a.all:
+        paths = sorted(glob.glob(os.path.join(a.scenes_dir, "*.json")))
+    else:
+        paths = [os.path.join(a.scenes_dir, n + ".json") for n in (a.names or VALIDATION_SCENES)]
+        for p in paths:
+            if not os.path.exists(p):
+                raise SystemExit(f"no such scene: {p}")
     os.makedirs(a.out_dir, exist_ok=True)
-    command = "python3 scripts/make_references.py" + ("" if a.spp == DEFAULT_SPP else f" --spp {a.spp}") + \
-        ("" if not a.names else " " + " ".join(a.names))
+    command = " ".join(["python3", "scripts/make_references.py"] + (argv if argv is not None else sys.argv[1:]))
     total = 0.0
     for p in paths:
         name = os.path.splitext(os.path.basename(p))[0]

@@ -20,7 +20,8 @@ Mapping (see tests/data/README.md for what was verified and how):
     emissive shapes additionally get an "area" emitter (one-sided, front = normal side);
   * media: "homogeneous" (sigma_t, albedo, phase "hg" or "isotropic"), boundary shape with a
     "null" BSDF, interior = the medium, exterior = the medium it sits in (nesting);
-    a surface lying inside a medium gets that medium as interior and exterior;
+    surfaces declare no media: Mitsuba's volpath then keeps the path's current medium at them
+    (checked: same result as declaring the surrounding medium; --assign-surface-media does that);
   * lights: point (intensity), spot (intensity, cutoff_angle, beam_width, to_world look_at from
     position toward position + direction), directional (irradiance, direction); cosine -> error.
 """
@@ -435,7 +436,8 @@ def _mi_shape_geometry(s, sphere_mode="analytic"):
             "to_world": T().translate(s["translate"].tolist()) @ T().scale(np.asarray(s["scale"]).tolist())}
 
 
-def to_mitsuba_dict(scene, spp=64, max_depth=-1, rr_depth=5, two_sided=True, seed=0, sphere_mode="analytic"):
+def to_mitsuba_dict(scene, spp=64, max_depth=-1, rr_depth=5, two_sided=True, seed=0, sphere_mode="analytic",
+                    surface_media=False):
     """Mitsuba 3 scene dict of a parsed vrc scene (parse_vrc_scene). Needs setup_mitsuba().
     sphere_mode "analytic": Mitsuba's exact sphere; "mesh": vrc's tessellation (vrc_sphere_mesh)."""
     mi = _mitsuba()
@@ -483,7 +485,12 @@ def to_mitsuba_dict(scene, spp=64, max_depth=-1, rr_depth=5, two_sided=True, see
         sh["bsdf"] = {"type": "twosided", "bsdf": bsdf} if two_sided else bsdf
         if np.any(s["emission"] > 0):
             sh["emitter"] = {"type": "area", "radiance": _rgb(s["emission"])}
-        m = _shape_medium(media, s)
+        # Mitsuba's volpath changes the current medium only at shapes that declare interior or
+        # exterior; at any other surface the path keeps the medium it travels in, which is vrc's
+        # rule (media change only at medium boundaries). So by default nothing is declared here;
+        # surface_media=True declares the medium around the bounding-box centre on both sides
+        # (identical results for shapes lying in one medium, wrong for shapes that straddle one).
+        m = _shape_medium(media, s) if surface_media else None
         if m is not None:
             sh["interior"] = ref(m)
             sh["exterior"] = ref(m)
@@ -546,12 +553,13 @@ def default_pass_count(width, height, spp):
 
 
 def render_vrc_scene(path_or_scene, spp, seed=0, variant=DEFAULT_VARIANT, max_depth=-1, rr_depth=5,
-                     two_sided=True, passes=None, sphere_mode="analytic"):
+                     two_sided=True, passes=None, sphere_mode="analytic", surface_media=False):
     """Renders a vrc scene with Mitsuba; returns numpy float64 (H, W, 3). Pass k uses seed
     seed + k (k = 0 .. passes-1)."""
     setup_mitsuba(variant)
     sc, scene = load_mitsuba_scene(path_or_scene, spp=1, max_depth=max_depth, rr_depth=rr_depth,
-                                   two_sided=two_sided, seed=seed, sphere_mode=sphere_mode)
+                                   two_sided=two_sided, seed=seed, sphere_mode=sphere_mode,
+                                   surface_media=surface_media)
     w, h = scene["camera"]["width"], scene["camera"]["height"]
     if passes is None:
         passes = default_pass_count(w, h, spp)
@@ -821,6 +829,62 @@ def verify_conventions(variant=DEFAULT_VARIANT):
         s = _parse_shape({"type": "obj", "file": tetp}, "obj", tmp, True)
         ins = [point_inside(s, np.array(p)) for p in ([0.1, 0.1, 0.1], [0.3, 0.3, 0.3], [0.2, 0.2, 0.7])]
         check("point-in-obj by ray parity", ins == [True, True, False], f"tetrahedron: {ins}")
+
+    # 12. vrc's sphere tessellation (--sphere-mesh): outward CCW normals; size vs the true sphere.
+    v, f = vrc_sphere_mesh([0.0, 0.0, 0.0], 1.0, 48)
+    e1, e2 = v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]
+    cr = np.cross(e1, e2)
+    centroid = v[f].mean(1)
+    outward = bool(np.all(np.einsum("ij,ij->i", cr, centroid) > 0))
+    area = 0.5 * np.linalg.norm(cr, axis=1).sum()
+    vol = np.einsum("ij,ij->i", v[f[:, 0]], np.cross(v[f[:, 1]], v[f[:, 2]])).sum() / 6
+    sc = load({"type": "scene", "s": _mi_shape_geometry({"type": "sphere", "center": np.zeros(3), "radius": 1.0,
+                                                          "segments": 48}, "mesh")})
+    si = sc.ray_intersect(mi.Ray3f(o=mi.Point3f(0.3, 0.2, 5.0), d=mi.Vector3f(0, 0, -1)))
+    n_geo, p_hit = vec(si.n), vec(si.p)
+    check("vrc sphere mesh: outward, area and volume vs analytic", outward and np.dot(n_geo, p_hit) > 0.9,
+          f"{len(f)} triangles, all CCW outward: {outward}; area/(4 pi r^2) = {area / (4 * math.pi):.5f}, "
+          f"volume/(4/3 pi r^3) = {vol / (4 * math.pi / 3):.5f}, equator silhouette radius "
+          f"cos(pi/48) = {math.cos(math.pi / 48):.5f} r")
+
+    # 13. A surface inside a medium with no declared media: the path keeps the medium after the
+    #     bounce (NEE from the surface is attenuated) - the same as declaring the medium.
+    sig, rho, I = 0.5, 0.5, 4.0
+    scene = {"camera": {"origin": np.array([0, 0, 3.0]), "target": np.zeros(3), "up": np.array([0, 1.0, 0]),
+                        "fov": 0.2, "width": 1, "height": 1},
+             "media": [{"sigma_t": np.array([sig] * 3), "albedo": np.zeros(3), "g": 0.0,
+                        "shape": {"type": "box", "min": np.array([-5, -5, -5.0]), "max": np.array([5, 5, 5.0])}}],
+             "lights": [{"type": "point", "position": np.array([0, 0, 1.0]), "intensity": np.array([I] * 3)}],
+             "shapes": [{"type": "rectangle", "center": np.zeros(3), "u": np.array([1.0, 0, 0]),
+                         "v": np.array([0, 1.0, 0]), "albedo": np.array([rho] * 3), "emission": np.zeros(3)}]}
+    expect = math.exp(-3 * sig) * rho / math.pi * I * math.exp(-1 * sig)
+    got = {}
+    for mode in (False, True):
+        got[mode] = float(np.array(mi.render(load(to_mitsuba_dict(scene, spp=65536, surface_media=mode)),
+                                             spp=65536)).mean())
+    check("surface in a medium keeps the path's medium", all(abs(g - expect) < 0.02 * expect for g in got.values()),
+          f"absorbing fog, camera 3 m and point light 1 m from a diffuse plane: undeclared {got[False]:.4f}, "
+          f"declared {got[True]:.4f}, expected exp(-4 sigma) rho/pi I = {expect:.4f} "
+          f"(light path in vacuum would give {expect * math.exp(sig):.4f})")
+
+    # 14. Nested media: the inner boundary's exterior is the outer medium.
+    s1, s2 = 0.3, 1.0
+    scene = {"camera": {"origin": np.array([0, 0, 5.0]), "target": np.zeros(3), "up": np.array([0, 1.0, 0]),
+                        "fov": 0.2, "width": 1, "height": 1}, "lights": [],
+             "media": [{"sigma_t": np.array([s1] * 3), "albedo": np.zeros(3), "g": 0.0,
+                        "shape": {"type": "box", "min": np.array([-2, -2, -2.0]), "max": np.array([2, 2, 2.0])}},
+                       {"sigma_t": np.array([s2] * 3), "albedo": np.zeros(3), "g": 0.0,
+                        "shape": {"type": "sphere", "center": np.zeros(3), "radius": 0.5}}],
+             "shapes": [{"type": "rectangle", "center": np.array([0, 0, -3.0]), "u": np.array([1.0, 0, 0]),
+                         "v": np.array([0, 1.0, 0]), "albedo": np.zeros(3), "emission": np.ones(3)}]}
+    md = to_mitsuba_dict(scene, spp=65536)
+    got = float(np.array(mi.render(load(md), spp=65536)).mean())
+    expect = math.exp(-s1 * 3.0 - s2 * 1.0)
+    check("nested media: inner boundary exterior = outer medium",
+          md["boundary_1"].get("exterior", {}).get("id") == "medium_0" and "exterior" not in md["boundary_0"]
+          and abs(got - expect) < 0.03 * expect,
+          f"absorbing box (sigma {s1}, 4 m) around a sphere (sigma {s2}, 1 m): {got:.4f} vs "
+          f"exp(-{s1}*3 - {s2}*1) = {expect:.4f}")
     return results
 
 
@@ -841,6 +905,9 @@ def main(argv=None):
     ap.add_argument("--rr-depth", type=int, default=5)
     ap.add_argument("--one-sided-bsdf", action="store_true",
                     help="plain diffuse (back faces black in Mitsuba) instead of twosided")
+    ap.add_argument("--assign-surface-media", action="store_true",
+                    help="declare interior/exterior media on surfaces too (default: Mitsuba keeps the "
+                         "path's medium at surfaces, like vrc)")
     ap.add_argument("--sphere-mesh", action="store_true",
                     help="spheres as vrc's tessellated mesh instead of Mitsuba's analytic sphere")
     ap.add_argument("--print-dict", action="store_true", help="print the Mitsuba dict and exit")
@@ -857,13 +924,15 @@ def main(argv=None):
             setup_mitsuba(variant)
             d = to_mitsuba_dict(load_vrc_scene(a.scene), spp=a.spp, max_depth=a.max_depth,
                                 rr_depth=a.rr_depth, two_sided=not a.one_sided_bsdf, seed=a.seed,
-                                sphere_mode="mesh" if a.sphere_mesh else "analytic")
+                                sphere_mode="mesh" if a.sphere_mesh else "analytic",
+                                surface_media=a.assign_surface_media)
             print(json.dumps(d, indent=2, default=str))
             return 0
         t0 = time.time()
         img = render_vrc_scene(a.scene, a.spp, seed=a.seed, variant=variant, max_depth=a.max_depth,
                                rr_depth=a.rr_depth, two_sided=not a.one_sided_bsdf, passes=a.passes,
-                               sphere_mode="mesh" if a.sphere_mesh else "analytic")
+                               sphere_mode="mesh" if a.sphere_mesh else "analytic",
+                               surface_media=a.assign_surface_media)
         dt = time.time() - t0
     except (SceneError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)

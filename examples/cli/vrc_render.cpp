@@ -319,7 +319,7 @@ int main(int argc, char** argv) {
   for (size_t i = 0; i < float_values.size(); ++i)
     float_opts.emplace_back(app.add_option(float_flags[i].flag, float_values[i], float_flags[i].help), float_flags[i].name);
   int samples = 0;
-  auto* samples_opt = app.add_option("--samples", samples, "rc: light samples per cache record");
+  auto* samples_opt = app.add_option("--record-samples", samples, "rc: light samples per cache record");
   app.add_option("--metric", args.metric, "rc: valid-radius metric, first or second");
   app.add_option("--debug-records", args.debug_records, "rc: write the record positions/radii view here (.exr/.png)");
   app.add_option("--debug-heatmap", args.debug_heatmap, "rc: write the records-per-pixel heat map here (.exr/.png)");
@@ -343,7 +343,7 @@ int main(int argc, char** argv) {
     args.max_depth_set = max_depth->count() > 0;
     for (size_t i = 0; i < float_opts.size(); ++i)
       if (float_opts[i].first->count() > 0) args.float_options[float_opts[i].second] = float_values[i];
-    if (samples_opt->count() > 0) args.int_options["samples"] = samples;
+    if (samples_opt->count() > 0) args.int_options["record_samples"] = samples;
     if (args.list_devices) return list_devices();
 
     std::signal(SIGINT, on_sigint);

@@ -105,7 +105,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   wo.limits.min_px = float(options.at("min_radius_px"));
   wo.limits.max_px = float(options.at("max_radius_px"));
   wo.limits.pixel_angle = 2.0f * std::sqrt(dot(v3(info.cam_right), v3(info.cam_right))) / float(info.width);
-  const int samples = int(options.at("samples"));
+  const int samples = int(options.at("record_samples"));
   bool anisotropic = false;
   for (const vrc_medium& m : scene.media) anisotropic |= std::fabs(m.g) >= 1e-4f;
   int launch = 0;

@@ -28,7 +28,7 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
     options_ = {
         {"spp", {true, 4, 1, 1 << 16}},             // camera rays per pixel
         {"seed", {true, 0, -2147483648.0, 2147483647.0}},
-        {"samples", {true, 32, 1, 1 << 16}},        // light samples per cache record
+        {"record_samples", {true, 32, 1, 1 << 16}}, // light samples per cache record
         {"tolerance", {false, 0.05, 1e-5, 10}},     // relative error tolerance of the valid radius
         {"metric", {true, 2, 1, 2}},                // 1: first-order, 2: second-order (Hessian)
         {"min_radius", {false, 0, 0, 1e30}},        // world units

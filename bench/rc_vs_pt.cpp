@@ -1,0 +1,107 @@
+// Time for rc against time for the path tracer restricted to the same light paths (pt, max_depth 1)
+// to reach the same relMSE on one scene, measured in this one process:
+//   vrc-bench-rc-vs-pt [SCENE.json] [--reference-spp N] [--rc-spp N] [--tolerance E]
+// The reference is pt at many samples; pt is then run at 1, 2, 4, ... spp until its relMSE against
+// the reference drops below rc's, and its time at rc's relMSE is interpolated in log-log (relMSE of
+// an unbiased estimator falls as 1/time). Prints one JSON object.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+#include "device/device.h"
+#include "render/renderer.h"
+#include "scene/device_scene.h"
+#include "scene/scene.h"
+
+using namespace vrc;
+
+namespace {
+
+double rel_mse(const std::vector<float>& a, const std::vector<float>& b) {
+  double s = 0;
+  for (size_t i = 0; i < a.size(); ++i) s += double(a[i] - b[i]) * (a[i] - b[i]) / (double(b[i]) * b[i] + 1e-2);
+  return s / a.size();
+}
+
+struct Run {
+  std::vector<float> image;
+  double seconds;
+  std::string stats;
+};
+
+Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> scene, const std::string& integrator,
+           int spp, int seed, float tolerance) {
+  Renderer r(device, integrator);
+  r.set_int("spp", spp);
+  r.set_int("seed", seed);
+  if (integrator == "pt") r.set_int("max_depth", 1);
+  if (integrator == "rc") r.set_float("tolerance", tolerance);
+  r.set_scene(scene);
+  auto t0 = std::chrono::steady_clock::now();
+  r.render();
+  double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return {r.framebuffer(), s, r.stats_json()};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scene_path = std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json";
+  int reference_spp = 8192, rc_spp = 4;
+  float tolerance = 0.05f;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--reference-spp") && i + 1 < argc) reference_spp = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--rc-spp") && i + 1 < argc) rc_spp = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--tolerance") && i + 1 < argc) tolerance = float(std::atof(argv[++i]));
+    else scene_path = argv[i];
+  }
+  try {
+    auto device = Device::create("");
+    Scene s;
+    load_scene_file(s, scene_path);
+    auto scene = std::make_shared<DeviceScene>(device, s);
+    // Warm-up: kernels compiled and cached before anything is timed.
+    render(device, scene, "pt", 1, 99, tolerance);
+    render(device, scene, "rc", 1, 99, tolerance);
+    Run ref = render(device, scene, "pt", reference_spp, 12345, tolerance);
+    Run rc = render(device, scene, "rc", rc_spp, 1, tolerance);
+    double e_rc = rel_mse(rc.image, ref.image);
+    std::fprintf(stderr, "reference: pt max_depth 1, %d spp, %.2f s\n", reference_spp, ref.seconds);
+    std::fprintf(stderr, "rc: %d spp, tolerance %g: %.3f s, relMSE %.3g\n", rc_spp, tolerance, rc.seconds, e_rc);
+    double t_prev = 0, e_prev = 0, t_pt = -1;
+    int spp_reached = 0;
+    for (int spp = 1; spp <= reference_spp / 4; spp *= 2) {
+      Run pt = render(device, scene, "pt", spp, 7, tolerance);
+      double e = rel_mse(pt.image, ref.image);
+      std::fprintf(stderr, "pt: %5d spp: %.3f s, relMSE %.3g\n", spp, pt.seconds, e);
+      if (e <= e_rc) {
+        // log-log interpolation between the last two points
+        t_pt = spp == 1 ? pt.seconds
+                        : std::exp(std::log(t_prev) + (std::log(e_rc) - std::log(e_prev)) *
+                                                          (std::log(pt.seconds) - std::log(t_prev)) /
+                                                          (std::log(e) - std::log(e_prev)));
+        spp_reached = spp;
+        break;
+      }
+      t_prev = pt.seconds;
+      e_prev = e;
+    }
+    if (t_pt < 0) {
+      std::printf("{\"scene\": \"%s\", \"error\": \"pt did not reach rc's relMSE %.3g below %d spp\"}\n",
+                  scene_path.c_str(), e_rc, reference_spp / 4);
+      return 1;
+    }
+    std::printf(
+        "{\"scene\": \"%s\", \"device\": \"%s\", \"rc_seconds\": %.4f, \"rc_relmse\": %.4g, \"pt_seconds_at_rc_relmse\": "
+        "%.4f, \"pt_spp_reached\": %d, \"speedup_rc_over_pt\": %.2f, \"rc_stats\": %s}\n",
+        scene_path.c_str(), device->name().c_str(), rc.seconds, e_rc, t_pt, spp_reached, t_pt / rc.seconds,
+        rc.stats.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vrc-bench-rc-vs-pt: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,226 @@
+// The radiance cache: record extrapolation and blending, the octree, the radius limits, the wave
+// scheduler (coverage, determinism), and the rc integrator against the path tracer restricted to
+// the same light paths.
+#include <gtest/gtest.h>
+
+#include <tbb/global_control.h>
+#include <cmath>
+#include <random>
+#include "api/error.h"
+#include "cache/octree.h"
+#include "cache/radius.h"
+#include "device/device.h"
+#include "io/image_io.h"
+#include "render/renderer.h"
+#include "render/single_scatter.h"
+#include "render/wave_scheduler.h"
+#include "scene/device_scene.h"
+#include "scene/scene.h"
+
+using namespace vrc;
+
+namespace {
+
+std::shared_ptr<Device> rc_device() {
+  static std::shared_ptr<Device> d = Device::create("");
+  return d;
+}
+
+std::shared_ptr<DeviceScene> load(const std::string& name) {
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/" + name);
+  return std::make_shared<DeviceScene>(rc_device(), s);
+}
+
+std::vector<float> render(std::shared_ptr<DeviceScene> scene, const std::string& integrator,
+                          const std::map<std::string, double>& options, std::string* stats = nullptr) {
+  Renderer r(rc_device(), integrator);
+  for (const auto& [k, v] : options) {
+    if (k == "tolerance" || k == "max_radius_px" || k == "min_radius_px")
+      r.set_float(k, float(v));
+    else
+      r.set_int(k, int(v));
+  }
+  r.set_scene(scene);
+  r.render();
+  if (stats) *stats = r.stats_json();
+  return r.framebuffer();
+}
+
+// relMSE as used throughout vrc: mean over pixels and channels of (a - b)^2 / (b^2 + 1e-2).
+double rel_mse(const std::vector<float>& a, const std::vector<float>& b) {
+  double s = 0;
+  for (size_t i = 0; i < a.size(); ++i) s += double(a[i] - b[i]) * (a[i] - b[i]) / (double(b[i]) * b[i] + 1e-2);
+  return s / a.size();
+}
+
+}  // namespace
+
+TEST(CacheRecord, ExponentialExtrapolationIsExactForExponentials) {
+  // L(x) = 2 exp(-0.7 x): value and gradient at 0 reproduce it anywhere on the line.
+  CacheRecord r;
+  r.position = vec3(0);
+  r.value = vec3(2.0f, 1.0f, 0.0f);
+  r.gradient = {vec3(-1.4f, 0, 0), vec3(0.3f, 0, 0), vec3(0.0f)};
+  r.radius = 1;
+  for (float x : {-0.9f, -0.3f, 0.2f, 0.8f}) {
+    vec3 L = extrapolate(r, vec3(x, 0, 0));
+    EXPECT_NEAR(L.x, 2.0f * std::exp(-0.7f * x), 1e-5f);
+    EXPECT_NEAR(L.y, std::exp(0.3f * x), 1e-5f);
+    EXPECT_EQ(L.z, 0.0f);  // a zero channel stays zero, no 0/0
+  }
+  // A zero channel with a gradient extrapolates linearly, never below 0.
+  r.value = vec3(0.0f);
+  r.gradient = {vec3(1, 0, 0), vec3(0), vec3(0)};
+  EXPECT_NEAR(extrapolate(r, vec3(0.5f, 0, 0)).x, 0.5f, 1e-6f);
+  EXPECT_EQ(extrapolate(r, vec3(-0.5f, 0, 0)).x, 0.0f);
+  // A huge exponent is capped: finite.
+  r.value = vec3(1e-6f);
+  r.gradient = {vec3(1e3f, 0, 0), vec3(0), vec3(0)};
+  EXPECT_TRUE(std::isfinite(extrapolate(r, vec3(1, 0, 0)).x));
+}
+
+TEST(RecordOctree, LookupBlendsCoveringRecordsOnlyOfTheSameMedium) {
+  RecordOctree tree(vec3(-10), vec3(10));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-9, 9), rad(0.05f, 3.0f);
+  std::vector<CacheRecord> all;
+  for (int i = 0; i < 2000; ++i) {
+    CacheRecord r;
+    r.position = vec3(u(rng), u(rng), u(rng));
+    r.value = vec3(1.0f + i % 7);
+    r.gradient = {vec3(0), vec3(0), vec3(0)};
+    r.radius = rad(rng);
+    r.medium = i % 2;
+    tree.insert(r);
+    all.push_back(r);
+  }
+  for (int q = 0; q < 500; ++q) {
+    vec3 x(u(rng), u(rng), u(rng));
+    // Brute-force blend.
+    double sum = 0, w = 0;
+    int covering = 0;
+    for (const CacheRecord& r : all) {
+      if (r.medium != 1) continue;
+      float wi = blend_weight(length(x - r.position), r.radius);
+      if (wi <= 0) continue;
+      sum += wi * r.value.x;
+      w += wi;
+      ++covering;
+    }
+    vec3 v;
+    bool hit = tree.lookup(x, 1, v);
+    ASSERT_EQ(hit, covering > 0);
+    EXPECT_EQ(tree.coverage(x, 1), covering);
+    if (hit) EXPECT_NEAR(v.x, sum / w, 1e-4 * (sum / w));
+  }
+}
+
+TEST(RadiusMetric, LimitsAndDegenerateInputs) {
+  RadiusLimits lim;
+  lim.min_world = 0.01f;
+  lim.max_world = 2.0f;
+  lim.min_px = 1.0f;
+  lim.max_px = 10.0f;
+  lim.pixel_angle = 0.01f;  // one pixel spans 0.01 m at 1 m
+  EXPECT_FLOAT_EQ(clamp_radius(1e9f, lim, 1.0f), 0.1f);         // 10 px at 1 m
+  EXPECT_FLOAT_EQ(clamp_radius(1e-9f, lim, 1.0f), 0.01f);       // 1 px at 1 m = 0.01 m
+  EXPECT_FLOAT_EQ(clamp_radius(1e9f, lim, 100.0f), 2.0f);       // the world limit wins far away
+  EXPECT_FLOAT_EQ(clamp_radius(INFINITY, lim, 1.0f), 0.1f);
+  RadiusInput zero;
+  for (RadiusMetric m : {RadiusMetric::First, RadiusMetric::Second}) {
+    float r = metric_radius(m, zero, 0.05f);
+    EXPECT_TRUE(std::isinf(r));  // nothing to extrapolate: only the limits bound it
+    EXPECT_TRUE(std::isfinite(clamp_radius(r, lim, 3.0f)));
+  }
+  EXPECT_THROW(parse_radius_metric("third"), Error);
+  double diag[6] = {3, -5, 1, 0, 0, 0};
+  EXPECT_NEAR(spectral_norm_sym3(diag), 5.0, 1e-9);
+  double m[6] = {2, 2, 2, 1, 1, 1};  // eigenvalues 4, 1, 1
+  EXPECT_NEAR(spectral_norm_sym3(m), 4.0, 1e-9);
+}
+
+TEST(WaveScheduler, CacheIsContinuousAlongALine) {
+  // Fill the cache from dense queries on a line through the fog, then walk the line in steps of
+  // 1e-4 m: the blend is continuous, so consecutive values may differ only by ~|grad L| step / L,
+  // far below the tolerance; a jump (a record appearing or disappearing with a non-zero weight)
+  // would be of the order of the tolerance itself.
+  auto scene = load("fog_point.json");
+  std::vector<CacheQuery> queries;
+  const vec3 a(-1.9f, 0.3f, -1.5f), b(1.8f, 1.4f, 1.7f);
+  for (int i = 0; i <= 4000; ++i) {
+    vec3 x = a + (b - a) * (float(i) / 4000);
+    queries.push_back({x, normalize(b - a), 5.0f, 0});
+  }
+  WaveOptions wo;
+  wo.tolerance = 0.05f;
+  wo.limits.max_world = 0.5f;
+  RecordEvaluator eval = [&](const std::vector<CacheQuery>& at, std::vector<float>& v, std::vector<float>& g,
+                             std::vector<float>& m) {
+    std::vector<float> p;
+    for (const CacheQuery& q : at) p.insert(p.end(), {q.position.x, q.position.y, q.position.z});
+    v.resize(3 * at.size());
+    g.resize(9 * at.size());
+    m.resize(kMetricFloats * at.size());
+    InScatterBatch batch;
+    batch.points = p.data();
+    batch.count = at.size();
+    batch.samples = 16;
+    single_scatter_device(*scene, batch, v.data(), g.data(), m.data());
+  };
+  RecordOctree cache(vec3(-3), vec3(3));
+  WaveStats ws;
+  fill_and_lookup(cache, queries, wo, eval, nullptr, nullptr, ws);
+  ASSERT_GT(cache.size(), 2u);
+  vec3 prev;
+  ASSERT_TRUE(cache.lookup(a, 0, prev));
+  float max_rel_jump = 0;
+  const int steps = int(length(b - a) / 1e-4f);
+  for (int i = 1; i <= steps; ++i) {
+    vec3 x = a + (b - a) * (float(i) / steps), v;
+    ASSERT_TRUE(cache.lookup(x, 0, v)) << "uncovered at step " << i;
+    max_rel_jump = std::max(max_rel_jump, std::fabs(v.y - prev.y) / std::max(prev.y, 1e-6f));
+    prev = v;
+  }
+  EXPECT_LT(max_rel_jump, 0.1f * wo.tolerance) << cache.size() << " records";
+}
+
+TEST(RadianceCacheIntegrator, MatchesRestrictedPathTracerOnTheFogScene) {
+  // rc caches single scattering from lights and adds the surface term; its path space is pt with
+  // max_depth = 1. Reference: pt at 1024 spp (its own relMSE against the truth is ~1e-4 here).
+  auto scene = load("fog_point.json");
+  std::vector<float> ref = render(scene, "pt", {{"spp", 1024}, {"max_depth", 1}});
+  std::string stats;
+  std::vector<float> rc = render(scene, "rc", {{"spp", 4}}, &stats);
+  double e = rel_mse(rc, ref);
+  RecordProperty("relMSE", std::to_string(e));
+  std::cout << "[ rc vs pt] relMSE " << e << "; stats " << stats << "\n";
+  EXPECT_LT(e, 0.01);
+  double mean_rc = 0, mean_ref = 0;
+  for (size_t i = 0; i < rc.size(); ++i) {
+    mean_rc += rc[i];
+    mean_ref += ref[i];
+  }
+  EXPECT_NEAR(mean_rc / mean_ref, 1.0, 0.02);
+  EXPECT_NE(stats.find("\"ss_lights\""), std::string::npos);
+  EXPECT_NE(stats.find("\"waves\""), std::string::npos);
+  EXPECT_NE(stats.find("\"camera_pass\""), std::string::npos);
+}
+
+TEST(RadianceCacheIntegrator, SameSeedSameBitsWhateverTheThreadCount) {
+  auto scene = load("spot_sphere.json");
+  std::vector<float> one, two;
+  std::string s1, s2;
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+    one = render(scene, "rc", {{"spp", 2}, {"seed", 5}}, &s1);
+  }
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+    two = render(scene, "rc", {{"spp", 2}, {"seed", 5}}, &s2);
+  }
+  EXPECT_EQ(one, two);
+  auto records = [](const std::string& s) { return s.substr(s.find("\"ss_lights\""), 24); };
+  EXPECT_EQ(records(s1), records(s2));
+  for (float v : one) ASSERT_TRUE(std::isfinite(v));
+}
