@@ -218,6 +218,11 @@ __kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __glo
   uint valid = 0, visible = 0;
   for (int k = 0; k < n; ++k) {
     if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, &ch[k])) continue;
+    /* Connections to one point-like or directional light are all the same ray: probe it once. */
+    int repeat = 0;
+    for (int j = 0; j < k && ch[k].light->type != VRC_LIGHT_AREA; ++j)
+      repeat |= ((valid >> j) & 1u) && ch[j].light == ch[k].light;
+    if (repeat) continue;
     valid |= 1u << k;
     if (vrc_ss_visible(&s, x, &ch[k], medium)) visible |= 1u << k;
   }

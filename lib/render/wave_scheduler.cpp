@@ -35,7 +35,7 @@ uint32_t morton(const vec3& p, const vec3& lo, float extent) {
 // so one wave does not place records that the next would have found covered.
 float predicted_spacing(const RecordOctree& cache, const CacheQuery& q, const WaveOptions& o) {
   float largest = clamp_radius(std::numeric_limits<float>::infinity(), o.limits, q.depth);
-  return 0.5f * cache.nearby_radius(q.position, q.medium, largest);
+  return cache.nearby_radius(q.position, q.medium, largest);
 }
 
 }  // namespace
