@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 #include "device/device.h"
+#include "render/image_metrics.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
@@ -20,11 +21,6 @@ using namespace vrc;
 
 namespace {
 
-double rel_mse(const std::vector<float>& a, const std::vector<float>& b) {
-  double s = 0;
-  for (size_t i = 0; i < a.size(); ++i) s += double(a[i] - b[i]) * (a[i] - b[i]) / (double(b[i]) * b[i] + 1e-2);
-  return s / a.size();
-}
 
 struct Run {
   std::vector<float> image;

@@ -28,6 +28,16 @@ typedef struct {
 
 VRC_FN float vrc_balance(float a, float b) { return a / (a + b); }
 
+/* From rr_depth interactions on, a path survives with probability min(max(beta), 0.95) and is
+ * reweighted by its inverse; false: the path ends. */
+VRC_FN bool vrc_russian_roulette(float3* beta, int depth, int rr_depth, vrc_rng* rng) {
+  if (depth < rr_depth) return true;
+  float q = fmin(vrc_max3(*beta), 0.95f);
+  if (vrc_rng_float(rng) >= q) return false;
+  *beta /= q;
+  return true;
+}
+
 /* Density of free-flight sampling at distance t, averaged over the three channel choices. */
 VRC_FN float vrc_distance_pdf(float3 sigma_t, float3 tr) { return vrc_mean3(sigma_t * tr); }
 
@@ -116,11 +126,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
           d = nd;
           tmin = 0.0f;
           travelled = 0.0f;
-          if (depth >= lim.rr_depth) {
-            float q = fmin(vrc_max3(beta), 0.95f);
-            if (vrc_rng_float(rng) >= q) break;
-            beta /= q;
-          }
+          if (!vrc_russian_roulette(&beta, depth, lim.rr_depth, rng)) break;
           continue;
         }
         float p_pass = vrc_mean3(tr_a);
@@ -176,11 +182,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
     d = nd;
     tmin = 0.0f;
     travelled = 0.0f;
-    if (depth >= lim.rr_depth) {
-      float q = fmin(vrc_max3(beta), 0.95f);
-      if (vrc_rng_float(rng) >= q) break;
-      beta /= q;
-    }
+    if (!vrc_russian_roulette(&beta, depth, lim.rr_depth, rng)) break;
   }
   return L;
 }
@@ -201,13 +203,7 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
                      int max_scatter, int max_depth, int rr_depth) {
   int pixel = get_global_id(0);
   if (pixel >= info->width * info->height) return;
-  vrc_scene s;
-  s.info = info;
-  s.tris = tris;
-  s.nodes = nodes;
-  s.materials = materials;
-  s.media = media;
-  s.lights = lights;
+  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
   vrc_path_limits lim;
   lim.max_scatter = max_scatter;
   lim.max_depth = max_depth;

@@ -85,13 +85,7 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
                                  __global float4* out_gradient, __global float4* out_metric) {
   int i = get_global_id(0);
   if (i >= count) return;
-  vrc_scene s;
-  s.info = info;
-  s.tris = tris;
-  s.nodes = nodes;
-  s.materials = materials;
-  s.media = media;
-  s.lights = lights;
+  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
 
   float3 x = points[i].xyz;
   float3 value = (float3)(0.0f);
@@ -198,13 +192,7 @@ __kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __glo
                                     int count, int samples, uint seed, int halvings) {
   int i = get_global_id(0);
   if (i >= count) return;
-  vrc_scene s;
-  s.info = info;
-  s.tris = tris;
-  s.nodes = nodes;
-  s.materials = materials;
-  s.media = media;
-  s.lights = lights;
+  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
   float3 x = points[i].xyz;
   flags[i] = 0;
   int medium = vrc_locate_medium(&s, x);

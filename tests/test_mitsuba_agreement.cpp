@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include "device/device.h"
 #include "io/image_io.h"
+#include "render/image_metrics.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
@@ -21,12 +22,6 @@
 using namespace vrc;
 
 namespace {
-
-double rel_mse(const std::vector<float>& a, const std::vector<float>& b) {
-  double s = 0;
-  for (size_t i = 0; i < a.size(); ++i) s += double(a[i] - b[i]) * (a[i] - b[i]) / (double(b[i]) * b[i] + 1e-2);
-  return s / a.size();
-}
 
 struct Case {
   const char* scene;

@@ -11,6 +11,7 @@
 #include "cache/radius.h"
 #include "device/device.h"
 #include "io/image_io.h"
+#include "render/image_metrics.h"
 #include "render/renderer.h"
 #include "render/single_scatter.h"
 #include "render/wave_scheduler.h"
@@ -47,12 +48,6 @@ std::vector<float> render(std::shared_ptr<DeviceScene> scene, const std::string&
   return r.framebuffer();
 }
 
-// relMSE as used throughout vrc: mean over pixels and channels of (a - b)^2 / (b^2 + 1e-2).
-double rel_mse(const std::vector<float>& a, const std::vector<float>& b) {
-  double s = 0;
-  for (size_t i = 0; i < a.size(); ++i) s += double(a[i] - b[i]) * (a[i] - b[i]) / (double(b[i]) * b[i] + 1e-2);
-  return s / a.size();
-}
 
 }  // namespace
 

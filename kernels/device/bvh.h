@@ -15,6 +15,19 @@ typedef struct {
   __global const vrc_light* lights;
 } vrc_scene;
 
+VRC_FN vrc_scene vrc_scene_make(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
+                                __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
+                                __global const vrc_medium* media, __global const vrc_light* lights) {
+  vrc_scene s;
+  s.info = info;
+  s.tris = tris;
+  s.nodes = nodes;
+  s.materials = materials;
+  s.media = media;
+  s.lights = lights;
+  return s;
+}
+
 typedef struct {
   float t;
   int tri; /* -1: no hit */
