@@ -26,10 +26,29 @@ VRC_FN unsigned int vrc_permute(unsigned int i, unsigned int n, unsigned int key
   return i;
 }
 
-/* Sample k of n in stratum order for dimension `dim`, jittered with rng. */
+/* An integer hash with good avalanche (xorshift-multiply rounds). */
+VRC_FN unsigned int vrc_hash32(unsigned int x) {
+  x ^= x >> 16;
+  x *= 0x7FEB352Du;
+  x ^= x >> 15;
+  x *= 0x846CA68Bu;
+  x ^= x >> 16;
+  return x;
+}
+
+/* Sample k of n for dimension `dim`, jittered with rng. Dimension 0 is in stratum order; every other
+ * dimension permutes the strata with its own hashed key and then shifts them by a random cyclic
+ * offset. The offset is what makes each sample's stratum uniform over keys (a permutation family
+ * alone is too small for that: a 2D Latin hypercube built from it was biased by ~3% at n = 16),
+ * and independent keys per dimension keep the dimensions independent. */
+VRC_FN unsigned int vrc_stratum(unsigned int k, unsigned int n, unsigned int key, unsigned int dim) {
+  if (dim == 0) return k;
+  unsigned int h = vrc_hash32(key ^ vrc_hash32(dim * 0x9E3779B9u));
+  return (vrc_permute(k, n, h) + vrc_hash32(h ^ 0x5BD1E995u) % n) % n;
+}
+
 VRC_FN float vrc_stratified(unsigned int k, unsigned int n, unsigned int key, unsigned int dim, vrc_rng* rng) {
-  unsigned int stratum = dim == 0 ? k : vrc_permute(k, n, key * 0x27D4EB2Du + dim * 0x165667B1u);
-  float u = ((float)stratum + vrc_rng_float(rng)) / (float)n;
+  float u = ((float)vrc_stratum(k, n, key, dim) + vrc_rng_float(rng)) / (float)n;
   return u < 1.0f ? u : 0.99999994f;
 }
 
