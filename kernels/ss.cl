@@ -34,7 +34,7 @@ VRC_FN float vrc_ss_importance(const vrc_scene* s, __global const vrc_light* l, 
 }
 
 /* The light connection of sample k of n at point i: a light chosen with probability proportional
- * to its importance at x (total: their sum), and a point on it. Returns 0 when the sample
+ * to its importance at x (total: their sum; with `uniform`, every light weighs 1), and a point on it. Returns 0 when the sample
  * contributes nothing (rounding at the top of the CDF). Shared by both kernels of this file, so the
  * visibility probes see exactly the connections the estimate used. */
 typedef struct {
@@ -44,7 +44,7 @@ typedef struct {
 } vrc_ss_choice;
 
 VRC_FN int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total, int i, int k, int samples, uint seed,
-                         vrc_ss_choice* out) {
+                         int uniform, vrc_ss_choice* out) {
   unsigned int key = (unsigned int)vrc_splitmix64(((vrc_ulong)seed << 32) ^ (vrc_ulong)i);
   vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed);
   float u_light = vrc_stratified(k, samples, key, 0, &rng);
@@ -53,7 +53,7 @@ VRC_FN int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total,
   float target = u_light * total, acc = 0.0f, q = 0.0f;
   int j = 0;
   for (; j < s->info->light_count; ++j) {
-    q = vrc_ss_importance(s, &s->lights[j], x, sigma);
+    q = uniform ? 1.0f : vrc_ss_importance(s, &s->lights[j], x, sigma);
     acc += q;
     if (target < acc && q > 0.0f) break;
   }
@@ -100,12 +100,14 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
   if (medium >= 0 && info->light_count > 0) {
     float g = media[medium].g;
     float3 omega = has_directions ? normalize(directions[i].xyz) : (float3)(0.0f, 0.0f, 1.0f);
+    /* w > 0: the direction comes from a camera at that distance, and turns with x (vrc_phase_term). */
+    float eye_distance = has_directions ? directions[i].w : 0.0f;
     int isotropic = !has_directions || fabs(g) < VRC_HG_ISOTROPIC_EPS;
     float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
     float total = vrc_ss_total_importance(&s, x, sigma);
     for (int k = 0; k < samples && total > 0.0f; ++k) {
       vrc_ss_choice ch;
-      if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, &ch)) continue;
+      if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, 0, &ch)) continue;
       __global const vrc_light* l = ch.light;
       float pdf = ch.pdf;
 
@@ -116,7 +118,7 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
       if (infinite) {
         wi = -vrc_f3(l->direction);
         r = INFINITY;
-        f = vrc_phase_term(omega, wi, 1.0f, g, isotropic, 1);
+        f = vrc_phase_term(omega, wi, 1.0f, g, isotropic, 1, eye_distance);
       } else {
         float3 y;
         vrc_dual profile;
@@ -132,7 +134,7 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
                                               l->cutoff, l->inv_transition);
         }
         if (profile.v <= 0.0f) continue;
-        f = vrc_dual_mul(vrc_dual_mul(vrc_phase_term(omega, wi, r, g, isotropic, 0), vrc_inv_r2_term(wi, r)), profile);
+        f = vrc_dual_mul(vrc_dual_mul(vrc_phase_term(omega, wi, r, g, isotropic, 0, eye_distance), vrc_inv_r2_term(wi, r)), profile);
       }
       float3 tau, dtau[3];
       if (!vrc_optical_depth(&s, x, wi, r, infinite, area_light, medium, &tau, dtau)) continue;
@@ -167,24 +169,57 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
   out_metric[2 * i + 1] = (float4)(hess.xy, hess.xz, hess.yz, 0.0f);
 }
 
-/* Whether the connection from p to the light point of choice ch is free of surfaces. */
-VRC_FN int vrc_ss_visible(const vrc_scene* s, float3 p, const vrc_ss_choice* ch, int medium) {
+/* Whether light arrives at p over the connection of choice ch: the light's emission profile (spot
+ * cone, cosine lobe, one-sided area light) is non-zero toward p and no surface is in the way. The
+ * gradient sees neither of these switch off, so the probes compare them. */
+VRC_FN int vrc_ss_lit(const vrc_scene* s, float3 p, const vrc_ss_choice* ch, int medium) {
+  __global const vrc_light* l = ch->light;
   float3 tau, dtau[3];
-  if (ch->light->type == VRC_LIGHT_DIRECTIONAL)
-    return vrc_optical_depth(s, p, -vrc_f3(ch->light->direction), INFINITY, 1, 0, medium, &tau, dtau);
+  if (l->type == VRC_LIGHT_DIRECTIONAL)
+    return vrc_optical_depth(s, p, -vrc_f3(l->direction), INFINITY, 1, 0, medium, &tau, dtau);
   float3 v = ch->y - p;
   float r = fmax(length(v), s->info->ray_epsilon);
-  return vrc_optical_depth(s, p, v / r, r, 0, ch->light->type == VRC_LIGHT_AREA, medium, &tau, dtau);
+  float3 wi = v / r;
+  if (l->type == VRC_LIGHT_AREA) {
+    if (dot(vrc_triangle_normal(&s->tris[l->triangle]), wi) >= 0.0f) return 0;
+  } else if (vrc_max3(vrc_point_light_intensity(l, -wi)) <= 0.0f) {
+    return 0;
+  }
+  return vrc_optical_depth(s, p, wi, r, 0, l->type == VRC_LIGHT_AREA, medium, &tau, dtau);
 }
 
-/* The gradient holds visibility constant, so a record must not reach across a shadow boundary.
- * For each record (point i, radius radii[i]) this probes the six points x +- R e_axis: if one sees
- * any of the record's first (up to 32) light connections differently from x, R is halved, up to
- * `halvings` times. Uses the same connections (same seed, same point index) as vrc_single_scatter.
+/* Distance from x to where light l's emission switches on or off or has a kink: the spot's cutoff and
+ * beam cones, the cosine light's plane, an area light's plane (one-sided); infinite for point and
+ * directional lights. Exact, where probes are not: a far, thin spot cone slips between probes. */
+VRC_FN float vrc_emission_support_distance(const vrc_scene* s, __global const vrc_light* l, float3 x) {
+  if (l->type == VRC_LIGHT_POINT || l->type == VRC_LIGHT_DIRECTIONAL) return INFINITY;
+  if (l->type == VRC_LIGHT_AREA) {
+    __global const vrc_triangle* tri = &s->tris[l->triangle];
+    return fabs(dot(x - vrc_f3(tri->v0), vrc_triangle_normal(tri)));
+  }
+  float3 v = x - vrc_f3(l->position);
+  float3 axis = vrc_f3(l->direction);
+  if (l->type == VRC_LIGHT_COSINE) return fabs(dot(v, axis));
+  float r = length(v);
+  if (r <= 0.0f) return 0.0f;
+  float theta = acos(clamp(dot(v, axis) / r, -1.0f, 1.0f));
+  float beam = acos(clamp(l->cos_beam, -1.0f, 1.0f));
+  /* Distance to a cone of half-angle a about the axis: r sin|theta - a| while |theta - a| < 90 deg. */
+  float d_cut = fabs(theta - l->cutoff) < 1.5707963f ? r * sin(fabs(theta - l->cutoff)) : r;
+  float d_beam = fabs(theta - beam) < 1.5707963f ? r * sin(fabs(theta - beam)) : r;
+  return fmin(d_cut, d_beam);
+}
+
+/* The gradient holds visibility constant, so a record must not reach across a shadow boundary (or
+ * the edge of a spot cone).
+ * For each record (point i, radius radii[i]) this probes points around x (below): where one sees
+ * any of the record's first (up to 32) light connections lit differently from x (vrc_ss_lit:
+ * shadows, spot cones, one-sided emitters), R shrinks below that distance, at most by 2^halvings. Uses the same connections (same seed, same point index) as vrc_single_scatter.
  * A probe stops just before the first surface or medium boundary on its way: beyond a boundary
  * the record serves no query (records serve their own medium only), and what lies behind a surface
  * is not the record's to serve — flags[i] = 1 then tells the cache to check that a query sees the
- * record's centre before using it. */
+ * record's centre before using it. Before probing, R is cut to the distance to every light's
+ * emission boundary (vrc_emission_support_distance). */
 __kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
                                     __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
                                     __global const vrc_medium* media, __global const vrc_light* lights,
@@ -198,46 +233,61 @@ __kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __glo
   int medium = vrc_locate_medium(&s, x);
   if (medium < 0 || info->light_count == 0) return;
   float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
+  /* Where no light reaches x (outside every spot cone, behind one-sided emitters) the estimate had
+   * no connections; probe connections to every light alike there, or a cone edge would go unseen. */
   float total = vrc_ss_total_importance(&s, x, sigma);
-  if (total <= 0.0f) return;
+  const int uniform = total <= 0.0f;
+  if (uniform) total = (float)info->light_count;
   const float eps = info->ray_epsilon;
   const int n = min(samples, 32);
   vrc_ss_choice ch[32];
   uint valid = 0, visible = 0;
   for (int k = 0; k < n; ++k) {
-    if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, &ch[k])) continue;
+    if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, uniform, &ch[k])) continue;
     /* Connections to one point-like or directional light are all the same ray: probe it once. */
     int repeat = 0;
     for (int j = 0; j < k && ch[k].light->type != VRC_LIGHT_AREA; ++j)
       repeat |= ((valid >> j) & 1u) && ch[j].light == ch[k].light;
     if (repeat) continue;
     valid |= 1u << k;
-    if (vrc_ss_visible(&s, x, &ch[k], medium)) visible |= 1u << k;
+    if (vrc_ss_lit(&s, x, &ch[k], medium)) visible |= 1u << k;
   }
-  float R = radii[i];
+  /* Probes at every scale R, R/2, ..., R/2^(halvings-1) along 14 directions (axes and diagonals):
+   * the radius becomes half the smallest distance at which a probe disagrees with x, so a thin
+   * shadow or cone crossing the ball is caught even when the outer probes agree. */
+  float R0 = radii[i];
+  for (int j = 0; j < info->light_count; ++j) R0 = fmin(R0, vrc_emission_support_distance(&s, &lights[j], x));
+  float R = R0;
   for (int level = 0; level < halvings; ++level) {
+    float d = R0 * pown(0.5f, level);
     int consistent = 1;
-    for (int a = 0; a < 6 && consistent; ++a) {
-      float3 e = (float3)(a == 0 ? 1.0f : (a == 1 ? -1.0f : 0.0f), a == 2 ? 1.0f : (a == 3 ? -1.0f : 0.0f),
-                          a == 4 ? 1.0f : (a == 5 ? -1.0f : 0.0f));
+    for (int a = 0; a < 14 && consistent; ++a) {
+      float3 e;
+      if (a < 6) {
+        e = (float3)(a == 0 ? 1.0f : (a == 1 ? -1.0f : 0.0f), a == 2 ? 1.0f : (a == 3 ? -1.0f : 0.0f),
+                     a == 4 ? 1.0f : (a == 5 ? -1.0f : 0.0f));
+      } else {
+        int b = a - 6;
+        e = (float3)((b & 1) ? 0.57735027f : -0.57735027f, (b & 2) ? 0.57735027f : -0.57735027f,
+                     (b & 4) ? 0.57735027f : -0.57735027f);
+      }
       int surface = 0;
-      float reach = vrc_free_distance(&s, x, e, R, &surface);
-      if (reach < R) {
+      float reach = vrc_free_distance(&s, x, e, d, &surface);
+      if (reach < d) {
         flags[i] |= surface;
         reach = fmax(reach - 2.0f * eps, 0.0f);
       }
       float3 p = x + reach * e;
       for (int k = 0; k < n; ++k) {
         if (!(valid & (1u << k))) continue;
-        int vis = vrc_ss_visible(&s, p, &ch[k], medium);
+        int vis = vrc_ss_lit(&s, p, &ch[k], medium);
         if (vis != ((visible >> k) & 1u)) {
           consistent = 0;
           break;
         }
       }
     }
-    if (consistent) break;
-    R *= 0.5f;
+    if (!consistent) R = 0.5f * d;
   }
   radii[i] = R;
 }

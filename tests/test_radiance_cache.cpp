@@ -51,8 +51,9 @@ std::vector<float> render(std::shared_ptr<DeviceScene> scene, const std::string&
 
 }  // namespace
 
-TEST(CacheRecord, ExponentialExtrapolationIsExactForExponentials) {
-  // L(x) = 2 exp(-0.7 x): value and gradient at 0 reproduce it anywhere on the line.
+TEST(CacheRecord, ExponentialExtrapolationIsExactForFallingExponentials) {
+  // L(x) = 2 exp(-0.7 x): value and gradient at 0 reproduce it wherever it falls (x > 0); where it
+  // rises the extrapolation is exp's second-order Taylor polynomial (bounded growth).
   CacheRecord r;
   r.position = vec3(0);
   r.value = vec3(2.0f, 1.0f, 0.0f);
@@ -60,8 +61,9 @@ TEST(CacheRecord, ExponentialExtrapolationIsExactForExponentials) {
   r.radius = 1;
   for (float x : {-0.9f, -0.3f, 0.2f, 0.8f}) {
     vec3 L = extrapolate(r, vec3(x, 0, 0));
-    EXPECT_NEAR(L.x, 2.0f * std::exp(-0.7f * x), 1e-5f);
-    EXPECT_NEAR(L.y, std::exp(0.3f * x), 1e-5f);
+    float t0 = -0.7f * x, t1 = 0.3f * x;
+    EXPECT_NEAR(L.x, x > 0 ? 2.0f * std::exp(t0) : 2.0f * (1 + t0 + 0.5f * t0 * t0), 1e-5f);
+    EXPECT_NEAR(L.y, x < 0 ? std::exp(t1) : 1 + t1 + 0.5f * t1 * t1, 1e-5f);
     EXPECT_EQ(L.z, 0.0f);  // a zero channel stays zero, no 0/0
   }
   // A zero channel with a gradient extrapolates linearly, never below 0.
@@ -69,10 +71,12 @@ TEST(CacheRecord, ExponentialExtrapolationIsExactForExponentials) {
   r.gradient = {vec3(1, 0, 0), vec3(0), vec3(0)};
   EXPECT_NEAR(extrapolate(r, vec3(0.5f, 0, 0)).x, 0.5f, 1e-6f);
   EXPECT_EQ(extrapolate(r, vec3(-0.5f, 0, 0)).x, 0.0f);
-  // A huge exponent is capped: finite.
+  // A huge rise stays bounded: at most 13x the value (t capped at 4), no exponential blow-up.
   r.value = vec3(1e-6f);
   r.gradient = {vec3(1e3f, 0, 0), vec3(0), vec3(0)};
-  EXPECT_TRUE(std::isfinite(extrapolate(r, vec3(1, 0, 0)).x));
+  float big = extrapolate(r, vec3(1, 0, 0)).x;
+  EXPECT_TRUE(std::isfinite(big));
+  EXPECT_NEAR(big, 13e-6f, 1e-9f);
 }
 
 TEST(RecordOctree, LookupBlendsCoveringRecordsOnlyOfTheSameMedium) {
@@ -180,27 +184,39 @@ TEST(WaveScheduler, CacheIsContinuousAlongALine) {
   EXPECT_LT(max_rel_jump, 0.1f * wo.tolerance) << cache.size() << " records";
 }
 
-TEST(RadianceCacheIntegrator, MatchesRestrictedPathTracerOnTheFogScene) {
+class RadianceCacheAgreement : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(RadianceCacheAgreement, MatchesTheRestrictedPathTracer) {
   // rc caches single scattering from lights and adds the surface term; its path space is pt with
-  // max_depth = 1. Reference: pt at 1024 spp (its own relMSE against the truth is ~1e-4 here).
-  auto scene = load("fog_point.json");
+  // max_depth = 1. Reference: pt at 1024 spp (its own relMSE against the truth is <= 3e-4 on these
+  // scenes, ~0.005 on the Cornell box whose area light is the noisiest). The scenes cover a point
+  // light (fog_point), a spot cone with a shadowing sphere (spot_sphere), an area light with g = 0.7
+  // (cornell_aniso), and a camera inside fog under a directional light with shadows (camera_in_fog).
+  // Bound: relMSE <= 0.01, the bound, and means within 2 %.
+  auto scene = load(std::string(GetParam()) + ".json");
   std::vector<float> ref = render(scene, "pt", {{"spp", 1024}, {"max_depth", 1}});
   std::string stats;
   std::vector<float> rc = render(scene, "rc", {{"spp", 4}}, &stats);
   double e = rel_mse(rc, ref);
   RecordProperty("relMSE", std::to_string(e));
-  std::cout << "[ rc vs pt] relMSE " << e << "; stats " << stats << "\n";
-  EXPECT_LT(e, 0.01);
   double mean_rc = 0, mean_ref = 0;
   for (size_t i = 0; i < rc.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(rc[i]));
     mean_rc += rc[i];
     mean_ref += ref[i];
   }
+  std::cout << "[ rc vs pt] " << GetParam() << ": relMSE " << e << ", mean ratio " << mean_rc / mean_ref
+            << "; stats " << stats << "\n";
+  EXPECT_LT(e, 0.01);
   EXPECT_NEAR(mean_rc / mean_ref, 1.0, 0.02);
   EXPECT_NE(stats.find("\"ss_lights\""), std::string::npos);
   EXPECT_NE(stats.find("\"waves\""), std::string::npos);
   EXPECT_NE(stats.find("\"camera_pass\""), std::string::npos);
 }
+
+INSTANTIATE_TEST_SUITE_P(Scenes, RadianceCacheAgreement,
+                         ::testing::Values("fog_point", "spot_sphere", "cornell_aniso", "camera_in_fog"),
+                         [](const ::testing::TestParamInfo<const char*>& info) { return std::string(info.param); });
 
 TEST(RadianceCacheIntegrator, SameSeedSameBitsWhateverTheThreadCount) {
   auto scene = load("spot_sphere.json");

@@ -87,3 +87,59 @@ TEST(SingleScatterHessian, MatchesFiniteDifferencesOfTheGradient) {
   single_scatter_device(*scene, b, vf, gf, mf);
   for (int k = 0; k < kMetricFloats; ++k) EXPECT_NEAR(mf[k], m[k], 1e-4 * std::max(scale, std::fabs(m[0]))) << k;
 }
+
+TEST(SingleScatterEyeDirection, GradientFollowsTheCameraRayDirection) {
+  // With eye distances the direction at x is omega(x) = (x - eye) / |x - eye| and the gradient
+  // includes its turn: compare with central differences of the FP64 value where the direction is
+  // recomputed at each displaced point (h = 1e-4: truncation ~h^2 times the third derivative, ~1e-8
+  // relative; points pass through float, ~1e-7 / h relative). One light per scene: with several,
+  // the per-point light selection probabilities move with x, which the estimator's gradient
+  // (unbiased for the gradient of the expectation) does not differentiate, so one sample set is not
+  // smooth in x.
+  for (LightType type : {LightType::Point, LightType::Directional}) {
+    Scene s;
+    Medium fog;
+    fog.sigma_t = vec3(0.3f);
+    fog.albedo = vec3(0.9f);
+    fog.g = 0.7f;
+    fog.boundary = 0;
+    Mesh box = make_box(vec3(-500), vec3(500));
+    box.medium = 0;
+    s.meshes.push_back(box);
+    s.media.push_back(fog);
+    Light l;
+    l.type = type;
+    l.position = vec3(0.3f, 1.2f, -0.4f);
+    l.direction = normalize(vec3(0.2f, -1, 0.3f));
+    l.intensity = vec3(4);
+    s.lights.push_back(l);
+    auto scene = std::make_shared<DeviceScene>(hessian_device(), s);
+    const dvec3 eye(0.1, 0.4, 3.0), x0(0.2, 0.1, 0.6);
+    auto eval = [&](const dvec3& x, double* value, double* grad) {
+      dvec3 d = x - eye;
+      float p[3] = {float(x.x), float(x.y), float(x.z)};
+      float dir[3] = {float(d.x), float(d.y), float(d.z)}, depth = float(length(d));
+      InScatterBatch b;
+      b.points = p;
+      b.directions = dir;
+      b.eye_distances = &depth;
+      b.count = 1;
+      b.samples = 8;
+      single_scatter_fp64(*scene, b, value, grad);
+    };
+    double v[3], g[9];
+    eval(x0, v, g);
+    const double h = 1e-4;
+    for (int k = 0; k < 3; ++k) {
+      dvec3 xp = x0, xm = x0;
+      xp[k] += h;
+      xm[k] -= h;
+      double vp[3], vm[3], gp[9], gm[9];
+      eval(xp, vp, gp);
+      eval(xm, vm, gm);
+      double fd = (vp[0] - vm[0]) / (2 * h);
+      EXPECT_NEAR(g[k], fd, 2e-3 * std::fabs(v[0]) + 1e-3 * std::fabs(fd))
+          << (type == LightType::Point ? "point" : "directional") << " light, axis " << k;
+    }
+  }
+}

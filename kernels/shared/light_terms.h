@@ -101,13 +101,15 @@ VRC_FN vrc_dual vrc_cosine_to_x(vrc_real3 k, vrc_real3 w, vrc_real r) {
   return vrc_dual_make(c, g, H);
 }
 
-/* HG phase p(dot(omega, wi)) = p(-omega . w). Direction-free (isotropic) evaluation and fixed light
- * directions (directional lights) do not depend on x. */
+/* HG phase p(dot(omega, wi)) = p(-omega . w). Direction-free (isotropic) evaluation does not depend
+ * on x; nor does wi for directional lights (fixed_direction). eye_distance > 0: omega is not fixed
+ * but the direction from an eye at that distance behind x (a camera ray), omega(x) = (x - eye) / d,
+ * which adds (I - omega omega^T) wi / d to grad c (its second-order terms are neglected). */
 VRC_FN vrc_dual vrc_phase_term(vrc_real3 omega, vrc_real3 wi, vrc_real r, vrc_real g, int isotropic,
-                               int fixed_direction) {
+                               int fixed_direction, vrc_real eye_distance) {
   if (isotropic) return vrc_dual_const((vrc_real)VRC_INV_4PI);
-  if (fixed_direction) return vrc_dual_const(vrc_hg_eval(dot(omega, wi), g));
-  vrc_dual c = vrc_cosine_to_x(-omega, -wi, r);
+  vrc_dual c = fixed_direction ? vrc_dual_const(dot(omega, wi)) : vrc_cosine_to_x(-omega, -wi, r);
+  if (eye_distance > 0) c.g = c.g + (wi - omega * c.v) * (1 / eye_distance);
   return vrc_dual_chain(c, vrc_hg_eval(c.v, g), vrc_hg_dcos(c.v, g), vrc_hg_d2cos(c.v, g));
 }
 

@@ -22,9 +22,9 @@ class SegmentOcclusion {
   virtual bool blocked(const vec3& a, const vec3& b) const = 0;
 };
 
-// L_c(x) = L_c exp((x - x_i).grad L_c / L_c) per channel: positive, and exact for the exponential
-// fall-off that media produce. A channel at 0 extrapolates linearly, clamped at 0 (its gradient
-// is then 0 or points into the positive side). The exponent is capped so it cannot overflow.
+// L_c(x) = L_c exp(t), t = (x - x_i).grad L_c / L_c, per channel where it falls (t <= 0): positive,
+// and exact for the exponential fall-off that media produce; where it rises, 1 + t + t^2/2 (the same
+// to second order, but bounded growth). A channel at 0 extrapolates linearly, clamped at 0.
 vec3 extrapolate(const CacheRecord& r, const vec3& x);
 
 // The blending weight of a record at distance d: (1 - (d/R)^2)^2, smooth and 0 at R, so a blend of

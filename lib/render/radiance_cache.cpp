@@ -119,14 +119,19 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   };
   RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
                                  std::vector<float>& gradient, std::vector<float>& metric) {
-    std::vector<float> points = wave_points(at), dirs(anisotropic ? 3 * at.size() : 0);
+    std::vector<float> points = wave_points(at), dirs(anisotropic ? 3 * at.size() : 0),
+        depths(anisotropic ? at.size() : 0);
     for (size_t i = 0; i < dirs.size(); ++i) dirs[i] = at[i / 3].direction[i % 3];
+    for (size_t i = 0; i < depths.size(); ++i) depths[i] = at[i].depth;
     value.resize(3 * at.size());
     gradient.resize(9 * at.size());
     metric.resize(kMetricFloats * at.size());
     InScatterBatch b;
     b.points = points.data();
     b.directions = anisotropic ? dirs.data() : nullptr;
+    // Camera rays from one eye: the direction at a point is a function of the point, and the
+    // records' gradients follow it (records serve neighbours seen along other directions).
+    b.eye_distances = anisotropic ? depths.data() : nullptr;
     b.count = at.size();
     b.samples = samples;
     b.seed = wave_seed(launch);

@@ -54,6 +54,8 @@ void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch
   if (n == 0) return;
   std::vector<cl_float4> points = to_float4(batch.points, n);
   std::vector<cl_float4> dirs = batch.directions ? to_float4(batch.directions, n) : std::vector<cl_float4>(1);
+  if (batch.directions && batch.eye_distances)
+    for (size_t i = 0; i < n; ++i) dirs[i].s[3] = batch.eye_distances[i];
   Buffer points_buf = Buffer::upload(device, points), dirs_buf = Buffer::upload(device, dirs);
   Buffer value_buf(device, n * sizeof(cl_float4)), grad_buf(device, 3 * n * sizeof(cl_float4)),
       metric_buf(device, 2 * n * sizeof(cl_float4));

@@ -12,6 +12,9 @@ class DeviceScene;
 struct InScatterBatch {
   const float* points = nullptr;      // 3 per point
   const float* directions = nullptr;  // 3 per point (camera-ray travel direction), or null: direction-free
+  // 1 per point, or null: the distance from the camera along the ray; the direction then turns with
+  // the point (it is the direction from the camera), and the gradient includes that turn.
+  const float* eye_distances = nullptr;
   size_t count = 0;
   int samples = 16;                   // light samples per point
   uint32_t seed = 0;

@@ -148,6 +148,7 @@ void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, 
                                                                batch.directions[3 * i + 2]})
                                          : vrc_real3{0, 0, 1};
       int isotropic = !batch.directions || std::fabs(g) < VRC_HG_ISOTROPIC_EPS;
+      double eye_distance = batch.directions && batch.eye_distances ? batch.eye_distances[i] : 0.0;
       vrc_real3 st = hs.sigma_t(medium);
       double sigma = (st.x + st.y + st.z) / 3.0;
       double total = 0;
@@ -175,7 +176,7 @@ void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, 
         if (infinite) {
           wi = -from_cl(l.direction);
           r = kInf;
-          f = vrc_phase_term(omega, wi, 1.0, g, isotropic, 1);
+          f = vrc_phase_term(omega, wi, 1.0, g, isotropic, 1, eye_distance);
         } else {
           vrc_real3 y;
           vrc_dual profile;
@@ -199,7 +200,7 @@ void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, 
                                                 l.inv_transition);
           }
           if (profile.v <= 0) continue;
-          f = vrc_dual_mul(vrc_dual_mul(vrc_phase_term(omega, wi, r, g, isotropic, 0), vrc_inv_r2_term(wi, r)), profile);
+          f = vrc_dual_mul(vrc_dual_mul(vrc_phase_term(omega, wi, r, g, isotropic, 0, eye_distance), vrc_inv_r2_term(wi, r)), profile);
         }
         vrc_real3 tau, dtau[3];
         if (!hs.optical_depth(x, wi, r, infinite, area_light, medium, tau, dtau)) continue;

@@ -152,7 +152,9 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     }
     t0 = Clock::now();
     for (size_t k = 0; k < wave.size(); ++k) {
-      // The record must cover its own query, or the wave would never end.
+      // Shrinking at boundaries may go below the lower limits (a record straddling a cone edge or a
+      // shadow would extrapolate across it); the record must still cover its own query, or the wave
+      // would never end.
       records[k].radius = std::max(radii[k], 1e-6f * extent);
       records[k].near_surface = near_surface[k] != 0;
       cache.insert(records[k]);
