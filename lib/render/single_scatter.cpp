@@ -2,50 +2,10 @@
 
 #include "api/error.h"
 #include "device/device.h"
+#include "render/scene_kernel.h"
 #include "scene/device_scene.h"
 
 namespace vrc {
-namespace {
-
-// Kernel arguments of every ss.cl kernel: the scene info and buffers, then the kernel's own.
-class SceneKernel {
- public:
-  SceneKernel(const DeviceScene& scene, const char* name) : device_(scene.device()) {
-    info_ = Buffer(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
-    info_.write(device_, &scene.info(), sizeof(vrc_scene_info));
-    cl_int err = CL_SUCCESS;
-    kernel_ = clCreateKernel(device_.program("ss.cl"), name, &err);
-    check_cl(err, name);
-    for (const Buffer* b : {static_cast<const Buffer*>(&info_), &scene.triangles_buf, &scene.bvh_buf, &scene.materials_buf, &scene.media_buf,
-                            &scene.lights_buf})
-      set(sizeof(cl_mem), b->arg());
-  }
-  ~SceneKernel() { clReleaseKernel(kernel_); }
-  SceneKernel(const SceneKernel&) = delete;
-  SceneKernel& operator=(const SceneKernel&) = delete;
-  void set(size_t size, const void* value) { check_cl(clSetKernelArg(kernel_, arg_++, size, value), "clSetKernelArg"); }
-  // One work item per point, in groups of kWorkGroupSize (see there), blocking.
-  void run(size_t n) {
-    size_t local = kWorkGroupSize, global = (n + local - 1) / local * local;
-    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, nullptr),
-             "clEnqueueNDRangeKernel");
-    check_cl(clFinish(device_.queue()), "clFinish");
-  }
-
- private:
-  Device& device_;
-  cl_kernel kernel_ = nullptr;
-  Buffer info_;
-  cl_uint arg_ = 0;
-};
-
-std::vector<cl_float4> to_float4(const float* xyz, size_t n) {
-  std::vector<cl_float4> out(n);
-  for (size_t i = 0; i < n; ++i) out[i] = {{xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], 0.0f}};
-  return out;
-}
-
-}  // namespace
 
 void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient,
                            float* metric) {
@@ -59,7 +19,7 @@ void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch
   Buffer points_buf = Buffer::upload(device, points), dirs_buf = Buffer::upload(device, dirs);
   Buffer value_buf(device, n * sizeof(cl_float4)), grad_buf(device, 3 * n * sizeof(cl_float4)),
       metric_buf(device, 2 * n * sizeof(cl_float4));
-  SceneKernel k(scene, "vrc_single_scatter");
+  SceneKernel k(scene, "ss.cl", "vrc_single_scatter");
   const cl_int has_dirs = batch.directions ? 1 : 0, count = cl_int(n), samples = batch.samples;
   const cl_uint seed = batch.seed;
   k.set(sizeof(cl_mem), points_buf.arg());
@@ -97,7 +57,7 @@ void shrink_radii_at_boundaries(const DeviceScene& scene, const InScatterBatch& 
   Buffer radii_buf(device, n * sizeof(float));
   radii_buf.write(device, radii, n * sizeof(float));
   Buffer flags_buf(device, n * sizeof(cl_int));
-  SceneKernel k(scene, "vrc_visibility_radius");
+  SceneKernel k(scene, "ss.cl", "vrc_visibility_radius");
   const cl_int count = cl_int(n), samples = batch.samples, h = halvings;
   const cl_uint seed = batch.seed;
   k.set(sizeof(cl_mem), points_buf.arg());

@@ -1,0 +1,50 @@
+// Launch helper shared by the point-batch kernels (ss.cl, ss_surfaces.cl, ms.cl, ...).
+#pragma once
+#include <vector>
+#include "api/error.h"
+#include "device/device.h"
+#include "scene/device_scene.h"
+
+namespace vrc {
+
+// A kernel whose first arguments are the scene (info and buffers, in the order of every vrc kernel:
+// info, triangles, BVH nodes, materials, media, lights), then its own, set in order with set().
+class SceneKernel {
+ public:
+  SceneKernel(const DeviceScene& scene, const char* file, const char* name) : device_(scene.device()) {
+    info_ = Buffer(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
+    info_.write(device_, &scene.info(), sizeof(vrc_scene_info));
+    cl_int err = CL_SUCCESS;
+    kernel_ = clCreateKernel(device_.program(file), name, &err);
+    check_cl(err, name);
+    for (const Buffer* b : {static_cast<const Buffer*>(&info_), &scene.triangles_buf, &scene.bvh_buf,
+                            &scene.materials_buf, &scene.media_buf, &scene.lights_buf})
+      set(sizeof(cl_mem), b->arg());
+  }
+  ~SceneKernel() { clReleaseKernel(kernel_); }
+  SceneKernel(const SceneKernel&) = delete;
+  SceneKernel& operator=(const SceneKernel&) = delete;
+  void set(size_t size, const void* value) { check_cl(clSetKernelArg(kernel_, arg_++, size, value), "clSetKernelArg"); }
+  // One work item per point, in groups of kWorkGroupSize (see there), blocking.
+  void run(size_t n) {
+    size_t local = kWorkGroupSize, global = (n + local - 1) / local * local;
+    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, nullptr),
+             "clEnqueueNDRangeKernel");
+    check_cl(clFinish(device_.queue()), "clFinish");
+  }
+
+ private:
+  Device& device_;
+  cl_kernel kernel_ = nullptr;
+  Buffer info_;
+  cl_uint arg_ = 0;
+};
+
+// 3 floats per element to float4 (w = 0), the layout of the kernels' point and direction buffers.
+inline std::vector<cl_float4> to_float4(const float* xyz, size_t n) {
+  std::vector<cl_float4> out(n);
+  for (size_t i = 0; i < n; ++i) out[i] = {{xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], 0.0f}};
+  return out;
+}
+
+}  // namespace vrc
