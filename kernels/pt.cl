@@ -21,9 +21,11 @@
 #include "device/lights.h"
 
 typedef struct {
-  int max_scatter; /* < 0: unlimited */
-  int max_depth;   /* interactions (surface bounces + medium scatterings) per path */
-  int rr_depth;    /* Russian roulette from this many interactions on */
+  int max_scatter;   /* < 0: unlimited */
+  int max_depth;     /* interactions (surface bounces + medium scatterings) per path */
+  int rr_depth;      /* Russian roulette from this many interactions on */
+  int surface_first; /* 1: the first interaction must be at a surface (media before it only attenuate) */
+  int skip_direct_emission; /* 1: emitters hit before the first interaction do not count */
 } vrc_path_limits;
 
 VRC_FN float vrc_balance(float a, float b) { return a / (a + b); }
@@ -75,7 +77,8 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
       float g = M->g, tmax = hit.t;
       /* A scattering vertex here would be interaction depth + 1: with none left to spend (either
        * limit), the segment only attenuates. */
-      if ((lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) || depth >= lim.max_depth) {
+      if ((lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) || depth >= lim.max_depth ||
+          (lim.surface_first && depth == 0)) {
         beta *= vrc_medium_tr(s, medium, tmax);
       } else {
         int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);
@@ -150,7 +153,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
     float3 n = vrc_triangle_normal(tri);
     bool front = dot(d, n) < 0.0f;
     __global const vrc_material* mat = &s->materials[tri->material];
-    if (tri->light >= 0 && front) {
+    if (tri->light >= 0 && front && !(lim.skip_direct_emission && depth == 0)) {
       float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(s, tri, d, travelled + hit.t)) : 1.0f;
       L += beta * vrc_f3(mat->emission) * w;
     }
@@ -200,7 +203,7 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
                      __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
                      __global const vrc_medium* media, __global const vrc_light* lights, __global float4* accum,
                      __global int* invalid_samples, uint seed, int sample_begin, int sample_count,
-                     int max_scatter, int max_depth, int rr_depth) {
+                     int max_scatter, int max_depth, int rr_depth, int surface_first) {
   int pixel = get_global_id(0);
   if (pixel >= info->width * info->height) return;
   vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
@@ -208,6 +211,8 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
   lim.max_scatter = max_scatter;
   lim.max_depth = max_depth;
   lim.rr_depth = rr_depth;
+  lim.surface_first = surface_first;
+  lim.skip_direct_emission = 0;
   int px = pixel % info->width, py = pixel / info->width;
   float4 sum = accum[pixel];
   for (int k = 0; k < sample_count; ++k) {
@@ -222,4 +227,44 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
     sum += (float4)(L, 0.0f);
   }
   accum[pixel] = sum;
+}
+
+/* Reference for the in-scattered radiance at medium points (tests of the cached components):
+ * Li_rest(x, omega) = E[L(x, wi)] with wi drawn from the phase function about omega (uniform on the
+ * sphere without directions or for |g| < VRC_HG_ISOTROPIC_EPS), L path traced as by vrc_pt with
+ * emitters hit before the first interaction excluded (that light is single scattering from lights,
+ * which the kernels estimate separately). So with surface_first = 1 and max_depth = 1 it is exactly
+ * single scattering from surfaces; with surface_first = 0 and a large max_depth it is single
+ * scattering from surfaces plus multiple scattering. */
+__kernel void vrc_pt_inscatter(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
+                               __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
+                               __global const vrc_medium* media, __global const vrc_light* lights,
+                               __global const float4* points, __global const float4* directions, int has_directions,
+                               int count, int samples, uint seed, __global float4* out_value, int max_depth,
+                               int surface_first) {
+  int i = get_global_id(0);
+  if (i >= count) return;
+  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  float3 x = points[i].xyz;
+  int medium = vrc_locate_medium(&s, x);
+  float3 sum = (float3)(0.0f);
+  if (medium >= 0) {
+    float g = media[medium].g;
+    float3 omega = has_directions ? normalize(directions[i].xyz) : (float3)(0.0f, 0.0f, 1.0f);
+    if (!has_directions) g = 0.0f;
+    vrc_path_limits lim;
+    lim.max_scatter = -1;
+    lim.max_depth = max_depth;
+    lim.rr_depth = 5;
+    lim.surface_first = surface_first;
+    lim.skip_direct_emission = 1;
+    for (int k = 0; k < samples; ++k) {
+      vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ 0x5EED1Eu);
+      float3 wi = vrc_sample_hg(vrc_rng_float(&rng), vrc_rng_float(&rng), omega, g);
+      float3 L = vrc_pt_radiance(&s, x, wi, medium, &rng, lim);
+      if (vrc_finite3(L)) sum += L;
+    }
+    sum /= (float)samples;
+  }
+  out_value[i] = (float4)(sum, 0.0f);
 }

@@ -7,7 +7,9 @@
 #include <cmath>
 #include <functional>
 #include "device/device.h"
+#include "render/path_tracer.h"
 #include "render/renderer.h"
+#include "render/single_scatter.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
 
@@ -183,4 +185,42 @@ TEST(PathTracerAnalytic, SameSeedSameBitsDifferentSeedDifferentNoise) {
   auto a = render(s, 8, -1, 7), b = render(s, 8, -1, 7), c = render(s, 8, -1, 8);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
+}
+
+TEST(PathTracerAnalytic, InScatteringReferenceCompletesSingleScatteringInAFurnace) {
+  // Inside a closed box of inward emitters of radiance 1 filled with an albedo-1 medium, the
+  // radiance is 1 in every direction, so the in-scattered radiance Li(x, omega) = 1 for any phase
+  // function. Li = single scattering from lights (ss.cl) + the reference's "everything else"
+  // (vrc_pt_inscatter, emitters on the first segment excluded): their sum must be 1.
+  Scene s;
+  const float h = 1.0f;
+  add_surface(s, make_rectangle(vec3(0, -h, 0), vec3(h, 0, 0), vec3(0, 0, -h)), vec3(0), vec3(1));
+  add_surface(s, make_rectangle(vec3(0, h, 0), vec3(h, 0, 0), vec3(0, 0, h)), vec3(0), vec3(1));
+  add_surface(s, make_rectangle(vec3(-h, 0, 0), vec3(0, h, 0), vec3(0, 0, h)), vec3(0), vec3(1));
+  add_surface(s, make_rectangle(vec3(h, 0, 0), vec3(0, 0, h), vec3(0, h, 0)), vec3(0), vec3(1));
+  add_surface(s, make_rectangle(vec3(0, 0, -h), vec3(h, 0, 0), vec3(0, h, 0)), vec3(0), vec3(1));
+  add_surface(s, make_rectangle(vec3(0, 0, h), vec3(0, h, 0), vec3(h, 0, 0)), vec3(0), vec3(1));
+  add_medium(s, make_box(vec3(-0.95f), vec3(0.95f)), vec3(1.5f), vec3(1.0f), 0.6f);
+  auto scene = std::make_shared<DeviceScene>(test_device(), s);
+  std::vector<float> pts = {0, 0, 0, 0.5f, -0.3f, 0.2f, -0.7f, 0.6f, -0.1f};
+  std::vector<float> dirs = {0, 0, 1, 0.3f, 0.9f, -0.1f, -1, 0.2f, 0.2f};
+  InScatterBatch b;
+  b.points = pts.data();
+  b.directions = dirs.data();
+  b.count = 3;
+  // Area sampling of walls this close (0.3 m at the third point) is noisy: ~6% relative std. error
+  // at 4096 samples, so 2^18 samples (~0.75%) for the single-scattering part; the path-traced part
+  // has < 0.5% at 20000 samples. 2% is then beyond 2.5 combined standard errors.
+  b.samples = 1 << 18;
+  std::vector<float> ss(9), rest(9);
+  single_scatter_device(*scene, b, ss.data(), nullptr);
+  b.samples = 20000;
+  inscatter_reference_device(*scene, b, 1024, false, rest.data());
+  for (int i = 0; i < 9; ++i)
+    EXPECT_NEAR(ss[i] + rest[i], 1.0, 0.02) << "point " << i / 3 << " ss " << ss[i] << " rest " << rest[i];
+  // With no surfaces to reflect (black emitters), single scattering from surfaces is exactly 0.
+  std::vector<float> surf(9);
+  b.samples = 256;
+  inscatter_reference_device(*scene, b, 1, true, surf.data());
+  for (float v : surf) EXPECT_EQ(v, 0.0f);
 }

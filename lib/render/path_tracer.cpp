@@ -5,6 +5,7 @@
 #include <cmath>
 #include "api/error.h"
 #include "device/device.h"
+#include "render/scene_kernel.h"
 #include "scene/device_scene.h"
 
 namespace vrc {
@@ -27,6 +28,8 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   const cl_int max_scatter = cl_int(options.at("max_scatter"));
   const cl_int max_depth = cl_int(options.at("max_depth"));
   const cl_int rr_depth = cl_int(options.at("rr_depth"));
+  auto sf = options.find("surface_first");
+  const cl_int surface_first = sf == options.end() ? 0 : cl_int(sf->second);
   const size_t pixels = size_t(info.width) * size_t(info.height);
 
   Buffer info_buf(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
@@ -52,6 +55,7 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   set(sizeof(cl_int), &max_scatter);
   set(sizeof(cl_int), &max_depth);
   set(sizeof(cl_int), &rr_depth);
+  set(sizeof(cl_int), &surface_first);
 
   // Launch a growing number of samples per pixel at a time: early feedback, then few launches.
   auto start = std::chrono::steady_clock::now();
@@ -82,6 +86,38 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   stats.samples = (long long)pixels * spp;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
   stats.invalid_samples = bad;
+}
+
+}  // namespace vrc
+
+namespace vrc {
+
+void inscatter_reference_device(const DeviceScene& scene, const InScatterBatch& batch, int max_depth, bool surface_first,
+                                float* value) {
+  Device& device = scene.device();
+  const size_t n = batch.count;
+  if (n == 0) return;
+  Buffer points_buf = Buffer::upload(device, to_float4(batch.points, n));
+  Buffer dirs_buf = Buffer::upload(device, batch.directions ? to_float4(batch.directions, n) : std::vector<cl_float4>(1));
+  Buffer value_buf(device, n * sizeof(cl_float4));
+  SceneKernel k(scene, "pt.cl", "vrc_pt_inscatter");
+  const cl_int has_dirs = batch.directions ? 1 : 0, count = cl_int(n), samples = batch.samples, depth = max_depth,
+               first = surface_first ? 1 : 0;
+  const cl_uint seed = batch.seed;
+  k.set(sizeof(cl_mem), points_buf.arg());
+  k.set(sizeof(cl_mem), dirs_buf.arg());
+  k.set(sizeof(cl_int), &has_dirs);
+  k.set(sizeof(cl_int), &count);
+  k.set(sizeof(cl_int), &samples);
+  k.set(sizeof(cl_uint), &seed);
+  k.set(sizeof(cl_mem), value_buf.arg());
+  k.set(sizeof(cl_int), &depth);
+  k.set(sizeof(cl_int), &first);
+  k.run(n);
+  std::vector<cl_float4> v(n);
+  value_buf.read(device, v.data(), n * sizeof(cl_float4));
+  for (size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) value[3 * i + c] = v[i].s[c];
 }
 
 }  // namespace vrc

@@ -2,6 +2,7 @@
 #pragma once
 #include "device/device.h"
 #include "render/renderer.h"
+#include "render/single_scatter.h"
 
 namespace vrc {
 
@@ -16,5 +17,14 @@ class PathTracer : public Integrator {
   Device& device_;
   cl_kernel kernel_ = nullptr;
 };
+
+// Reference for the cached in-scattering components, by path tracing from each point (kernels/pt.cl,
+// vrc_pt_inscatter): E[L(x, wi)] with wi drawn from the phase function about the direction (uniform
+// without directions), emitters hit before the first interaction excluded (single scattering from
+// lights is estimated separately). surface_first = true, max_depth = 1: exactly single scattering
+// from surfaces; surface_first = false, max_depth large: single scattering from surfaces plus
+// multiple scattering. value: 3 per point. batch.eye_distances is ignored (the direction is fixed).
+void inscatter_reference_device(const DeviceScene& scene, const InScatterBatch& batch, int max_depth, bool surface_first,
+                                float* value);
 
 }  // namespace vrc
