@@ -1,17 +1,22 @@
-// Time for rc against time for the path tracer restricted to the same light paths (pt, max_depth 1)
-// to reach the same relMSE on one scene, measured in this one process:
-//   vrc-bench-rc-vs-pt [SCENE.json] [--reference-spp N] [--rc-spp N] [--tolerance E]
-// The reference is pt at many samples; pt is then run at 1, 2, 4, ... spp until its relMSE against
-// the reference drops below rc's, and its time at rc's relMSE is interpolated in log-log (relMSE of
-// an unbiased estimator falls as 1/time). Prints one JSON object.
+// Time for rc against time for the path tracer to reach the same relMSE on one scene, measured in
+// this one process:
+//   vrc-bench-rc-vs-pt [SCENE.json] [--reference-spp N] [--rc-spp N] [--tolerance E] [--full]
+// Default: rc caching single scattering from lights only, against pt restricted to the same light
+// paths (max_depth 1), reference pt at --reference-spp. --full: rc with every component (single
+// scattering from lights and surfaces, multiple scattering, path-traced surface term) against full
+// pt, reference the scene's Mitsuba 3 render in tests/data (<scene>.exr) when there is one.
+// pt is run at 1, 2, 4, ... spp until its relMSE drops below rc's, and its time at rc's relMSE is
+// interpolated in log-log (relMSE of an unbiased estimator falls as 1/time). Prints one JSON object.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <string>
 #include <vector>
 #include "device/device.h"
+#include "io/image_io.h"
 #include "render/image_metrics.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"
@@ -29,12 +34,19 @@ struct Run {
 };
 
 Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> scene, const std::string& integrator,
-           int spp, int seed, float tolerance) {
+           int spp, int seed, float tolerance, bool full) {
   Renderer r(device, integrator);
   r.set_int("spp", spp);
   r.set_int("seed", seed);
-  if (integrator == "pt") r.set_int("max_depth", 1);
-  if (integrator == "rc") r.set_float("tolerance", tolerance);
+  if (integrator == "pt" && !full) r.set_int("max_depth", 1);
+  if (integrator == "rc") {
+    r.set_float("tolerance", tolerance);
+    if (!full) {
+      r.set_int("ss_surfaces", 0);
+      r.set_int("ms", 0);
+      r.set_int("surface_depth", 1);
+    }
+  }
   r.set_scene(scene);
   auto t0 = std::chrono::steady_clock::now();
   r.render();
@@ -48,7 +60,12 @@ int main(int argc, char** argv) {
   std::string scene_path = std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json";
   int reference_spp = 8192, rc_spp = 4;
   float tolerance = 0.05f;
+  bool full = false;
   for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--full")) {
+      full = true;
+      continue;
+    }
     if (!std::strcmp(argv[i], "--reference-spp") && i + 1 < argc) reference_spp = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--rc-spp") && i + 1 < argc) rc_spp = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--tolerance") && i + 1 < argc) tolerance = float(std::atof(argv[++i]));
@@ -60,17 +77,28 @@ int main(int argc, char** argv) {
     load_scene_file(s, scene_path);
     auto scene = std::make_shared<DeviceScene>(device, s);
     // Warm-up: kernels compiled and cached before anything is timed.
-    render(device, scene, "pt", 1, 99, tolerance);
-    render(device, scene, "rc", 1, 99, tolerance);
-    Run ref = render(device, scene, "pt", reference_spp, 12345, tolerance);
-    Run rc = render(device, scene, "rc", rc_spp, 1, tolerance);
+    render(device, scene, "pt", 1, 99, tolerance, full);
+    render(device, scene, "rc", 1, 99, tolerance, full);
+    Run ref;
+    std::string reference = "pt max_depth 1, " + std::to_string(reference_spp) + " spp";
+    const std::string base = scene_path.substr(scene_path.find_last_of('/') + 1);
+    const std::string mitsuba = std::string(VRC_SOURCE_DIR) + "/tests/data/" + base.substr(0, base.size() - 5) + ".exr";
+    if (full && std::ifstream(mitsuba).good()) {
+      int w = 0, h = 0;
+      read_exr(mitsuba, w, h, ref.image);
+      reference = "Mitsuba 3 " + mitsuba;
+    } else {
+      ref = render(device, scene, "pt", reference_spp, 12345, tolerance, full);
+      if (full) reference = "pt " + std::to_string(reference_spp) + " spp";
+    }
+    Run rc = render(device, scene, "rc", rc_spp, 1, tolerance, full);
     double e_rc = rel_mse(rc.image, ref.image);
-    std::fprintf(stderr, "reference: pt max_depth 1, %d spp, %.2f s\n", reference_spp, ref.seconds);
+    std::fprintf(stderr, "reference: %s\n", reference.c_str());
     std::fprintf(stderr, "rc: %d spp, tolerance %g: %.3f s, relMSE %.3g\n", rc_spp, tolerance, rc.seconds, e_rc);
     double t_prev = 0, e_prev = 0, t_pt = -1;
     int spp_reached = 0;
     for (int spp = 1; spp <= reference_spp / 4; spp *= 2) {
-      Run pt = render(device, scene, "pt", spp, 7, tolerance);
+      Run pt = render(device, scene, "pt", spp, 7, tolerance, full);
       double e = rel_mse(pt.image, ref.image);
       std::fprintf(stderr, "pt: %5d spp: %.3f s, relMSE %.3g\n", spp, pt.seconds, e);
       if (e <= e_rc) {
@@ -91,9 +119,9 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::printf(
-        "{\"scene\": \"%s\", \"device\": \"%s\", \"rc_seconds\": %.4f, \"rc_relmse\": %.4g, \"pt_seconds_at_rc_relmse\": "
+        "{\"scene\": \"%s\", \"mode\": \"%s\", \"device\": \"%s\", \"rc_seconds\": %.4f, \"rc_relmse\": %.4g, \"pt_seconds_at_rc_relmse\": "
         "%.4f, \"pt_spp_reached\": %d, \"speedup_rc_over_pt\": %.2f, \"rc_stats\": %s}\n",
-        scene_path.c_str(), device->name().c_str(), rc.seconds, e_rc, t_pt, spp_reached, t_pt / rc.seconds,
+        scene_path.c_str(), full ? "full" : "single scattering from lights", device->name().c_str(), rc.seconds, e_rc, t_pt, spp_reached, t_pt / rc.seconds,
         rc.stats.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vrc-bench-rc-vs-pt: %s\n", e.what());

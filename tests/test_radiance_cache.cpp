@@ -196,7 +196,8 @@ TEST_P(RadianceCacheAgreement, MatchesTheRestrictedPathTracer) {
   auto scene = load(std::string(GetParam()) + ".json");
   std::vector<float> ref = render(scene, "pt", {{"spp", 1024}, {"max_depth", 1}});
   std::string stats;
-  std::vector<float> rc = render(scene, "rc", {{"spp", 4}}, &stats);
+  // Only the single-scattering-from-lights cache, and the surface term cut to one interaction.
+  std::vector<float> rc = render(scene, "rc", {{"spp", 4}, {"ss_surfaces", 0}, {"ms", 0}, {"surface_depth", 1}}, &stats);
   double e = rel_mse(rc, ref);
   RecordProperty("relMSE", std::to_string(e));
   double mean_rc = 0, mean_ref = 0;

@@ -36,7 +36,15 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"min_radius_px", {false, 0.5, 0, 1e6}},    // pixels, at the record's camera distance
         {"max_radius_px", {false, 32, 0, 1e6}},
         {"steps_per_mfp", {false, 4, 0.01, 1e4}},   // ray-march steps per mean free path
-        {"boundary_halvings", {true, 6, 0, 30}},    // radius halvings allowed at shadow/medium boundaries
+        {"boundary_halvings", {true, 6, 0, 30}},    // radius halvings allowed at shadow/emission boundaries
+        {"ss_lights", {true, 1, 0, 1}},             // cached components, each switchable by name
+        {"ss_surfaces", {true, 1, 0, 1}},
+        {"ms", {true, 1, 0, 1}},
+        {"tolerance_surfaces", {false, 0.1, 1e-5, 10}},
+        {"tolerance_ms", {false, 0.2, 1e-5, 10}},
+        {"record_samples_surfaces", {true, 64, 1, 1 << 16}},
+        {"record_samples_ms", {true, 64, 1, 1 << 16}},
+        {"surface_depth", {true, 1024, 1, 1 << 20}},  // interactions of the path-traced surface term
         {"rr_depth", {true, 5, 1, 1 << 20}},
     };
   } else {
