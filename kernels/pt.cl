@@ -19,6 +19,7 @@
 #include "device/bvh.h"
 #include "device/medium.h"
 #include "device/lights.h"
+#include "device/path.h"
 
 typedef struct {
   int max_scatter;   /* < 0: unlimited */
@@ -27,21 +28,6 @@ typedef struct {
   int surface_first; /* 1: the first interaction must be at a surface (media before it only attenuate) */
   int skip_direct_emission; /* 1: emitters hit before the first interaction do not count */
 } vrc_path_limits;
-
-VRC_FN float vrc_balance(float a, float b) { return a / (a + b); }
-
-/* From rr_depth interactions on, a path survives with probability min(max(beta), 0.95) and is
- * reweighted by its inverse; false: the path ends. */
-VRC_FN bool vrc_russian_roulette(float3* beta, int depth, int rr_depth, vrc_rng* rng) {
-  if (depth < rr_depth) return true;
-  float q = fmin(vrc_max3(*beta), 0.95f);
-  if (vrc_rng_float(rng) >= q) return false;
-  *beta /= q;
-  return true;
-}
-
-/* Density of free-flight sampling at distance t, averaged over the three channel choices. */
-VRC_FN float vrc_distance_pdf(float3 sigma_t, float3 tr) { return vrc_mean3(sigma_t * tr); }
 
 /* Contribution to the segment integral at distance t from point-like light l (before 1/pdf):
  * Tr(o -> x) sigma_s p(d, wi) I(-wi) / r^2 Tr(x -> light). */

@@ -16,6 +16,7 @@
 #include "device/bvh.h"
 #include "device/medium.h"
 #include "device/lights.h"
+#include "device/ss_accumulate.h"
 
 VRC_FN float vrc_ss_importance(const vrc_scene* s, __global const vrc_light* l, float3 x, float sigma) {
   float area = 0.0f;
@@ -88,13 +89,8 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
   vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
 
   float3 x = points[i].xyz;
-  float3 value = (float3)(0.0f);
-  float3 grad[3] = {(float3)(0.0f), (float3)(0.0f), (float3)(0.0f)};
-  /* For the valid-radius metrics, in luminance: the sum over samples of |grad f_k / pdf| and the
-   * Hessian estimate. */
-  float grad_abs = 0.0f;
-  vrc_sym3 hess = vrc_sym3_zero();
-  const float3 lum = (float3)(0.2126f, 0.7152f, 0.0722f);
+  /* Value, gradient and, for the valid-radius metrics, |grad| and the Hessian (device/ss_accumulate.h). */
+  vrc_ss_accum acc = vrc_ss_accum_zero();
   int medium = vrc_locate_medium(&s, x);
   /* Outside every medium nothing scatters: Ls is 0. */
   if (medium >= 0 && info->light_count > 0) {
@@ -138,35 +134,10 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
       }
       float3 tau, dtau[3];
       if (!vrc_optical_depth(&s, x, wi, r, infinite, area_light, medium, &tau, dtau)) continue;
-      float3 tr_I = vrc_exp3(-tau) * vrc_f3(l->intensity) * (1.0f / (pdf * (float)samples));
-      float3 v = f.v * tr_I;
-      float3 g0 = (f.g - f.v * dtau[0]) * tr_I.x, g1 = (f.g - f.v * dtau[1]) * tr_I.y,
-             g2 = (f.g - f.v * dtau[2]) * tr_I.z;
-      if (!vrc_finite3(v) || !vrc_finite3(g0) || !vrc_finite3(g1) || !vrc_finite3(g2)) continue;
-      value += v;
-      grad[0] += g0;
-      grad[1] += g1;
-      grad[2] += g2;
-      grad_abs += length(lum.x * g0 + lum.y * g1 + lum.z * g2);
-      /* H(f Tr) = Tr [H_f - (g_f dtau^T + dtau g_f^T) + f (dtau dtau^T - H_tau)], with H_tau of a
-       * single homogeneous segment at the connection's mean extinction, (tau / r) P / r (crossing
-       * terms' derivatives neglected: this feeds a radius metric, not an estimate). */
-      for (int c = 0; c < 3; ++c) {
-        float3 dt = c == 0 ? dtau[0] : (c == 1 ? dtau[1] : dtau[2]);
-        float w = vrc_channel(tr_I, c) * vrc_channel(lum, c);
-        vrc_sym3 Hc = vrc_sym3_axpy(f.H, 1.0f, vrc_sym3_outer2(f.g, dt, -1.0f), 1.0f);
-        Hc = vrc_sym3_axpy(Hc, 1.0f, vrc_sym3_outer(dt, f.v), 1.0f);
-        if (!infinite) Hc = vrc_sym3_axpy(Hc, 1.0f, vrc_sym3_projector(wi, -f.v * vrc_channel(tau, c) / (r * r)), 1.0f);
-        hess = vrc_sym3_axpy(hess, 1.0f, Hc, w);
-      }
+      vrc_ss_accumulate(&acc, f, tau, dtau, vrc_f3(l->intensity), 1.0f / (pdf * (float)samples), wi, r, !infinite);
     }
   }
-  out_value[i] = (float4)(value, 0.0f);
-  out_gradient[3 * i + 0] = (float4)(grad[0], 0.0f);
-  out_gradient[3 * i + 1] = (float4)(grad[1], 0.0f);
-  out_gradient[3 * i + 2] = (float4)(grad[2], 0.0f);
-  out_metric[2 * i] = (float4)(grad_abs, hess.xx, hess.yy, hess.zz);
-  out_metric[2 * i + 1] = (float4)(hess.xy, hess.xz, hess.yz, 0.0f);
+  vrc_ss_accum_store(&acc, i, out_value, out_gradient, out_metric);
 }
 
 /* Whether light arrives at p over the connection of choice ch: the light's emission profile (spot

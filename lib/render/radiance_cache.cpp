@@ -2,13 +2,17 @@
 
 #include <tbb/parallel_for.h>
 #include <algorithm>
+#include <functional>
+#include <memory>
 #include <chrono>
 #include <cmath>
 #include "api/error.h"
 #include "cache/octree.h"
 #include "geometry/surface_occlusion.h"
 #include "render/camera_pass.h"
+#include "render/multiple_scatter.h"
 #include "render/single_scatter.h"
+#include "render/surface_scatter.h"
 #include "render/wave_scheduler.h"
 #include "scene/device_scene.h"
 
@@ -20,7 +24,7 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 vec3 v3(const cl_float4& v) { return vec3(v.s[0], v.s[1], v.s[2]); }
 
 // Debug view: every record's centre (red) and valid radius (green circle) projected into the image.
-std::vector<float> record_view(const DeviceScene& scene, const RecordOctree& cache) {
+std::vector<float> record_view(const DeviceScene& scene, const std::vector<const RecordOctree*>& caches) {
   const vrc_scene_info& info = scene.info();
   const int W = info.width, H = info.height;
   std::vector<float> img(3 * size_t(W) * H, 0.0f);
@@ -29,19 +33,21 @@ std::vector<float> record_view(const DeviceScene& scene, const RecordOctree& cac
   auto plot = [&](int x, int y, int c, float v) {
     if (x >= 0 && x < W && y >= 0 && y < H) img[3 * (size_t(y) * W + x) + c] = std::max(img[3 * (size_t(y) * W + x) + c], v);
   };
-  for (const CacheRecord& rec : cache.records()) {
-    vec3 v = rec.position - o;
-    float z = dot(v, f);
-    if (z <= 0.0f) continue;
-    float sx = dot(v, r) / (rr * z), sy = dot(v, u) / (uu * z);
-    float px = 0.5f * (sx + 1.0f) * W, py = 0.5f * (1.0f - sy) * H;
-    float rad = rec.radius / (z * pixel_angle);
-    int steps = std::clamp(int(6.3f * rad), 8, 2048);
-    for (int k = 0; k < steps; ++k) {
-      float a = 6.2831853f * float(k) / float(steps);
-      plot(int(px + rad * std::cos(a)), int(py + rad * std::sin(a)), 1, 0.5f);
+  for (const RecordOctree* cache : caches) {
+    for (const CacheRecord& rec : cache->records()) {
+      vec3 v = rec.position - o;
+      float z = dot(v, f);
+      if (z <= 0.0f) continue;
+      float sx = dot(v, r) / (rr * z), sy = dot(v, u) / (uu * z);
+      float px = 0.5f * (sx + 1.0f) * W, py = 0.5f * (1.0f - sy) * H;
+      float rad = rec.radius / (z * pixel_angle);
+      int steps = std::clamp(int(6.3f * rad), 8, 2048);
+      for (int k = 0; k < steps; ++k) {
+        float a = 6.2831853f * float(k) / float(steps);
+        plot(int(px + rad * std::cos(a)), int(py + rad * std::sin(a)), 1, 0.5f);
+      }
+      plot(int(px), int(py), 0, 1.0f);
     }
-    plot(int(px), int(py), 0, 1.0f);
   }
   return img;
 }
@@ -63,6 +69,22 @@ std::vector<float> heat_view(const std::vector<double>& per_pixel, double max_va
 
 RadianceCacheIntegrator::RadianceCacheIntegrator(Device& device) : device_(device), surface_(device) {}
 
+namespace {
+
+// One cached component of the in-scattered radiance: its own cache, tolerance, sample count and
+// kernel (ARCHITECTURE.md section 2: different frequency content, different sparsity).
+struct Component {
+  const char* name;
+  bool enabled;
+  float tolerance;
+  int samples;
+  RadiusMetric metric;
+  bool probe_boundaries;  // shrink radii at shadow/emission boundaries (single scattering from lights)
+  std::function<void(const DeviceScene&, const InScatterBatch&, float*, float*, float*)> evaluate;
+};
+
+}  // namespace
+
 void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<std::string, double>& options,
                                      const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) {
   auto start = Clock::now();
@@ -70,18 +92,23 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   const size_t pixels = size_t(info.width) * info.height;
   const int spp = int(options.at("spp"));
   const uint32_t seed = uint32_t(int(options.at("seed")));
+  auto check_cancel = [&](double p) {
+    if (progress && !progress(p)) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
+  };
 
-  // Surface term: exactly the pt path space of one interaction at a surface, none in media.
+  // Surface term: every path whose first interaction from the eye is at a surface (media before it
+  // only attenuate), path traced; surface_depth limits its interactions (1: emission and direct
+  // light at the first surface only).
   std::map<std::string, double> surface_options = options;
-  surface_options["max_scatter"] = 0;
-  surface_options["max_depth"] = 1;
-  surface_options["rr_depth"] = 1 << 20;
+  surface_options["max_scatter"] = -1;
+  surface_options["max_depth"] = options.at("surface_depth");
+  surface_options["surface_first"] = 1;
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
   surface_.render(scene, surface_options, nullptr, surface, surface_stats);
   stats.extra["time.surface"] = seconds_since(t0);
-  if (progress && !progress(0.1)) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
+  check_cancel(0.1);
 
   // Camera pass: march points along every camera ray.
   t0 = Clock::now();
@@ -94,71 +121,109 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   for (size_t i = 0; i < march.size(); ++i)
     queries[i] = {march[i].position, march[i].direction, march[i].depth, march[i].medium};
   stats.extra["time.camera_pass"] = seconds_since(t0);
-  if (progress && !progress(0.2)) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
+  check_cancel(0.2);
 
-  // Fill the single-scattering cache in waves.
-  WaveOptions wo;
-  wo.tolerance = float(options.at("tolerance"));
-  wo.metric = int(options.at("metric")) == 1 ? RadiusMetric::First : RadiusMetric::Second;
-  wo.limits.min_world = float(options.at("min_radius"));
-  wo.limits.max_world = float(options.at("max_radius"));
-  wo.limits.min_px = float(options.at("min_radius_px"));
-  wo.limits.max_px = float(options.at("max_radius_px"));
-  wo.limits.pixel_angle = 2.0f * std::sqrt(dot(v3(info.cam_right), v3(info.cam_right))) / float(info.width);
-  const int samples = int(options.at("record_samples"));
+  const RadiusMetric metric = int(options.at("metric")) == 1 ? RadiusMetric::First : RadiusMetric::Second;
+  std::vector<Component> components = {
+      {"ss_lights", options.at("ss_lights") != 0, float(options.at("tolerance")), int(options.at("record_samples")),
+       metric, true,
+       [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
+         single_scatter_device(sc, b, v, g, m);
+       }},
+      {"ss_surfaces", options.at("ss_surfaces") != 0, float(options.at("tolerance_surfaces")),
+       int(options.at("record_samples_surfaces")), metric, false,
+       [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
+         surface_scatter_device(sc, b, v, g, m);
+       }},
+      // The multiple-scattering kernel returns no Hessian: its radius uses the first-order metric.
+      {"ms", options.at("ms") != 0, float(options.at("tolerance_ms")), int(options.at("record_samples_ms")),
+       RadiusMetric::First, false,
+       [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
+         multiple_scatter_device(sc, b, v, g, m);
+       }},
+  };
+
+  RadiusLimits limits;
+  limits.min_world = float(options.at("min_radius"));
+  limits.max_world = float(options.at("max_radius"));
+  limits.min_px = float(options.at("min_radius_px"));
+  limits.max_px = float(options.at("max_radius_px"));
+  limits.pixel_angle = 2.0f * std::sqrt(dot(v3(info.cam_right), v3(info.cam_right))) / float(info.width);
   bool anisotropic = false;
   for (const vrc_medium& m : scene.media) anisotropic |= std::fabs(m.g) >= 1e-4f;
-  int launch = 0;
-  // A fresh stream per wave, the same every run; the refiner reuses the wave's own.
-  auto wave_seed = [&](int wave) { return seed * 0x9E3779B9u + uint32_t(wave); };
   auto wave_points = [](const std::vector<CacheQuery>& at) {
     std::vector<float> points(3 * at.size());
     for (size_t i = 0; i < at.size(); ++i)
       for (int k = 0; k < 3; ++k) points[3 * i + k] = at[i].position[k];
     return points;
   };
-  RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
-                                 std::vector<float>& gradient, std::vector<float>& metric) {
-    std::vector<float> points = wave_points(at), dirs(anisotropic ? 3 * at.size() : 0),
-        depths(anisotropic ? at.size() : 0);
-    for (size_t i = 0; i < dirs.size(); ++i) dirs[i] = at[i / 3].direction[i % 3];
-    for (size_t i = 0; i < depths.size(); ++i) depths[i] = at[i].depth;
-    value.resize(3 * at.size());
-    gradient.resize(9 * at.size());
-    metric.resize(kMetricFloats * at.size());
-    InScatterBatch b;
-    b.points = points.data();
-    b.directions = anisotropic ? dirs.data() : nullptr;
-    // Camera rays from one eye: the direction at a point is a function of the point, and the
-    // records' gradients follow it (records serve neighbours seen along other directions).
-    b.eye_distances = anisotropic ? depths.data() : nullptr;
-    b.count = at.size();
-    b.samples = samples;
-    b.seed = wave_seed(launch);
-    single_scatter_device(scene, b, value.data(), gradient.data(), metric.data());
-    ++launch;
-    if (progress && !progress(0.2 + 0.7 * (1.0 - 1.0 / (1.0 + launch))))
-      fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
-  };
-  const int halvings = int(options.at("boundary_halvings"));
-  RadiusRefiner refine = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
-                            std::vector<uint8_t>& near_surface) {
-    if (halvings <= 0) return;
-    std::vector<float> points = wave_points(at);
-    InScatterBatch b;
-    b.points = points.data();
-    b.count = at.size();
-    b.samples = samples;
-    b.seed = wave_seed(launch - 1);  // the connections of the wave just evaluated
-    shrink_radii_at_boundaries(scene, b, radii.data(), halvings, near_surface.data());
-  };
-  vec3 lo = v3(info.bounds_lo), hi = v3(info.bounds_hi);
-  RecordOctree cache(lo, hi);
-  WaveStats ws;
+  const vec3 lo = v3(info.bounds_lo), hi = v3(info.bounds_hi);
   SurfaceOcclusion occlusion(scene);
-  std::vector<vec3> ls = fill_and_lookup(cache, queries, wo, evaluate, refine, &occlusion, ws);
+  std::vector<vec3> ls(queries.size(), vec3(0.0f));
+  std::vector<std::unique_ptr<RecordOctree>> caches;
+  WaveStats total;
+  int component_index = 0, waves = 0;
+  for (const Component& comp : components) {
+    ++component_index;
+    if (!comp.enabled) continue;
+    WaveOptions wo;
+    wo.tolerance = comp.tolerance;
+    wo.metric = comp.metric;
+    wo.limits = limits;
+    int launch = 0;
+    // A fresh stream per wave and component, the same every run; the refiner reuses the wave's own.
+    auto wave_seed = [&](int wave) { return (seed * 0x9E3779B9u + uint32_t(wave)) * 0x85EBCA6Bu + component_index; };
+    RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
+                                   std::vector<float>& gradient, std::vector<float>& metric_out) {
+      std::vector<float> points = wave_points(at), dirs(anisotropic ? 3 * at.size() : 0),
+          depths(anisotropic ? at.size() : 0);
+      for (size_t i = 0; i < dirs.size(); ++i) dirs[i] = at[i / 3].direction[i % 3];
+      for (size_t i = 0; i < depths.size(); ++i) depths[i] = at[i].depth;
+      value.resize(3 * at.size());
+      gradient.resize(9 * at.size());
+      metric_out.resize(kMetricFloats * at.size());
+      InScatterBatch b;
+      b.points = points.data();
+      b.directions = anisotropic ? dirs.data() : nullptr;
+      // Camera rays from one eye: the direction at a point is a function of the point, and the
+      // records' gradients follow it (records serve neighbours seen along other directions).
+      b.eye_distances = anisotropic ? depths.data() : nullptr;
+      b.count = at.size();
+      b.samples = comp.samples;
+      b.seed = wave_seed(launch);
+      comp.evaluate(scene, b, value.data(), gradient.data(), metric_out.data());
+      ++launch;
+      check_cancel(0.2 + 0.7 * (component_index - 1 + (1.0 - 1.0 / (1.0 + launch))) / 3.0);
+    };
+    const int halvings = int(options.at("boundary_halvings"));
+    RadiusRefiner refine = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
+                               std::vector<uint8_t>& near_surface) {
+      if (halvings <= 0) return;
+      std::vector<float> points = wave_points(at);
+      InScatterBatch b;
+      b.points = points.data();
+      b.count = at.size();
+      b.samples = comp.samples;
+      b.seed = wave_seed(launch - 1);  // the connections of the wave just evaluated
+      shrink_radii_at_boundaries(scene, b, radii.data(), halvings, near_surface.data());
+    };
+    caches.push_back(std::make_unique<RecordOctree>(lo, hi));
+    RecordOctree& cache = *caches.back();
+    WaveStats ws;
+    std::vector<vec3> values = fill_and_lookup(cache, queries, wo, evaluate,
+                                               comp.probe_boundaries ? refine : RadiusRefiner(), &occlusion, ws);
+    for (size_t i = 0; i < values.size(); ++i) ls[i] += values[i];
+    const std::string c = comp.name;
+    stats.extra["cache.records." + c] = double(cache.size());
+    stats.extra["cache.component_waves." + c] = ws.waves;
+    stats.extra["time.components." + c] = ws.kernel_s + ws.insert_s + ws.lookup_s;
+    total.kernel_s += ws.kernel_s;
+    total.insert_s += ws.insert_s;
+    total.lookup_s += ws.lookup_s;
+    waves += ws.waves;
+  }
 
-  // Gather: pixel = surface term + sum over march points of weight * Ls, averaged over camera rays.
+  // Gather: pixel = surface term + sum over march points of weight * Li, averaged over camera rays.
   t0 = Clock::now();
   rgb = surface;
   std::vector<double> acc(3 * pixels, 0.0), coverage(pixels, 0.0), count(pixels, 0.0);
@@ -167,9 +232,10 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     for (int c = 0; c < 3; ++c) acc[3 * m.pixel + c] += double(m.weight[c]) * ls[i][c];
   }
   // Coverage per query is independent; summed per pixel below in a fixed order.
-  std::vector<int> cov(march.size());
+  std::vector<int> cov(march.size(), 0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, march.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t i = r.begin(); i != r.end(); ++i) cov[i] = cache.coverage(march[i].position, march[i].medium);
+    for (size_t i = r.begin(); i != r.end(); ++i)
+      for (const auto& cache : caches) cov[i] += cache->coverage(march[i].position, march[i].medium);
   });
   for (size_t i = 0; i < march.size(); ++i) {
     coverage[march[i].pixel] += cov[i];
@@ -179,22 +245,23 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     for (int c = 0; c < 3; ++c) rgb[3 * p + c] += float(acc[3 * p + c] / spp);
     coverage[p] = count[p] > 0 ? coverage[p] / count[p] : 0.0;
   }
-  double heat_max = *std::max_element(coverage.begin(), coverage.end());
-  ws.lookup_s += seconds_since(t0);
+  double heat_max = coverage.empty() ? 0.0 : *std::max_element(coverage.begin(), coverage.end());
+  total.lookup_s += seconds_since(t0);
 
-  stats.images["records"] = record_view(scene, cache);
+  std::vector<const RecordOctree*> all;
+  for (const auto& c : caches) all.push_back(c.get());
+  stats.images["records"] = record_view(scene, all);
   stats.images["heatmap"] = heat_view(coverage, heat_max);
   stats.time_s = seconds_since(start);
   stats.samples = (long long)pixels * spp;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
   stats.invalid_samples = surface_stats.invalid_samples;
-  stats.extra["cache.records.ss_lights"] = double(cache.size());
-  stats.extra["cache.waves"] = ws.waves;
+  stats.extra["cache.waves"] = waves;
   stats.extra["cache.queries"] = double(queries.size());
   stats.extra["cache.heatmap_max"] = heat_max;
-  stats.extra["time.kernels"] = ws.kernel_s;
-  stats.extra["time.insert"] = ws.insert_s;
-  stats.extra["time.lookup"] = ws.lookup_s;
+  stats.extra["time.kernels"] = total.kernel_s;
+  stats.extra["time.insert"] = total.insert_s;
+  stats.extra["time.lookup"] = total.lookup_s;
   if (progress) progress(1.0);
 }
 

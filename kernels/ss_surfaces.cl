@@ -1,0 +1,157 @@
+/* Single scattering from surfaces at a batch of points: the in-scattered radiance Ls_surf(x, omega)
+ * (RGB) of light that left a light, was reflected once by a diffuse surface point y and scatters at
+ * x toward omega, with its gradient with respect to x (3 x RGB) and the radius metrics, from the same
+ * samples; same arguments and output layout as vrc_single_scatter (ss.cl), so the two components
+ * add up (docs/single-scattering.md, "Single scattering from surfaces").
+ *
+ *   Ls_surf(x, omega) = integral over surface points y visible from x of
+ *                       p(omega . wi) L_r(y) Tr(x <-> y) cos_y / r^2 dA(y),
+ *   L_r(y) = albedo / pi * (direct irradiance at y from every light, through media),
+ *
+ * with wi = (y - x) / r and cos_y measured on the side of the (two-sided) surface that faces x. Light
+ * emitted by surfaces seen from x is not part of it (that is single scattering from lights); the
+ * reflection by emitters of light from other lights is.
+ *
+ * Sample k of n (stratified over the n samples as in ss.cl: dimensions 0, 1 the direction, 2 the
+ * light, 3, 4 the point on it): a direction wi from the phase function about omega (uniform over the
+ * sphere when isotropic), the first surface y along it (medium boundaries are walked through), one
+ * next-event estimate of L_r(y) (a light chosen by power, vrc_pick_light; a point on it,
+ * vrc_sample_light; shadow ray through media; no MIS: a single light-sampling estimate is unbiased),
+ * and f / pdf_area with f = p L_r Tr cos_y / r^2, pdf_area = pdf_omega(wi) cos_y / r^2 (so the value
+ * is p L_r Tr / pdf_omega).
+ *
+ * Gradient: in the area domain, y held fixed (so visibility is held constant, like ss.cl) and L_r(y)
+ * constant in x (diffuse: the radiance reflected toward x does not depend on x):
+ *   grad f = L_r grad(p (1/r^2) cos_y Tr),
+ * the factors of shared/light_terms.h and the optical-depth gradient of vrc_optical_depth, divided by
+ * pdf_area (a constant: unbiased for the gradient of the expectation). What this leaves out are the
+ * silhouette terms: where, seen from x, one surface occludes another (or a surface ends against the
+ * empty background) with a different radiance behind its outline, moving x moves the outline. */
+#include "shared/types.h"
+#include "shared/rng.h"
+#include "shared/stratify.h"
+#include "shared/light_terms.h"
+#include "device/math.h"
+#include "device/sampling.h"
+#include "device/bvh.h"
+#include "device/medium.h"
+#include "device/lights.h"
+#include "device/ss_accumulate.h"
+
+/* The random streams of this kernel are those of ss.cl for the same (point, sample, seed) with this
+ * tag in the seed's upper 32 bits, so that the two components' errors are independent. */
+#define VRC_SURFACE_STREAM 0x53534653UL
+
+/* The first surface (not a medium boundary) along x + t wi, t > 0: its triangle (-1: none), the
+ * distance *t and the medium the ray is in when it gets there (boundaries crossed as in
+ * vrc_optical_depth, so that the optical depth of the connection sees the same crossings). */
+VRC_FN int vrc_first_surface(const vrc_scene* s, float3 x, float3 wi, int medium, float* t, int* medium_at) {
+  float3 p = x;
+  float travelled = 0.0f, tmin = 0.0f;
+  for (int i = 0; i <= VRC_MAX_CROSSINGS; ++i) {
+    vrc_hit hit = vrc_intersect(s, p, wi, tmin, INFINITY);
+    if (hit.tri < 0) return -1;
+    __global const vrc_triangle* tri = &s->tris[hit.tri];
+    travelled += hit.t;
+    if (tri->medium < 0) {
+      *t = travelled;
+      *medium_at = medium;
+      return hit.tri;
+    }
+    medium = vrc_medium_after(s, tri, wi);
+    p += hit.t * wi;
+    tmin = s->info->ray_epsilon;
+  }
+  return -1;
+}
+
+/* L_r(y) toward the side `ns` of surface triangle `tri` (ns: its unit normal on that side), from one
+ * light sample: albedo / pi * cos_i * L_light * Tr / pmf, as the path tracer's next-event estimate
+ * (kernels/pt.cl) without its MIS weight. `medium`: the medium on that side of y. */
+VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_triangle* tri, float3 y, float3 ns,
+                                     int medium, float u_light, float u1, float u2) {
+  const float eps = s->info->ray_epsilon;
+  float3 albedo = vrc_f3(s->materials[tri->material].albedo);
+  if (vrc_max3(albedo) <= 0.0f) return (float3)(0.0f);
+  float pmf;
+  __global const vrc_light* l = &s->lights[vrc_pick_light(s, u_light, &pmf)];
+  if (pmf <= 0.0f) return (float3)(0.0f);
+  float3 yo = y + ns * eps;
+  vrc_light_sample ls = vrc_sample_light(s, l, yo, u1, u2);
+  float cos_i = dot(ns, ls.wi);
+  if (cos_i <= 0.0f || vrc_max3(ls.L) <= 0.0f) return (float3)(0.0f);
+  /* Area lights: stop short of the emitter, as pt.cl does. */
+  float dist = ls.pdf > 0.0f ? ls.dist - 2.0f * eps : ls.dist;
+  float3 tr = vrc_transmittance(s, yo, ls.wi, dist, medium);
+  return albedo * (VRC_INV_PI * cos_i) * ls.L * tr * (1.0f / pmf);
+}
+
+__kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
+                                  __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
+                                  __global const vrc_medium* media, __global const vrc_light* lights,
+                                  __global const float4* points, __global const float4* directions,
+                                  int has_directions, int count, int samples, uint seed, __global float4* out_value,
+                                  __global float4* out_gradient, __global float4* out_metric) {
+  int i = get_global_id(0);
+  if (i >= count) return;
+  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+
+  float3 x = points[i].xyz;
+  vrc_ss_accum acc = vrc_ss_accum_zero();
+  int medium = vrc_locate_medium(&s, x);
+  /* Outside every medium nothing scatters: Ls_surf is 0. Without lights no surface is lit. */
+  if (medium >= 0 && info->light_count > 0) {
+    const float eps = info->ray_epsilon;
+    float g = media[medium].g;
+    float3 omega = has_directions ? normalize(directions[i].xyz) : (float3)(0.0f, 0.0f, 1.0f);
+    /* w > 0: the direction comes from a camera at that distance, and turns with x (vrc_phase_term). */
+    float eye_distance = has_directions ? directions[i].w : 0.0f;
+    int isotropic = !has_directions || fabs(g) < VRC_HG_ISOTROPIC_EPS;
+    const vrc_ulong stream = ((vrc_ulong)VRC_SURFACE_STREAM << 32) | (vrc_ulong)seed;
+    unsigned int key = (unsigned int)vrc_splitmix64((stream << 16) ^ vrc_splitmix64((vrc_ulong)i));
+    for (int k = 0; k < samples; ++k) {
+      vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, stream);
+      float u1 = vrc_stratified(k, samples, key, 0, &rng), u2 = vrc_stratified(k, samples, key, 1, &rng);
+      float u_light = vrc_stratified(k, samples, key, 2, &rng);
+      float v1 = vrc_stratified(k, samples, key, 3, &rng), v2 = vrc_stratified(k, samples, key, 4, &rng);
+
+      /* The direction and its solid-angle density. */
+      float3 wi;
+      float pdf_omega;
+      if (isotropic) {
+        float c = 1.0f - 2.0f * u1, sn = sqrt(fmax(0.0f, 1.0f - c * c)), phi = 2.0f * VRC_PI * u2;
+        wi = (float3)(sn * cos(phi), sn * sin(phi), c);
+        pdf_omega = VRC_INV_4PI;
+      } else {
+        wi = vrc_sample_hg(u1, u2, omega, g);
+        pdf_omega = vrc_hg_eval(dot(omega, wi), g);
+      }
+      if (!(pdf_omega > 0.0f)) continue;
+
+      float t;
+      int medium_y;
+      int hit = vrc_first_surface(&s, x, wi, medium, &t, &medium_y);
+      if (hit < 0) continue;
+      __global const vrc_triangle* tri = &tris[hit];
+      float3 y = x + t * wi;
+      float3 n = vrc_triangle_normal(tri);
+      float3 ns = dot(n, wi) < 0.0f ? n : -n; /* the side facing x */
+      float3 Lr = vrc_reflected_radiance(&s, tri, y, ns, medium_y, u_light, v1, v2);
+      if (vrc_max3(Lr) <= 0.0f) continue;
+
+      float r = fmax(t, eps);
+      vrc_dual cos_y = vrc_area_cosine_term(ns, wi, r);
+      if (cos_y.v <= 0.0f) continue;
+      vrc_dual inv_r2 = vrc_inv_r2_term(wi, r);
+      vrc_dual f = vrc_dual_mul(
+          vrc_dual_mul(vrc_phase_term(omega, wi, r, g, isotropic, 0, eye_distance), inv_r2), cos_y);
+      float pdf_area = pdf_omega * (inv_r2.v * cos_y.v);
+      float3 tau, dtau[3];
+      /* y is the first surface along wi: the connection stops just short of it (a block would be
+       * rounding at a crossing; visibility is held, the sample is dropped). */
+      if (!vrc_optical_depth(&s, x, wi, r, 0, 1, medium, &tau, dtau)) continue;
+      vrc_ss_accumulate(&acc, f, tau, dtau, Lr, 1.0f / (pdf_area * (float)samples), wi, r, 1);
+    }
+  }
+  vrc_ss_accum_store(&acc, i, out_value, out_gradient, out_metric);
+}
