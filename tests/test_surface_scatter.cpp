@@ -261,7 +261,7 @@ TEST(SurfaceScatter, DirectionalLightOnAFloorMatchesTheSolidAngleClosedForm) {
     }
     Query q{kFloorPoints, {}, {}};
     std::vector<std::vector<double>> runs;
-    for (uint32_t seed = 1; seed <= 8; ++seed) runs.push_back(surface(ds, q, 16384, seed).v);
+    for (uint32_t seed = 1; seed <= 16; ++seed) runs.push_back(surface(ds, q, 8192, seed).v);
     Stats st = stats_of(runs);
     for (size_t i = 0; i < q.count(); ++i) {
       const double px = q.points[3 * i], h = q.points[3 * i + 1] - kFloorY, pz = q.points[3 * i + 2];
@@ -270,7 +270,8 @@ TEST(SurfaceScatter, DirectionalLightOnAFloorMatchesTheSolidAngleClosedForm) {
       const double r_max = std::sqrt(h * h + 2 * std::pow(kFloorHalf + std::fabs(px) + std::fabs(pz), 2));
       for (int c = 0; c < 3; ++c) {
         const double m = st.mean[3 * i + c], se = st.se[3 * i + c];
-        // 5 standard errors (8 seeds x 16384 samples) plus the transmittance bias bound.
+        // 5 standard errors (16 seeds x 8192 samples; with 8 seeds the measured error itself scatters
+        // enough that a 2-sigma deviation read as 4) plus the transmittance bias bound.
         EXPECT_NEAR(m, exact, 5 * se + sigma * r_max * exact) << "point " << i << " channel " << c;
         // Power: a 12.5% error (a missing or doubled term) would be beyond 5 standard errors.
         EXPECT_LT(se, 0.025 * exact) << "the test must have power: point " << i;
@@ -311,7 +312,7 @@ TEST(SurfaceScatter, LitFloorInFogMatchesQuadrature) {
       DeviceScene ds(sf_device(), s);
       Query q{kFloorPoints, with_dirs ? dirs : std::vector<float>{}, {}};
       std::vector<std::vector<double>> runs;
-      for (uint32_t seed = 1; seed <= 8; ++seed) runs.push_back(surface(ds, q, 16384, seed).v);
+      for (uint32_t seed = 1; seed <= 16; ++seed) runs.push_back(surface(ds, q, 8192, seed).v);
       Stats st = stats_of(runs);
       for (size_t i = 0; i < q.count(); ++i) {
         dvec3 x(q.points[3 * i], q.points[3 * i + 1], q.points[3 * i + 2]);
@@ -331,7 +332,7 @@ TEST(SurfaceScatter, LitFloorInFogMatchesQuadrature) {
                 return p * Lr * std::exp(-sg * r);
               });
           const double m = st.mean[3 * i + c], se = st.se[3 * i + c];
-          // 5 standard errors of the 8-seed mean; the quadrature is exact to ~1e-9. Power as above.
+          // 5 standard errors of the 16-seed mean; the quadrature is exact to ~1e-9. Power as above.
           EXPECT_NEAR(m, exact, 5 * se) << "point " << i << " channel " << c;
           EXPECT_LT(se, 0.025 * exact) << "the test must have power: point " << i << " channel " << c;
           if (c == 1)

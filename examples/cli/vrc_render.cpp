@@ -176,6 +176,7 @@ struct Args {
   std::map<std::string, int> int_options;
   std::string metric;                            // rc: "first" | "second"
   std::string debug_records, debug_heatmap;      // rc debug views
+  std::vector<std::string> generic_options;      // --option NAME=VALUE
 };
 
 int list_devices() {
@@ -224,6 +225,24 @@ int render(const Args& args, ProgressBar& progress) {
     check(vrcSetRenderer1f(h.renderer, name.c_str(), float(value)), h.device, ("setting " + name).c_str());
   for (const auto& [name, value] : args.int_options)
     check(vrcSetRenderer1i(h.renderer, name.c_str(), value), h.device, ("setting " + name).c_str());
+  for (const std::string& kv : args.generic_options) {
+    size_t eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) fail("--option expects NAME=VALUE, got '" + kv + "'");
+    const std::string name = kv.substr(0, eq), text = kv.substr(eq + 1);
+    char* end = nullptr;
+    double value = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end != '\0') fail("--option " + name + ": '" + text + "' is not a number");
+    int as_int = 0;
+    // The renderer knows each option's type: an integer option takes vrcSetRenderer1i.
+    bool is_int = vrcGetRenderer1i(h.renderer, name.c_str(), &as_int) == VRC_ERROR_NONE;
+    vrcGetError(h.device, nullptr);  // a float option answers the integer query with an error: clear it
+    if (is_int) {
+      if (value != double(int(value))) fail("--option " + name + " takes an integer, got '" + text + "'");
+      check(vrcSetRenderer1i(h.renderer, name.c_str(), int(value)), h.device, ("setting " + name).c_str());
+    } else {
+      check(vrcSetRenderer1f(h.renderer, name.c_str(), float(value)), h.device, ("setting " + name).c_str());
+    }
+  }
   if (!args.metric.empty()) {
     if (args.metric != "first" && args.metric != "second")
       fail("--metric must be 'first' or 'second', got '" + args.metric + "'");
@@ -321,6 +340,8 @@ int main(int argc, char** argv) {
   int samples = 0;
   auto* samples_opt = app.add_option("--record-samples", samples, "rc: light samples per cache record");
   app.add_option("--metric", args.metric, "rc: valid-radius metric, first or second");
+  app.add_option("--option", args.generic_options,
+                 "any renderer option by name, NAME=VALUE (repeatable; e.g. --option ms=0, see docs/c-api.md)");
   app.add_option("--debug-records", args.debug_records, "rc: write the record positions/radii view here (.exr/.png)");
   app.add_option("--debug-heatmap", args.debug_heatmap, "rc: write the records-per-pixel heat map here (.exr/.png)");
   app.add_flag("--list-devices", args.list_devices, "list the OpenCL devices and exit");

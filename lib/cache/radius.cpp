@@ -15,7 +15,8 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 RadiusMetric parse_radius_metric(const std::string& name) {
   if (name == "first") return RadiusMetric::First;
   if (name == "second") return RadiusMetric::Second;
-  fail(VRC_ERROR_INVALID_ARGUMENT, "unknown radius metric '" + name + "' (available: first, second)");
+  if (name == "fixed") return RadiusMetric::Fixed;
+  fail(VRC_ERROR_INVALID_ARGUMENT, "unknown radius metric '" + name + "' (available: first, second, fixed)");
 }
 
 double spectral_norm_sym3(const double m[6]) {
@@ -37,7 +38,7 @@ double spectral_norm_sym3(const double m[6]) {
 }
 
 float metric_radius(RadiusMetric metric, const RadiusInput& in, float eps) {
-  if (!(in.L > 0.0f)) return kInf;  // nothing to extrapolate but zeros
+  if (metric == RadiusMetric::Fixed || !(in.L > 0.0f)) return kInf;  // nothing to extrapolate but zeros
   const double L = in.L;
   if (metric == RadiusMetric::First) {
     if (!(in.gradient_abs > 0.0f)) return kInf;

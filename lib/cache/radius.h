@@ -15,9 +15,14 @@
 
 namespace vrc {
 
-enum class RadiusMetric { First, Second };
+// Fixed: no metric, the radius is the largest the limits allow. For noisy components (multiple
+// scattering, single scattering from surfaces) a radius computed from the record's own samples is
+// correlated with their noise — a sample that overestimates L has a steeper gradient still, so
+// overestimates get smaller radii and the cache is biased low (measured: -7 % on the fog scene);
+// a radius independent of the samples keeps the blend unbiased.
+enum class RadiusMetric { First, Second, Fixed };
 
-RadiusMetric parse_radius_metric(const std::string& name);  // "first" | "second"; throws otherwise
+RadiusMetric parse_radius_metric(const std::string& name);  // "first" | "second" | "fixed"; throws otherwise
 
 struct RadiusInput {
   float L = 0;              // luminance of the record's value

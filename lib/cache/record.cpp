@@ -15,7 +15,9 @@ vec3 extrapolate(const CacheRecord& r, const vec3& x) {
     float L = r.value[c];
     float dL = dot(r.gradient[c], dx);
     // Below this the ratio grad/L is noise: fall back to the clamped linear model.
-    if (L > 1e-12f) {
+    if (r.constant) {
+      out[c] = L;
+    } else if (L > 1e-12f) {
       float t = dL / L;
       // Falling: the exponential. Rising: its second-order Taylor polynomial, which agrees to
       // O(t^3) but grows only quadratically: near an emission edge (a spot cone) L vanishes linearly,

@@ -12,6 +12,7 @@ struct CacheRecord {
   float radius = 0;              // valid radius R (world units)
   int medium = -1;               // records only serve queries in their own medium
   bool near_surface = false;     // a surface lies within R: serve only queries that see the centre
+  bool constant = false;         // no extrapolation: the value as it is (noisy components: see extrapolate)
 };
 
 // Whether a surface blocks the straight way between two points (the cache asks it for records
@@ -25,6 +26,12 @@ class SegmentOcclusion {
 // L_c(x) = L_c exp(t), t = (x - x_i).grad L_c / L_c, per channel where it falls (t <= 0): positive,
 // and exact for the exponential fall-off that media produce; where it rises, 1 + t + t^2/2 (the same
 // to second order, but bounded growth). A channel at 0 extrapolates linearly, clamped at 0.
+// Records flagged `constant` return their value unchanged. For multiple scattering and single
+// scattering from surfaces the per-record gradient is a heavy-tailed Monte Carlo estimate (near a
+// point light the translated-path gradient grows like 1/r^3): the convex exponential turned its
+// noise into an upward bias (+4.5 % on the fog scene at 8-pixel radii), linear extrapolation into
+// outliers (relMSE 0.16); the value alone, blended within radii independent of the samples, is
+// unbiased (measured -0.2 %). These components vary slowly, so little is lost.
 vec3 extrapolate(const CacheRecord& r, const vec3& x);
 
 // The blending weight of a record at distance d: (1 - (d/R)^2)^2, smooth and 0 at R, so a blend of

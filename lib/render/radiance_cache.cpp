@@ -79,6 +79,7 @@ struct Component {
   float tolerance;
   int samples;
   RadiusMetric metric;
+  float max_radius_px;
   bool probe_boundaries;  // shrink radii at shadow/emission boundaries (single scattering from lights)
   std::function<void(const DeviceScene&, const InScatterBatch&, float*, float*, float*)> evaluate;
 };
@@ -126,18 +127,19 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   const RadiusMetric metric = int(options.at("metric")) == 1 ? RadiusMetric::First : RadiusMetric::Second;
   std::vector<Component> components = {
       {"ss_lights", options.at("ss_lights") != 0, float(options.at("tolerance")), int(options.at("record_samples")),
-       metric, true,
+       metric, float(options.at("max_radius_px")), true,
        [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
          single_scatter_device(sc, b, v, g, m);
        }},
-      {"ss_surfaces", options.at("ss_surfaces") != 0, float(options.at("tolerance_surfaces")),
-       int(options.at("record_samples_surfaces")), metric, false,
+      {"ss_surfaces", options.at("ss_surfaces") != 0, 0.0f,
+       int(options.at("record_samples_surfaces")), RadiusMetric::Fixed, float(options.at("max_radius_px_surfaces")),
+       false,
        [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
          surface_scatter_device(sc, b, v, g, m);
        }},
-      // The multiple-scattering kernel returns no Hessian: its radius uses the first-order metric.
-      {"ms", options.at("ms") != 0, float(options.at("tolerance_ms")), int(options.at("record_samples_ms")),
-       RadiusMetric::First, false,
+      // Noisy components get radii independent of their samples (see RadiusMetric::Fixed).
+      {"ms", options.at("ms") != 0, 0.0f, int(options.at("record_samples_ms")), RadiusMetric::Fixed,
+       float(options.at("max_radius_px_ms")), false,
        [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
          multiple_scatter_device(sc, b, v, g, m);
        }},
@@ -170,6 +172,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     wo.tolerance = comp.tolerance;
     wo.metric = comp.metric;
     wo.limits = limits;
+    wo.limits.max_px = comp.max_radius_px;
+    wo.constant = comp.metric == RadiusMetric::Fixed;  // the noisy components (see CacheRecord::constant)
     int launch = 0;
     // A fresh stream per wave and component, the same every run; the refiner reuses the wave's own.
     auto wave_seed = [&](int wave) { return (seed * 0x9E3779B9u + uint32_t(wave)) * 0x85EBCA6Bu + component_index; };

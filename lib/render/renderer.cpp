@@ -40,10 +40,10 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"ss_lights", {true, 1, 0, 1}},             // cached components, each switchable by name
         {"ss_surfaces", {true, 1, 0, 1}},
         {"ms", {true, 1, 0, 1}},
-        {"tolerance_surfaces", {false, 0.1, 1e-5, 10}},
-        {"tolerance_ms", {false, 0.2, 1e-5, 10}},
-        {"record_samples_surfaces", {true, 64, 1, 1 << 16}},
-        {"record_samples_ms", {true, 64, 1, 1 << 16}},
+        {"max_radius_px_surfaces", {false, 8, 0, 1e6}},  // their radii: fixed in pixels (see docs/rc.md)
+        {"max_radius_px_ms", {false, 8, 0, 1e6}},
+        {"record_samples_surfaces", {true, 128, 1, 1 << 16}},
+        {"record_samples_ms", {true, 256, 1, 1 << 16}},
         {"surface_depth", {true, 1024, 1, 1 << 20}},  // interactions of the path-traced surface term
         {"rr_depth", {true, 5, 1, 1 << 20}},
     };

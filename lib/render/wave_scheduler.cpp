@@ -157,6 +157,7 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
       // would never end.
       records[k].radius = std::max(radii[k], 1e-6f * extent);
       records[k].near_surface = near_surface[k] != 0;
+      records[k].constant = opt.constant;
       cache.insert(records[k]);
     }
     stats.insert_s += seconds_since(t0);

@@ -21,6 +21,7 @@ struct WaveOptions {
   RadiusMetric metric = RadiusMetric::Second;
   RadiusLimits limits;
   size_t max_wave = 1 << 15;  // records per kernel launch at most
+  bool constant = false;      // the records do not extrapolate (CacheRecord::constant)
 };
 
 struct WaveStats {
