@@ -1,8 +1,10 @@
 // Launch helper shared by the point-batch kernels (ss.cl, ss_surfaces.cl, ms.cl, ...).
 #pragma once
+#include <initializer_list>
 #include <vector>
 #include "api/error.h"
 #include "device/device.h"
+#include "render/single_scatter.h"
 #include "scene/device_scene.h"
 
 namespace vrc {
@@ -46,5 +48,11 @@ inline std::vector<cl_float4> to_float4(const float* xyz, size_t n) {
   for (size_t i = 0; i < n; ++i) out[i] = {{xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], 0.0f}};
   return out;
 }
+
+// Runs a point-batch kernel of the common signature — scene arguments, points, directions (w: eye
+// distance), has_directions, count, samples, seed, value, gradient, metric, then `extra` ints — and
+// reads its outputs back in the layouts of single_scatter_device (gradient and metric may be null).
+void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char* kernel, const InScatterBatch& batch,
+                          float* value, float* gradient, float* metric, std::initializer_list<cl_int> extra = {});
 
 }  // namespace vrc

@@ -18,11 +18,4 @@ namespace vrc {
 void surface_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient,
                             float* metric = nullptr);
 
-// Runs a point-batch in-scattering kernel with the argument list of vrc_single_scatter (scene,
-// points, directions, has_directions, count, samples, seed, value, gradient, metric) and converts
-// its outputs to the layouts above. `gradient` may be null. Used by surface_scatter_device; the same
-// launch serves ss.cl's vrc_single_scatter.
-void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char* kernel, const InScatterBatch& batch,
-                          float* value, float* gradient, float* metric);
-
 }  // namespace vrc

@@ -1,0 +1,46 @@
+#include "render/scene_kernel.h"
+
+namespace vrc {
+
+void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char* kernel, const InScatterBatch& batch,
+                          float* value, float* gradient, float* metric, std::initializer_list<cl_int> extra) {
+  Device& device = scene.device();
+  const size_t n = batch.count;
+  if (n == 0) return;
+  std::vector<cl_float4> points = to_float4(batch.points, n);
+  std::vector<cl_float4> dirs = batch.directions ? to_float4(batch.directions, n) : std::vector<cl_float4>(1);
+  if (batch.directions && batch.eye_distances)
+    for (size_t i = 0; i < n; ++i) dirs[i].s[3] = batch.eye_distances[i];
+  Buffer points_buf = Buffer::upload(device, points), dirs_buf = Buffer::upload(device, dirs);
+  Buffer value_buf(device, n * sizeof(cl_float4)), grad_buf(device, 3 * n * sizeof(cl_float4)),
+      metric_buf(device, 2 * n * sizeof(cl_float4));
+  SceneKernel k(scene, file, kernel);
+  const cl_int has_dirs = batch.directions ? 1 : 0, count = cl_int(n), samples = batch.samples;
+  const cl_uint seed = batch.seed;
+  k.set(sizeof(cl_mem), points_buf.arg());
+  k.set(sizeof(cl_mem), dirs_buf.arg());
+  k.set(sizeof(cl_int), &has_dirs);
+  k.set(sizeof(cl_int), &count);
+  k.set(sizeof(cl_int), &samples);
+  k.set(sizeof(cl_uint), &seed);
+  k.set(sizeof(cl_mem), value_buf.arg());
+  k.set(sizeof(cl_mem), grad_buf.arg());
+  k.set(sizeof(cl_mem), metric_buf.arg());
+  for (const cl_int& e : extra) k.set(sizeof(cl_int), &e);
+  k.run(n);
+  std::vector<cl_float4> v(n), g(gradient ? 3 * n : 0), m(metric ? 2 * n : 0);
+  value_buf.read(device, v.data(), n * sizeof(cl_float4));
+  if (gradient) grad_buf.read(device, g.data(), 3 * n * sizeof(cl_float4));
+  if (metric) metric_buf.read(device, m.data(), 2 * n * sizeof(cl_float4));
+  for (size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) {
+      value[3 * i + c] = v[i].s[c];
+      if (gradient)
+        for (int a = 0; a < 3; ++a) gradient[9 * i + 3 * c + a] = g[3 * i + c].s[a];
+    }
+  if (metric)
+    for (size_t i = 0; i < n; ++i)
+      for (int j = 0; j < kMetricFloats; ++j) metric[kMetricFloats * i + j] = m[2 * i + j / 4].s[j % 4];
+}
+
+}  // namespace vrc
