@@ -16,33 +16,12 @@
 #include "render/single_scatter.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
+#include "scene_builders.h"
 
 using namespace vrc;
+using namespace vrc::test;
 
 namespace {
-
-std::shared_ptr<Device> ms_device() {
-  static std::shared_ptr<Device> d = Device::create("");
-  return d;
-}
-
-void add_surface(Scene& s, Mesh m, vec3 albedo, vec3 emission) {
-  s.materials.push_back({albedo, emission});
-  m.material = int(s.materials.size()) - 1;
-  s.meshes.push_back(std::move(m));
-}
-
-void add_medium(Scene& s, Mesh boundary, vec3 sigma_t, vec3 albedo, float g) {
-  Medium m;
-  m.sigma_t = sigma_t;
-  m.albedo = albedo;
-  m.g = g;
-  m.boundary = int(s.meshes.size());
-  boundary.medium = int(s.media.size());
-  boundary.material = -1;
-  s.meshes.push_back(std::move(boundary));
-  s.media.push_back(m);
-}
 
 // A closed box [-1, 1]^3 of inward-facing emitters of radiance 1 (black: albedo 0).
 void add_furnace_walls(Scene& s) {
@@ -103,7 +82,7 @@ TEST(MultipleScatter, FurnaceCompletesSingleScatteringFromLights) {
     Scene s;
     add_furnace_walls(s);
     add_medium(s, make_box(vec3(-0.95f), vec3(0.95f)), vec3(1.0f, 1.3f, 1.6f), vec3(1.0f), dirs_on ? 0.6f : 0.0f);
-    auto scene = std::make_shared<DeviceScene>(ms_device(), s);
+    auto scene = std::make_shared<DeviceScene>(shared_device(), s);
     std::vector<float> pts = {0, 0, 0, 0.4f, -0.3f, 0.2f, -0.5f, 0.5f, -0.1f};
     std::vector<float> dirs = {0, 0, 1, 0.3f, 0.9f, -0.1f, -1, 0.2f, 0.2f};
     const std::vector<float>* d = dirs_on ? &dirs : nullptr;
@@ -177,7 +156,7 @@ TEST(MultipleScatter, MatchesPathTracedReferenceWithSurfacesAndEveryLightKind) {
   const size_t floats = pts.size();
   for (int dirs_on = 0; dirs_on < 2; ++dirs_on)
     for (const Case& c : cases) {
-      auto scene = std::make_shared<DeviceScene>(ms_device(), lit_room(dirs_on ? 0.5f : 0.0f, c.inside));
+      auto scene = std::make_shared<DeviceScene>(shared_device(), lit_room(dirs_on ? 0.5f : 0.0f, c.inside));
       const std::vector<float>* d = dirs_on ? &dirs : nullptr;
       // Light selection by power among four kinds makes the variance per point uneven: with the
       // lights inside the medium, more seeds.
@@ -218,7 +197,7 @@ TEST(MultipleScatter, DenseHighAlbedoBoxIsFiniteConvergesAndFinishes) {
   p.position = vec3(0.4f, 0.45f, 0.55f);
   p.intensity = vec3(2);
   s.lights.push_back(p);
-  auto scene = std::make_shared<DeviceScene>(ms_device(), s);
+  auto scene = std::make_shared<DeviceScene>(shared_device(), s);
   const int np = 256;
   std::vector<float> pts(3 * np);
   uint32_t state = 12345;
@@ -285,7 +264,7 @@ TEST(MultipleScatter, GradientIsTheCommonRandomNumberDerivativeOfTheEstimator) {
     l.position = light;
     l.intensity = vec3(5);
     s.lights.push_back(l);
-    auto scene = std::make_shared<DeviceScene>(ms_device(), s);
+    auto scene = std::make_shared<DeviceScene>(shared_device(), s);
     const std::vector<float>* d = dirs_on ? &dirs : nullptr;
     std::vector<double> G(seeds * 9 * np), D(seeds * 9 * np);
     for (int sd = 0; sd < seeds; ++sd) {
@@ -339,7 +318,7 @@ TEST(MultipleScatter, OutputLayoutAndDegenerateCases) {
   l.position = vec3(0, 0.5f, 0);
   l.intensity = vec3(2);
   s.lights.push_back(l);
-  auto scene = std::make_shared<DeviceScene>(ms_device(), s);
+  auto scene = std::make_shared<DeviceScene>(shared_device(), s);
   // Points 0-1 in the medium, point 2 outside every medium.
   std::vector<float> pts = {0.2f, 0.1f, -0.3f, -0.5f, -0.5f, 0.4f, 3, 0, 0};
   std::vector<float> dirs = {0, 0, 1, 1, 0, 0, 0, 1, 0};

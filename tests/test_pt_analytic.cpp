@@ -12,37 +12,16 @@
 #include "render/single_scatter.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
+#include "scene_builders.h"
 
 using namespace vrc;
+using namespace vrc::test;
 
 namespace {
 
-std::shared_ptr<Device> test_device() {
-  static std::shared_ptr<Device> d = Device::create("");
-  return d;
-}
-
-void add_surface(Scene& s, Mesh m, vec3 albedo, vec3 emission) {
-  s.materials.push_back({albedo, emission});
-  m.material = int(s.materials.size()) - 1;
-  s.meshes.push_back(std::move(m));
-}
-
-void add_medium(Scene& s, Mesh boundary, vec3 sigma_t, vec3 albedo, float g) {
-  Medium m;
-  m.sigma_t = sigma_t;
-  m.albedo = albedo;
-  m.g = g;
-  m.boundary = int(s.meshes.size());
-  boundary.medium = int(s.media.size());
-  boundary.material = -1;
-  s.meshes.push_back(std::move(boundary));
-  s.media.push_back(m);
-}
-
 std::vector<float> render(const Scene& s, int spp, int max_scatter, int seed = 0) {
-  auto scene = std::make_shared<DeviceScene>(test_device(), s);
-  Renderer r(test_device(), "pt");
+  auto scene = std::make_shared<DeviceScene>(shared_device(), s);
+  Renderer r(shared_device(), "pt");
   r.set_int("spp", spp);
   r.set_int("max_scatter", max_scatter);
   r.set_int("seed", seed);
@@ -201,7 +180,7 @@ TEST(PathTracerAnalytic, InScatteringReferenceCompletesSingleScatteringInAFurnac
   add_surface(s, make_rectangle(vec3(0, 0, -h), vec3(h, 0, 0), vec3(0, h, 0)), vec3(0), vec3(1));
   add_surface(s, make_rectangle(vec3(0, 0, h), vec3(0, h, 0), vec3(h, 0, 0)), vec3(0), vec3(1));
   add_medium(s, make_box(vec3(-0.95f), vec3(0.95f)), vec3(1.5f), vec3(1.0f), 0.6f);
-  auto scene = std::make_shared<DeviceScene>(test_device(), s);
+  auto scene = std::make_shared<DeviceScene>(shared_device(), s);
   std::vector<float> pts = {0, 0, 0, 0.5f, -0.3f, 0.2f, -0.7f, 0.6f, -0.1f};
   std::vector<float> dirs = {0, 0, 1, 0.3f, 0.9f, -0.1f, -1, 0.2f, 0.2f};
   InScatterBatch b;

@@ -17,27 +17,12 @@
 #include "scene/device_scene.h"
 #include "scene/scene.h"
 #include "vrc.h"
+#include "scene_builders.h"
 
 using namespace vrc;
+using namespace vrc::test;
 
 namespace {
-
-std::shared_ptr<Device> ss_device() {
-  static std::shared_ptr<Device> d = Device::create("");
-  return d;
-}
-
-void add_medium(Scene& s, Mesh boundary, vec3 sigma_t, vec3 albedo, float g) {
-  Medium m;
-  m.sigma_t = sigma_t;
-  m.albedo = albedo;
-  m.g = g;
-  m.boundary = int(s.meshes.size());
-  boundary.medium = int(s.media.size());
-  boundary.material = -1;
-  s.meshes.push_back(std::move(boundary));
-  s.media.push_back(m);
-}
 
 double hg(double c, double g) {
   double d = 1 + g * g - 2 * g * c;
@@ -58,7 +43,7 @@ TEST(SingleScatter, PointLightInUnboundedMediumMatchesClosedForm) {
     l.position = light;
     l.intensity = vec3(I);
     s.lights.push_back(l);
-    auto scene = std::make_shared<DeviceScene>(ss_device(), s);
+    auto scene = std::make_shared<DeviceScene>(shared_device(), s);
     std::vector<float> pts = {1, 0, 0, -0.5f, 1.5f, 2.0f, 0.3f, 0.2f, 3.1f}, dirs = {0, 0, 1, 1, 0, 0, 0.6f, 0.8f, 0};
     InScatterBatch b;
     b.points = pts.data();
@@ -74,10 +59,11 @@ TEST(SingleScatter, PointLightInUnboundedMediumMatchesClosedForm) {
       dvec3 wi = d / r;
       double exact = I * hg(dot(om, wi), g) * std::exp(-sigma_t * r) / (r * r);
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(v[3 * i + c], exact, 1e-5 * exact) << "point " << i << " g " << g;
-      if (g == 0.0f)
+      if (g == 0.0f) {
         for (int k = 0; k < 3; ++k)
           EXPECT_NEAR(gr[9 * i + k], exact * (2 / r + sigma_t) * wi[k], 1e-4 * exact * (2 / r + sigma_t))
               << "point " << i << " axis " << k;
+      }
     }
   }
 }
@@ -86,52 +72,6 @@ TEST(SingleScatter, PointLightInUnboundedMediumMatchesClosedForm) {
 // ==== the C API, stratification and light selection.
 
 namespace {
-
-void add_surface(Scene& s, Mesh m, vec3 albedo, vec3 emission) {
-  s.materials.push_back({albedo, emission});
-  m.material = int(s.materials.size()) - 1;
-  s.meshes.push_back(std::move(m));
-}
-
-// One triangle; its front (the emitting side when emissive) is along cross(b - a, c - a).
-Mesh make_triangle(vec3 a, vec3 b, vec3 c) {
-  Mesh m;
-  m.name = "triangle";
-  m.positions = {a, b, c};
-  m.indices = {0, 1, 2};
-  return m;
-}
-
-Light point_light(vec3 p, vec3 I) {
-  Light l;
-  l.type = LightType::Point;
-  l.position = p;
-  l.intensity = I;
-  return l;
-}
-
-Light cosine_light(vec3 p, vec3 axis, vec3 I) {
-  Light l = point_light(p, I);
-  l.type = LightType::Cosine;
-  l.direction = axis;
-  return l;
-}
-
-Light spot_light(vec3 p, vec3 axis, vec3 I, float cutoff, float beam) {
-  Light l = cosine_light(p, axis, I);
-  l.type = LightType::Spot;
-  l.cutoff_angle = cutoff;
-  l.beam_width = beam;
-  return l;
-}
-
-Light directional_light(vec3 d, vec3 E) {
-  Light l;
-  l.type = LightType::Directional;
-  l.direction = d;
-  l.intensity = E;
-  return l;
-}
 
 // The fog of the gradient tests: a 2 m box, a different extinction per channel (so each channel's
 // transmittance gradient is checked separately); the camera inside so it does not stretch the
@@ -247,7 +187,7 @@ constexpr double kH64 = 1e-5;
 // Every point of the case must be lit (checked), the light alone in the scene (selection pdf 1).
 void check_gradient_case(const GradientCase& gc) {
   SCOPED_TRACE(gc.name);
-  DeviceScene ds(ss_device(), gc.scene);
+  DeviceScene ds(shared_device(), gc.scene);
   ASSERT_EQ(ds.lights.size(), 1u) << "one light per scene: its selection probability is then 1";
   const int samples = 16;
   const uint32_t seed = 11;
@@ -382,7 +322,7 @@ TEST(SingleScatter, ShadowedPointsHaveExactlyZeroValueAndGradient) {
     for (size_t c = 0; c < blocked.size(); ++c) {
       SCOPED_TRACE(blocked[c].name);
       const std::vector<float> dirs(kLitDirections.begin(), kLitDirections.begin() + shadowed.size());
-      DeviceScene lit(ss_device(), open[c].scene), dark(ss_device(), blocked[c].scene);
+      DeviceScene lit(shared_device(), open[c].scene), dark(shared_device(), blocked[c].scene);
       Eval lit_ker = evaluate(lit, false, shadowed, &dirs, 16, 3);
       for (size_t i = 0; i < shadowed.size() / 3; ++i) EXPECT_GT(lit_ker.v[3 * i], 0.0) << "point " << i;
       for (bool fp64 : {false, true}) {
@@ -522,7 +462,7 @@ TEST(SingleScatter, KernelMatchesFp64ReferenceWithSixteenLights) {
   const std::vector<float> pts = random_points(n, 1.8f, 77), dirs = random_directions(n, 78);
   for (float g : {0.0f, 0.5f}) {
     SCOPED_TRACE(g);
-    DeviceScene ds(ss_device(), many_light_scene(g));
+    DeviceScene ds(shared_device(), many_light_scene(g));
     ASSERT_EQ(ds.lights.size(), 16u);
     const std::vector<float>* d = g != 0.0f ? &dirs : nullptr;
     Eval ker = evaluate(ds, false, pts, d, samples, seed), ref = evaluate(ds, true, pts, d, samples, seed);
@@ -576,7 +516,7 @@ TEST(SingleScatter, SingularPointsGiveFiniteResults) {
   s.lights.push_back(directional_light(vec3(0.2f, -1, 0.1f), vec3(1)));
   add_surface(s, emitter_triangle(0.7f), vec3(0.5f), vec3(2));                                          // area light
   add_surface(s, make_rectangle(vec3(0, -0.6f, 0), vec3(0, 0, 0.8f), vec3(0.8f, 0, 0)), vec3(0.5f), vec3(0));  // floor
-  DeviceScene ds(ss_device(), s);
+  DeviceScene ds(shared_device(), s);
 
   struct Case {
     const char* what;
@@ -736,7 +676,7 @@ TEST(SingleScatter, CApiQueryChecksItsArgumentsAndMatchesTheInternalCall) {
   // without directions; the gradient output is optional.
   Scene internal;
   load_scene_json(internal, kApiScene, ".");
-  DeviceScene ds(ss_device(), internal);
+  DeviceScene ds(shared_device(), internal);
   for (bool with_dirs : {true, false}) {
     SCOPED_TRACE(with_dirs);
     ASSERT_EQ(vrcQueryInScattering(scene, pts.data(), with_dirs ? dirs.data() : nullptr, n, L, 16, 1234, rad.data(),
@@ -900,7 +840,7 @@ TEST(SingleScatter, ImportanceSelectionKeepsTheDominantLightsVariance) {
   };
   Scene all = base();
   for (auto& add : lights) add(all);
-  DeviceScene all_ds(ss_device(), all);
+  DeviceScene all_ds(shared_device(), all);
   ASSERT_EQ(all_ds.lights.size(), 16u);
   Spread many = spread(estimates(all_ds, samples));
 
@@ -909,7 +849,7 @@ TEST(SingleScatter, ImportanceSelectionKeepsTheDominantLightsVariance) {
   for (size_t j = 0; j < lights.size(); ++j) {
     Scene s = base();
     lights[j](s);
-    DeviceScene ds(ss_device(), s);
+    DeviceScene ds(shared_device(), s);
     std::vector<double> one = estimates(ds, 1);
     for (int seed = 0; seed < seeds; ++seed) uniform[seed] += one[seed];
     Spread full = spread(estimates(ds, samples));
@@ -946,7 +886,7 @@ AreaLightMean area_light_mean(int samples) {
   add_medium(s, make_box(vec3(-1), vec3(1)), vec3(0), vec3(0.8f), 0.0f);
   const vec3 A(-0.3f, 0.3f, -0.3f), B(0.3f, 0.3f, -0.3f), C(0.0f, 0.3f, 0.3f);
   add_surface(s, make_triangle(A, B, C), vec3(0.5f), vec3(1));
-  DeviceScene ds(ss_device(), s);
+  DeviceScene ds(shared_device(), s);
   const vec3 x(0.2f, 0.2f, -0.2f);  // 0.1 m below the emitter, near a corner: cos / r^2 varies 10x over it
   // ~2.5e5 light samples in all (per-sample relative std ~150%: 0.3% std. error).
   const size_t P = size_t(262144) / size_t(samples);

@@ -7,17 +7,10 @@
 #include "render/single_scatter.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
+#include "scene_builders.h"
 
 using namespace vrc;
-
-namespace {
-
-std::shared_ptr<Device> hessian_device() {
-  static std::shared_ptr<Device> d = Device::create("");
-  return d;
-}
-
-}  // namespace
+using namespace vrc::test;
 
 TEST(SingleScatterHessian, MatchesFiniteDifferencesOfTheGradient) {
   // In an unbounded homogeneous medium the metric Hessian (luminance) is exact; check it against
@@ -40,7 +33,7 @@ TEST(SingleScatterHessian, MatchesFiniteDifferencesOfTheGradient) {
   l.beam_width = 20;
   l.intensity = vec3(4);
   s.lights.push_back(l);
-  auto scene = std::make_shared<DeviceScene>(hessian_device(), s);
+  auto scene = std::make_shared<DeviceScene>(shared_device(), s);
   const double x0[3] = {0.4, -0.3, 0.5}, h = 1e-4;
   const float dir[3] = {0.3f, 0.2f, 0.9f};
   auto eval = [&](const double* x, double* value, double* grad, double* metric) {
@@ -113,7 +106,7 @@ TEST(SingleScatterEyeDirection, GradientFollowsTheCameraRayDirection) {
     l.direction = normalize(vec3(0.2f, -1, 0.3f));
     l.intensity = vec3(4);
     s.lights.push_back(l);
-    auto scene = std::make_shared<DeviceScene>(hessian_device(), s);
+    auto scene = std::make_shared<DeviceScene>(shared_device(), s);
     const dvec3 eye(0.1, 0.4, 3.0), x0(0.2, 0.1, 0.6);
     auto eval = [&](const dvec3& x, double* value, double* grad) {
       dvec3 d = x - eye;

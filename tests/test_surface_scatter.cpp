@@ -17,67 +17,12 @@
 #include "render/surface_scatter.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
+#include "scene_builders.h"
 
 using namespace vrc;
+using namespace vrc::test;
 
 namespace {
-
-std::shared_ptr<Device> sf_device() {
-  static std::shared_ptr<Device> d = Device::create("");
-  return d;
-}
-
-void add_medium(Scene& s, Mesh boundary, vec3 sigma_t, vec3 albedo, float g) {
-  Medium m;
-  m.sigma_t = sigma_t;
-  m.albedo = albedo;
-  m.g = g;
-  m.boundary = int(s.meshes.size());
-  boundary.medium = int(s.media.size());
-  boundary.material = -1;
-  s.meshes.push_back(std::move(boundary));
-  s.media.push_back(m);
-}
-
-void add_surface(Scene& s, Mesh m, vec3 albedo, vec3 emission) {
-  s.materials.push_back({albedo, emission});
-  m.material = int(s.materials.size()) - 1;
-  s.meshes.push_back(std::move(m));
-}
-
-// One triangle; its front (the emitting side when emissive) is along cross(b - a, c - a).
-Mesh make_triangle(vec3 a, vec3 b, vec3 c) {
-  Mesh m;
-  m.name = "triangle";
-  m.positions = {a, b, c};
-  m.indices = {0, 1, 2};
-  return m;
-}
-
-Light point_light(vec3 p, vec3 I) {
-  Light l;
-  l.type = LightType::Point;
-  l.position = p;
-  l.intensity = I;
-  return l;
-}
-
-Light directional_light(vec3 d, vec3 E) {
-  Light l;
-  l.type = LightType::Directional;
-  l.direction = d;
-  l.intensity = E;
-  return l;
-}
-
-Light spot_light(vec3 p, vec3 axis, vec3 I, float cutoff, float beam) {
-  Light l = point_light(p, I);
-  l.type = LightType::Spot;
-  l.direction = axis;
-  l.cutoff_angle = cutoff;
-  l.beam_width = beam;
-  return l;
-}
 
 double hg(double c, double g) {
   double d = 1 + g * g - 2 * g * c;
@@ -255,7 +200,7 @@ TEST(SurfaceScatter, DirectionalLightOnAFloorMatchesTheSolidAngleClosedForm) {
     SCOPED_TRACE(emission > 0 ? "emissive floor" : "plain floor");
     Scene s = floor_scene(vec3(float(sigma)), 0.0f, vec3(float(a)), vec3(emission));
     s.lights.push_back(directional_light(vec3(0, -1, 0), vec3(float(E))));
-    DeviceScene ds(sf_device(), s);
+    DeviceScene ds(shared_device(), s);
     if (emission > 0) {
       ASSERT_EQ(ds.lights.size(), 3u);
     }
@@ -309,7 +254,7 @@ TEST(SurfaceScatter, LitFloorInFogMatchesQuadrature) {
       Scene s = floor_scene(sigma, g, vec3(float(a)), vec3(0));
       s.lights.push_back(light == 0 ? directional_light(vec3(0, -1, 0), vec3(float(E)))
                                     : point_light(light_pos, vec3(float(I))));
-      DeviceScene ds(sf_device(), s);
+      DeviceScene ds(shared_device(), s);
       Query q{kFloorPoints, with_dirs ? dirs : std::vector<float>{}, {}};
       std::vector<std::vector<double>> runs;
       for (uint32_t seed = 1; seed <= 16; ++seed) runs.push_back(surface(ds, q, 8192, seed).v);
@@ -522,7 +467,7 @@ TEST(SurfaceScatter, GradientMatchesFiniteDifferences) {
     for (int variant = 0; variant < 3; ++variant) {
       const float g = variant == 0 ? 0.0f : 0.7f;
       Scene s = scene == 0 ? plate_scene(g) : scene == 1 ? area_light_scene(g) : layer_scene(g);
-      DeviceScene ds(sf_device(), s);
+      DeviceScene ds(shared_device(), s);
       Query q{kGradPoints, {}, {}};
       if (variant == 1) q.directions = kGradDirections;
       if (variant == 2) q = eye_query(kGradPoints, kEye);
@@ -570,7 +515,7 @@ TEST(SurfaceScatter, ValueMatchesThePathTracedReference) {
   // first surface, its direct lighting by next-event estimation and BSDF sampling with MIS, media
   // only attenuating, emitters seen from x excluded. An independent estimator of the same quantity.
   Scene s = reference_scene();
-  DeviceScene ds(sf_device(), s);
+  DeviceScene ds(shared_device(), s);
   ASSERT_EQ(ds.lights.size(), 5u);
   // Points in the fog, in the inner medium (g = -0.3), next to the floor, the box and the wall,
   // below the emitter; the last is outside every medium (0 for both).
@@ -626,7 +571,7 @@ TEST(SurfaceScatter, SingularPointsGiveFiniteResults) {
   add_medium(s, make_box(vec3(-1.8f, -0.4f, -1.8f), vec3(-1.0f, 0.4f, -1.0f)), vec3(200.0f), vec3(0.8f), 0.0f);  // dense
   add_medium(s, make_box(vec3(-1.8f, -1.5f, 1.0f), vec3(-1.0f, -0.7f, 1.8f)), vec3(0.5f), vec3(0.8f), 0.999f);
   add_medium(s, make_box(vec3(1.0f, 0.5f, 1.0f), vec3(1.8f, 1.3f, 1.8f)), vec3(0.5f), vec3(0.8f), -0.999f);
-  DeviceScene ds(sf_device(), s);
+  DeviceScene ds(shared_device(), s);
   const std::vector<float> pts = {
       0.3f,  -1.5f,  0.2f,    // on the floor
       -0.5f, -0.9f,  0.5f,    // on the box's top face
@@ -703,7 +648,7 @@ TEST(SurfaceScatter, HessianMatchesFiniteDifferencesOfTheGradientInAHomogeneousF
   add_medium(s, make_box(vec3(-12), vec3(12)), vec3(0.6f), vec3(0.8f), 0.7f);
   add_surface(s, make_rectangle(vec3(0, -1.5f, 0), vec3(10, 0, 0), vec3(0, 0, -10)), vec3(0.7f), vec3(0));
   s.lights.push_back(directional_light(vec3(0.3f, -1, 0.2f), vec3(1.5f)));
-  DeviceScene ds(sf_device(), s);
+  DeviceScene ds(shared_device(), s);
   const std::vector<float> pts = {0.2f, -1.2f, -0.3f, -0.8f, -0.7f, 0.5f, 0.9f, 0.0f, 0.7f};
   const std::vector<float> dirs = {0.3f, -1, 0.2f, 1, 0.2f, 0, -0.3f, -0.8f, 0.5f};
   const size_t n = pts.size() / 3;

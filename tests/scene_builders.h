@@ -1,0 +1,77 @@
+// Scene building blocks shared by the tests: one device for the whole test binary, surfaces,
+// media and lights made in code.
+#pragma once
+#include <memory>
+#include <utility>
+#include "device/device.h"
+#include "scene/scene.h"
+
+namespace vrc::test {
+
+// The default device (PoCL here), created once for the whole binary.
+inline std::shared_ptr<Device> shared_device() {
+  static std::shared_ptr<Device> d = Device::create("");
+  return d;
+}
+
+// A diffuse (optionally emissive) surface with its own material.
+inline void add_surface(Scene& s, Mesh m, vec3 albedo, vec3 emission) {
+  s.materials.push_back({albedo, emission});
+  m.material = int(s.materials.size()) - 1;
+  s.meshes.push_back(std::move(m));
+}
+
+// A homogeneous medium bounded by the closed mesh `boundary`.
+inline void add_medium(Scene& s, Mesh boundary, vec3 sigma_t, vec3 albedo, float g) {
+  Medium m;
+  m.sigma_t = sigma_t;
+  m.albedo = albedo;
+  m.g = g;
+  m.boundary = int(s.meshes.size());
+  boundary.medium = int(s.media.size());
+  boundary.material = -1;
+  s.meshes.push_back(std::move(boundary));
+  s.media.push_back(m);
+}
+
+// One triangle; its front (the emitting side when emissive) is along cross(b - a, c - a).
+inline Mesh make_triangle(vec3 a, vec3 b, vec3 c) {
+  Mesh m;
+  m.name = "triangle";
+  m.positions = {a, b, c};
+  m.indices = {0, 1, 2};
+  return m;
+}
+
+inline Light point_light(vec3 p, vec3 I) {
+  Light l;
+  l.type = LightType::Point;
+  l.position = p;
+  l.intensity = I;
+  return l;
+}
+
+inline Light cosine_light(vec3 p, vec3 axis, vec3 I) {
+  Light l = point_light(p, I);
+  l.type = LightType::Cosine;
+  l.direction = axis;
+  return l;
+}
+
+inline Light spot_light(vec3 p, vec3 axis, vec3 I, float cutoff, float beam) {
+  Light l = cosine_light(p, axis, I);
+  l.type = LightType::Spot;
+  l.cutoff_angle = cutoff;
+  l.beam_width = beam;
+  return l;
+}
+
+inline Light directional_light(vec3 d, vec3 E) {
+  Light l;
+  l.type = LightType::Directional;
+  l.direction = d;
+  l.intensity = E;
+  return l;
+}
+
+}  // namespace vrc::test
