@@ -35,7 +35,8 @@ VRC_FN float vrc_ss_importance(const vrc_scene* s, __global const vrc_light* l, 
 }
 
 /* The light connection of sample k of n at point i: a light chosen with probability proportional
- * to its importance at x (total: their sum; with `uniform`, every light weighs 1), and a point on it. Returns 0 when the sample
+ * to its importance at x (total: their sum; with `uniform`, every light weighs 1; `importance`, if not
+ * null, holds them already, else they are recomputed), and a point on it. Returns 0 when the sample
  * contributes nothing (rounding at the top of the CDF). Shared by both kernels of this file, so the
  * visibility probes see exactly the connections the estimate used. */
 typedef struct {
@@ -45,7 +46,7 @@ typedef struct {
 } vrc_ss_choice;
 
 VRC_FN int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total, int i, int k, int samples, uint seed,
-                         int uniform, vrc_ss_choice* out) {
+                         int uniform, const float* importance, vrc_ss_choice* out) {
   unsigned int key = (unsigned int)vrc_splitmix64(((vrc_ulong)seed << 32) ^ (vrc_ulong)i);
   vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed);
   float u_light = vrc_stratified(k, samples, key, 0, &rng);
@@ -54,7 +55,7 @@ VRC_FN int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total,
   float target = u_light * total, acc = 0.0f, q = 0.0f;
   int j = 0;
   for (; j < s->info->light_count; ++j) {
-    q = uniform ? 1.0f : vrc_ss_importance(s, &s->lights[j], x, sigma);
+    q = uniform ? 1.0f : (importance ? importance[j] : vrc_ss_importance(s, &s->lights[j], x, sigma));
     acc += q;
     if (target < acc && q > 0.0f) break;
   }
@@ -71,10 +72,19 @@ VRC_FN int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total,
   return 1;
 }
 
-/* Total light importance at x, in x's medium of mean extinction sigma. */
-VRC_FN float vrc_ss_total_importance(const vrc_scene* s, float3 x, float sigma) {
+/* Per point, up to this many lights keep their importances in private memory, so choosing a light
+ * for each sample costs O(lights) additions instead of O(lights) importance evaluations. */
+#define VRC_SS_CACHED_LIGHTS 32
+
+/* Total light importance at x, in x's medium of mean extinction sigma; the importances themselves go
+ * to `importance` when it is not null (light_count <= VRC_SS_CACHED_LIGHTS). */
+VRC_FN float vrc_ss_total_importance(const vrc_scene* s, float3 x, float sigma, float* importance) {
   float total = 0.0f;
-  for (int j = 0; j < s->info->light_count; ++j) total += vrc_ss_importance(s, &s->lights[j], x, sigma);
+  for (int j = 0; j < s->info->light_count; ++j) {
+    float q = vrc_ss_importance(s, &s->lights[j], x, sigma);
+    if (importance) importance[j] = q;
+    total += q;
+  }
   return total;
 }
 
@@ -100,10 +110,12 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
     float eye_distance = has_directions ? directions[i].w : 0.0f;
     int isotropic = !has_directions || fabs(g) < VRC_HG_ISOTROPIC_EPS;
     float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
-    float total = vrc_ss_total_importance(&s, x, sigma);
+    float cached[VRC_SS_CACHED_LIGHTS];
+    float* importance = info->light_count <= VRC_SS_CACHED_LIGHTS ? cached : 0;
+    float total = vrc_ss_total_importance(&s, x, sigma, importance);
     for (int k = 0; k < samples && total > 0.0f; ++k) {
       vrc_ss_choice ch;
-      if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, 0, &ch)) continue;
+      if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, 0, importance, &ch)) continue;
       __global const vrc_light* l = ch.light;
       float pdf = ch.pdf;
 
@@ -206,7 +218,9 @@ __kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __glo
   float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
   /* Where no light reaches x (outside every spot cone, behind one-sided emitters) the estimate had
    * no connections; probe connections to every light alike there, or a cone edge would go unseen. */
-  float total = vrc_ss_total_importance(&s, x, sigma);
+  float cached[VRC_SS_CACHED_LIGHTS];
+  float* importance = info->light_count <= VRC_SS_CACHED_LIGHTS ? cached : 0;
+  float total = vrc_ss_total_importance(&s, x, sigma, importance);
   const int uniform = total <= 0.0f;
   if (uniform) total = (float)info->light_count;
   const float eps = info->ray_epsilon;
@@ -214,7 +228,7 @@ __kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __glo
   vrc_ss_choice ch[32];
   uint valid = 0, visible = 0;
   for (int k = 0; k < n; ++k) {
-    if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, uniform, &ch[k])) continue;
+    if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, uniform, importance, &ch[k])) continue;
     /* Connections to one point-like or directional light are all the same ray: probe it once. */
     int repeat = 0;
     for (int j = 0; j < k && ch[k].light->type != VRC_LIGHT_AREA; ++j)
