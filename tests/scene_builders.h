@@ -34,6 +34,18 @@ inline void add_medium(Scene& s, Mesh boundary, vec3 sigma_t, vec3 albedo, float
   s.media.push_back(m);
 }
 
+// A closed box [-1, 1]^3 of inward-facing emitters of radiance 1 (black: albedo 0), for furnace
+// tests (the front of each rectangle, cross(u, v), points into the box).
+inline void add_furnace_walls(Scene& s) {
+  const float h = 1.0f;
+  add_surface(s, make_rectangle(vec3(0, -h, 0), vec3(h, 0, 0), vec3(0, 0, -h)), vec3(0), vec3(1));
+  add_surface(s, make_rectangle(vec3(0, h, 0), vec3(h, 0, 0), vec3(0, 0, h)), vec3(0), vec3(1));
+  add_surface(s, make_rectangle(vec3(-h, 0, 0), vec3(0, h, 0), vec3(0, 0, h)), vec3(0), vec3(1));
+  add_surface(s, make_rectangle(vec3(h, 0, 0), vec3(0, 0, h), vec3(0, h, 0)), vec3(0), vec3(1));
+  add_surface(s, make_rectangle(vec3(0, 0, -h), vec3(h, 0, 0), vec3(0, h, 0)), vec3(0), vec3(1));
+  add_surface(s, make_rectangle(vec3(0, 0, h), vec3(0, h, 0), vec3(h, 0, 0)), vec3(0), vec3(1));
+}
+
 // One triangle; its front (the emitting side when emissive) is along cross(b - a, c - a).
 inline Mesh make_triangle(vec3 a, vec3 b, vec3 c) {
   Mesh m;

@@ -23,17 +23,6 @@ using namespace vrc::test;
 
 namespace {
 
-// A closed box [-1, 1]^3 of inward-facing emitters of radiance 1 (black: albedo 0).
-void add_furnace_walls(Scene& s) {
-  const float h = 1.0f;
-  add_surface(s, make_rectangle(vec3(0, -h, 0), vec3(h, 0, 0), vec3(0, 0, -h)), vec3(0), vec3(1));
-  add_surface(s, make_rectangle(vec3(0, h, 0), vec3(h, 0, 0), vec3(0, 0, h)), vec3(0), vec3(1));
-  add_surface(s, make_rectangle(vec3(-h, 0, 0), vec3(0, h, 0), vec3(0, 0, h)), vec3(0), vec3(1));
-  add_surface(s, make_rectangle(vec3(h, 0, 0), vec3(0, 0, h), vec3(0, h, 0)), vec3(0), vec3(1));
-  add_surface(s, make_rectangle(vec3(0, 0, -h), vec3(h, 0, 0), vec3(0, h, 0)), vec3(0), vec3(1));
-  add_surface(s, make_rectangle(vec3(0, 0, h), vec3(0, h, 0), vec3(h, 0, 0)), vec3(0), vec3(1));
-}
-
 // Mean and standard error (of the mean over seeds) of every output float of an estimator run
 // with seeds 1..seeds.
 struct SeedStats {

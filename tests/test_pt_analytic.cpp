@@ -136,14 +136,7 @@ TEST(PathTracerAnalytic, FurnaceConservesRadiance) {
   s.camera.target = vec3(0.5f, 0.2f, -1.0f);
   s.camera.fov_degrees = 70;
   s.camera.width = s.camera.height = 8;
-  const float h = 1.0f;
-  // Six inward-facing emitters (front = cross(u, v) points into the box).
-  add_surface(s, make_rectangle(vec3(0, -h, 0), vec3(h, 0, 0), vec3(0, 0, -h)), vec3(0), vec3(1));  // floor, up
-  add_surface(s, make_rectangle(vec3(0, h, 0), vec3(h, 0, 0), vec3(0, 0, h)), vec3(0), vec3(1));    // ceiling, down
-  add_surface(s, make_rectangle(vec3(-h, 0, 0), vec3(0, h, 0), vec3(0, 0, h)), vec3(0), vec3(1));   // +x
-  add_surface(s, make_rectangle(vec3(h, 0, 0), vec3(0, 0, h), vec3(0, h, 0)), vec3(0), vec3(1));    // -x
-  add_surface(s, make_rectangle(vec3(0, 0, -h), vec3(h, 0, 0), vec3(0, h, 0)), vec3(0), vec3(1));   // +z
-  add_surface(s, make_rectangle(vec3(0, 0, h), vec3(0, h, 0), vec3(h, 0, 0)), vec3(0), vec3(1));    // -z
+  add_furnace_walls(s);
   add_medium(s, make_box(vec3(-0.95f), vec3(0.95f)), vec3(2.0f, 3.0f, 4.0f), vec3(1.0f), 0.5f);
   // Chromatic sigma_t makes per-channel path weights vary: 256 spp keeps 2% beyond 3 std. errors.
   auto img = render(s, 256, -1);
@@ -172,13 +165,7 @@ TEST(PathTracerAnalytic, InScatteringReferenceCompletesSingleScatteringInAFurnac
   // function. Li = single scattering from lights (ss.cl) + the reference's "everything else"
   // (vrc_pt_inscatter, emitters on the first segment excluded): their sum must be 1.
   Scene s;
-  const float h = 1.0f;
-  add_surface(s, make_rectangle(vec3(0, -h, 0), vec3(h, 0, 0), vec3(0, 0, -h)), vec3(0), vec3(1));
-  add_surface(s, make_rectangle(vec3(0, h, 0), vec3(h, 0, 0), vec3(0, 0, h)), vec3(0), vec3(1));
-  add_surface(s, make_rectangle(vec3(-h, 0, 0), vec3(0, h, 0), vec3(0, 0, h)), vec3(0), vec3(1));
-  add_surface(s, make_rectangle(vec3(h, 0, 0), vec3(0, 0, h), vec3(0, h, 0)), vec3(0), vec3(1));
-  add_surface(s, make_rectangle(vec3(0, 0, -h), vec3(h, 0, 0), vec3(0, h, 0)), vec3(0), vec3(1));
-  add_surface(s, make_rectangle(vec3(0, 0, h), vec3(0, h, 0), vec3(h, 0, 0)), vec3(0), vec3(1));
+  add_furnace_walls(s);
   add_medium(s, make_box(vec3(-0.95f), vec3(0.95f)), vec3(1.5f), vec3(1.0f), 0.6f);
   auto scene = std::make_shared<DeviceScene>(shared_device(), s);
   std::vector<float> pts = {0, 0, 0, 0.5f, -0.3f, 0.2f, -0.7f, 0.6f, -0.1f};

@@ -16,15 +16,7 @@ TEST(SingleScatterHessian, MatchesFiniteDifferencesOfTheGradient) {
   // In an unbounded homogeneous medium the metric Hessian (luminance) is exact; check it against
   // central differences of the FP64 analytic gradient (h = 1e-4: truncation ~h^2 |L''''| ~ 1e-7 rel).
   Scene s;
-  Medium fog;
-  fog.sigma_t = vec3(0.3f);
-  fog.albedo = vec3(0.9f);
-  fog.g = 0.6f;
-  fog.boundary = 0;
-  Mesh box = make_box(vec3(-500), vec3(500));
-  box.medium = 0;
-  s.meshes.push_back(box);
-  s.media.push_back(fog);
+  add_medium(s, make_box(vec3(-500), vec3(500)), vec3(0.3f), vec3(0.9f), 0.6f);
   Light l;
   l.type = LightType::Spot;
   l.position = vec3(0.2f, 1.0f, 0.1f);
@@ -91,15 +83,7 @@ TEST(SingleScatterEyeDirection, GradientFollowsTheCameraRayDirection) {
   // smooth in x.
   for (LightType type : {LightType::Point, LightType::Directional}) {
     Scene s;
-    Medium fog;
-    fog.sigma_t = vec3(0.3f);
-    fog.albedo = vec3(0.9f);
-    fog.g = 0.7f;
-    fog.boundary = 0;
-    Mesh box = make_box(vec3(-500), vec3(500));
-    box.medium = 0;
-    s.meshes.push_back(box);
-    s.media.push_back(fog);
+    add_medium(s, make_box(vec3(-500), vec3(500)), vec3(0.3f), vec3(0.9f), 0.7f);
     Light l;
     l.type = type;
     l.position = vec3(0.3f, 1.2f, -0.4f);
