@@ -25,7 +25,10 @@ typedef struct {
   int max_scatter;   /* < 0: unlimited */
   int max_depth;     /* interactions (surface bounces + medium scatterings) per path */
   int rr_depth;      /* Russian roulette from this many interactions on */
-  int surface_first; /* 1: the first interaction must be at a surface (media before it only attenuate) */
+  /* 1: the first interaction must be at a surface (media before it only attenuate); 2: also the
+   * segments after that first surface only attenuate in isotropic media (the radiance cache gathers
+   * their in-scattering, lib/render/camera_pass.h). */
+  int surface_first;
   int skip_direct_emission; /* 1: emitters hit before the first interaction do not count */
 } vrc_path_limits;
 
@@ -64,7 +67,8 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
       /* A scattering vertex here would be interaction depth + 1: with none left to spend (either
        * limit), the segment only attenuates. */
       if ((lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) || depth >= lim.max_depth ||
-          (lim.surface_first && depth == 0)) {
+          (lim.surface_first >= 1 && depth == 0) ||
+          (lim.surface_first >= 2 && depth == 1 && fabs(g) < VRC_HG_ISOTROPIC_EPS)) {
         beta *= vrc_medium_tr(s, medium, tmax);
       } else {
         int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);

@@ -72,6 +72,23 @@ VRC_FN int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total,
   return 1;
 }
 
+/* Samples at x: `samples`, times the largest boost any area light asks for there
+ * (vrc_area_light_sample_boost). Both kernels of this file and the FP64 reference use it. */
+VRC_FN int vrc_ss_sample_count(const vrc_scene* s, float3 x, int samples) {
+  int boost = 1;
+  for (int j = 0; j < s->info->light_count; ++j) {
+    __global const vrc_light* l = &s->lights[j];
+    if (l->type != VRC_LIGHT_AREA) continue;
+    __global const vrc_triangle* tri = &s->tris[l->triangle];
+    float3 v0 = vrc_f3(tri->v0), e1 = vrc_f3(tri->e1), e2 = vrc_f3(tri->e2);
+    float3 n = cross(e1, e2);
+    float twice_area = length(n);
+    float h = fabs(dot(x - v0, n)) / twice_area, c = length(x - (v0 + (e1 + e2) * (1.0f / 3.0f)));
+    boost = max(boost, vrc_area_light_sample_boost(0.5f * twice_area, h, c));
+  }
+  return samples * boost;
+}
+
 /* Per point, up to this many lights keep their importances in private memory, so choosing a light
  * for each sample costs O(lights) additions instead of O(lights) importance evaluations. */
 #define VRC_SS_CACHED_LIGHTS 32
@@ -113,9 +130,10 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
     float cached[VRC_SS_CACHED_LIGHTS];
     float* importance = info->light_count <= VRC_SS_CACHED_LIGHTS ? cached : 0;
     float total = vrc_ss_total_importance(&s, x, sigma, importance);
-    for (int k = 0; k < samples && total > 0.0f; ++k) {
+    const int n = vrc_ss_sample_count(&s, x, samples);
+    for (int k = 0; k < n && total > 0.0f; ++k) {
       vrc_ss_choice ch;
-      if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, 0, importance, &ch)) continue;
+      if (!vrc_ss_choose(&s, x, sigma, total, i, k, n, seed, 0, importance, &ch)) continue;
       __global const vrc_light* l = ch.light;
       float pdf = ch.pdf;
 
@@ -146,7 +164,7 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
       }
       float3 tau, dtau[3];
       if (!vrc_optical_depth(&s, x, wi, r, infinite, area_light, medium, &tau, dtau)) continue;
-      vrc_ss_accumulate(&acc, f, tau, dtau, vrc_f3(l->intensity), 1.0f / (pdf * (float)samples), wi, r, !infinite);
+      vrc_ss_accumulate(&acc, f, tau, dtau, vrc_f3(l->intensity), 1.0f / (pdf * (float)n), wi, r, !infinite);
     }
   }
   vrc_ss_accum_store(&acc, i, out_value, out_gradient, out_metric);
@@ -224,11 +242,11 @@ __kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __glo
   const int uniform = total <= 0.0f;
   if (uniform) total = (float)info->light_count;
   const float eps = info->ray_epsilon;
-  const int n = min(samples, 32);
+  const int samples_x = vrc_ss_sample_count(&s, x, samples), n = min(samples_x, 32);
   vrc_ss_choice ch[32];
   uint valid = 0, visible = 0;
   for (int k = 0; k < n; ++k) {
-    if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples, seed, uniform, importance, &ch[k])) continue;
+    if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples_x, seed, uniform, importance, &ch[k])) continue;
     /* Connections to one point-like or directional light are all the same ray: probe it once. */
     int repeat = 0;
     for (int j = 0; j < k && ch[k].light->type != VRC_LIGHT_AREA; ++j)

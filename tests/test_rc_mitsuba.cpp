@@ -65,12 +65,7 @@ TEST_P(RcMitsubaAgreement, CompleteRadianceCacheMatchesMitsubaVolpath) {
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean_rc[c] / mean_ref[c], 1.0, 0.02) << "channel " << c;
 }
 
-// cornell_aniso is not in the list yet: its closed box makes the path-traced surface term the
-// dominant, firefly-heavy noise (at 2 x 8 spp: relMSE 0.042 against a bound of 0.030 computed from
-// halves whose heavy tails make the variance estimate unstable), and its mean is 1.8 % high
-// (within the 2 %, close to it). Open in issue "Single scattering from surfaces and multiple
-// scattering"; the surface term wants the gather that reads the caches (docs/rc.md).
-INSTANTIATE_TEST_SUITE_P(Scenes, RcMitsubaAgreement, ::testing::Values("fog_point", "spot_sphere", "camera_in_fog"),
+INSTANTIATE_TEST_SUITE_P(Scenes, RcMitsubaAgreement, ::testing::Values("fog_point", "spot_sphere", "camera_in_fog", "cornell_aniso"),
                          [](const ::testing::TestParamInfo<const char*>& info) { return std::string(info.param); });
 
 }  // namespace

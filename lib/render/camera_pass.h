@@ -1,6 +1,13 @@
 // The camera pass of the radiance-cache integrator, on the host (Embree + TBB): jittered primary
 // rays, the medium intervals they cross, and march points along them where the in-scattered
 // radiance is needed, each with its quadrature weight Tr(eye -> x) sigma_s(x) dt.
+//
+// Surface gather: where a camera ray ends on a diffuse surface, `gather_rays` cosine-distributed
+// rays leave it and march the isotropic media they cross the same way, with weight
+// Tr(eye -> s) albedo(s) Tr(s -> x) sigma_s(x) dt / gather_rays (the cosine/pi of the BRDF cancels
+// the pdf). Their points read the same caches: the light the media scatter onto the surfaces the
+// camera sees. The path-traced surface term leaves exactly these segments out (kernels/pt.cl,
+// surface_first = 2), so the two add up to the whole surface term.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -24,6 +31,9 @@ struct CameraPassOptions {
   uint32_t seed = 0;
   float steps_per_mfp = 4.0f;   // march steps per mean free path (1 / max sigma_t)
   int min_steps = 16;           // at least this many steps across each medium interval
+  int gather_rays = 0;          // per camera ray ending on a surface (0: no gather)
+  float gather_steps_per_mfp = 2.0f;  // the gathered radiance is smooth: coarser steps
+  int gather_min_steps = 4;
 };
 
 // All march points of all camera rays, in pixel-major, sample, then ray order (deterministic).

@@ -98,12 +98,19 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   };
 
   // Surface term: every path whose first interaction from the eye is at a surface (media before it
-  // only attenuate), path traced; surface_depth limits its interactions (1: emission and direct
-  // light at the first surface only).
+  // only attenuate), path traced at its own sample count; surface_depth limits its interactions
+  // (1: emission and direct light at the first surface only). With the gather on, the light that
+  // isotropic media scatter onto those first surfaces is left out here and read from the caches
+  // instead (the gather rays of the camera pass).
+  const int surface_depth = int(options.at("surface_depth"));
+  const int gather_rays = surface_depth >= 2 ? int(options.at("gather_rays")) : 0;
   std::map<std::string, double> surface_options = options;
+  // Its noise dominates every test scene at equal samples while it costs a few percent of the
+  // caches (docs/rc.md): by default it takes 8 paths per camera ray.
+  surface_options["spp"] = options.at("surface_spp") > 0 ? options.at("surface_spp") : 8 * options.at("spp");
   surface_options["max_scatter"] = -1;
-  surface_options["max_depth"] = options.at("surface_depth");
-  surface_options["surface_first"] = 1;
+  surface_options["max_depth"] = surface_depth;
+  surface_options["surface_first"] = gather_rays > 0 ? 2 : 1;
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
@@ -117,6 +124,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   cp.spp = spp;
   cp.seed = seed;
   cp.steps_per_mfp = float(options.at("steps_per_mfp"));
+  cp.gather_rays = gather_rays;
   std::vector<MarchPoint> march = camera_pass(scene, cp);
   std::vector<CacheQuery> queries(march.size());
   for (size_t i = 0; i < march.size(); ++i)

@@ -45,6 +45,8 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"record_samples_surfaces", {true, 128, 1, 1 << 16}},
         {"record_samples_ms", {true, 256, 1, 1 << 16}},
         {"surface_depth", {true, 1024, 1, 1 << 20}},  // interactions of the path-traced surface term
+        {"surface_spp", {true, 0, 0, 1 << 20}},       // its samples per pixel (0: 8 x spp)
+        {"gather_rays", {true, 4, 0, 1024}},          // per camera ray on a surface (0: path traced)
         {"rr_depth", {true, 5, 1, 1 << 20}},
     };
   } else {

@@ -154,7 +154,15 @@ void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, 
       double total = 0;
       for (const vrc_light& l : scene.lights) total += hs.importance(l, x, sigma);
       unsigned key = unsigned(vrc_splitmix64((vrc_ulong(batch.seed) << 32) ^ vrc_ulong(i)));
-      const int n = batch.samples;
+      int boost = 1;  // vrc_ss_sample_count of kernels/ss.cl
+      for (const vrc_light& l : scene.lights) {
+        if (l.type != VRC_LIGHT_AREA) continue;
+        vrc_real3 v0 = hs.v0(l.triangle), a = hs.e1(l.triangle), b = hs.e2(l.triangle), nrm = cross(a, b);
+        double twice_area = length(nrm);
+        boost = std::max(boost, vrc_area_light_sample_boost(0.5 * twice_area, std::fabs(dot(x - v0, nrm)) / twice_area,
+                                                            length(x - (v0 + (a + b) * (1.0 / 3.0)))));
+      }
+      const int n = batch.samples * boost;
       for (int k = 0; k < n && total > 0; ++k) {
         vrc_rng rng = vrc_rng_seed(vrc_ulong(i), vrc_ulong(k), vrc_ulong(batch.seed));
         double u_light = vrc_stratified(k, n, key, 0, &rng);
