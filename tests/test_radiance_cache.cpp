@@ -108,10 +108,13 @@ TEST(RecordOctree, LookupBlendsCoveringRecordsOnlyOfTheSameMedium) {
       ++covering;
     }
     vec3 v;
-    bool hit = tree.lookup(x, 1, v);
-    ASSERT_EQ(hit, covering > 0);
+    int blended = tree.lookup(x, 1, v);
+    bool hit = blended > 0;
+    ASSERT_EQ(blended, covering);
     EXPECT_EQ(tree.coverage(x, 1), covering);
-    if (hit) EXPECT_NEAR(v.x, sum / w, 1e-4 * (sum / w));
+    if (hit) {
+      EXPECT_NEAR(v.x, sum / w, 1e-4 * (sum / w));
+    }
   }
 }
 

@@ -43,46 +43,54 @@ void RecordOctree::insert(const CacheRecord& record) {
     node = nodes_[node].child[octant];
   }
   nodes_[node].items.push_back(id);
+  nodes_[node].max_radius = std::max(nodes_[node].max_radius, record.radius);
 }
 
 template <class F>
-void RecordOctree::visit(const vec3& x, F&& f) const {
+void RecordOctree::visit(const vec3& x, float radius_scale, F&& f) const {
   int stack[8 * kMaxDepth + 8];
   int sp = 0;
   stack[sp++] = 0;
   while (sp > 0) {
     const Node& n = nodes_[stack[--sp]];
-    // Loose bounds: the node grown by its half-size holds every ball stored in it (R <= half)
-    // as long as its centre is inside the node; the root may hold any ball, so it is always visited.
+    // Loose bounds: the node grown by its half-size holds every ball stored in it or below it
+    // (R <= half) as long as its centre is inside the node; the root may hold any ball, so it is
+    // always visited. f wants the records within radius_scale R of x: a node's own reach no
+    // farther than half + radius_scale max_radius.
+    const vec3 a(std::fabs(x.x - n.center.x), std::fabs(x.y - n.center.y), std::fabs(x.z - n.center.z));
     float reach = 2.0f * n.half;
-    if (&n != &nodes_[0] && (std::fabs(x.x - n.center.x) > reach || std::fabs(x.y - n.center.y) > reach ||
-                             std::fabs(x.z - n.center.z) > reach))
-      continue;
-    for (uint32_t id : n.items) f(records_[id]);
+    if (&n != &nodes_[0] && (a.x > reach || a.y > reach || a.z > reach)) continue;
+    const float own = n.half + radius_scale * n.max_radius;
+    if (&n == &nodes_[0] || (a.x <= own && a.y <= own && a.z <= own))
+      for (uint32_t id : n.items) f(records_[id]);
     for (int c = 0; c < 8; ++c)
       if (n.child[c] >= 0) stack[sp++] = n.child[c];
   }
 }
 
-bool RecordOctree::lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion) const {
+int RecordOctree::lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion) const {
   vec3 sum(0.0f);
   float weight = 0.0f;
-  visit(x, [&](const CacheRecord& r) {
-    if (r.medium != medium) return;
-    float w = blend_weight(length(x - r.position), r.radius);
+  int count = 0;
+  visit(x, 1.0f, [&](const CacheRecord& r) {
+    const vec3 v = x - r.position;
+    const float d2 = dot(v, v);
+    if (r.medium != medium || d2 >= r.radius * r.radius) return;
+    float w = blend_weight(std::sqrt(d2), r.radius);
     if (w <= 0.0f) return;
     if (r.near_surface && occlusion && occlusion->blocked(x, r.position)) return;
     sum += extrapolate(r, x) * w;
     weight += w;
+    ++count;
   });
-  if (weight <= 0.0f) return false;
+  if (weight <= 0.0f) return 0;
   value = sum / weight;
-  return true;
+  return count;
 }
 
 float RecordOctree::nearby_radius(const vec3& x, int medium, float fallback) const {
   float best = fallback;
-  visit(x, [&](const CacheRecord& r) {
+  visit(x, 4.0f, [&](const CacheRecord& r) {
     if (r.medium == medium && length(x - r.position) < 4.0f * r.radius) best = std::min(best, r.radius);
   });
   return best;
@@ -90,7 +98,7 @@ float RecordOctree::nearby_radius(const vec3& x, int medium, float fallback) con
 
 int RecordOctree::coverage(const vec3& x, int medium) const {
   int count = 0;
-  visit(x, [&](const CacheRecord& r) {
+  visit(x, 1.0f, [&](const CacheRecord& r) {
     if (r.medium == medium && length(x - r.position) < r.radius) ++count;
   });
   return count;

@@ -14,8 +14,9 @@ class RecordOctree {
   RecordOctree(const vec3& lo, const vec3& hi);
   void insert(const CacheRecord& record);
   // The blend of every record of `medium` covering x (|x - x_i| < R_i, and, for records flagged
-  // near_surface, not hidden from x by a surface when `occlusion` is given); false when none covers.
-  bool lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion = nullptr) const;
+  // near_surface, not hidden from x by a surface when `occlusion` is given); returns how many
+  // records it blended, 0 (value untouched) when none covers.
+  int lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion = nullptr) const;
   // The smallest radius among records near x (whose centre is within a few radii), or `fallback`.
   float nearby_radius(const vec3& x, int medium, float fallback) const;
   // Number of records covering x (debug views).
@@ -27,11 +28,12 @@ class RecordOctree {
   struct Node {
     vec3 center;
     float half;
+    float max_radius = 0.0f;  // of the records in `items` (<= half below the root)
     int32_t child[8];
     std::vector<uint32_t> items;
   };
   template <class F>
-  void visit(const vec3& x, F&& f) const;
+  void visit(const vec3& x, float radius_scale, F&& f) const;
   std::vector<Node> nodes_;
   std::vector<CacheRecord> records_;
 };

@@ -1,6 +1,5 @@
 #include "render/radiance_cache.h"
 
-#include <tbb/parallel_for.h>
 #include <algorithm>
 #include <functional>
 #include <memory>
@@ -170,6 +169,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   const vec3 lo = v3(info.bounds_lo), hi = v3(info.bounds_hi);
   SurfaceOcclusion occlusion(scene);
   std::vector<vec3> ls(queries.size(), vec3(0.0f));
+  std::vector<int> cov(queries.size(), 0);  // records blended per query, all caches
   std::vector<std::unique_ptr<RecordOctree>> caches;
   WaveStats total;
   int component_index = 0, waves = 0;
@@ -223,7 +223,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     RecordOctree& cache = *caches.back();
     WaveStats ws;
     std::vector<vec3> values = fill_and_lookup(cache, queries, wo, evaluate,
-                                               comp.probe_boundaries ? refine : RadiusRefiner(), &occlusion, ws);
+                                               comp.probe_boundaries ? refine : RadiusRefiner(), &occlusion, ws, &cov);
     for (size_t i = 0; i < values.size(); ++i) ls[i] += values[i];
     const std::string c = comp.name;
     stats.extra["cache.records." + c] = double(cache.size());
@@ -243,12 +243,6 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     const MarchPoint& m = march[i];
     for (int c = 0; c < 3; ++c) acc[3 * m.pixel + c] += double(m.weight[c]) * ls[i][c];
   }
-  // Coverage per query is independent; summed per pixel below in a fixed order.
-  std::vector<int> cov(march.size(), 0);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, march.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t i = r.begin(); i != r.end(); ++i)
-      for (const auto& cache : caches) cov[i] += cache->coverage(march[i].position, march[i].medium);
-  });
   for (size_t i = 0; i < march.size(); ++i) {
     coverage[march[i].pixel] += cov[i];
     count[march[i].pixel] += 1;

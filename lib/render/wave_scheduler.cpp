@@ -42,7 +42,8 @@ float predicted_spacing(const RecordOctree& cache, const CacheQuery& q, const Wa
 
 std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQuery>& queries,
                                   const WaveOptions& opt, const RecordEvaluator& evaluate,
-                                  const RadiusRefiner& refine, const SegmentOcclusion* occlusion, WaveStats& stats) {
+                                  const RadiusRefiner& refine, const SegmentOcclusion* occlusion, WaveStats& stats,
+                                  std::vector<int>* coverage) {
   std::vector<vec3> result(queries.size());
   std::vector<uint32_t> pending(queries.size());
   for (size_t i = 0; i < pending.size(); ++i) pending[i] = uint32_t(i);
@@ -60,7 +61,9 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pending.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t k = r.begin(); k != r.end(); ++k) {
         const CacheQuery& q = queries[pending[k]];
-        hit[k] = cache.lookup(q.position, q.medium, result[pending[k]], occlusion) ? 1 : 0;
+        int n = cache.lookup(q.position, q.medium, result[pending[k]], occlusion);
+        hit[k] = n > 0 ? 1 : 0;
+        if (coverage) (*coverage)[pending[k]] += n;  // each query is a hit once: no race
       }
     });
     std::vector<uint32_t> misses;
@@ -78,11 +81,10 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
       order[k] = {(uint64_t(uint32_t(q.medium + 1)) << 32) | morton(q.position, lo, extent), misses[k]};
     }
     std::sort(order.begin(), order.end());
-    std::vector<float> spacing(misses.size());
-    tbb::parallel_for(size_t(0), misses.size(),
-                      [&](size_t k) { spacing[k] = predicted_spacing(cache, queries[misses[k]], opt); });
-    std::unordered_map<uint32_t, float> spacing_of;
-    for (size_t k = 0; k < misses.size(); ++k) spacing_of[misses[k]] = spacing[k];
+    // Predicted spacing of each miss, in Morton order.
+    std::vector<float> spacing(order.size());
+    tbb::parallel_for(size_t(0), order.size(),
+                      [&](size_t k) { spacing[k] = predicted_spacing(cache, queries[order[k].second], opt); });
     std::vector<float> sorted_spacing = spacing;
     std::nth_element(sorted_spacing.begin(), sorted_spacing.begin() + sorted_spacing.size() / 2, sorted_spacing.end());
     const float cell = std::max(sorted_spacing[sorted_spacing.size() / 2], 1e-6f * extent);
@@ -93,17 +95,20 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     std::unordered_multimap<uint64_t, uint32_t> grid;
     std::vector<CacheQuery> wave;
     std::vector<uint32_t> wave_ids;
-    for (const auto& [code, id] : order) {
+    for (size_t k = 0; k < order.size(); ++k) {
       if (wave.size() >= opt.max_wave) break;
+      const uint32_t id = order[k].second;
       const CacheQuery& q = queries[id];
-      float s = spacing_of[id];
+      const float s = spacing[k];
       int cx = int(std::floor((q.position.x - lo.x) / cell)), cy = int(std::floor((q.position.y - lo.y) / cell)),
           cz = int(std::floor((q.position.z - lo.z) / cell));
       bool free = true;
-      for (int dx = -1; dx <= 1 && free; ++dx)
-        for (int dy = -1; dy <= 1 && free; ++dy)
-          for (int dz = -1; dz <= 1 && free; ++dz) {
-            auto range = grid.equal_range(key(cx + dx, cy + dy, cz + dz));
+      // The query's own cell first: most rejections are found there, after one hash lookup.
+      static constexpr int kOffsets[3] = {0, -1, 1};
+      for (int ix = 0; ix < 3 && free; ++ix)
+        for (int iy = 0; iy < 3 && free; ++iy)
+          for (int iz = 0; iz < 3 && free; ++iz) {
+            auto range = grid.equal_range(key(cx + kOffsets[ix], cy + kOffsets[iy], cz + kOffsets[iz]));
             for (auto it = range.first; it != range.second; ++it) {
               const CacheQuery& a = queries[it->second];
               if (a.medium == q.medium && length(a.position - q.position) < s) {

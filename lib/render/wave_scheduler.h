@@ -39,10 +39,12 @@ using RecordEvaluator = std::function<void(const std::vector<CacheQuery>& at, st
 using RadiusRefiner = std::function<void(const std::vector<CacheQuery>& at, std::vector<float>& radii,
                                          std::vector<uint8_t>& near_surface)>;
 
-// Fills `cache` until every query is covered and returns the cached value at each query.
+// Fills `cache` until every query is covered and returns the cached value at each query; adds the
+// number of records blended at each query to `coverage` (debug views) when it is not null.
 // Deterministic: the same queries and evaluator give the same records whatever the thread count.
 std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQuery>& queries,
                                   const WaveOptions& options, const RecordEvaluator& evaluate,
-                                  const RadiusRefiner& refine, const SegmentOcclusion* occlusion, WaveStats& stats);
+                                  const RadiusRefiner& refine, const SegmentOcclusion* occlusion, WaveStats& stats,
+                                  std::vector<int>* coverage = nullptr);
 
 }  // namespace vrc
