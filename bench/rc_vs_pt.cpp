@@ -1,12 +1,16 @@
 // Time for rc against time for the path tracer to reach the same relMSE on one scene, measured in
 // this one process:
-//   vrc-bench-rc-vs-pt [SCENE.json] [--reference-spp N] [--rc-spp N] [--tolerance E] [--full]
+//   vrc-bench-rc-vs-pt [SCENE.json] [--reference-spp N] [--rc-spp N] [--tolerance E] [--full] [--width W]
 // Default: rc caching single scattering from lights only, against pt restricted to the same light
 // paths (max_depth 1), reference pt at --reference-spp. --full: rc with every component (single
 // scattering from lights and surfaces, multiple scattering, path-traced surface term) against full
 // pt, reference the scene's Mitsuba 3 render in tests/data (<scene>.exr) when there is one.
 // pt is run at 1, 2, 4, ... spp until its relMSE drops below rc's, and its time at rc's relMSE is
 // interpolated in log-log (relMSE of an unbiased estimator falls as 1/time). Prints one JSON object.
+// --width W renders at W pixels across (the height follows the scene's aspect); the reference is
+// then always pt, rendered as two halves: their relMSE / 4 estimates the reference's own noise,
+// which every relMSE against it contains, and is subtracted from them before they are compared.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -61,6 +65,7 @@ int main(int argc, char** argv) {
   int reference_spp = 8192, rc_spp = 4;
   float tolerance = 0.05f;
   bool full = false;
+  int width = 0;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--full")) {
       full = true;
@@ -69,12 +74,17 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--reference-spp") && i + 1 < argc) reference_spp = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--rc-spp") && i + 1 < argc) rc_spp = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--tolerance") && i + 1 < argc) tolerance = float(std::atof(argv[++i]));
+    else if (!std::strcmp(argv[i], "--width") && i + 1 < argc) width = std::atoi(argv[++i]);
     else scene_path = argv[i];
   }
   try {
     auto device = Device::create("");
     Scene s;
     load_scene_file(s, scene_path);
+    if (width > 0) {
+      s.camera.height = std::max(1, int(std::lround(double(s.camera.height) * width / s.camera.width)));
+      s.camera.width = width;
+    }
     auto scene = std::make_shared<DeviceScene>(device, s);
     // Warm-up: kernels compiled and cached before anything is timed.
     render(device, scene, "pt", 1, 99, tolerance, full);
@@ -83,23 +93,30 @@ int main(int argc, char** argv) {
     std::string reference = "pt max_depth 1, " + std::to_string(reference_spp) + " spp";
     const std::string base = scene_path.substr(scene_path.find_last_of('/') + 1);
     const std::string mitsuba = std::string(VRC_SOURCE_DIR) + "/tests/data/" + base.substr(0, base.size() - 5) + ".exr";
-    if (full && std::ifstream(mitsuba).good()) {
+    double var_ref = 0;  // the reference's own relMSE, subtracted from the measured ones
+    if (full && width <= 0 && std::ifstream(mitsuba).good()) {
       int w = 0, h = 0;
       read_exr(mitsuba, w, h, ref.image);
       reference = "Mitsuba 3 " + mitsuba;
     } else {
-      ref = render(device, scene, "pt", reference_spp, 12345, tolerance, full);
-      if (full) reference = "pt " + std::to_string(reference_spp) + " spp";
+      Run a = render(device, scene, "pt", reference_spp / 2, 12345, tolerance, full);
+      Run b = render(device, scene, "pt", reference_spp / 2, 54321, tolerance, full);
+      ref.image.resize(a.image.size());
+      for (size_t i = 0; i < a.image.size(); ++i) ref.image[i] = 0.5f * (a.image[i] + b.image[i]);
+      var_ref = rel_mse(a.image, b.image) / 4.0;
+      reference = std::string(full ? "pt " : "pt max_depth 1, ") + std::to_string(reference_spp) + " spp (noise " +
+                  std::to_string(var_ref) + " subtracted)";
     }
+    auto error = [&](const std::vector<float>& image) { return std::max(rel_mse(image, ref.image) - var_ref, 1e-12); };
     Run rc = render(device, scene, "rc", rc_spp, 1, tolerance, full);
-    double e_rc = rel_mse(rc.image, ref.image);
+    double e_rc = error(rc.image);
     std::fprintf(stderr, "reference: %s\n", reference.c_str());
     std::fprintf(stderr, "rc: %d spp, tolerance %g: %.3f s, relMSE %.3g\n", rc_spp, tolerance, rc.seconds, e_rc);
     double t_prev = 0, e_prev = 0, t_pt = -1;
     int spp_reached = 0;
     for (int spp = 1; spp <= reference_spp / 4; spp *= 2) {
       Run pt = render(device, scene, "pt", spp, 7, tolerance, full);
-      double e = rel_mse(pt.image, ref.image);
+      double e = error(pt.image);
       std::fprintf(stderr, "pt: %5d spp: %.3f s, relMSE %.3g\n", spp, pt.seconds, e);
       if (e <= e_rc) {
         // log-log interpolation between the last two points
@@ -119,9 +136,9 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::printf(
-        "{\"scene\": \"%s\", \"mode\": \"%s\", \"device\": \"%s\", \"rc_seconds\": %.4f, \"rc_relmse\": %.4g, \"pt_seconds_at_rc_relmse\": "
+        "{\"scene\": \"%s\", \"mode\": \"%s\", \"width\": %d, \"device\": \"%s\", \"rc_seconds\": %.4f, \"rc_relmse\": %.4g, \"pt_seconds_at_rc_relmse\": "
         "%.4f, \"pt_spp_reached\": %d, \"speedup_rc_over_pt\": %.2f, \"rc_stats\": %s}\n",
-        scene_path.c_str(), full ? "full" : "single scattering from lights", device->name().c_str(), rc.seconds, e_rc, t_pt, spp_reached, t_pt / rc.seconds,
+        scene_path.c_str(), full ? "full" : "single scattering from lights", s.camera.width, device->name().c_str(), rc.seconds, e_rc, t_pt, spp_reached, t_pt / rc.seconds,
         rc.stats.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vrc-bench-rc-vs-pt: %s\n", e.what());

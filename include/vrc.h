@@ -119,12 +119,13 @@ VRC_API VRCError vrcCommitScene(VRCScene scene);
 #define VRC_COMPONENT_MS 0x4u          /* multiple scattering */
 
 /* In-scattered radiance Li(x, omega) at `count` points of a committed scene (3 floats each) and its
- * gradient with respect to x, estimated with `samples` light samples per point (stratified), value
- * and gradient from the same samples. directions (3 floats each, the travel direction of the camera
- * ray, need not be normalized) may be NULL: the direction-free (isotropic-phase) value. Outputs:
- * radiance 3 per point (RGB); gradient (may be NULL) 9 per point, d/dx d/dy d/dz of R, then G, then B.
- * Points outside every medium get 0. Same seed, same results. Only VRC_COMPONENT_SS_LIGHTS is
- * available in this version; other bits are an error. */
+ * gradient with respect to x: the sum of the requested components, each estimated with `samples`
+ * samples per point (light samples for SS_LIGHTS, directions to surfaces for SS_SURFACES, random
+ * walks for MS; stratified), value and gradient from the same samples. The three together are the
+ * whole in-scattered radiance. directions (3 floats each, the travel direction of the camera ray,
+ * need not be normalized) may be NULL: the direction-free (isotropic-phase) value. Outputs:
+ * radiance 3 per point (RGB); gradient (may be NULL) 9 per point, d/dx d/dy d/dz of R, then G, then
+ * B. Points outside every medium get 0. Same seed, same results. 0 and unknown bits are errors. */
 VRC_API VRCError vrcQueryInScattering(VRCScene scene, const float* points, const float* directions, size_t count,
                                       unsigned int components, int samples, unsigned int seed, float* radiance,
                                       float* gradient);

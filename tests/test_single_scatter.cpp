@@ -13,7 +13,9 @@
 #include <string>
 #include "device/device.h"
 #include "math/fp64.h"
+#include "render/multiple_scatter.h"
 #include "render/single_scatter.h"
+#include "render/surface_scatter.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
 #include "vrc.h"
@@ -665,12 +667,6 @@ TEST(SingleScatter, CApiQueryChecksItsArgumentsAndMatchesTheInternalCall) {
                           ARG, "unknown bits", rad, grad));
   EXPECT_TRUE(query_fails(vrcQueryInScattering(scene, pts.data(), dirs.data(), n, 0, 16, 1, rad.data(), grad.data()),
                           ARG, "components is 0", rad, grad));
-  EXPECT_TRUE(query_fails(vrcQueryInScattering(scene, pts.data(), dirs.data(), n, VRC_COMPONENT_SS_SURFACES, 16, 1,
-                                               rad.data(), grad.data()),
-                          ARG, "only VRC_COMPONENT_SS_LIGHTS", rad, grad));
-  EXPECT_TRUE(query_fails(vrcQueryInScattering(scene, pts.data(), dirs.data(), n, L | VRC_COMPONENT_MS, 16, 1,
-                                               rad.data(), grad.data()),
-                          ARG, "only VRC_COMPONENT_SS_LIGHTS", rad, grad));
 
   // A good call equals the internal single_scatter_device on the same scene, bit for bit, with and
   // without directions; the gradient output is optional.
@@ -698,6 +694,27 @@ TEST(SingleScatter, CApiQueryChecksItsArgumentsAndMatchesTheInternalCall) {
                                    rad_only.data(), nullptr),
               VRC_ERROR_NONE);
     EXPECT_EQ(std::memcmp(rad_only.data(), want_v.data(), rad.size() * sizeof(float)), 0);
+  }
+  // The other components: the sum of the internal calls, each with the seed mixed with its bit.
+  {
+    const unsigned both = VRC_COMPONENT_SS_SURFACES | VRC_COMPONENT_MS;
+    ASSERT_EQ(vrcQueryInScattering(scene, pts.data(), dirs.data(), n, both, 16, 99, rad.data(), grad.data()),
+              VRC_ERROR_NONE);
+    InScatterBatch b;
+    b.points = pts.data();
+    b.directions = dirs.data();
+    b.count = n;
+    b.samples = 16;
+    std::vector<float> sv(3 * n), sg(9 * n), mv(3 * n), mg(9 * n);
+    b.seed = 99u ^ (0x9E3779B9u * VRC_COMPONENT_SS_SURFACES);
+    surface_scatter_device(ds, b, sv.data(), sg.data());
+    b.seed = 99u ^ (0x9E3779B9u * VRC_COMPONENT_MS);
+    multiple_scatter_device(ds, b, mv.data(), mg.data());
+    for (size_t i = 0; i < 3 * n; ++i) {
+      EXPECT_EQ(rad[i], (0.0f + sv[i]) + mv[i]) << i;
+      EXPECT_GT(rad[i], 0.0f) << i;
+    }
+    for (size_t i = 0; i < 9 * n; ++i) EXPECT_EQ(grad[i], (0.0f + sg[i]) + mg[i]) << i;
   }
   EXPECT_EQ(vrcGetError(nullptr, nullptr), VRC_ERROR_NONE);
 

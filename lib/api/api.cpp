@@ -12,7 +12,9 @@
 #include "api/handles.h"
 #include "io/image_io.h"
 #include "vrc.h"
+#include "render/multiple_scatter.h"
 #include "render/single_scatter.h"
+#include "render/surface_scatter.h"
 
 #ifndef VRC_VERSION_STRING
 #define VRC_STRINGIFY2(x) #x
@@ -461,8 +463,6 @@ VRC_API VRCError vrcQueryInScattering(VRCScene scene, const float* points, const
     require(components != 0, "components is 0: ask for at least one component");
     require((components & ~(VRC_COMPONENT_SS_LIGHTS | VRC_COMPONENT_SS_SURFACES | VRC_COMPONENT_MS)) == 0,
             "components has unknown bits");
-    require(components == VRC_COMPONENT_SS_LIGHTS,
-            "only VRC_COMPONENT_SS_LIGHTS can be queried in this version of vrc");
     for (size_t i = 0; i < 3 * count; ++i) {
       require(std::isfinite(points[i]), "points: point " + std::to_string(i / 3) + " has a non-finite coordinate");
       if (directions)
@@ -486,9 +486,26 @@ VRC_API VRCError vrcQueryInScattering(VRCScene scene, const float* points, const
     batch.count = count;
     batch.samples = samples;
     batch.seed = seed;
-    // Into temporaries first: a failed query leaves the caller's buffers untouched.
-    std::vector<float> value(3 * count), grad(gradient ? 9 * count : 0);
-    single_scatter_device(*committed, batch, value.data(), gradient ? grad.data() : nullptr);
+    // Into temporaries first: a failed query leaves the caller's buffers untouched. The components
+    // are summed; each draws its own random numbers (the seed mixed with its bit).
+    std::vector<float> value(3 * count, 0.0f), grad(9 * count, 0.0f), v(3 * count), g(9 * count);
+    using Evaluate = void (*)(const DeviceScene&, const InScatterBatch&, float*, float*);
+    const std::pair<unsigned int, Evaluate> parts[] = {
+        {VRC_COMPONENT_SS_LIGHTS,
+         [](const DeviceScene& sc, const InScatterBatch& b, float* val, float* gr) { single_scatter_device(sc, b, val, gr); }},
+        {VRC_COMPONENT_SS_SURFACES,
+         [](const DeviceScene& sc, const InScatterBatch& b, float* val, float* gr) { surface_scatter_device(sc, b, val, gr); }},
+        {VRC_COMPONENT_MS,
+         [](const DeviceScene& sc, const InScatterBatch& b, float* val, float* gr) { multiple_scatter_device(sc, b, val, gr); }},
+    };
+    for (const auto& [bit, evaluate] : parts) {
+      if (!(components & bit)) continue;
+      InScatterBatch b = batch;
+      if (bit != VRC_COMPONENT_SS_LIGHTS) b.seed = seed ^ (0x9E3779B9u * bit);
+      evaluate(*committed, b, v.data(), g.data());
+      for (size_t i = 0; i < value.size(); ++i) value[i] += v[i];
+      for (size_t i = 0; i < grad.size(); ++i) grad[i] += g[i];
+    }
     std::copy(value.begin(), value.end(), radiance);
     if (gradient) std::copy(grad.begin(), grad.end(), gradient);
   });
