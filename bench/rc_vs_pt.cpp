@@ -1,6 +1,7 @@
 // Time for rc against time for the path tracer to reach the same relMSE on one scene, measured in
 // this one process:
 //   vrc-bench-rc-vs-pt [SCENE.json] [--reference-spp N] [--rc-spp N] [--tolerance E] [--full] [--width W]
+//                      [--rc-option NAME=VALUE ...]
 // Default: rc caching single scattering from lights only, against pt restricted to the same light
 // paths (max_depth 1), reference pt at --reference-spp. --full: rc with every component (single
 // scattering from lights and surfaces, multiple scattering, path-traced surface term) against full
@@ -37,6 +38,9 @@ struct Run {
   std::string stats;
 };
 
+// Extra rc options from the command line (--rc-option NAME=VALUE), set as floats or ints by their type.
+std::vector<std::pair<std::string, double>> rc_options;
+
 Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> scene, const std::string& integrator,
            int spp, int seed, float tolerance, bool full) {
   Renderer r(device, integrator);
@@ -49,6 +53,13 @@ Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> sc
       r.set_int("ss_surfaces", 0);
       r.set_int("ms", 0);
       r.set_int("surface_depth", 1);
+    }
+    for (const auto& [name, value] : rc_options) {
+      try {
+        r.set_float(name, float(value));
+      } catch (const std::exception&) {  // an int option (an unknown name throws again, below)
+        r.set_int(name, int(value));
+      }
     }
   }
   r.set_scene(scene);
@@ -75,6 +86,15 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--rc-spp") && i + 1 < argc) rc_spp = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--tolerance") && i + 1 < argc) tolerance = float(std::atof(argv[++i]));
     else if (!std::strcmp(argv[i], "--width") && i + 1 < argc) width = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--rc-option") && i + 1 < argc) {
+      std::string kv = argv[++i];
+      size_t eq = kv.find('=');
+      if (eq == std::string::npos) {
+        std::fprintf(stderr, "vrc-bench-rc-vs-pt: --rc-option wants NAME=VALUE, got %s\n", kv.c_str());
+        return 1;
+      }
+      rc_options.emplace_back(kv.substr(0, eq), std::atof(kv.c_str() + eq + 1));
+    }
     else scene_path = argv[i];
   }
   try {
@@ -130,15 +150,14 @@ int main(int argc, char** argv) {
       t_prev = pt.seconds;
       e_prev = e;
     }
-    if (t_pt < 0) {
-      std::printf("{\"scene\": \"%s\", \"error\": \"pt did not reach rc's relMSE %.3g below %d spp\"}\n",
-                  scene_path.c_str(), e_rc, reference_spp / 4);
-      return 1;
-    }
+    // Not reached below a quarter of the reference's samples: extrapolated from the last point, with
+    // relMSE proportional to 1 / time (pt is unbiased).
+    const bool extrapolated = t_pt < 0;
+    if (extrapolated) t_pt = t_prev * e_prev / e_rc;
     std::printf(
         "{\"scene\": \"%s\", \"mode\": \"%s\", \"width\": %d, \"device\": \"%s\", \"rc_seconds\": %.4f, \"rc_relmse\": %.4g, \"pt_seconds_at_rc_relmse\": "
-        "%.4f, \"pt_spp_reached\": %d, \"speedup_rc_over_pt\": %.2f, \"rc_stats\": %s}\n",
-        scene_path.c_str(), full ? "full" : "single scattering from lights", s.camera.width, device->name().c_str(), rc.seconds, e_rc, t_pt, spp_reached, t_pt / rc.seconds,
+        "%.4f, \"pt_spp_reached\": %d, \"pt_extrapolated\": %s, \"speedup_rc_over_pt\": %.2f, \"rc_stats\": %s}\n",
+        scene_path.c_str(), full ? "full" : "single scattering from lights", s.camera.width, device->name().c_str(), rc.seconds, e_rc, t_pt, spp_reached, extrapolated ? "true" : "false", t_pt / rc.seconds,
         rc.stats.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vrc-bench-rc-vs-pt: %s\n", e.what());

@@ -222,6 +222,32 @@ INSTANTIATE_TEST_SUITE_P(Scenes, RadianceCacheAgreement,
                          ::testing::Values("fog_point", "spot_sphere", "cornell_aniso", "camera_in_fog"),
                          [](const ::testing::TestParamInfo<const char*>& info) { return std::string(info.param); });
 
+TEST(RadianceCacheIntegrator, SurfaceGatherEstimatesTheLightTheMediaScatterOntoSurfaces) {
+  // In the isotropic fog, the light the medium scatters onto the floor is either path traced
+  // (gather_rays = 0, surface term at 256 spp) or read from the caches along gather rays (the
+  // surface term then leaves those segments out: kernels/pt.cl, surface_first = 2). The two split the
+  // same paths differently, so the images agree: means within 1 % per channel (the floor's share of
+  // the image is ~13 %, the gathered light a part of it), relMSE between them under 0.003.
+  auto scene = load("fog_point.json");
+  std::string stats_off, stats_on;
+  std::vector<float> off = render(scene, "rc", {{"spp", 4}, {"gather_rays", 0}, {"surface_spp", 256}}, &stats_off);
+  std::vector<float> on = render(scene, "rc", {{"spp", 4}, {"gather_rays", 8}}, &stats_on);
+  double m_off[3] = {0, 0, 0}, m_on[3] = {0, 0, 0};
+  for (size_t i = 0; i < on.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(on[i]));
+    m_off[i % 3] += off[i];
+    m_on[i % 3] += on[i];
+  }
+  const double e = rel_mse(on, off);
+  std::cout << "[ gather ] relMSE " << e << ", mean ratio " << m_on[0] / m_off[0] << " " << m_on[1] / m_off[1] << " "
+            << m_on[2] / m_off[2] << "\n";
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(m_on[c] / m_off[c], 1.0, 0.01) << "channel " << c;
+  EXPECT_LT(e, 0.003);
+  // The gather adds queries (its points), so the two runs' query counts differ.
+  auto queries = [](const std::string& s) { return std::stod(s.substr(s.find("\"queries\":") + 10)); };
+  EXPECT_GT(queries(stats_on), 1.5 * queries(stats_off));
+}
+
 TEST(RadianceCacheIntegrator, SameSeedSameBitsWhateverTheThreadCount) {
   auto scene = load("spot_sphere.json");
   std::vector<float> one, two;

@@ -45,17 +45,28 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
                                   const RadiusRefiner& refine, const SegmentOcclusion* occlusion, WaveStats& stats,
                                   std::vector<int>* coverage) {
   std::vector<vec3> result(queries.size());
-  std::vector<uint32_t> pending(queries.size());
-  for (size_t i = 0; i < pending.size(); ++i) pending[i] = uint32_t(i);
   vec3 lo(1e30f), hi(-1e30f);
   for (const CacheQuery& q : queries) {
     lo = min(lo, q.position);
     hi = max(hi, q.position);
   }
   const float extent = std::max(max_component(hi - lo), 1e-6f);
+  // The queries in (medium, Morton code, index) order, sorted once: the order in which a wave
+  // accepts misses. Lookups run in the queries' own order (camera rays: coherent in memory and space).
+  std::vector<uint32_t> pending(queries.size()), morton_order(queries.size());
+  for (size_t i = 0; i < pending.size(); ++i) pending[i] = uint32_t(i);
+  {
+    std::vector<std::pair<uint64_t, uint32_t>> order(queries.size());
+    tbb::parallel_for(size_t(0), queries.size(), [&](size_t i) {
+      const CacheQuery& q = queries[i];
+      order[i] = {(uint64_t(uint32_t(q.medium + 1)) << 32) | morton(q.position, lo, extent), uint32_t(i)};
+    });
+    std::sort(order.begin(), order.end());
+    for (size_t i = 0; i < order.size(); ++i) morton_order[i] = order[i].second;
+  }
 
   while (!pending.empty()) {
-    // 1. Look every pending query up; keep the misses (in their original order: deterministic).
+    // 1. Look every pending query up; keep the misses (in their order: deterministic).
     auto t0 = Clock::now();
     std::vector<uint8_t> hit(pending.size(), 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pending.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
@@ -75,16 +86,16 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     // 2. A well-spread subset: in Morton order, accept a miss only if no accepted one of this wave
     //    lies within its predicted spacing (a hash grid with the median spacing as cell size).
     t0 = Clock::now();
-    std::vector<std::pair<uint64_t, uint32_t>> order(misses.size());
-    for (size_t k = 0; k < misses.size(); ++k) {
-      const CacheQuery& q = queries[misses[k]];
-      order[k] = {(uint64_t(uint32_t(q.medium + 1)) << 32) | morton(q.position, lo, extent), misses[k]};
-    }
-    std::sort(order.begin(), order.end());
+    std::vector<uint8_t> is_miss(queries.size(), 0);
+    for (uint32_t id : misses) is_miss[id] = 1;
+    std::vector<uint32_t> order;
+    order.reserve(misses.size());
+    for (uint32_t id : morton_order)
+      if (is_miss[id]) order.push_back(id);
     // Predicted spacing of each miss, in Morton order.
     std::vector<float> spacing(order.size());
     tbb::parallel_for(size_t(0), order.size(),
-                      [&](size_t k) { spacing[k] = predicted_spacing(cache, queries[order[k].second], opt); });
+                      [&](size_t k) { spacing[k] = predicted_spacing(cache, queries[order[k]], opt); });
     std::vector<float> sorted_spacing = spacing;
     std::nth_element(sorted_spacing.begin(), sorted_spacing.begin() + sorted_spacing.size() / 2, sorted_spacing.end());
     const float cell = std::max(sorted_spacing[sorted_spacing.size() / 2], 1e-6f * extent);
@@ -97,7 +108,7 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     std::vector<uint32_t> wave_ids;
     for (size_t k = 0; k < order.size(); ++k) {
       if (wave.size() >= opt.max_wave) break;
-      const uint32_t id = order[k].second;
+      const uint32_t id = order[k];
       const CacheQuery& q = queries[id];
       const float s = spacing[k];
       int cx = int(std::floor((q.position.x - lo.x) / cell)), cy = int(std::floor((q.position.y - lo.y) / cell)),
