@@ -75,7 +75,7 @@ TEST(MultipleScatter, FurnaceCompletesSingleScatteringFromLights) {
     std::vector<float> pts = {0, 0, 0, 0.4f, -0.3f, 0.2f, -0.5f, 0.5f, -0.1f};
     std::vector<float> dirs = {0, 0, 1, 0.3f, 0.9f, -0.1f, -1, 0.2f, 0.2f};
     const std::vector<float>* d = dirs_on ? &dirs : nullptr;
-    const int seeds = 8;
+    const int seeds = 16;
     SeedStats ss = over_seeds(seeds, 9, [&](uint32_t seed, float* out) {
       single_scatter_device(*scene, make_batch(pts, d, 1 << 15, seed), out, nullptr);
     });
