@@ -69,7 +69,7 @@
 VRC_FN float3 vrc_ms_nee_medium(const vrc_scene* s, __global const vrc_light* l, float pmf, float3 p, float3 d,
                                 float g, int medium, float u1, float u2, float3* grad) {
   const float eps = s->info->ray_epsilon;
-  const int isotropic = fabs(g) < VRC_HG_ISOTROPIC_EPS;
+  const int isotropic = vrc_hg_is_isotropic(g);
   grad[0] = grad[1] = grad[2] = (float3)(0.0f);
   float3 wi;
   float r;

@@ -68,7 +68,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
        * limit), the segment only attenuates. */
       if ((lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) || depth >= lim.max_depth ||
           (lim.surface_first >= 1 && depth == 0) ||
-          (lim.surface_first >= 2 && depth == 1 && fabs(g) < VRC_HG_ISOTROPIC_EPS)) {
+          (lim.surface_first >= 2 && depth == 1 && vrc_hg_is_isotropic(g))) {
         beta *= vrc_medium_tr(s, medium, tmax);
       } else {
         int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);

@@ -125,7 +125,7 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
     float3 omega = has_directions ? normalize(directions[i].xyz) : (float3)(0.0f, 0.0f, 1.0f);
     /* w > 0: the direction comes from a camera at that distance, and turns with x (vrc_phase_term). */
     float eye_distance = has_directions ? directions[i].w : 0.0f;
-    int isotropic = !has_directions || fabs(g) < VRC_HG_ISOTROPIC_EPS;
+    int isotropic = !has_directions || vrc_hg_is_isotropic(g);
     float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
     float cached[VRC_SS_CACHED_LIGHTS];
     float* importance = info->light_count <= VRC_SS_CACHED_LIGHTS ? cached : 0;

@@ -106,7 +106,7 @@ __kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __globa
     float3 omega = has_directions ? normalize(directions[i].xyz) : (float3)(0.0f, 0.0f, 1.0f);
     /* w > 0: the direction comes from a camera at that distance, and turns with x (vrc_phase_term). */
     float eye_distance = has_directions ? directions[i].w : 0.0f;
-    int isotropic = !has_directions || fabs(g) < VRC_HG_ISOTROPIC_EPS;
+    int isotropic = !has_directions || vrc_hg_is_isotropic(g);
     const vrc_ulong stream = ((vrc_ulong)VRC_SURFACE_STREAM << 32) | (vrc_ulong)seed;
     unsigned int key = (unsigned int)vrc_splitmix64((stream << 16) ^ vrc_splitmix64((vrc_ulong)i));
     for (int k = 0; k < samples; ++k) {

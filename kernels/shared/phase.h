@@ -25,9 +25,14 @@ VRC_FN vrc_real vrc_hg_d2cos(vrc_real cos_theta, vrc_real g) {
   return (vrc_real)VRC_INV_4PI * 15 * g * g * (1 - g * g) / (denom * denom * denom * sqrt(denom));
 }
 
+/* Whether HG with asymmetry g is treated as the isotropic phase function (a constant 1/4pi): the
+ * one test for every kernel and host caller, so the radiance cache's gather (which reads only
+ * isotropic media, lib/render/camera_pass.cpp) and the path tracer's matching cut agree. */
+VRC_FN int vrc_hg_is_isotropic(vrc_real g) { return fabs(g) < VRC_HG_ISOTROPIC_EPS; }
+
 /* cos_theta of a direction sampled with density vrc_hg_eval (inversion of the HG CDF). */
 VRC_FN vrc_real vrc_hg_sample_cos(vrc_real u, vrc_real g) {
-  if (fabs(g) < VRC_HG_ISOTROPIC_EPS) return 1 - 2 * u;
+  if (vrc_hg_is_isotropic(g)) return 1 - 2 * u;
   vrc_real s = (1 - g * g) / (1 - g + 2 * g * u);
   vrc_real c = (1 + g * g - s * s) / (2 * g);
   return fmin((vrc_real)1, fmax((vrc_real)-1, c));

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 #include "scene/device_scene.h"
-#include "math/fp64.h"  // VRC_HG_ISOTROPIC_EPS
+#include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
 #include "shared/rng.h"
 
 namespace vrc {
@@ -124,7 +124,7 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
   auto every_medium = [](const vrc_medium&) { return true; };
   // Only isotropic media are gathered: the caches hold the radiance scattered toward the eye, which
   // equals the radiance scattered along a gather ray only where the phase function is constant.
-  auto isotropic = [](const vrc_medium& m) { return std::fabs(m.g) < VRC_HG_ISOTROPIC_EPS; };
+  auto isotropic = [](const vrc_medium& m) { return fp64::vrc_hg_is_isotropic(m.g) != 0; };
   std::vector<std::vector<MarchPoint>> per_pixel(size_t(width) * height);
 
   tbb::parallel_for(tbb::blocked_range<size_t>(0, per_pixel.size(), 16), [&](const tbb::blocked_range<size_t>& range) {

@@ -8,6 +8,7 @@
 #include "api/error.h"
 #include "cache/octree.h"
 #include "geometry/surface_occlusion.h"
+#include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
 #include "render/camera_pass.h"
 #include "render/multiple_scatter.h"
 #include "render/single_scatter.h"
@@ -159,7 +160,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   limits.max_px = float(options.at("max_radius_px"));
   limits.pixel_angle = 2.0f * std::sqrt(dot(v3(info.cam_right), v3(info.cam_right))) / float(info.width);
   bool anisotropic = false;
-  for (const vrc_medium& m : scene.media) anisotropic |= std::fabs(m.g) >= 1e-4f;
+  for (const vrc_medium& m : scene.media) anisotropic |= !fp64::vrc_hg_is_isotropic(m.g);
   auto wave_points = [](const std::vector<CacheQuery>& at) {
     std::vector<float> points(3 * at.size());
     for (size_t i = 0; i < at.size(); ++i)

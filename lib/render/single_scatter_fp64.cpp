@@ -147,7 +147,7 @@ void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, 
       vrc_real3 omega = batch.directions ? normalize(vrc_real3{batch.directions[3 * i], batch.directions[3 * i + 1],
                                                                batch.directions[3 * i + 2]})
                                          : vrc_real3{0, 0, 1};
-      int isotropic = !batch.directions || std::fabs(g) < VRC_HG_ISOTROPIC_EPS;
+      int isotropic = !batch.directions || vrc_hg_is_isotropic(g);
       double eye_distance = batch.directions && batch.eye_distances ? batch.eye_distances[i] : 0.0;
       vrc_real3 st = hs.sigma_t(medium);
       double sigma = (st.x + st.y + st.z) / 3.0;
