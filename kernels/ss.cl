@@ -80,11 +80,7 @@ VRC_FN int vrc_ss_sample_count(const vrc_scene* s, float3 x, int samples) {
     __global const vrc_light* l = &s->lights[j];
     if (l->type != VRC_LIGHT_AREA) continue;
     __global const vrc_triangle* tri = &s->tris[l->triangle];
-    float3 v0 = vrc_f3(tri->v0), e1 = vrc_f3(tri->e1), e2 = vrc_f3(tri->e2);
-    float3 n = cross(e1, e2);
-    float twice_area = length(n);
-    float h = fabs(dot(x - v0, n)) / twice_area, c = length(x - (v0 + (e1 + e2) * (1.0f / 3.0f)));
-    boost = max(boost, vrc_area_light_sample_boost(0.5f * twice_area, h, c));
+    boost = max(boost, vrc_area_light_sample_boost(x, vrc_f3(tri->v0), vrc_f3(tri->e1), vrc_f3(tri->e2)));
   }
   return samples * boost;
 }

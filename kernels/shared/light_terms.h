@@ -143,14 +143,16 @@ VRC_FN vrc_dual vrc_area_cosine_term(vrc_real3 n, vrc_real3 wi, vrc_real r) {
   return c.v > 0 ? c : vrc_dual_const(0);
 }
 
-/* Sample-count multiplier at a point h from the plane of an area light of area A whose centroid is
- * c away: sampling the light by area, the variance of single scattering grows like A / h^2 near the
- * emitter (the 1/r^2 of the solid-angle conversion: one sample close below the light can weigh
- * 1000 times the mean), so points nearer than sqrt(A)/2 get up to 16 times the samples. It depends
- * on x alone, so the estimate stays unbiased. */
-VRC_FN int vrc_area_light_sample_boost(vrc_real area, vrc_real h, vrc_real c) {
-  vrc_real size = sqrt(area);
-  if (c > 2 * size) return 1;
+/* Sample-count multiplier at x for the area-light triangle (v0, v0 + e1, v0 + e2) of area A, x
+ * being h from its plane and c from its centroid: sampling the light by area, the variance of
+ * single scattering grows like A / h^2 near the emitter (the 1/r^2 of the solid-angle conversion:
+ * one sample close below the light can weigh 1000 times the mean), so points nearer than sqrt(A)/2
+ * get up to 16 times the samples. It depends on x alone, so the estimate stays unbiased. */
+VRC_FN int vrc_area_light_sample_boost(vrc_real3 x, vrc_real3 v0, vrc_real3 e1, vrc_real3 e2) {
+  vrc_real3 n = cross(e1, e2);
+  vrc_real twice_area = length(n), area = (vrc_real)0.5 * twice_area;
+  vrc_real h = fabs(dot(x - v0, n)) / twice_area, c = length(x - (v0 + (e1 + e2) * ((vrc_real)1 / 3)));
+  if (c > 2 * sqrt(area)) return 1;
   vrc_real b = (vrc_real)0.25 * area / fmax(h * h, (vrc_real)1e-12 * area);
   return (int)fmin((vrc_real)16, fmax((vrc_real)1, b));
 }

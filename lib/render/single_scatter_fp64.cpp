@@ -157,10 +157,7 @@ void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, 
       int boost = 1;  // vrc_ss_sample_count of kernels/ss.cl
       for (const vrc_light& l : scene.lights) {
         if (l.type != VRC_LIGHT_AREA) continue;
-        vrc_real3 v0 = hs.v0(l.triangle), a = hs.e1(l.triangle), b = hs.e2(l.triangle), nrm = cross(a, b);
-        double twice_area = length(nrm);
-        boost = std::max(boost, vrc_area_light_sample_boost(0.5 * twice_area, std::fabs(dot(x - v0, nrm)) / twice_area,
-                                                            length(x - (v0 + (a + b) * (1.0 / 3.0)))));
+        boost = std::max(boost, vrc_area_light_sample_boost(x, hs.v0(l.triangle), hs.e1(l.triangle), hs.e2(l.triangle)));
       }
       const int n = batch.samples * boost;
       for (int k = 0; k < n && total > 0; ++k) {
