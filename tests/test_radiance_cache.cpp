@@ -110,8 +110,7 @@ TEST(RecordOctree, LookupBlendsCoveringRecordsOnlyOfTheSameMedium) {
     vec3 v;
     int blended = tree.lookup(x, 1, v);
     bool hit = blended > 0;
-    ASSERT_EQ(blended, covering);
-    EXPECT_EQ(tree.coverage(x, 1), covering);
+    ASSERT_EQ(blended, covering);  // the count the heat map sums
     if (hit) {
       EXPECT_NEAR(v.x, sum / w, 1e-4 * (sum / w));
     }

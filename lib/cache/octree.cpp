@@ -96,12 +96,4 @@ float RecordOctree::nearby_radius(const vec3& x, int medium, float fallback) con
   return best;
 }
 
-int RecordOctree::coverage(const vec3& x, int medium) const {
-  int count = 0;
-  visit(x, 1.0f, [&](const CacheRecord& r) {
-    if (r.medium == medium && length(x - r.position) < r.radius) ++count;
-  });
-  return count;
-}
-
 }  // namespace vrc

@@ -19,8 +19,6 @@ class RecordOctree {
   int lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion = nullptr) const;
   // The smallest radius among records near x (whose centre is within a few radii), or `fallback`.
   float nearby_radius(const vec3& x, int medium, float fallback) const;
-  // Number of records covering x (debug views).
-  int coverage(const vec3& x, int medium) const;
   const std::vector<CacheRecord>& records() const { return records_; }
   size_t size() const { return records_.size(); }
 
