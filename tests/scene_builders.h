@@ -3,7 +3,9 @@
 #pragma once
 #include <memory>
 #include <utility>
+#include <vector>
 #include "device/device.h"
+#include "render/single_scatter.h"
 #include "scene/scene.h"
 
 namespace vrc::test {
@@ -84,6 +86,18 @@ inline Light directional_light(vec3 d, vec3 E) {
   l.direction = d;
   l.intensity = E;
   return l;
+}
+
+// A batch of in-scattering queries at pts (3 floats each), along dirs when not null.
+inline InScatterBatch make_batch(const std::vector<float>& pts, const std::vector<float>* dirs, int samples,
+                                 uint32_t seed) {
+  InScatterBatch b;
+  b.points = pts.data();
+  b.directions = dirs ? dirs->data() : nullptr;
+  b.count = pts.size() / 3;
+  b.samples = samples;
+  b.seed = seed;
+  return b;
 }
 
 }  // namespace vrc::test

@@ -50,16 +50,6 @@ SeedStats over_seeds(int seeds, size_t floats, const std::function<void(uint32_t
   return st;
 }
 
-InScatterBatch make_batch(const std::vector<float>& pts, const std::vector<float>* dirs, int samples, uint32_t seed) {
-  InScatterBatch b;
-  b.points = pts.data();
-  b.directions = dirs ? dirs->data() : nullptr;
-  b.count = pts.size() / 3;
-  b.samples = samples;
-  b.seed = seed;
-  return b;
-}
-
 }  // namespace
 
 TEST(MultipleScatter, FurnaceCompletesSingleScatteringFromLights) {

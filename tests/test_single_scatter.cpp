@@ -95,12 +95,7 @@ struct Eval {
 
 Eval evaluate(const DeviceScene& ds, bool fp64, const std::vector<float>& pts, const std::vector<float>* dirs,
               int samples, uint32_t seed) {
-  InScatterBatch b;
-  b.points = pts.data();
-  b.directions = dirs ? dirs->data() : nullptr;
-  b.count = pts.size() / 3;
-  b.samples = samples;
-  b.seed = seed;
+  InScatterBatch b = make_batch(pts, dirs, samples, seed);
   Eval e;
   e.v.resize(3 * b.count);
   e.g.resize(9 * b.count);
@@ -678,12 +673,7 @@ TEST(SingleScatter, CApiQueryChecksItsArgumentsAndMatchesTheInternalCall) {
     ASSERT_EQ(vrcQueryInScattering(scene, pts.data(), with_dirs ? dirs.data() : nullptr, n, L, 16, 1234, rad.data(),
                                    grad.data()),
               VRC_ERROR_NONE);
-    InScatterBatch b;
-    b.points = pts.data();
-    b.directions = with_dirs ? dirs.data() : nullptr;
-    b.count = n;
-    b.samples = 16;
-    b.seed = 1234;
+    InScatterBatch b = make_batch(pts, with_dirs ? &dirs : nullptr, 16, 1234);
     std::vector<float> want_v(3 * n), want_g(9 * n);
     single_scatter_device(ds, b, want_v.data(), want_g.data());
     EXPECT_EQ(std::memcmp(rad.data(), want_v.data(), rad.size() * sizeof(float)), 0);
@@ -700,16 +690,11 @@ TEST(SingleScatter, CApiQueryChecksItsArgumentsAndMatchesTheInternalCall) {
     const unsigned both = VRC_COMPONENT_SS_SURFACES | VRC_COMPONENT_MS;
     ASSERT_EQ(vrcQueryInScattering(scene, pts.data(), dirs.data(), n, both, 16, 99, rad.data(), grad.data()),
               VRC_ERROR_NONE);
-    InScatterBatch b;
-    b.points = pts.data();
-    b.directions = dirs.data();
-    b.count = n;
-    b.samples = 16;
     std::vector<float> sv(3 * n), sg(9 * n), mv(3 * n), mg(9 * n);
-    b.seed = 99u ^ (0x9E3779B9u * VRC_COMPONENT_SS_SURFACES);
-    surface_scatter_device(ds, b, sv.data(), sg.data());
-    b.seed = 99u ^ (0x9E3779B9u * VRC_COMPONENT_MS);
-    multiple_scatter_device(ds, b, mv.data(), mg.data());
+    surface_scatter_device(ds, make_batch(pts, &dirs, 16, 99u ^ (0x9E3779B9u * VRC_COMPONENT_SS_SURFACES)), sv.data(),
+                           sg.data());
+    multiple_scatter_device(ds, make_batch(pts, &dirs, 16, 99u ^ (0x9E3779B9u * VRC_COMPONENT_MS)), mv.data(),
+                            mg.data());
     for (size_t i = 0; i < 3 * n; ++i) {
       EXPECT_EQ(rad[i], (0.0f + sv[i]) + mv[i]) << i;
       EXPECT_GT(rad[i], 0.0f) << i;
