@@ -225,12 +225,15 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
  * emitters hit before the first interaction excluded (that light is single scattering from lights,
  * which the kernels estimate separately). So with surface_first = 1 and max_depth = 1 it is exactly
  * single scattering from surfaces; with surface_first = 0 and a large max_depth it is single
- * scattering from surfaces plus multiple scattering. */
+ * scattering from surfaces plus multiple scattering. The signature is that of every point-batch kernel
+ * (lib/render/scene_kernel.h); it estimates no gradient, so out_gradient and out_metric are not
+ * written. */
 __kernel void vrc_pt_inscatter(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
                                __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
                                __global const vrc_medium* media, __global const vrc_light* lights,
                                __global const float4* points, __global const float4* directions, int has_directions,
-                               int count, int samples, uint seed, __global float4* out_value, int max_depth,
+                               int count, int samples, uint seed, __global float4* out_value,
+                               __global float4* out_gradient, __global float4* out_metric, int max_depth,
                                int surface_first) {
   int i = get_global_id(0);
   if (i >= count) return;

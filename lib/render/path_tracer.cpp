@@ -94,30 +94,8 @@ namespace vrc {
 
 void inscatter_reference_device(const DeviceScene& scene, const InScatterBatch& batch, int max_depth, bool surface_first,
                                 float* value) {
-  Device& device = scene.device();
-  const size_t n = batch.count;
-  if (n == 0) return;
-  Buffer points_buf = Buffer::upload(device, to_float4(batch.points, n));
-  Buffer dirs_buf = Buffer::upload(device, batch.directions ? to_float4(batch.directions, n) : std::vector<cl_float4>(1));
-  Buffer value_buf(device, n * sizeof(cl_float4));
-  SceneKernel k(scene, "pt.cl", "vrc_pt_inscatter");
-  const cl_int has_dirs = batch.directions ? 1 : 0, count = cl_int(n), samples = batch.samples, depth = max_depth,
-               first = surface_first ? 1 : 0;
-  const cl_uint seed = batch.seed;
-  k.set(sizeof(cl_mem), points_buf.arg());
-  k.set(sizeof(cl_mem), dirs_buf.arg());
-  k.set(sizeof(cl_int), &has_dirs);
-  k.set(sizeof(cl_int), &count);
-  k.set(sizeof(cl_int), &samples);
-  k.set(sizeof(cl_uint), &seed);
-  k.set(sizeof(cl_mem), value_buf.arg());
-  k.set(sizeof(cl_int), &depth);
-  k.set(sizeof(cl_int), &first);
-  k.run(n);
-  std::vector<cl_float4> v(n);
-  value_buf.read(device, v.data(), n * sizeof(cl_float4));
-  for (size_t i = 0; i < n; ++i)
-    for (int c = 0; c < 3; ++c) value[3 * i + c] = v[i].s[c];
+  run_inscatter_kernel(scene, "pt.cl", "vrc_pt_inscatter", batch, value, nullptr, nullptr,
+                       {cl_int(max_depth), cl_int(surface_first ? 1 : 0)});
 }
 
 }  // namespace vrc
