@@ -17,6 +17,7 @@
 #include "device/medium.h"
 #include "device/lights.h"
 #include "device/ss_accumulate.h"
+#include "device/ss_query.h"
 
 VRC_FN float vrc_ss_importance(const vrc_scene* s, __global const vrc_light* l, float3 x, float sigma) {
   float area = 0.0f;
@@ -111,17 +112,13 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
   if (i >= count) return;
   vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
 
-  float3 x = points[i].xyz;
+  const vrc_ss_query q = vrc_ss_query_load(&s, points, directions, has_directions, i);
+  const float3 x = q.x;
+  const int medium = q.medium;
   /* Value, gradient and, for the valid-radius metrics, |grad| and the Hessian (device/ss_accumulate.h). */
   vrc_ss_accum acc = vrc_ss_accum_zero();
-  int medium = vrc_locate_medium(&s, x);
   /* Outside every medium nothing scatters: Ls is 0. */
   if (medium >= 0 && info->light_count > 0) {
-    float g = media[medium].g;
-    float3 omega = has_directions ? normalize(directions[i].xyz) : (float3)(0.0f, 0.0f, 1.0f);
-    /* w > 0: the direction comes from a camera at that distance, and turns with x (vrc_phase_term). */
-    float eye_distance = has_directions ? directions[i].w : 0.0f;
-    int isotropic = !has_directions || vrc_hg_is_isotropic(g);
     float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
     float cached[VRC_SS_CACHED_LIGHTS];
     float* importance = info->light_count <= VRC_SS_CACHED_LIGHTS ? cached : 0;
@@ -140,7 +137,7 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
       if (infinite) {
         wi = -vrc_f3(l->direction);
         r = INFINITY;
-        f = vrc_phase_term(omega, wi, 1.0f, g, isotropic, 1, eye_distance);
+        f = vrc_phase_term(q.omega, wi, 1.0f, q.g, q.isotropic, 1, q.eye_distance);
       } else {
         float3 y;
         vrc_dual profile;
@@ -156,7 +153,8 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
                                               l->cutoff, l->inv_transition);
         }
         if (profile.v <= 0.0f) continue;
-        f = vrc_dual_mul(vrc_dual_mul(vrc_phase_term(omega, wi, r, g, isotropic, 0, eye_distance), vrc_inv_r2_term(wi, r)), profile);
+        f = vrc_dual_mul(vrc_dual_mul(vrc_phase_term(q.omega, wi, r, q.g, q.isotropic, 0, q.eye_distance), vrc_inv_r2_term(wi, r)),
+                         profile);
       }
       float3 tau, dtau[3];
       if (!vrc_optical_depth(&s, x, wi, r, infinite, area_light, medium, &tau, dtau)) continue;

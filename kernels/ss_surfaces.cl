@@ -37,6 +37,7 @@
 #include "device/medium.h"
 #include "device/lights.h"
 #include "device/ss_accumulate.h"
+#include "device/ss_query.h"
 
 /* The random streams of this kernel are those of ss.cl for the same (point, sample, seed) with this
  * tag in the seed's upper 32 bits, so that the two components' errors are independent. */
@@ -96,17 +97,13 @@ __kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __globa
   if (i >= count) return;
   vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
 
-  float3 x = points[i].xyz;
+  const vrc_ss_query q = vrc_ss_query_load(&s, points, directions, has_directions, i);
+  const float3 x = q.x;
+  const int medium = q.medium;
   vrc_ss_accum acc = vrc_ss_accum_zero();
-  int medium = vrc_locate_medium(&s, x);
   /* Outside every medium nothing scatters: Ls_surf is 0. Without lights no surface is lit. */
   if (medium >= 0 && info->light_count > 0) {
     const float eps = info->ray_epsilon;
-    float g = media[medium].g;
-    float3 omega = has_directions ? normalize(directions[i].xyz) : (float3)(0.0f, 0.0f, 1.0f);
-    /* w > 0: the direction comes from a camera at that distance, and turns with x (vrc_phase_term). */
-    float eye_distance = has_directions ? directions[i].w : 0.0f;
-    int isotropic = !has_directions || vrc_hg_is_isotropic(g);
     const vrc_ulong stream = ((vrc_ulong)VRC_SURFACE_STREAM << 32) | (vrc_ulong)seed;
     unsigned int key = (unsigned int)vrc_splitmix64((stream << 16) ^ vrc_splitmix64((vrc_ulong)i));
     for (int k = 0; k < samples; ++k) {
@@ -118,13 +115,13 @@ __kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __globa
       /* The direction and its solid-angle density. */
       float3 wi;
       float pdf_omega;
-      if (isotropic) {
+      if (q.isotropic) {
         float c = 1.0f - 2.0f * u1, sn = sqrt(fmax(0.0f, 1.0f - c * c)), phi = 2.0f * VRC_PI * u2;
         wi = (float3)(sn * cos(phi), sn * sin(phi), c);
         pdf_omega = VRC_INV_4PI;
       } else {
-        wi = vrc_sample_hg(u1, u2, omega, g);
-        pdf_omega = vrc_hg_eval(dot(omega, wi), g);
+        wi = vrc_sample_hg(u1, u2, q.omega, q.g);
+        pdf_omega = vrc_hg_eval(dot(q.omega, wi), q.g);
       }
       if (!(pdf_omega > 0.0f)) continue;
 
@@ -144,7 +141,7 @@ __kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __globa
       if (cos_y.v <= 0.0f) continue;
       vrc_dual inv_r2 = vrc_inv_r2_term(wi, r);
       vrc_dual f = vrc_dual_mul(
-          vrc_dual_mul(vrc_phase_term(omega, wi, r, g, isotropic, 0, eye_distance), inv_r2), cos_y);
+          vrc_dual_mul(vrc_phase_term(q.omega, wi, r, q.g, q.isotropic, 0, q.eye_distance), inv_r2), cos_y);
       float pdf_area = pdf_omega * (inv_r2.v * cos_y.v);
       float3 tau, dtau[3];
       /* y is the first surface along wi: the connection stops just short of it (a block would be
