@@ -55,11 +55,8 @@ Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> sc
       r.set_int("surface_depth", 1);
     }
     for (const auto& [name, value] : rc_options) {
-      try {
-        r.set_float(name, float(value));
-      } catch (const std::exception&) {  // an int option (an unknown name throws again, below)
-        r.set_int(name, int(value));
-      }
+      if (r.is_int_option(name)) r.set_int(name, int(value));
+      else r.set_float(name, float(value));
     }
   }
   r.set_scene(scene);

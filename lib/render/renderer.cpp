@@ -76,6 +76,12 @@ void Renderer::set_float(const std::string& name, float value) {
   o.value = value;
 }
 
+bool Renderer::is_int_option(const std::string& name) const {
+  auto it = options_.find(name);
+  require(it != options_.end(), "unknown renderer option '" + name + "' for integrator '" + integrator_name_ + "'");
+  return it->second.is_int;
+}
+
 int Renderer::get_int(const std::string& name) const {
   auto it = options_.find(name);
   require(it != options_.end() && it->second.is_int, "unknown integer renderer option '" + name + "'");

@@ -37,6 +37,7 @@ class Renderer {
   void set_int(const std::string& name, int value);
   void set_float(const std::string& name, float value);
   int get_int(const std::string& name) const;
+  bool is_int_option(const std::string& name) const;  // throws on unknown names
   float get_float(const std::string& name) const;
   void set_scene(std::shared_ptr<const DeviceScene> scene);
   void set_progress(ProgressFn f) { progress_ = std::move(f); }
