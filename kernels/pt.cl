@@ -30,6 +30,10 @@ typedef struct {
    * their in-scattering, lib/render/camera_pass.h). */
   int surface_first;
   int skip_direct_emission; /* 1: emitters hit before the first interaction do not count */
+  /* 1: the segments that surface_first makes only attenuate still collect single scattering from
+   * point-like lights (the radiance cache evaluates that component directly, here, instead of
+   * caching it: one shadow ray per sample costs less than a cache lookup, docs/rc.md). */
+  int direct_point_lights;
 } vrc_path_limits;
 
 /* Contribution to the segment integral at distance t from point-like light l (before 1/pdf):
@@ -44,6 +48,27 @@ VRC_FN float3 vrc_segment_light(const vrc_scene* s, float3 o, float3 d, float t,
   if (vrc_max3(I) <= 0.0f) return (float3)(0.0f);
   float3 tr_light = vrc_transmittance(s, x, wi, r, medium);
   return tr_t * sigma_s * vrc_hg_eval(dot(d, wi), g) * I / (r * r) * tr_light;
+}
+
+/* Single scattering from point-like light l over the medium segment [0, tmax] of o + t d, before
+ * 1/pmf: the distance-sampled point (at ta when `scatter`, with its transmittance tr_a and pdf_a)
+ * and an equiangular point, combined by the balance heuristic. */
+VRC_FN float3 vrc_point_light_segment(const vrc_scene* s, float3 o, float3 d, float tmax, __global const vrc_light* l,
+                                      int medium, float3 sigma_t, float3 sigma_s, float g, int scatter, float ta,
+                                      float3 tr_a, float pdf_a, float ul) {
+  vrc_equiangular e = vrc_equiangular_setup(o, d, vrc_f3(l->position), tmax, s->info->ray_epsilon);
+  float3 sum = (float3)(0.0f);
+  if (scatter) {
+    float3 f = vrc_segment_light(s, o, d, ta, l, medium, tr_a, sigma_s, g);
+    sum += f / (pdf_a + vrc_equiangular_pdf(&e, ta));
+  }
+  float tb = vrc_equiangular_sample(&e, ul);
+  if (tb >= 0.0f && tb <= tmax) {
+    float3 tr_b = vrc_medium_tr(s, medium, tb);
+    float3 f = vrc_segment_light(s, o, d, tb, l, medium, tr_b, sigma_s, g);
+    sum += f / (vrc_distance_pdf(sigma_t, tr_b) + vrc_equiangular_pdf(&e, tb));
+  }
+  return sum;
 }
 
 VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium, vrc_rng* rng,
@@ -66,9 +91,26 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
       float g = M->g, tmax = hit.t;
       /* A scattering vertex here would be interaction depth + 1: with none left to spend (either
        * limit), the segment only attenuates. */
-      if ((lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) || depth >= lim.max_depth ||
-          (lim.surface_first >= 1 && depth == 0) ||
-          (lim.surface_first >= 2 && depth == 1 && vrc_hg_is_isotropic(g))) {
+      bool limited = (lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) || depth >= lim.max_depth;
+      bool filtered = (lim.surface_first >= 1 && depth == 0) ||
+                      (lim.surface_first >= 2 && depth == 1 && vrc_hg_is_isotropic(g));
+      if (limited || filtered) {
+        if (lim.direct_point_lights && !limited && light_count > 0) {
+          /* A segment the surface filter excluded still takes its single scattering from point-like
+           * lights. Distance sampling's point is drawn to weigh the MIS; nothing scatters there. */
+          float pmf;
+          __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
+          float ul = vrc_rng_float(rng), ut = vrc_rng_float(rng);
+          if (vrc_light_is_point_like(l->type)) {
+            int c = min((int)(ut * 3.0f), 2);
+            float sc = vrc_channel(sigma_t, c);
+            float ta = sc > 0.0f ? -log(1.0f - vrc_rng_float(rng)) / sc : INFINITY;
+            int hit_in = ta < tmax;
+            float3 tr_a = vrc_medium_tr(s, medium, hit_in ? ta : tmax);
+            L += beta * vrc_point_light_segment(s, o, d, tmax, l, medium, sigma_t, sigma_s, g, hit_in, ta, tr_a,
+                                                vrc_distance_pdf(sigma_t, tr_a), ul) / pmf;
+          }
+        }
         beta *= vrc_medium_tr(s, medium, tmax);
       } else {
         int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);
@@ -83,19 +125,8 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
           __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
           float ul = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
           if (vrc_light_is_point_like(l->type)) {
-            vrc_equiangular e = vrc_equiangular_setup(o, d, vrc_f3(l->position), tmax, eps);
-            float3 sum = (float3)(0.0f);
-            if (scatter) {
-              float3 f = vrc_segment_light(s, o, d, ta, l, medium, tr_a, sigma_s, g);
-              sum += f / (pdf_a + vrc_equiangular_pdf(&e, ta));
-            }
-            float tb = vrc_equiangular_sample(&e, ul);
-            if (tb >= 0.0f && tb <= tmax) {
-              float3 tr_b = vrc_medium_tr(s, medium, tb);
-              float3 f = vrc_segment_light(s, o, d, tb, l, medium, tr_b, sigma_s, g);
-              sum += f / (vrc_distance_pdf(sigma_t, tr_b) + vrc_equiangular_pdf(&e, tb));
-            }
-            L += beta * sum / pmf;
+            L += beta * vrc_point_light_segment(s, o, d, tmax, l, medium, sigma_t, sigma_s, g, scatter, ta, tr_a,
+                                                pdf_a, ul) / pmf;
           } else if (scatter) {
             float3 x = o + ta * d;
             vrc_light_sample ls = vrc_sample_light(s, l, x, ul, u2);
@@ -193,7 +224,8 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
                      __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
                      __global const vrc_medium* media, __global const vrc_light* lights, __global float4* accum,
                      __global int* invalid_samples, uint seed, int sample_begin, int sample_count,
-                     int max_scatter, int max_depth, int rr_depth, int surface_first) {
+                     int max_scatter, int max_depth, int rr_depth, int surface_first,
+                     int direct_point_lights) {
   int pixel = get_global_id(0);
   if (pixel >= info->width * info->height) return;
   vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
@@ -203,6 +235,7 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
   lim.rr_depth = rr_depth;
   lim.surface_first = surface_first;
   lim.skip_direct_emission = 0;
+  lim.direct_point_lights = direct_point_lights;
   int px = pixel % info->width, py = pixel / info->width;
   float4 sum = accum[pixel];
   for (int k = 0; k < sample_count; ++k) {
@@ -251,6 +284,7 @@ __kernel void vrc_pt_inscatter(__constant const vrc_scene_info* info, __global c
     lim.rr_depth = 5;
     lim.surface_first = surface_first;
     lim.skip_direct_emission = 1;
+    lim.direct_point_lights = 0;
     for (int k = 0; k < samples; ++k) {
       vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ 0x5EED1Eu);
       float3 wi = vrc_sample_hg(vrc_rng_float(&rng), vrc_rng_float(&rng), omega, g);
