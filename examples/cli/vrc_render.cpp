@@ -331,7 +331,6 @@ int main(int argc, char** argv) {
       {"--max-radius-px", "max_radius_px", "rc: largest record radius in pixels"},
       {"--min-radius", "min_radius", "rc: smallest record radius in world units"},
       {"--max-radius", "max_radius", "rc: largest record radius in world units"},
-      {"--steps-per-mfp", "steps_per_mfp", "rc: ray-march steps per mean free path"},
   };
   std::vector<std::pair<CLI::Option*, std::string>> float_opts;
   std::vector<double> float_values(sizeof float_flags / sizeof float_flags[0]);

@@ -29,11 +29,11 @@ struct MarchPoint {
 struct CameraPassOptions {
   int spp = 4;                  // camera rays per pixel
   uint32_t seed = 0;
-  float steps_per_mfp = 4.0f;   // march steps per mean free path (1 / max sigma_t)
-  int min_steps = 16;           // at least this many steps across each medium interval
-  int gather_rays = 0;          // per camera ray ending on a surface (0: no gather)
-  float gather_steps_per_mfp = 2.0f;  // the gathered radiance is smooth: coarser steps
-  int gather_min_steps = 4;
+  // March points per camera ray through an opaque medium in front of the camera; an interval gets
+  // this times its share of the ray's scattering, at least one (camera_pass.cpp, march_ray).
+  int points_per_ray = 8;
+  int gather_rays = 0;              // per camera ray ending on a surface (0: no gather)
+  int gather_points_per_ray = 4;    // the same along gather rays
 };
 
 // All march points of all camera rays, in pixel-major, sample, then ray order (deterministic).

@@ -14,6 +14,7 @@
 #include "render/single_scatter.h"
 #include "render/surface_scatter.h"
 #include "render/wave_scheduler.h"
+#include "render/world_radius.h"
 #include "scene/device_scene.h"
 
 namespace vrc {
@@ -79,7 +80,6 @@ struct Component {
   float tolerance;
   int samples;
   RadiusMetric metric;
-  float max_radius_px;
   bool probe_boundaries;  // shrink radii at shadow/emission boundaries (single scattering from lights)
   std::function<void(const DeviceScene&, const InScatterBatch&, float*, float*, float*)> evaluate;
 };
@@ -111,6 +111,12 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   surface_options["max_scatter"] = -1;
   surface_options["max_depth"] = surface_depth;
   surface_options["surface_first"] = gather_rays > 0 ? 2 : 1;
+  // Single scattering from point-like lights along the camera (and gather) segments costs one
+  // light connection per sample, less than a cache lookup, and its 1/r^2 peak at the light defeats
+  // extrapolation: the surface term's paths evaluate it directly (equiangular sampling, as pt), and
+  // the ss_lights cache holds only the other lights.
+  const bool direct_point_lights = options.at("direct_point_lights") != 0;
+  surface_options["direct_point_lights"] = direct_point_lights ? 1 : 0;
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
@@ -123,7 +129,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   CameraPassOptions cp;
   cp.spp = spp;
   cp.seed = seed;
-  cp.steps_per_mfp = float(options.at("steps_per_mfp"));
+  cp.points_per_ray = int(options.at("march_points"));
+  cp.gather_points_per_ray = int(options.at("gather_march_points"));
   cp.gather_rays = gather_rays;
   std::vector<MarchPoint> march = camera_pass(scene, cp);
   std::vector<CacheQuery> queries(march.size());
@@ -134,20 +141,19 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
 
   const RadiusMetric metric = int(options.at("metric")) == 1 ? RadiusMetric::First : RadiusMetric::Second;
   std::vector<Component> components = {
-      {"ss_lights", options.at("ss_lights") != 0, float(options.at("tolerance")), int(options.at("record_samples")),
-       metric, float(options.at("max_radius_px")), true,
+      {"ss_lights", options.at("ss_lights") != 0 && !(direct_point_lights && scene.nonpoint_lights.empty()),
+       float(options.at("tolerance")), int(options.at("record_samples")),
+       metric, true,
        [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
          single_scatter_device(sc, b, v, g, m);
        }},
       {"ss_surfaces", options.at("ss_surfaces") != 0, 0.0f,
-       int(options.at("record_samples_surfaces")), RadiusMetric::Fixed, float(options.at("max_radius_px_surfaces")),
-       false,
+       int(options.at("record_samples_surfaces")), RadiusMetric::Fixed, false,
        [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
          surface_scatter_device(sc, b, v, g, m);
        }},
-      // Noisy components get radii independent of their samples (see RadiusMetric::Fixed).
-      {"ms", options.at("ms") != 0, 0.0f, int(options.at("record_samples_ms")), RadiusMetric::Fixed,
-       float(options.at("max_radius_px_ms")), false,
+      // Noisy components get world-space radii independent of their samples (render/world_radius.h).
+      {"ms", options.at("ms") != 0, 0.0f, int(options.at("record_samples_ms")), RadiusMetric::Fixed, false,
        [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
          multiple_scatter_device(sc, b, v, g, m);
        }},
@@ -181,7 +187,6 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     wo.tolerance = comp.tolerance;
     wo.metric = comp.metric;
     wo.limits = limits;
-    wo.limits.max_px = comp.max_radius_px;
     wo.constant = comp.metric == RadiusMetric::Fixed;  // the noisy components (see CacheRecord::constant)
     int launch = 0;
     // A fresh stream per wave and component, the same every run; the refiner reuses the wave's own.
@@ -204,6 +209,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       b.count = at.size();
       b.samples = comp.samples;
       b.seed = wave_seed(launch);
+      b.nonpoint_lights_only = direct_point_lights && comp.probe_boundaries;  // ss_lights only
       comp.evaluate(scene, b, value.data(), gradient.data(), metric_out.data());
       ++launch;
       check_cancel(0.2 + 0.7 * (component_index - 1 + (1.0 - 1.0 / (1.0 + launch))) / 3.0);
@@ -218,13 +224,19 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       b.count = at.size();
       b.samples = comp.samples;
       b.seed = wave_seed(launch - 1);  // the connections of the wave just evaluated
+      b.nonpoint_lights_only = direct_point_lights && comp.probe_boundaries;  // ss_lights only
       shrink_radii_at_boundaries(scene, b, radii.data(), halvings, near_surface.data());
+    };
+    const float radius_scale = float(options.at("radius_scale"));
+    RadiusRefiner world = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
+                              std::vector<uint8_t>& near_surface) {
+      world_radii(scene, at, radius_scale, std::string(comp.name) == "ms", wo.limits, radii, near_surface);
     };
     caches.push_back(std::make_unique<RecordOctree>(lo, hi));
     RecordOctree& cache = *caches.back();
     WaveStats ws;
     std::vector<vec3> values = fill_and_lookup(cache, queries, wo, evaluate,
-                                               comp.probe_boundaries ? refine : RadiusRefiner(), &occlusion, ws, &cov);
+                                               comp.probe_boundaries ? refine : world, &occlusion, ws, &cov);
     for (size_t i = 0; i < values.size(); ++i) ls[i] += values[i];
     const std::string c = comp.name;
     stats.extra["cache.records." + c] = double(cache.size());

@@ -35,13 +35,14 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"max_radius", {false, 1e30, 0, 1e30}},
         {"min_radius_px", {false, 0.5, 0, 1e6}},    // pixels, at the record's camera distance
         {"max_radius_px", {false, 32, 0, 1e6}},
-        {"steps_per_mfp", {false, 4, 0.01, 1e4}},   // ray-march steps per mean free path
+        {"march_points", {true, 8, 1, 4096}},       // per camera ray through an opaque medium
+        {"gather_march_points", {true, 4, 1, 4096}},  // the same per gather ray
+        {"direct_point_lights", {true, 1, 0, 1}},   // point-like lights' single scattering: direct
         {"boundary_halvings", {true, 6, 0, 30}},    // radius halvings allowed at shadow/emission boundaries
         {"ss_lights", {true, 1, 0, 1}},             // cached components, each switchable by name
         {"ss_surfaces", {true, 1, 0, 1}},
         {"ms", {true, 1, 0, 1}},
-        {"max_radius_px_surfaces", {false, 8, 0, 1e6}},  // their radii: fixed in pixels (see docs/rc.md)
-        {"max_radius_px_ms", {false, 8, 0, 1e6}},
+        {"radius_scale", {false, 0.25, 1e-3, 100}},  // their radii: world space (render/world_radius.h)
         {"record_samples_surfaces", {true, 128, 1, 1 << 16}},
         {"record_samples_ms", {true, 256, 1, 1 << 16}},
         {"surface_depth", {true, 1024, 1, 1 << 20}},  // interactions of the path-traced surface term

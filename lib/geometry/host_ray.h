@@ -1,0 +1,36 @@
+// Closest-hit queries on the host through Embree, shared by the camera pass and the radius
+// policies.
+#pragma once
+#include <embree3/rtcore.h>
+#include <limits>
+#include "math/vec3.h"
+
+namespace vrc {
+
+// Closest hit of o + t d for t in (tmin, tmax); returns the primitive (the index into
+// DeviceScene::triangles for its Embree scenes) and sets t, or returns -1.
+inline int closest_hit(RTCScene scene, const vec3& o, const vec3& d, float tmin, float& t,
+                       float tmax = std::numeric_limits<float>::infinity()) {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = o.x;
+  rh.ray.org_y = o.y;
+  rh.ray.org_z = o.z;
+  rh.ray.dir_x = d.x;
+  rh.ray.dir_y = d.y;
+  rh.ray.dir_z = d.z;
+  rh.ray.tnear = tmin;
+  rh.ray.tfar = tmax;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.time = 0.0f;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene, &context, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return -1;
+  t = rh.ray.tfar;
+  return int(rh.hit.primID);
+}
+
+}  // namespace vrc

@@ -1,0 +1,98 @@
+#include "render/world_radius.h"
+
+#include <tbb/parallel_for.h>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include "geometry/host_ray.h"
+#include "scene/device_scene.h"
+
+namespace vrc {
+namespace {
+
+vec3 v3(const cl_float4& v) { return vec3(v.s[0], v.s[1], v.s[2]); }
+
+// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection, 5.1.5).
+vec3 closest_on_triangle(const vec3& p, const vec3& a, const vec3& b, const vec3& c) {
+  const vec3 ab = b - a, ac = c - a, ap = p - a;
+  const float d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const vec3 bp = p - b;
+  const float d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
+  const vec3 cp = p - c;
+  const float d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
+  const float va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const float denom = 1.0f / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+}  // namespace
+
+float diffusion_length(const vrc_medium& m) {
+  // Per channel 1 / sqrt(3 sigma_a sigma_t (1 - g)); the shortest channel sets the scale.
+  float best = std::numeric_limits<float>::infinity();
+  for (int c = 0; c < 3; ++c) {
+    const float st = m.sigma_t.s[c], sa = std::max(st - m.sigma_s.s[c], 0.0f);
+    const float k = 3.0f * sa * st * std::max(1.0f - m.g, 1e-3f);
+    if (k > 0.0f) best = std::min(best, 1.0f / std::sqrt(k));
+  }
+  return best;
+}
+
+float distance_to_geometry(const DeviceScene& scene, const vec3& x, float up_to, bool surfaces_only) {
+  RTCScene rtc = surfaces_only ? scene.embree_surfaces() : scene.embree_scene();
+  float best = up_to;
+  for (int ix = -1; ix <= 1; ++ix)
+    for (int iy = -1; iy <= 1; ++iy)
+      for (int iz = -1; iz <= 1; ++iz) {
+        if (ix == 0 && iy == 0 && iz == 0) continue;
+        const vec3 d = normalize(vec3(float(ix), float(iy), float(iz)));
+        float t = best;
+        if (closest_hit(rtc, x, d, 0.0f, t, best) >= 0) best = std::min(best, t);
+      }
+  return best;
+}
+
+float distance_to_lights(const DeviceScene& scene, const vec3& x) {
+  float best = std::numeric_limits<float>::infinity();
+  for (const vrc_light& l : scene.lights) {
+    if (l.type == VRC_LIGHT_DIRECTIONAL) continue;
+    if (l.type == VRC_LIGHT_AREA) {
+      const vrc_triangle& t = scene.triangles[size_t(l.triangle)];
+      const vec3 a = v3(t.v0);
+      best = std::min(best, length(x - closest_on_triangle(x, a, a + v3(t.e1), a + v3(t.e2))));
+    } else {
+      best = std::min(best, length(x - v3(l.position)));
+    }
+  }
+  return best;
+}
+
+void world_radii(const DeviceScene& scene, const std::vector<CacheQuery>& at, float scale, bool diffuse,
+                 const RadiusLimits& limits, std::vector<float>& radii, std::vector<uint8_t>& near_surface) {
+  radii.resize(at.size());
+  near_surface.assign(at.size(), 0);
+  tbb::parallel_for(size_t(0), at.size(), [&](size_t k) {
+    const CacheQuery& q = at[k];
+    const float sigma = q.medium >= 0 ? max_component(v3(scene.media[size_t(q.medium)].sigma_t)) : 0.0f;
+    float mfp = sigma > 0.0f ? 1.0f / sigma : std::numeric_limits<float>::infinity();
+    if (diffuse && q.medium >= 0) mfp = std::max(mfp, diffusion_length(scene.media[size_t(q.medium)]));
+    const float d_light = distance_to_lights(scene, q.position);
+    // Probing farther than the other terms allow changes nothing.
+    const float cap = std::min(d_light, clamp_radius(std::numeric_limits<float>::infinity(), limits, q.depth) / scale);
+    const float d_geometry = distance_to_geometry(scene, q.position, cap, false);
+    const float r = clamp_radius(scale * std::min(std::max(d_geometry, mfp), d_light), limits, q.depth);
+    radii[k] = r;
+    // Medium boundaries need no check at lookup (records serve their own medium only); surfaces do.
+    near_surface[k] = d_geometry < r && distance_to_geometry(scene, q.position, r, true) < r ? 1 : 0;
+  });
+}
+
+}  // namespace vrc
