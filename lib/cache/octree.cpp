@@ -1,6 +1,7 @@
 #include "cache/octree.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace vrc {
@@ -86,6 +87,64 @@ int RecordOctree::lookup(const vec3& x, int medium, vec3& value, const SegmentOc
   if (weight <= 0.0f) return 0;
   value = sum / weight;
   return count;
+}
+
+void RecordOctree::fit_gradients(float reach) {
+  std::vector<std::array<vec3, 3>> fitted(records_.size());
+  std::vector<uint8_t> ok(records_.size(), 0);
+  for (size_t i = 0; i < records_.size(); ++i) {
+    const CacheRecord& ri = records_[i];
+    const float R = reach * ri.radius;
+    // Normal equations of sum_j w_j (L_j - a - g.d_j)^2 in the unknowns (a, g): A (4x4) shared by the
+    // three channels, b per channel.
+    double A[4][4] = {{0}}, b[3][4] = {{0}};
+    int n = 0;
+    visit(ri.position, reach, [&](const CacheRecord& rj) {
+      if (rj.medium != ri.medium) return;
+      const vec3 d = rj.position - ri.position;
+      const float w = blend_weight(length(d), R);
+      if (w <= 0.0f) return;
+      const double phi[4] = {1.0, d.x, d.y, d.z};
+      for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 4; ++c) A[r][c] += w * phi[r] * phi[c];
+        for (int k = 0; k < 3; ++k) b[k][r] += w * phi[r] * rj.value[k];
+      }
+      ++n;
+    });
+    if (n < 6) continue;
+    // Gaussian elimination with partial pivoting on [A | b0 b1 b2].
+    double M[4][7];
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 4; ++c) M[r][c] = A[r][c];
+      for (int k = 0; k < 3; ++k) M[r][4 + k] = b[k][r];
+    }
+    bool singular = false;
+    for (int c = 0; c < 4 && !singular; ++c) {
+      int p = c;
+      for (int r = c + 1; r < 4; ++r)
+        if (std::fabs(M[r][c]) > std::fabs(M[p][c])) p = r;
+      // Relative to the scale of the column: a layout with no spread along some axis.
+      const double scale = c == 0 ? A[0][0] : A[0][0] * double(R) * R;
+      if (std::fabs(M[p][c]) < 1e-6 * scale) singular = true;
+      if (singular) break;
+      for (int k = 0; k < 7; ++k) std::swap(M[c][k], M[p][k]);
+      for (int r = 0; r < 4; ++r) {
+        if (r == c) continue;
+        const double f = M[r][c] / M[c][c];
+        for (int k = c; k < 7; ++k) M[r][k] -= f * M[c][k];
+      }
+    }
+    if (singular) continue;
+    for (int k = 0; k < 3; ++k)
+      fitted[i][k] = vec3(float(M[1][4 + k] / M[1][1]), float(M[2][4 + k] / M[2][2]), float(M[3][4 + k] / M[3][3]));
+    ok[i] = 1;
+  }
+  for (size_t i = 0; i < records_.size(); ++i) {
+    if (!ok[i]) continue;
+    records_[i].gradient = fitted[i];
+    records_[i].constant = false;
+    records_[i].linear = true;
+  }
 }
 
 float RecordOctree::nearby_radius(const vec3& x, int medium, float fallback) const {

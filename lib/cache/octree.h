@@ -19,6 +19,13 @@ class RecordOctree {
   int lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion = nullptr) const;
   // The smallest radius among records near x (whose centre is within a few radii), or `fallback`.
   float nearby_radius(const vec3& x, int medium, float fallback) const;
+  // Gives every record the gradient of the weighted least-squares plane (value and gradient, per
+  // channel) through the records of its medium within reach * R of it, weighted by blend_weight,
+  // and lets it extrapolate (constant = false). For records whose own gradient is too noisy to use
+  // (docs/rc.md): the fit reads the neighbours' independent estimates, so a record's error hardly
+  // moves its gradient. With too few neighbours to fit (fewer than 6 or a degenerate layout), the
+  // record stays constant.
+  void fit_gradients(float reach);
   const std::vector<CacheRecord>& records() const { return records_; }
   size_t size() const { return records_.size(); }
 

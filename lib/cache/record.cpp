@@ -17,6 +17,11 @@ vec3 extrapolate(const CacheRecord& r, const vec3& x) {
     // Below this the ratio grad/L is noise: fall back to the clamped linear model.
     if (r.constant) {
       out[c] = L;
+    } else if (r.linear) {
+      // A least-squares plane through noisy neighbours: the model the fit assumed. Blends of planes
+      // are exact for linear fields; the exponential's convexity would turn the fit's noise into
+      // bias where L is small and its fitted gradient large (the edge of a lit region).
+      out[c] = std::fmax(0.0f, L + dL);
     } else if (L > 1e-12f) {
       float t = dL / L;
       // Falling: the exponential. Rising: its second-order Taylor polynomial, which agrees to

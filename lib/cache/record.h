@@ -13,6 +13,7 @@ struct CacheRecord {
   int medium = -1;               // records only serve queries in their own medium
   bool near_surface = false;     // a surface lies within R: serve only queries that see the centre
   bool constant = false;         // no extrapolation: the value as it is (noisy components: see extrapolate)
+  bool linear = false;           // first-order extrapolation, clamped at 0 (gradients fitted to neighbours)
 };
 
 // Whether a surface blocks the straight way between two points (the cache asks it for records

@@ -188,6 +188,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     wo.metric = comp.metric;
     wo.limits = limits;
     wo.constant = comp.metric == RadiusMetric::Fixed;  // the noisy components (see CacheRecord::constant)
+    if (wo.constant) wo.fit_reach = float(options.at("fit_reach"));
     int launch = 0;
     // A fresh stream per wave and component, the same every run; the refiner reuses the wave's own.
     auto wave_seed = [&](int wave) { return (seed * 0x9E3779B9u + uint32_t(wave)) * 0x85EBCA6Bu + component_index; };

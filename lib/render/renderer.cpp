@@ -42,7 +42,8 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"ss_lights", {true, 1, 0, 1}},             // cached components, each switchable by name
         {"ss_surfaces", {true, 1, 0, 1}},
         {"ms", {true, 1, 0, 1}},
-        {"radius_scale", {false, 0.25, 1e-3, 100}},  // their radii: world space (render/world_radius.h)
+        {"radius_scale", {false, 0.25, 1e-3, 100}},
+        {"fit_reach", {false, 2, 0, 100}},          // their gradients: fitted to neighbours this many radii away  // their radii: world space (render/world_radius.h)
         {"record_samples_surfaces", {true, 128, 1, 1 << 16}},
         {"record_samples_ms", {true, 256, 1, 1 << 16}},
         {"surface_depth", {true, 1024, 1, 1 << 20}},  // interactions of the path-traced surface term

@@ -180,6 +180,17 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     ++stats.waves;
     pending.swap(misses);
   }
+  if (opt.fit_reach > 0.0f && cache.size() > 0) {
+    auto t0 = Clock::now();
+    cache.fit_gradients(opt.fit_reach);
+    stats.insert_s += seconds_since(t0);
+    t0 = Clock::now();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, queries.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t k = r.begin(); k != r.end(); ++k)
+        cache.lookup(queries[k].position, queries[k].medium, result[k], occlusion);
+    });
+    stats.lookup_s += seconds_since(t0);
+  }
   return result;
 }
 

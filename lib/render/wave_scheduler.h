@@ -22,6 +22,9 @@ struct WaveOptions {
   RadiusLimits limits;
   size_t max_wave = 1 << 15;  // records per kernel launch at most
   bool constant = false;      // the records do not extrapolate (CacheRecord::constant)
+  // After filling, fit each record's gradient to its neighbours (RecordOctree::fit_gradients, this
+  // reach in radii; 0: off) and look every query up again with those gradients.
+  float fit_reach = 0.0f;
 };
 
 struct WaveStats {

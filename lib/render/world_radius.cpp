@@ -87,11 +87,10 @@ void world_radii(const DeviceScene& scene, const std::vector<CacheQuery>& at, fl
     const float d_light = distance_to_lights(scene, q.position);
     // Probing farther than the other terms allow changes nothing.
     const float cap = std::min(d_light, clamp_radius(std::numeric_limits<float>::infinity(), limits, q.depth) / scale);
-    const float d_geometry = distance_to_geometry(scene, q.position, cap, false);
-    const float r = clamp_radius(scale * std::min(std::max(d_geometry, mfp), d_light), limits, q.depth);
+    const float d_surface = distance_to_geometry(scene, q.position, cap, true);
+    const float r = clamp_radius(scale * std::min(std::max(d_surface, mfp), d_light), limits, q.depth);
     radii[k] = r;
-    // Medium boundaries need no check at lookup (records serve their own medium only); surfaces do.
-    near_surface[k] = d_geometry < r && distance_to_geometry(scene, q.position, r, true) < r ? 1 : 0;
+    near_surface[k] = d_surface < r ? 1 : 0;
   });
 }
 

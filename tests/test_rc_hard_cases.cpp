@@ -1,0 +1,136 @@
+// The radiance cache on scenes of the kinds that broke it (issue "rc must pay"), each written from
+// scratch and checked against the path tracer on the same scene: light that fog scatters onto a
+// floor outside it, a point light above fog over a floor, a dense high-albedo block, and how the
+// record count grows with the resolution.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <string>
+#include <nlohmann/json.hpp>
+#include "device/device.h"
+#include "render/renderer.h"
+#include "scene/device_scene.h"
+#include "scene/scene.h"
+#include "scene_builders.h"
+
+using namespace vrc;
+
+namespace {
+
+std::shared_ptr<DeviceScene> scene_from(const std::string& json, int size) {
+  Scene s;
+  load_scene_json(s, json, ".");
+  s.camera.width = s.camera.height = size;
+  return std::make_shared<DeviceScene>(test::shared_device(), s);
+}
+
+struct Image {
+  std::vector<float> rgb;
+  nlohmann::json stats;
+  int size;
+  // Mean luminance-free average of rows [r0, r1) and columns [c0, c1).
+  double mean(int r0 = 0, int r1 = -1, int c0 = 0, int c1 = -1) const {
+    if (r1 < 0) r1 = size;
+    if (c1 < 0) c1 = size;
+    double sum = 0;
+    for (int r = r0; r < r1; ++r)
+      for (int c = c0; c < c1; ++c)
+        for (int k = 0; k < 3; ++k) sum += rgb[3 * (size_t(r) * size + c) + k];
+    return sum / (3.0 * (r1 - r0) * (c1 - c0));
+  }
+};
+
+Image render(const std::shared_ptr<DeviceScene>& scene, const std::string& integrator,
+             const std::map<std::string, double>& options) {
+  Renderer r(test::shared_device(), integrator);
+  for (const auto& [k, v] : options) {
+    if (r.is_int_option(k)) r.set_int(k, int(v));
+    else r.set_float(k, float(v));
+  }
+  r.set_scene(scene);
+  r.render();
+  return {r.framebuffer(), nlohmann::json::parse(r.stats_json()), scene->info().width};
+}
+
+// A spot light shines into a fog box standing on a larger floor; a sphere in the beam. The floor
+// around the box is lit by the spot only through the fog.
+const char* kFogBoxOnFloor = R"({
+  "camera": {"origin": [0, 2.5, 6], "target": [0, 0.5, 0], "fov": 45, "width": 64, "height": 64},
+  "shapes": [
+    {"type": "rectangle", "name": "floor", "center": [0, 0, 0], "u": [4, 0, 0], "v": [0, 0, -4], "albedo": 0.7},
+    {"type": "sphere", "name": "occluder", "center": [0.1, 1.0, 0], "radius": 0.25, "albedo": 0.5}
+  ],
+  "media": [{"name": "fog", "sigma_t": 0.4, "albedo": 0.7, "g": 0.0,
+             "shape": {"type": "box", "min": [-1, 0.0, -1], "max": [1, 1.6, 1]}}],
+  "lights": [{"type": "spot", "position": [0, 3, 0], "target": [0, 0, 0], "intensity": 40,
+              "cutoff_angle": 30, "beam_width": 20}]
+})";
+
+// A point light above a fog box that hovers 1 cm over a floor.
+const char* kLightAboveFogOverFloor = R"({
+  "camera": {"origin": [0, 1, 4], "target": [0, 0.5, 0], "fov": 40, "width": 64, "height": 64},
+  "shapes": [{"type": "rectangle", "name": "floor", "center": [0, 0, 0], "u": [2, 0, 0], "v": [0, 0, -2], "albedo": 0.6}],
+  "media": [{"name": "fog", "sigma_t": 0.5, "albedo": 0.9, "g": 0.0,
+             "shape": {"type": "box", "min": [-1, 0.01, -1], "max": [1, 1.5, 1]}}],
+  "lights": [{"type": "point", "position": [0, 2.3, 0], "intensity": 4}]
+})";
+
+// A dense, high-albedo block on a floor, lit by a point light outside it.
+const char* kDenseBlock = R"({
+  "camera": {"origin": [0, 1.5, 4], "target": [0, 0.5, 0], "fov": 40, "width": 64, "height": 64},
+  "shapes": [{"type": "rectangle", "name": "floor", "center": [0, 0, 0], "u": [3, 0, 0], "v": [0, 0, -3], "albedo": 0.5}],
+  "media": [{"name": "block", "sigma_t": 10, "albedo": 0.99, "g": 0.0,
+             "shape": {"type": "box", "min": [-0.5, 0.0, -0.5], "max": [0.5, 1, 0.5]}}],
+  "lights": [{"type": "point", "position": [1.5, 2.0, 1.5], "intensity": 20}]
+})";
+
+}  // namespace
+
+TEST(RcHardCases, FogScattersLightOntoTheFloorOutsideIt) {
+  auto scene = scene_from(kFogBoxOnFloor, 48);
+  Image pt = render(scene, "pt", {{"spp", 1024}, {"seed", 3}});
+  Image rc = render(scene, "rc", {{"spp", 4}, {"seed", 3}});
+  EXPECT_NEAR(rc.mean() / pt.mean(), 1.0, 0.015);
+  // The floor in front of the box (the bottom rows) sees the spot only through the fog; the cache
+  // used to leave that light out (2 % of pt's value).
+  const double floor_ratio = rc.mean(40, 48) / pt.mean(40, 48);
+  EXPECT_NEAR(floor_ratio, 1.0, 0.05) << "floor outside the fog";
+  // No seam: across the bottom edge of the box's front face (fog above, floor below), rc follows
+  // pt row by row in a band of columns through the middle.
+  for (int row = 24; row < 40; row += 2) {
+    const double a = rc.mean(row, row + 2, 18, 30), b = pt.mean(row, row + 2, 18, 30);
+    EXPECT_NEAR(a / b, 1.0, 0.08) << "rows " << row << "-" << row + 1;
+  }
+}
+
+TEST(RcHardCases, PointLightAboveFogOverAFloor) {
+  auto scene = scene_from(kLightAboveFogOverFloor, 32);
+  Image pt = render(scene, "pt", {{"spp", 2048}, {"seed", 5}});
+  Image rc = render(scene, "rc", {{"spp", 8}, {"seed", 5}});
+  EXPECT_NEAR(rc.mean() / pt.mean(), 1.0, 0.015);
+}
+
+TEST(RcHardCases, DenseHighAlbedoBlock) {
+  auto scene = scene_from(kDenseBlock, 32);
+  Image pt = render(scene, "pt", {{"spp", 1024}, {"seed", 7}});
+  Image rc = render(scene, "rc", {{"spp", 4}, {"seed", 7}});
+  EXPECT_NEAR(rc.mean() / pt.mean(), 1.0, 0.015);
+  // The block's faces (the middle of the image) carry the multiple scattering.
+  EXPECT_NEAR(rc.mean(8, 24, 8, 24) / pt.mean(8, 24, 8, 24), 1.0, 0.02);
+}
+
+TEST(RcHardCases, RecordsGrowSlowerThanThePixels) {
+  // World-space radii: 16x the pixels (128^2 to 512^2) may at most double the records of any
+  // component (pixel limits bind only as limits).
+  for (const char* json : {kFogBoxOnFloor, kDenseBlock}) {
+    Image small = render(scene_from(json, 128), "rc", {{"spp", 1}});
+    Image large = render(scene_from(json, 512), "rc", {{"spp", 1}});
+    for (const auto& [name, count] : small.stats["cache"]["records"].items()) {
+      const double n_small = count.get<double>(), n_large = large.stats["cache"]["records"][name].get<double>();
+      EXPECT_LE(n_large, 2.0 * n_small + 16) << name << ": " << n_small << " records at 128^2, " << n_large << " at 512^2";
+      // Multiple scattering is the smoothest component: at most 1 % of the pixels.
+      if (name == "ms") { EXPECT_LE(n_large, 0.01 * 512 * 512) << "ms records at 512^2"; }
+    }
+  }
+}
