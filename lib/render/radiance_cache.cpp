@@ -188,7 +188,15 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     wo.metric = comp.metric;
     wo.limits = limits;
     wo.constant = comp.metric == RadiusMetric::Fixed;  // the noisy components (see CacheRecord::constant)
-    if (wo.constant) wo.fit_reach = float(options.at("fit_reach"));
+    if (wo.constant) {
+      wo.fit_reach = float(options.at("fit_reach"));
+      // Their radii are world-space lengths of the scene; a cap in pixels would tie their number
+      // to the resolution again (only the lower pixel limit stays: sub-pixel records are waste).
+      wo.limits.max_px = 1e30f;
+      // A thin medium lit from afar has no length of its own below the scene's: bound R by the
+      // scene's size so that a record always has neighbours to fit its gradient to.
+      wo.limits.max_world = std::min(wo.limits.max_world, float(options.at("radius_scale")) * max_component(hi - lo));
+    }
     int launch = 0;
     // A fresh stream per wave and component, the same every run; the refiner reuses the wave's own.
     auto wave_seed = [&](int wave) { return (seed * 0x9E3779B9u + uint32_t(wave)) * 0x85EBCA6Bu + component_index; };

@@ -107,7 +107,10 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     std::vector<CacheQuery> wave;
     std::vector<uint32_t> wave_ids;
     for (size_t k = 0; k < order.size(); ++k) {
-      if (wave.size() >= opt.max_wave) break;
+      // Waves grow geometrically: before any record exists the predicted spacing is only the
+      // largest radius the limits allow, which in pixels shrinks with the resolution, so a first
+      // wave of every miss would place far more records than their world-space radii need.
+      if (wave.size() >= std::min(opt.max_wave, size_t(opt.first_wave) << std::min(stats.waves, 20))) break;
       const uint32_t id = order[k];
       const CacheQuery& q = queries[id];
       const float s = spacing[k];

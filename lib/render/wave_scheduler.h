@@ -21,6 +21,7 @@ struct WaveOptions {
   RadiusMetric metric = RadiusMetric::Second;
   RadiusLimits limits;
   size_t max_wave = 1 << 15;  // records per kernel launch at most
+  size_t first_wave = 512;    // records in the first launch; each next may double
   bool constant = false;      // the records do not extrapolate (CacheRecord::constant)
   // After filling, fit each record's gradient to its neighbours (RecordOctree::fit_gradients, this
   // reach in radii; 0: off) and look every query up again with those gradients.
