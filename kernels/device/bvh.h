@@ -34,24 +34,75 @@ typedef struct {
   float b1, b2;
 } vrc_hit;
 
-/* Moller-Trumbore; returns t in (tmin, tmax) or -1. */
-VRC_FN float vrc_intersect_triangle(float3 o, float3 d, __global const vrc_triangle* tri, float tmin,
-                                    float tmax, float* b1, float* b2) {
-  float3 e1 = vrc_f3(tri->e1), e2 = vrc_f3(tri->e2);
-  float3 p = cross(d, e2);
-  float det = dot(e1, p);
-  if (fabs(det) < 1e-20f) return -1.0f;
+/* Float32 rounding. VRC_ULP is one unit in the last place relative to a coordinate's magnitude. A
+ * point on a triangle (vrc_hit_point) lies within a few ulps of the triangle's coordinate magnitude
+ * (vrc_triangle_magnitude) from its plane, wherever the ray came from; offsets and tmin windows are
+ * this bound, never a fraction of the scene's extent (a medium point near a boundary or a light near
+ * a floor would otherwise be on the wrong side of it). */
+#define VRC_ULP 1.1920929e-7f
+#define VRC_HIT_ULPS 32.0f
+
+VRC_FN float vrc_mag3(float3 v) { return fmax(fabs(v.x), fmax(fabs(v.y), fabs(v.z))); }
+
+/* Ray set-up of the watertight ray/triangle test (Woop, Benthin & Wald, "Watertight Ray/Triangle
+ * Intersection", JCGT 2013): the axis kz along which d is largest becomes the depth axis, (kx, ky)
+ * (swapped when d[kz] < 0, which keeps the winding) the image plane, and the shear (sx, sy, sz)
+ * maps d to (0, 0, 1). */
+typedef struct {
+  float3 o;
+  int kx, ky, kz;
+  float sx, sy, sz;
+} vrc_ray;
+
+VRC_FN float vrc_comp(float3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
+
+VRC_FN vrc_ray vrc_ray_make(float3 o, float3 d) {
+  vrc_ray r;
+  float3 a = fabs(d);
+  r.o = o;
+  r.kz = a.x > a.y ? (a.x > a.z ? 0 : 2) : (a.y > a.z ? 1 : 2);
+  r.kx = r.kz == 2 ? 0 : r.kz + 1;
+  r.ky = r.kx == 2 ? 0 : r.kx + 1;
+  float dz = vrc_comp(d, r.kz);
+  if (dz < 0.0f) {
+    int t = r.kx;
+    r.kx = r.ky;
+    r.ky = t;
+  }
+  r.sx = vrc_comp(d, r.kx) / dz;
+  r.sy = vrc_comp(d, r.ky) / dz;
+  r.sz = 1.0f / dz;
+  return r;
+}
+
+/* Watertight ray/triangle test (both sides); returns t in (tmin, tmax) or -1, and the barycentrics
+ * of v0 + b1 e1 + b2 e2. The edge functions U, V, W of an edge shared by two triangles are computed
+ * from the same two transformed vertices in both, so they are exact negatives of each other (FP
+ * contraction is off: an FMA would round the two products differently) and a ray through the edge
+ * hits at least one of the triangles; a zero edge function counts as inside, so a ray exactly
+ * through an edge or vertex may hit both (at the same t), never neither. Watertight between
+ * triangles that reconstruct the shared vertex v0 + e identically (quads split along a diagonal
+ * from a common v0, edges whose differences are exact in float: Sterbenz, as for box corners). */
+VRC_FN float vrc_intersect_triangle(const vrc_ray* r, __global const vrc_triangle* tri, float tmin, float tmax,
+                                    float* b1, float* b2) {
+#pragma OPENCL FP_CONTRACT OFF
+  float3 v0 = vrc_f3(tri->v0);
+  float3 pa = v0 - r->o, pb = (v0 + vrc_f3(tri->e1)) - r->o, pc = (v0 + vrc_f3(tri->e2)) - r->o;
+  float az = vrc_comp(pa, r->kz), bz = vrc_comp(pb, r->kz), cz = vrc_comp(pc, r->kz);
+  float ax = vrc_comp(pa, r->kx) - r->sx * az, ay = vrc_comp(pa, r->ky) - r->sy * az;
+  float bx = vrc_comp(pb, r->kx) - r->sx * bz, by = vrc_comp(pb, r->ky) - r->sy * bz;
+  float cx = vrc_comp(pc, r->kx) - r->sx * cz, cy = vrc_comp(pc, r->ky) - r->sy * cz;
+  float u = cx * by - cy * bx;
+  float v = ax * cy - ay * cx;
+  float w = bx * ay - by * ax;
+  if ((u < 0.0f || v < 0.0f || w < 0.0f) && (u > 0.0f || v > 0.0f || w > 0.0f)) return -1.0f;
+  float det = u + v + w;
+  if (det == 0.0f) return -1.0f;
   float inv = 1.0f / det;
-  float3 s = o - vrc_f3(tri->v0);
-  float u = dot(s, p) * inv;
-  if (u < 0.0f || u > 1.0f) return -1.0f;
-  float3 q = cross(s, e1);
-  float v = dot(d, q) * inv;
-  if (v < 0.0f || u + v > 1.0f) return -1.0f;
-  float t = dot(e2, q) * inv;
-  if (t <= tmin || t >= tmax) return -1.0f;
-  *b1 = u;
-  *b2 = v;
+  float t = (u * (r->sz * az) + v * (r->sz * bz) + w * (r->sz * cz)) * inv;
+  if (!(t > tmin && t < tmax)) return -1.0f;
+  *b1 = v * inv;
+  *b2 = w * inv;
   return t;
 }
 
@@ -75,6 +126,7 @@ VRC_FN vrc_hit vrc_intersect(const vrc_scene* s, float3 o, float3 d, float tmin,
   /* Axis-parallel rays: 1/0 = inf keeps the slab test correct. */
   float3 inv_d = (float3)(1.0f / d.x, 1.0f / d.y, 1.0f / d.z);
   float hit_key = tmax; /* hit.t, with the tie-break bias of boundaries */
+  vrc_ray ray = vrc_ray_make(o, d);
   int stack[VRC_BVH_STACK];
   int sp = 0;
   int node = 0;
@@ -87,7 +139,7 @@ VRC_FN vrc_hit vrc_intersect(const vrc_scene* s, float3 o, float3 d, float tmin,
         /* A medium boundary coplanar with a surface (fog resting on a floor) must not win the tie:
          * boundaries compete as if they were ray_epsilon farther away. */
         float bias = s->tris[i].medium >= 0 ? s->info->ray_epsilon : 0.0f;
-        float t = vrc_intersect_triangle(o, d, &s->tris[i], tmin, hit_key - bias, &b1, &b2);
+        float t = vrc_intersect_triangle(&ray, &s->tris[i], tmin, hit_key - bias, &b1, &b2);
         if (t > 0.0f) {
           hit_key = t + bias;
           hit.t = t;
@@ -119,6 +171,31 @@ VRC_FN vrc_hit vrc_intersect(const vrc_scene* s, float3 o, float3 d, float tmin,
 
 VRC_FN float3 vrc_triangle_normal(__global const vrc_triangle* tri) {
   return normalize(cross(vrc_f3(tri->e1), vrc_f3(tri->e2)));
+}
+
+/* The point where the ray o + t d hits triangle tri, projected onto the triangle's plane: o + t d
+ * resolves the position along the plane as well as the ray's own coordinates allow (barycentrics,
+ * v0 + b1 e1 + b2 e2, only to the rounding of the triangle's coordinates: ~2e-7 m on a 4 m floor),
+ * the projection puts it on the plane up to the rounding of x - v0 (exactly, for axis-aligned
+ * planes), whatever the rounding of o and t. A point light 1e-6 m above a floor is then 1e-6 m above
+ * the point. */
+VRC_FN float3 vrc_hit_point(__global const vrc_triangle* tri, float3 o, float3 d, vrc_hit hit) {
+  float3 x = o + hit.t * d;
+  float3 n = vrc_triangle_normal(tri);
+  return x - n * dot(n, x - vrc_f3(tri->v0));
+}
+
+/* Bound on the distance from a point computed on triangle tri (vrc_hit_point, or a ray's hit) to
+ * its plane: VRC_HIT_ULPS ulps of the coordinates involved. */
+VRC_FN float vrc_triangle_tolerance(__global const vrc_triangle* tri) {
+  return VRC_HIT_ULPS * VRC_ULP *
+         (vrc_mag3(vrc_f3(tri->v0)) + vrc_mag3(vrc_f3(tri->e1)) + vrc_mag3(vrc_f3(tri->e2)));
+}
+
+/* tmin (or, at the far end, how far short to stop) of a ray along unit d from a point on triangle
+ * tri: the ray cannot re-hit tri's plane beyond this. Grazing directions are bounded at cos = 1e-3. */
+VRC_FN float vrc_leave_tmin(__global const vrc_triangle* tri, float3 d) {
+  return vrc_triangle_tolerance(tri) / fmax(fabs(dot(vrc_triangle_normal(tri), d)), 1e-3f);
 }
 
 #endif
