@@ -41,8 +41,9 @@ typedef struct {
 VRC_FN float3 vrc_segment_light(const vrc_scene* s, float3 o, float3 d, float t, __global const vrc_light* l,
                                 int medium, float3 tr_t, float3 sigma_s, float g) {
   float3 x = o + t * d;
-  float3 v = vrc_f3(l->position) - x;
-  float r = fmax(length(v), s->info->ray_epsilon);
+  float3 y = vrc_f3(l->position);
+  float3 v = y - x;
+  float r = vrc_light_distance(v, x, y);
   float3 wi = v / r;
   float3 I = vrc_point_light_intensity(l, -wi);
   if (vrc_max3(I) <= 0.0f) return (float3)(0.0f);
@@ -56,7 +57,9 @@ VRC_FN float3 vrc_segment_light(const vrc_scene* s, float3 o, float3 d, float t,
 VRC_FN float3 vrc_point_light_segment(const vrc_scene* s, float3 o, float3 d, float tmax, __global const vrc_light* l,
                                       int medium, float3 sigma_t, float3 sigma_s, float g, int scatter, float ta,
                                       float3 tr_a, float pdf_a, float ul) {
-  vrc_equiangular e = vrc_equiangular_setup(o, d, vrc_f3(l->position), tmax, s->info->ray_epsilon);
+  float3 y = vrc_f3(l->position);
+  /* h is clamped at the float32 resolution of the points (any h_min > 0 keeps the pdf exact). */
+  vrc_equiangular e = vrc_equiangular_setup(o, d, y, tmax, fmax(VRC_ULP * fmax(vrc_mag3(o), vrc_mag3(y)), 1e-18f));
   float3 sum = (float3)(0.0f);
   if (scatter) {
     float3 f = vrc_segment_light(s, o, d, ta, l, medium, tr_a, sigma_s, g);
@@ -71,11 +74,19 @@ VRC_FN float3 vrc_point_light_segment(const vrc_scene* s, float3 o, float3 d, fl
   return sum;
 }
 
+/* Paths that did not finish, counted when `counters` is not null: [0] reached lim.max_depth
+ * interactions (the light of their further interactions is not estimated), [1] were ended by the
+ * crossing guard (4 VRC_MAX_CROSSINGS boundaries between two interactions). */
+#define VRC_PT_COUNT_MAX_DEPTH 0
+#define VRC_PT_COUNT_CROSSINGS 1
+#define VRC_PT_COUNTERS 2
+
 VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium, vrc_rng* rng,
-                              vrc_path_limits lim) {
-  const float eps = s->info->ray_epsilon;
+                              vrc_path_limits lim, __global int* counters) {
   const int light_count = s->info->light_count;
   float3 L = (float3)(0.0f), beta = (float3)(1.0f);
+  /* crossings: boundaries crossed since the last interaction (a bound on a ray stuck between
+   * boundaries, not on the walk: a dense-medium walk may cross its boundary any number of times). */
   int n_scatter = 0, depth = 0, crossings = 0;
   float tmin = 0.0f;
   float prev_pdf = 0.0f; /* solid-angle pdf of the last sampled direction; 0: camera ray, no MIS */
@@ -133,7 +144,8 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
             if (vrc_max3(ls.L) > 0.0f) {
               float ph = vrc_hg_eval(dot(d, ls.wi), g);
               float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, ph) : 1.0f;
-              float dist = ls.pdf > 0.0f ? ls.dist - eps : ls.dist;
+              /* An area light: stop short of its own plane's rounding. */
+              float dist = ls.pdf > 0.0f ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
               float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium);
               L += beta * (tr_a * sigma_s / pdf_a) * ph * ls.L * tr_l * (w / pmf);
             }
@@ -144,13 +156,14 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
           beta *= tr_a * sigma_s / pdf_a;
           o += ta * d;
           ++n_scatter;
-          ++depth;
+          if (++depth == lim.max_depth && counters) atomic_inc(&counters[VRC_PT_COUNT_MAX_DEPTH]);
           float3 nd = vrc_sample_hg(vrc_rng_float(rng), vrc_rng_float(rng), d, g);
           prev_pdf = vrc_hg_eval(dot(d, nd), g);
           d = nd;
           tmin = 0.0f;
           travelled = 0.0f;
-          if (!vrc_russian_roulette(&beta, depth, lim.rr_depth, rng)) break;
+          crossings = 0;
+          if (!vrc_russian_roulette_throughput(&beta, depth, lim.rr_depth, rng)) break;
           continue;
         }
         float p_pass = vrc_mean3(tr_a);
@@ -161,13 +174,18 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
 
     if (hit.tri < 0) break;
     __global const vrc_triangle* tri = &s->tris[hit.tri];
-    float3 x = o + hit.t * d;
+    float3 x = vrc_hit_point(tri, o, d, hit);
     if (tri->medium >= 0) { /* index-matched boundary: only the medium changes */
       medium = vrc_medium_after(s, tri, d);
       o = x;
       travelled += hit.t;
-      tmin = eps;
-      if (++crossings > 4 * VRC_MAX_CROSSINGS) break;
+      /* Past the rounding of this boundary's plane only: a surface or boundary right behind it is
+       * still hit (a scene-scale tmin let a walk skip the boundary it had just crossed). */
+      tmin = vrc_leave_tmin(tri, d);
+      if (++crossings > 4 * VRC_MAX_CROSSINGS) {
+        if (counters) atomic_inc(&counters[VRC_PT_COUNT_CROSSINGS]);
+        break;
+      }
       continue;
     }
 
@@ -181,20 +199,23 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
     float3 albedo = vrc_f3(mat->albedo);
     if (vrc_max3(albedo) <= 0.0f) break;
     if (++depth > lim.max_depth) break;
+    if (depth == lim.max_depth && counters) atomic_inc(&counters[VRC_PT_COUNT_MAX_DEPTH]);
     float3 ns = front ? n : -n;
-    float3 xo = x + ns * eps;
+    /* Rays leave x itself (not a point offset along ns): the light's distance and cosine are those
+     * of the surface point (a point light 1e-6 m above a floor is above it), and only hits within
+     * the rounding of x's plane are skipped (vrc_leave_tmin). */
 
     if (light_count > 0) {
       float pmf;
       __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
       float u1 = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
-      vrc_light_sample ls = vrc_sample_light(s, l, xo, u1, u2);
+      vrc_light_sample ls = vrc_sample_light(s, l, x, u1, u2);
       float cos_i = dot(ns, ls.wi);
       if (cos_i > 0.0f && vrc_max3(ls.L) > 0.0f) {
         float bsdf_pdf = cos_i * VRC_INV_PI;
         float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, bsdf_pdf) : 1.0f;
-        float dist = ls.pdf > 0.0f ? ls.dist - 2.0f * eps : ls.dist;
-        float3 tr_l = vrc_transmittance(s, xo, ls.wi, dist, medium);
+        float dist = ls.pdf > 0.0f ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
+        float3 tr_l = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium);
         L += beta * albedo * (VRC_INV_PI * cos_i) * ls.L * tr_l * (w / pmf);
       }
     }
@@ -202,11 +223,12 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
     float3 nd = vrc_sample_cosine_hemisphere(vrc_rng_float(rng), vrc_rng_float(rng), ns);
     prev_pdf = fmax(dot(ns, nd), 1e-8f) * VRC_INV_PI;
     beta *= albedo;
-    o = xo;
+    o = x;
     d = nd;
-    tmin = 0.0f;
+    tmin = vrc_leave_tmin(tri, nd);
     travelled = 0.0f;
-    if (!vrc_russian_roulette(&beta, depth, lim.rr_depth, rng)) break;
+    crossings = 0;
+    if (!vrc_russian_roulette_throughput(&beta, depth, lim.rr_depth, rng)) break;
   }
   return L;
 }
@@ -223,7 +245,8 @@ VRC_FN float3 vrc_camera_dir(__constant const vrc_scene_info* info, int px, int 
 __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
                      __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
                      __global const vrc_medium* media, __global const vrc_light* lights, __global float4* accum,
-                     __global int* invalid_samples, uint seed, int sample_begin, int sample_count,
+                     __global int* invalid_samples, __global int* counters, uint seed, int sample_begin,
+                     int sample_count,
                      int max_scatter, int max_depth, int rr_depth, int surface_first,
                      int direct_point_lights) {
   int pixel = get_global_id(0);
@@ -242,7 +265,7 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
     vrc_rng rng = vrc_rng_seed((vrc_ulong)pixel, (vrc_ulong)(sample_begin + k), (vrc_ulong)seed);
     float u1 = vrc_rng_float(&rng), u2 = vrc_rng_float(&rng);
     float3 d = vrc_camera_dir(info, px, py, u1, u2);
-    float3 L = vrc_pt_radiance(&s, vrc_f3(info->cam_origin), d, info->camera_medium, &rng, lim);
+    float3 L = vrc_pt_radiance(&s, vrc_f3(info->cam_origin), d, info->camera_medium, &rng, lim, counters);
     if (!vrc_finite3(L)) { /* never let one bad sample poison an image: drop it and count it */
       atomic_inc(invalid_samples);
       L = (float3)(0.0f);
@@ -288,7 +311,7 @@ __kernel void vrc_pt_inscatter(__constant const vrc_scene_info* info, __global c
     for (int k = 0; k < samples; ++k) {
       vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ 0x5EED1Eu);
       float3 wi = vrc_sample_hg(vrc_rng_float(&rng), vrc_rng_float(&rng), omega, g);
-      float3 L = vrc_pt_radiance(&s, x, wi, medium, &rng, lim);
+      float3 L = vrc_pt_radiance(&s, x, wi, medium, &rng, lim, 0);
       if (vrc_finite3(L)) sum += L;
     }
     sum /= (float)samples;

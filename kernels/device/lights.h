@@ -29,6 +29,14 @@ VRC_FN float3 vrc_point_light_intensity(__global const vrc_light* l, float3 w) {
   return vrc_f3(l->intensity) * profile;
 }
 
+/* |v|, the distance from x to a light point y = x + v, clamped below at the float32 resolution of
+ * the two points (one ulp of their coordinates; nothing finer is resolved) and at 1e-18 (where r^2
+ * would underflow), so that 1/r^2 stays finite. Not a scene-scale bound: a light 1e-6 m from a
+ * surface point is 1e-6 m from it. */
+VRC_FN float vrc_light_distance(float3 v, float3 x, float3 y) {
+  return fmax(length(v), fmax(VRC_ULP * fmax(vrc_mag3(x), vrc_mag3(y)), 1e-18f));
+}
+
 typedef struct {
   float3 wi;    /* unit direction from the shading point toward the light */
   float dist;   /* distance to the light sample (INFINITY: directional) */
@@ -41,7 +49,6 @@ VRC_FN vrc_light_sample vrc_sample_light(const vrc_scene* s, __global const vrc_
                                          float u2) {
   vrc_light_sample ls;
   ls.pdf = 0.0f;
-  float min_r = s->info->ray_epsilon;
   if (l->type == VRC_LIGHT_DIRECTIONAL) {
     ls.wi = -vrc_f3(l->direction);
     ls.dist = INFINITY;
@@ -56,7 +63,7 @@ VRC_FN vrc_light_sample vrc_sample_light(const vrc_scene* s, __global const vrc_
     float area = 0.5f * length(n);
     n = normalize(n);
     float3 v = y - x;
-    float r = fmax(length(v), min_r);
+    float r = vrc_light_distance(v, x, y);
     ls.wi = v / r;
     ls.dist = r;
     float cos_l = -dot(n, ls.wi);
@@ -69,7 +76,7 @@ VRC_FN vrc_light_sample vrc_sample_light(const vrc_scene* s, __global const vrc_
     return ls;
   }
   float3 v = vrc_f3(l->position) - x;
-  float r = fmax(length(v), min_r);
+  float r = vrc_light_distance(v, x, vrc_f3(l->position));
   ls.wi = v / r;
   ls.dist = r;
   ls.L = vrc_point_light_intensity(l, -ls.wi) / (r * r);

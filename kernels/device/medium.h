@@ -22,21 +22,31 @@ VRC_FN int vrc_medium_after(const vrc_scene* s, __global const vrc_triangle* tri
 }
 
 /* Transmittance from p along unit d over distance dist, starting in `medium`: 0 if a surface blocks
- * the way, else the product over the media crossed. */
-VRC_FN float3 vrc_transmittance(const vrc_scene* s, float3 p, float3 d, float dist, int medium) {
-  float eps = s->info->ray_epsilon;
+ * the way, else the product over the media crossed. Hits closer than tmin are not looked for (a
+ * point on a surface passes vrc_leave_tmin, a medium point 0); the transmittance still covers the
+ * whole way from p. After each boundary crossing the search resumes from the crossing point past
+ * the rounding of that boundary's plane only (vrc_leave_tmin), so a surface or boundary right
+ * behind it is still seen. */
+VRC_FN float3 vrc_transmittance_from(const vrc_scene* s, float3 p, float3 d, float tmin, float dist, int medium) {
   float3 tr = (float3)(1.0f);
   for (int i = 0; i < VRC_MAX_CROSSINGS; ++i) {
-    vrc_hit hit = vrc_intersect(s, p, d, eps, dist);
+    vrc_hit hit = vrc_intersect(s, p, d, tmin, dist);
     if (hit.tri < 0) return tr * vrc_medium_tr(s, medium, dist);
     __global const vrc_triangle* tri = &s->tris[hit.tri];
     if (tri->medium < 0) return (float3)(0.0f);
     tr *= vrc_medium_tr(s, medium, hit.t);
     medium = vrc_medium_after(s, tri, d);
-    p += hit.t * d;
+    p = vrc_hit_point(tri, p, d, hit);
     dist -= hit.t;
+    tmin = vrc_leave_tmin(tri, d);
   }
   return (float3)(0.0f);
+}
+
+/* The same from a point p off every surface (a medium point, or a point already offset from its
+ * surface): nothing to skip. */
+VRC_FN float3 vrc_transmittance(const vrc_scene* s, float3 p, float3 d, float dist, int medium) {
+  return vrc_transmittance_from(s, p, d, 0.0f, dist, medium);
 }
 
 /* sigma_t of medium m (vacuum: 0). */

@@ -17,6 +17,23 @@ VRC_FN bool vrc_russian_roulette(float3* beta, int depth, int rr_depth, vrc_rng*
   return true;
 }
 
+/* Russian roulette on the throughput alone (the rule of pbrt-v4): from rr_depth interactions on, a
+ * path whose largest throughput component q is below 1 survives with probability q and is
+ * reweighted by 1 / q. A surviving path's largest component is then 1, so weights never grow: in a
+ * medium of albedo a the walk goes on with probability a per scattering, as an analog walk would.
+ * The capped rule above (q <= 0.95) multiplies a surviving path by a / 0.95 per event: for
+ * a = 0.999 the hundreds of events a walk in a dense medium needs weigh ~1.05^n at probability
+ * 0.95^n, which finite images almost never sample (light lost in practice, rare huge fireflies).
+ * Walks end at the path's max_depth at the latest. */
+VRC_FN bool vrc_russian_roulette_throughput(float3* beta, int depth, int rr_depth, vrc_rng* rng) {
+  if (depth < rr_depth) return true;
+  float q = vrc_max3(*beta);
+  if (q >= 1.0f) return true;
+  if (vrc_rng_float(rng) >= q) return false;
+  *beta /= q;
+  return true;
+}
+
 /* Density of free-flight sampling at distance t, averaged over the three channel choices. */
 VRC_FN float vrc_distance_pdf(float3 sigma_t, float3 tr) { return vrc_mean3(sigma_t * tr); }
 

@@ -40,6 +40,8 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   accum.fill_zero(device_);
   Buffer invalid(device_, sizeof(cl_int));
   invalid.fill_zero(device_);
+  Buffer counters(device_, 2 * sizeof(cl_int));  // kernels/pt.cl, VRC_PT_COUNTERS
+  counters.fill_zero(device_);
 
   int arg = 0;
   auto set = [&](size_t size, const void* value) { check_cl(clSetKernelArg(kernel_, arg++, size, value), "clSetKernelArg(vrc_pt)"); };
@@ -51,6 +53,7 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   set(sizeof(cl_mem), scene.lights_buf.arg());
   set(sizeof(cl_mem), accum.arg());
   set(sizeof(cl_mem), invalid.arg());
+  set(sizeof(cl_mem), counters.arg());
   set(sizeof(cl_uint), &seed);
   const int sample_begin_arg = arg;
   arg += 2;
@@ -89,6 +92,11 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   stats.samples = (long long)pixels * spp;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
   stats.invalid_samples = bad;
+  // Paths that did not finish (kernels/pt.cl): reported, so that a limit that cuts light is seen.
+  cl_int unfinished[2] = {0, 0};
+  counters.read(device_, unfinished, sizeof(unfinished));
+  stats.extra["pt.paths_at_max_depth"] = unfinished[0];
+  stats.extra["pt.paths_ended_by_crossing_guard"] = unfinished[1];
 }
 
 }  // namespace vrc
