@@ -194,6 +194,9 @@ void check_material(const Material& material, const std::string& label) {
   check_non_negative(material.emission, label, "emission");
 }
 
+// Shortest mean free path accepted, in float32 ulps of the medium's largest coordinate (Scene::validate).
+constexpr double kMeanFreePathUlps = 64;
+
 void check_medium(const Medium& medium, const std::string& label) {
   require(medium.kind == MediumKind::Homogeneous,
           label + ": unknown medium kind " + std::to_string(static_cast<int>(medium.kind)));
@@ -299,6 +302,22 @@ void Scene::validate() const {
     require(back == static_cast<int>(i), label + ": boundary meshes[" + std::to_string(medium.boundary) +
                                              "] does not point back to it (its medium index is " +
                                              std::to_string(back) + ")");
+    // The kernels place points in float32, which resolves a coordinate of magnitude m to one ulp,
+    // 2^-23 m. A walk whose mean free path spans only a few such steps is rounding, not transport
+    // (at sigma_t = 1e30 no step moves a point at all: a black image); at 64 ulps and more the path
+    // tracer agrees with the same medium made less dense (tests/test_pt_hard_cases.cpp). Refused
+    // here, with what to change, rather than rendered wrong.
+    float magnitude = 0.0f;
+    for (const vec3& p : meshes[medium.boundary].positions)
+      magnitude = std::max(magnitude, std::max(std::fabs(p.x), std::max(std::fabs(p.y), std::fabs(p.z))));
+    const double resolution = kMeanFreePathUlps * std::ldexp(double(std::max(magnitude, 1e-30f)), -23);
+    const double sigma_max = max_component(medium.sigma_t);
+    require(sigma_max * resolution <= 1.0,
+            label + ": sigma_t = " + fmt_colour(medium.sigma_t) + ": a mean free path of " + fmt(float(1.0 / sigma_max)) +
+                " m is below what float32 resolves at the medium's coordinates (" +
+                std::to_string(int(kMeanFreePathUlps)) + " ulps of " + fmt(magnitude) + " m = " +
+                fmt(float(resolution)) + " m); lower sigma_t to at most " + fmt(float(1.0 / resolution)) +
+                " (a medium that thick looks the same at any greater density) or move it nearer the origin");
   }
 
   for (size_t i = 0; i < lights.size(); ++i) check_light(lights[i], item_label("lights", i, ""));
