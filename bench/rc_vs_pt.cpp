@@ -44,7 +44,7 @@ std::vector<std::pair<std::string, double>> rc_options;
 Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> scene, const std::string& integrator,
            int spp, int seed, float tolerance, bool full) {
   Renderer r(device, integrator);
-  r.set_int("spp", spp);
+  if (spp > 0) r.set_int("spp", spp);  // rc: 0 keeps its default
   r.set_int("seed", seed);
   if (integrator == "pt" && !full) r.set_int("max_depth", 1);
   if (integrator == "rc") {
@@ -70,7 +70,7 @@ Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> sc
 
 int main(int argc, char** argv) {
   std::string scene_path = std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json";
-  int reference_spp = 8192, rc_spp = 4;
+  int reference_spp = 8192, rc_spp = 0, downsample = 1;
   float tolerance = 0.05f;
   bool full = false;
   int width = 0;
@@ -83,6 +83,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--rc-spp") && i + 1 < argc) rc_spp = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--tolerance") && i + 1 < argc) tolerance = float(std::atof(argv[++i]));
     else if (!std::strcmp(argv[i], "--width") && i + 1 < argc) width = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--downsample") && i + 1 < argc) downsample = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--rc-option") && i + 1 < argc) {
       std::string kv = argv[++i];
       size_t eq = kv.find('=');
@@ -111,6 +112,7 @@ int main(int argc, char** argv) {
     const std::string base = scene_path.substr(scene_path.find_last_of('/') + 1);
     const std::string mitsuba = std::string(VRC_SOURCE_DIR) + "/tests/data/" + base.substr(0, base.size() - 5) + ".exr";
     double var_ref = 0;  // the reference's own relMSE, subtracted from the measured ones
+    std::vector<float> half_a, half_b;
     if (full && width <= 0 && std::ifstream(mitsuba).good()) {
       int w = 0, h = 0;
       read_exr(mitsuba, w, h, ref.image);
@@ -121,10 +123,29 @@ int main(int argc, char** argv) {
       ref.image.resize(a.image.size());
       for (size_t i = 0; i < a.image.size(); ++i) ref.image[i] = 0.5f * (a.image[i] + b.image[i]);
       var_ref = rel_mse(a.image, b.image) / 4.0;
+      half_a = a.image;
+      half_b = b.image;
       reference = std::string(full ? "pt " : "pt max_depth 1, ") + std::to_string(reference_spp) + " spp (noise " +
                   std::to_string(var_ref) + " subtracted)";
     }
-    auto error = [&](const std::vector<float>& image) { return std::max(rel_mse(image, ref.image) - var_ref, 1e-12); };
+    // --downsample F: every image is box-filtered by F x F before it is compared (the issue's
+    // protocol: 512^2 renders compared at 128^2).
+    const int W = s.camera.width, H = s.camera.height;
+    auto box = [&](const std::vector<float>& img) {
+      if (downsample <= 1) return img;
+      const int w = W / downsample, h = H / downsample;
+      std::vector<float> out(3 * size_t(w) * h, 0.0f);
+      for (int y = 0; y < h * downsample; ++y)
+        for (int x = 0; x < w * downsample; ++x)
+          for (int c = 0; c < 3; ++c)
+            out[3 * (size_t(y / downsample) * w + x / downsample) + c] +=
+                img[3 * (size_t(y) * W + x) + c] / float(downsample * downsample);
+      return out;
+    };
+    // The reference's own noise, measured on the filtered halves.
+    if (downsample > 1 && !half_a.empty()) var_ref = rel_mse(box(half_a), box(half_b)) / 4.0;
+    const std::vector<float> ref_box = box(ref.image);
+    auto error = [&](const std::vector<float>& image) { return std::max(rel_mse(box(image), ref_box) - var_ref, 1e-12); };
     Run rc = render(device, scene, "rc", rc_spp, 1, tolerance, full);
     double e_rc = error(rc.image);
     std::fprintf(stderr, "reference: %s\n", reference.c_str());
@@ -152,9 +173,9 @@ int main(int argc, char** argv) {
     const bool extrapolated = t_pt < 0;
     if (extrapolated) t_pt = t_prev * e_prev / e_rc;
     std::printf(
-        "{\"scene\": \"%s\", \"mode\": \"%s\", \"width\": %d, \"device\": \"%s\", \"rc_seconds\": %.4f, \"rc_relmse\": %.4g, \"pt_seconds_at_rc_relmse\": "
+        "{\"scene\": \"%s\", \"mode\": \"%s\", \"downsample\": %d, \"width\": %d, \"device\": \"%s\", \"rc_seconds\": %.4f, \"rc_relmse\": %.4g, \"pt_seconds_at_rc_relmse\": "
         "%.4f, \"pt_spp_reached\": %d, \"pt_extrapolated\": %s, \"speedup_rc_over_pt\": %.2f, \"rc_stats\": %s}\n",
-        scene_path.c_str(), full ? "full" : "single scattering from lights", s.camera.width, device->name().c_str(), rc.seconds, e_rc, t_pt, spp_reached, extrapolated ? "true" : "false", t_pt / rc.seconds,
+        scene_path.c_str(), full ? "full" : "single scattering from lights", downsample, s.camera.width, device->name().c_str(), rc.seconds, e_rc, t_pt, spp_reached, extrapolated ? "true" : "false", t_pt / rc.seconds,
         rc.stats.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vrc-bench-rc-vs-pt: %s\n", e.what());

@@ -33,7 +33,7 @@ typedef struct {
   /* 1: the segments that surface_first makes only attenuate still collect single scattering from
    * point-like lights (the radiance cache evaluates that component directly, here, instead of
    * caching it: one shadow ray per sample costs less than a cache lookup, docs/rc.md). */
-  int direct_point_lights;
+  int direct_point_lights; /* > 0: that many light connections per such segment */
 } vrc_path_limits;
 
 /* Contribution to the segment integral at distance t from point-like light l (before 1/pdf):
@@ -106,20 +106,28 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
       bool filtered = (lim.surface_first >= 1 && depth == 0) ||
                       (lim.surface_first >= 2 && depth == 1 && vrc_hg_is_isotropic(g));
       if (limited || filtered) {
-        if (lim.direct_point_lights && !limited && light_count > 0) {
+        if (lim.direct_point_lights > 0 && !limited && light_count > 0) {
           /* A segment the surface filter excluded still takes its single scattering from point-like
-           * lights. Distance sampling's point is drawn to weigh the MIS; nothing scatters there. */
-          float pmf;
-          __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
-          float ul = vrc_rng_float(rng), ut = vrc_rng_float(rng);
-          if (vrc_light_is_point_like(l->type)) {
-            int c = min((int)(ut * 3.0f), 2);
+           * lights, with direct_point_lights connections stratified in the light choice and the
+           * equiangular distance. Distance sampling's point is drawn to weigh the MIS; nothing
+           * scatters there. */
+          const int n = lim.direct_point_lights;
+          float u_light = vrc_rng_float(rng), u_angle = vrc_rng_float(rng);
+          for (int j = 0; j < n; ++j) {
+            float pmf;
+            __global const vrc_light* l =
+                &s->lights[vrc_pick_light(s, fmin(((float)j + u_light) / (float)n, 0.99999994f), &pmf)];
+            /* The equiangular number: a rotated Weyl sequence, well spread for any n. */
+            float ul = u_angle + 0.61803399f * (float)j;
+            ul -= floor(ul);
+            if (!vrc_light_is_point_like(l->type)) continue;
+            int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);
             float sc = vrc_channel(sigma_t, c);
             float ta = sc > 0.0f ? -log(1.0f - vrc_rng_float(rng)) / sc : INFINITY;
             int hit_in = ta < tmax;
             float3 tr_a = vrc_medium_tr(s, medium, hit_in ? ta : tmax);
             L += beta * vrc_point_light_segment(s, o, d, tmax, l, medium, sigma_t, sigma_s, g, hit_in, ta, tr_a,
-                                                vrc_distance_pdf(sigma_t, tr_a), ul) / pmf;
+                                                vrc_distance_pdf(sigma_t, tr_a), ul) / (pmf * (float)n);
           }
         }
         beta *= vrc_medium_tr(s, medium, tmax);

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <random>
 #include "api/error.h"
-#include "cache/octree.h"
+#include "cache/record_cache.h"
 #include "cache/radius.h"
 #include "device/device.h"
 #include "io/image_io.h"
@@ -79,8 +79,8 @@ TEST(CacheRecord, ExponentialExtrapolationIsExactForFallingExponentials) {
   EXPECT_NEAR(big, 13e-6f, 1e-9f);
 }
 
-TEST(RecordOctree, LookupBlendsCoveringRecordsOnlyOfTheSameMedium) {
-  RecordOctree tree(vec3(-10), vec3(10));
+TEST(RecordCache, LookupBlendsCoveringRecordsOnlyOfTheSameMedium) {
+  RecordCache tree(vec3(-10), vec3(10));
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u(-9, 9), rad(0.05f, 3.0f);
   std::vector<CacheRecord> all;
@@ -169,7 +169,7 @@ TEST(WaveScheduler, CacheIsContinuousAlongALine) {
     batch.samples = 16;
     single_scatter_device(*scene, batch, v.data(), g.data(), m.data());
   };
-  RecordOctree cache(vec3(-3), vec3(3));
+  RecordCache cache(vec3(-3), vec3(3));
   WaveStats ws;
   fill_and_lookup(cache, queries, wo, eval, nullptr, nullptr, ws);
   ASSERT_GT(cache.size(), 2u);

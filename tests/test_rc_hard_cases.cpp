@@ -89,18 +89,19 @@ const char* kDenseBlock = R"({
 
 TEST(RcHardCases, FogScattersLightOntoTheFloorOutsideIt) {
   auto scene = scene_from(kFogBoxOnFloor, 48);
-  Image pt = render(scene, "pt", {{"spp", 1024}, {"seed", 3}});
-  Image rc = render(scene, "rc", {{"spp", 4}, {"seed", 3}});
+  Image pt = render(scene, "pt", {{"spp", 4096}, {"seed", 3}});
+  Image rc = render(scene, "rc", {{"spp", 8}, {"seed", 3}});
   EXPECT_NEAR(rc.mean() / pt.mean(), 1.0, 0.015);
   // The floor in front of the box (the bottom rows) sees the spot only through the fog; the cache
   // used to leave that light out (2 % of pt's value).
   const double floor_ratio = rc.mean(40, 48) / pt.mean(40, 48);
   EXPECT_NEAR(floor_ratio, 1.0, 0.05) << "floor outside the fog";
   // No seam: across the bottom edge of the box's front face (fog above, floor below), rc follows
-  // pt row by row in a band of columns through the middle.
-  for (int row = 24; row < 40; row += 2) {
-    const double a = rc.mean(row, row + 2, 18, 30), b = pt.mean(row, row + 2, 18, 30);
-    EXPECT_NEAR(a / b, 1.0, 0.08) << "rows " << row << "-" << row + 1;
+  // pt band by band (4 rows each) through the middle columns. Both images' own noise in a band of
+  // the dim floor is 2-3 % (measured: pt at 1024 against 4096 spp, rc at 8 spp with other seeds).
+  for (int row = 24; row < 44; row += 4) {
+    const double a = rc.mean(row, row + 4, 16, 32), b = pt.mean(row, row + 4, 16, 32);
+    EXPECT_NEAR(a / b, 1.0, 0.06) << "rows " << row << "-" << row + 3;
   }
 }
 
@@ -116,8 +117,9 @@ TEST(RcHardCases, DenseHighAlbedoBlock) {
   Image pt = render(scene, "pt", {{"spp", 1024}, {"seed", 7}});
   Image rc = render(scene, "rc", {{"spp", 4}, {"seed", 7}});
   EXPECT_NEAR(rc.mean() / pt.mean(), 1.0, 0.015);
-  // The block's faces (the middle of the image) carry the multiple scattering.
-  EXPECT_NEAR(rc.mean(8, 24, 8, 24) / pt.mean(8, 24, 8, 24), 1.0, 0.02);
+  // The block's faces (the middle of the image) carry the multiple scattering; there the records'
+  // own noise (256 walks each, a few hundred records) shows: +-1.5 % between seeds.
+  EXPECT_NEAR(rc.mean(8, 24, 8, 24) / pt.mean(8, 24, 8, 24), 1.0, 0.03);
 }
 
 TEST(RcHardCases, RecordsGrowSlowerThanThePixels) {

@@ -1,5 +1,6 @@
 #include "cache/record.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace vrc {
@@ -21,7 +22,7 @@ vec3 extrapolate(const CacheRecord& r, const vec3& x) {
       // A least-squares plane through noisy neighbours: the model the fit assumed. Blends of planes
       // are exact for linear fields; the exponential's convexity would turn the fit's noise into
       // bias where L is small and its fitted gradient large (the edge of a lit region).
-      out[c] = std::fmax(0.0f, L + dL);
+      out[c] = L + std::clamp(dL, -L, L);
     } else if (L > 1e-12f) {
       float t = dL / L;
       // Falling: the exponential. Rising: its second-order Taylor polynomial, which agrees to

@@ -12,6 +12,7 @@ struct CacheRecord {
   float radius = 0;              // valid radius R (world units)
   int medium = -1;               // records only serve queries in their own medium
   bool near_surface = false;     // a surface lies within R: serve only queries that see the centre
+  float clearance = 0;           // ... but no surface lies within this distance: no check needed there
   bool constant = false;         // no extrapolation: the value as it is (noisy components: see extrapolate)
   bool linear = false;           // first-order extrapolation, clamped at 0 (gradients fitted to neighbours)
 };
@@ -22,6 +23,8 @@ class SegmentOcclusion {
  public:
   virtual ~SegmentOcclusion() = default;
   virtual bool blocked(const vec3& a, const vec3& b) const = 0;
+  // A distance from x within which no surface lies (0 if unknown), looked for up to up_to.
+  virtual float clearance(const vec3& x, float up_to) const { return 0.0f; }
 };
 
 // L_c(x) = L_c exp(t), t = (x - x_i).grad L_c / L_c, per channel where it falls (t <= 0): positive,

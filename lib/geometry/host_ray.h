@@ -2,6 +2,7 @@
 // policies.
 #pragma once
 #include <embree3/rtcore.h>
+#include <algorithm>
 #include <limits>
 #include "math/vec3.h"
 
@@ -31,6 +32,23 @@ inline int closest_hit(RTCScene scene, const vec3& o, const vec3& d, float tmin,
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return -1;
   t = rh.ray.tfar;
   return int(rh.hit.primID);
+}
+
+// Distance from x to the nearest primitive of `scene` along 26 directions (the axes, the face and
+// the space diagonals), at most up_to. An upper bound of the true distance: a plane is
+// overestimated by at most 1 / cos(27 deg) ~ 1.12; objects smaller than the gaps between the
+// directions may be missed.
+inline float probe_distance(RTCScene scene, const vec3& x, float up_to) {
+  float best = up_to;
+  for (int ix = -1; ix <= 1; ++ix)
+    for (int iy = -1; iy <= 1; ++iy)
+      for (int iz = -1; iz <= 1; ++iz) {
+        if (ix == 0 && iy == 0 && iz == 0) continue;
+        const vec3 d = normalize(vec3(float(ix), float(iy), float(iz)));
+        float t = best;
+        if (closest_hit(scene, x, d, 0.0f, t, best) >= 0) best = std::min(best, t);
+      }
+  return best;
 }
 
 }  // namespace vrc

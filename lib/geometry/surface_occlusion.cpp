@@ -1,11 +1,16 @@
 #include "geometry/surface_occlusion.h"
 
 #include <embree3/rtcore.h>
+#include "geometry/host_ray.h"
 #include "scene/device_scene.h"
 
 namespace vrc {
 
 SurfaceOcclusion::SurfaceOcclusion(const DeviceScene& scene) : scene_(scene), eps_(scene.info().ray_epsilon) {}
+
+float SurfaceOcclusion::clearance(const vec3& x, float up_to) const {
+  return 0.8f * probe_distance(scene_.embree_surfaces(), x, up_to);
+}
 
 bool SurfaceOcclusion::blocked(const vec3& a, const vec3& b) const {
   vec3 d = b - a;

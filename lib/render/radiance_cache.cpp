@@ -6,7 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include "api/error.h"
-#include "cache/octree.h"
+#include "cache/record_cache.h"
 #include "geometry/surface_occlusion.h"
 #include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
 #include "render/camera_pass.h"
@@ -25,7 +25,7 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 vec3 v3(const cl_float4& v) { return vec3(v.s[0], v.s[1], v.s[2]); }
 
 // Debug view: every record's centre (red) and valid radius (green circle) projected into the image.
-std::vector<float> record_view(const DeviceScene& scene, const std::vector<const RecordOctree*>& caches) {
+std::vector<float> record_view(const DeviceScene& scene, const std::vector<const RecordCache*>& caches) {
   const vrc_scene_info& info = scene.info();
   const int W = info.width, H = info.height;
   std::vector<float> img(3 * size_t(W) * H, 0.0f);
@@ -34,7 +34,7 @@ std::vector<float> record_view(const DeviceScene& scene, const std::vector<const
   auto plot = [&](int x, int y, int c, float v) {
     if (x >= 0 && x < W && y >= 0 && y < H) img[3 * (size_t(y) * W + x) + c] = std::max(img[3 * (size_t(y) * W + x) + c], v);
   };
-  for (const RecordOctree* cache : caches) {
+  for (const RecordCache* cache : caches) {
     for (const CacheRecord& rec : cache->records()) {
       vec3 v = rec.position - o;
       float z = dot(v, f);
@@ -81,7 +81,9 @@ struct Component {
   int samples;
   RadiusMetric metric;
   bool probe_boundaries;  // shrink radii at shadow/emission boundaries (single scattering from lights)
-  std::function<void(const DeviceScene&, const InScatterBatch&, float*, float*, float*)> evaluate;
+  // Evaluates the batch (its sample count set to `samples` by the caller; a merged component sets
+  // its parts' own).
+  std::function<void(const DeviceScene&, InScatterBatch&, float*, float*, float*)> evaluate;
 };
 
 }  // namespace
@@ -105,9 +107,10 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   const int surface_depth = int(options.at("surface_depth"));
   const int gather_rays = surface_depth >= 2 ? int(options.at("gather_rays")) : 0;
   std::map<std::string, double> surface_options = options;
-  // Its noise dominates every test scene at equal samples while it costs a few percent of the
-  // caches (docs/rc.md): by default it takes 8 paths per camera ray.
-  surface_options["spp"] = options.at("surface_spp") > 0 ? options.at("surface_spp") : 8 * options.at("spp");
+  // Its noise (with the directly evaluated point lights) dominates rc's error while a path costs
+  // far less than the lookups of a marched camera ray (docs/rc.md, measured on fog_point at 128^2):
+  // by default it takes 16 paths per camera ray.
+  surface_options["spp"] = options.at("surface_spp") > 0 ? options.at("surface_spp") : 16 * options.at("spp");
   surface_options["max_scatter"] = -1;
   surface_options["max_depth"] = surface_depth;
   surface_options["surface_first"] = gather_rays > 0 ? 2 : 1;
@@ -116,7 +119,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // extrapolation: the surface term's paths evaluate it directly (equiangular sampling, as pt), and
   // the ss_lights cache holds only the other lights.
   const bool direct_point_lights = options.at("direct_point_lights") != 0;
-  surface_options["direct_point_lights"] = direct_point_lights ? 1 : 0;
+  surface_options["direct_point_lights"] = options.at("direct_point_lights");
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
@@ -144,20 +147,38 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       {"ss_lights", options.at("ss_lights") != 0 && !(direct_point_lights && scene.nonpoint_lights.empty()),
        float(options.at("tolerance")), int(options.at("record_samples")),
        metric, true,
-       [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
+       [](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
          single_scatter_device(sc, b, v, g, m);
        }},
-      {"ss_surfaces", options.at("ss_surfaces") != 0, 0.0f,
-       int(options.at("record_samples_surfaces")), RadiusMetric::Fixed, false,
-       [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
-         surface_scatter_device(sc, b, v, g, m);
-       }},
-      // Noisy components get world-space radii independent of their samples (render/world_radius.h).
-      {"ms", options.at("ms") != 0, 0.0f, int(options.at("record_samples_ms")), RadiusMetric::Fixed, false,
-       [](const DeviceScene& sc, const InScatterBatch& b, float* v, float* g, float* m) {
-         multiple_scatter_device(sc, b, v, g, m);
-       }},
   };
+  // The noisy components get world-space radii independent of their samples
+  // (render/world_radius.h). With both on they share one cache ("indirect": their sum at the same
+  // records, with multiple scattering's radius): they would get nearly the same records anyway,
+  // and one cache halves the lookups, waves and fits.
+  const bool with_surfaces = options.at("ss_surfaces") != 0, with_ms = options.at("ms") != 0;
+  const int samples_surfaces = int(options.at("record_samples_surfaces")), samples_ms = int(options.at("record_samples_ms"));
+  components.push_back(
+      {with_surfaces && with_ms ? "indirect" : with_ms ? "ms" : "ss_surfaces", with_surfaces || with_ms, 0.0f,
+       with_ms ? samples_ms : samples_surfaces, RadiusMetric::Fixed, false,
+       [=](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
+         if (with_surfaces) {
+           b.samples = samples_surfaces;
+           surface_scatter_device(sc, b, v, g, m);
+         }
+         if (!with_ms) return;
+         if (!with_surfaces) {
+           multiple_scatter_device(sc, b, v, g, m);
+           return;
+         }
+         const size_t n = b.count;
+         std::vector<float> v2(3 * n), g2(9 * n), m2(kMetricFloats * n);
+         b.samples = samples_ms;
+         multiple_scatter_device(sc, b, v2.data(), g2.data(), m2.data());
+         for (size_t i = 0; i < 3 * n; ++i) v[i] += v2[i];
+         for (size_t i = 0; i < 9 * n; ++i) g[i] += g2[i];
+         if (m)
+           for (size_t i = 0; i < kMetricFloats * n; ++i) m[i] += m2[i];
+       }});
 
   RadiusLimits limits;
   limits.min_world = float(options.at("min_radius"));
@@ -177,7 +198,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   SurfaceOcclusion occlusion(scene);
   std::vector<vec3> ls(queries.size(), vec3(0.0f));
   std::vector<int> cov(queries.size(), 0);  // records blended per query, all caches
-  std::vector<std::unique_ptr<RecordOctree>> caches;
+  std::vector<std::unique_ptr<RecordCache>> caches;
   WaveStats total;
   int component_index = 0, waves = 0;
   for (const Component& comp : components) {
@@ -193,9 +214,10 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       // Their radii are world-space lengths of the scene; a cap in pixels would tie their number
       // to the resolution again (only the lower pixel limit stays: sub-pixel records are waste).
       wo.limits.max_px = 1e30f;
-      // A thin medium lit from afar has no length of its own below the scene's: bound R by the
-      // scene's size so that a record always has neighbours to fit its gradient to.
-      wo.limits.max_world = std::min(wo.limits.max_world, float(options.at("radius_scale")) * max_component(hi - lo));
+      // A thin medium lit from afar has no length of its own below the scene's: a record covers at
+      // most a tenth of the scene, so that it has neighbours to fit its gradient to (with a
+      // quarter, camera_in_fog got 17 records and +1.4 %; with a tenth 135 and -0.1 %).
+      wo.limits.max_world = std::min(wo.limits.max_world, 0.1f * max_component(hi - lo));
     }
     int launch = 0;
     // A fresh stream per wave and component, the same every run; the refiner reuses the wave's own.
@@ -239,10 +261,10 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     const float radius_scale = float(options.at("radius_scale"));
     RadiusRefiner world = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
                               std::vector<uint8_t>& near_surface) {
-      world_radii(scene, at, radius_scale, std::string(comp.name) == "ms", wo.limits, radii, near_surface);
+      world_radii(scene, at, radius_scale, with_ms, wo.limits, radii, near_surface);
     };
-    caches.push_back(std::make_unique<RecordOctree>(lo, hi));
-    RecordOctree& cache = *caches.back();
+    caches.push_back(std::make_unique<RecordCache>(lo, hi));
+    RecordCache& cache = *caches.back();
     WaveStats ws;
     std::vector<vec3> values = fill_and_lookup(cache, queries, wo, evaluate,
                                                comp.probe_boundaries ? refine : world, &occlusion, ws, &cov);
@@ -276,7 +298,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   double heat_max = coverage.empty() ? 0.0 : *std::max_element(coverage.begin(), coverage.end());
   total.lookup_s += seconds_since(t0);
 
-  std::vector<const RecordOctree*> all;
+  std::vector<const RecordCache*> all;
   for (const auto& c : caches) all.push_back(c.get());
   stats.images["records"] = record_view(scene, all);
   stats.images["heatmap"] = heat_view(coverage, heat_max);

@@ -26,7 +26,7 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
   } else if (integrator == "rc") {
     integrator_ = std::make_unique<RadianceCacheIntegrator>(*device_);
     options_ = {
-        {"spp", {true, 4, 1, 1 << 16}},             // camera rays per pixel
+        {"spp", {true, 2, 1, 1 << 16}},             // camera rays per pixel (marched through the caches)
         {"seed", {true, 0, -2147483648.0, 2147483647.0}},
         {"record_samples", {true, 32, 1, 1 << 16}}, // light samples per cache record
         {"tolerance", {false, 0.05, 1e-5, 10}},     // relative error tolerance of the valid radius
@@ -37,7 +37,7 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"max_radius_px", {false, 32, 0, 1e6}},
         {"march_points", {true, 8, 1, 4096}},       // per camera ray through an opaque medium
         {"gather_march_points", {true, 4, 1, 4096}},  // the same per gather ray
-        {"direct_point_lights", {true, 1, 0, 1}},   // point-like lights' single scattering: direct
+        {"direct_point_lights", {true, 4, 0, 64}},  // point-like lights' single scattering: direct, connections per segment
         {"boundary_halvings", {true, 6, 0, 30}},    // radius halvings allowed at shadow/emission boundaries
         {"ss_lights", {true, 1, 0, 1}},             // cached components, each switchable by name
         {"ss_surfaces", {true, 1, 0, 1}},
@@ -47,7 +47,7 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"record_samples_surfaces", {true, 128, 1, 1 << 16}},
         {"record_samples_ms", {true, 256, 1, 1 << 16}},
         {"surface_depth", {true, 1024, 1, 1 << 20}},  // interactions of the path-traced surface term
-        {"surface_spp", {true, 0, 0, 1 << 20}},       // its samples per pixel (0: 8 x spp)
+        {"surface_spp", {true, 0, 0, 1 << 20}},       // its samples per pixel (0: 16 x spp)
         {"gather_rays", {true, 4, 0, 1024}},          // per camera ray on a surface (0: path traced)
         {"rr_depth", {true, 5, 1, 1 << 20}},
     };

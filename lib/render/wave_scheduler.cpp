@@ -33,18 +33,19 @@ uint32_t morton(const vec3& p, const vec3& lo, float extent) {
 // The spacing a wave keeps between the misses it accepts: half the radius a record there is likely
 // to get — the smallest of the records already nearby, or the largest allowed where there are none —
 // so one wave does not place records that the next would have found covered.
-float predicted_spacing(const RecordOctree& cache, const CacheQuery& q, const WaveOptions& o) {
+float predicted_spacing(const RecordCache& cache, const CacheQuery& q, const WaveOptions& o) {
   float largest = clamp_radius(std::numeric_limits<float>::infinity(), o.limits, q.depth);
   return cache.nearby_radius(q.position, q.medium, largest);
 }
 
 }  // namespace
 
-std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQuery>& queries,
+std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQuery>& queries,
                                   const WaveOptions& opt, const RecordEvaluator& evaluate,
                                   const RadiusRefiner& refine, const SegmentOcclusion* occlusion, WaveStats& stats,
                                   std::vector<int>* coverage) {
   std::vector<vec3> result(queries.size());
+  const bool refit = opt.fit_reach > 0.0f;
   vec3 lo(1e30f), hi(-1e30f);
   for (const CacheQuery& q : queries) {
     lo = min(lo, q.position);
@@ -72,6 +73,10 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pending.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t k = r.begin(); k != r.end(); ++k) {
         const CacheQuery& q = queries[pending[k]];
+        if (refit) {  // the values come after the fit: here only whether some record covers
+          hit[k] = cache.covers(q.position, q.medium, occlusion) ? 1 : 0;
+          continue;
+        }
         int n = cache.lookup(q.position, q.medium, result[pending[k]], occlusion);
         hit[k] = n > 0 ? 1 : 0;
         if (coverage) (*coverage)[pending[k]] += n;  // each query is a hit once: no race
@@ -170,12 +175,18 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
       stats.kernel_s += seconds_since(tr);
     }
     t0 = Clock::now();
+    std::vector<float> clearance(wave.size(), 0.0f);
+    if (occlusion)
+      tbb::parallel_for(size_t(0), wave.size(), [&](size_t k) {
+        if (near_surface[k]) clearance[k] = occlusion->clearance(wave[k].position, radii[k]);
+      });
     for (size_t k = 0; k < wave.size(); ++k) {
       // Shrinking at boundaries may go below the lower limits (a record straddling a cone edge or a
       // shadow would extrapolate across it); the record must still cover its own query, or the wave
       // would never end.
       records[k].radius = std::max(radii[k], 1e-6f * extent);
       records[k].near_surface = near_surface[k] != 0;
+      records[k].clearance = clearance[k];
       records[k].constant = opt.constant;
       cache.insert(records[k]);
     }
@@ -183,14 +194,16 @@ std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQu
     ++stats.waves;
     pending.swap(misses);
   }
-  if (opt.fit_reach > 0.0f && cache.size() > 0) {
+  if (refit && cache.size() > 0) {
     auto t0 = Clock::now();
     cache.fit_gradients(opt.fit_reach);
     stats.insert_s += seconds_since(t0);
     t0 = Clock::now();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, queries.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t k = r.begin(); k != r.end(); ++k)
-        cache.lookup(queries[k].position, queries[k].medium, result[k], occlusion);
+      for (size_t k = r.begin(); k != r.end(); ++k) {
+        int n = cache.lookup(queries[k].position, queries[k].medium, result[k], occlusion);
+        if (coverage) (*coverage)[k] += n;
+      }
     });
     stats.lookup_s += seconds_since(t0);
   }

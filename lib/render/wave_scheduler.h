@@ -4,7 +4,7 @@
 #pragma once
 #include <functional>
 #include <vector>
-#include "cache/octree.h"
+#include "cache/record_cache.h"
 #include "cache/radius.h"
 
 namespace vrc {
@@ -23,7 +23,7 @@ struct WaveOptions {
   size_t max_wave = 1 << 15;  // records per kernel launch at most
   size_t first_wave = 512;    // records in the first launch; each next may double
   bool constant = false;      // the records do not extrapolate (CacheRecord::constant)
-  // After filling, fit each record's gradient to its neighbours (RecordOctree::fit_gradients, this
+  // After filling, fit each record's gradient to its neighbours (RecordCache::fit_gradients, this
   // reach in radii; 0: off) and look every query up again with those gradients.
   float fit_reach = 0.0f;
 };
@@ -46,7 +46,7 @@ using RadiusRefiner = std::function<void(const std::vector<CacheQuery>& at, std:
 // Fills `cache` until every query is covered and returns the cached value at each query; adds the
 // number of records blended at each query to `coverage` (debug views) when it is not null.
 // Deterministic: the same queries and evaluator give the same records whatever the thread count.
-std::vector<vec3> fill_and_lookup(RecordOctree& cache, const std::vector<CacheQuery>& queries,
+std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQuery>& queries,
                                   const WaveOptions& options, const RecordEvaluator& evaluate,
                                   const RadiusRefiner& refine, const SegmentOcclusion* occlusion, WaveStats& stats,
                                   std::vector<int>* coverage = nullptr);

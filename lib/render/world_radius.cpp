@@ -47,17 +47,7 @@ float diffusion_length(const vrc_medium& m) {
 }
 
 float distance_to_geometry(const DeviceScene& scene, const vec3& x, float up_to, bool surfaces_only) {
-  RTCScene rtc = surfaces_only ? scene.embree_surfaces() : scene.embree_scene();
-  float best = up_to;
-  for (int ix = -1; ix <= 1; ++ix)
-    for (int iy = -1; iy <= 1; ++iy)
-      for (int iz = -1; iz <= 1; ++iz) {
-        if (ix == 0 && iy == 0 && iz == 0) continue;
-        const vec3 d = normalize(vec3(float(ix), float(iy), float(iz)));
-        float t = best;
-        if (closest_hit(rtc, x, d, 0.0f, t, best) >= 0) best = std::min(best, t);
-      }
-  return best;
+  return probe_distance(surfaces_only ? scene.embree_surfaces() : scene.embree_scene(), x, up_to);
 }
 
 float distance_to_lights(const DeviceScene& scene, const vec3& x) {

@@ -1,22 +1,25 @@
-// A loose octree of cache records: a record of radius R lives in the deepest node (containing its
-// centre) whose half-size is >= R, so it lies inside that node's bounds grown by the half-size.
-// Lookups only read; inserts happen between lookup phases (the wave scheduler), so many threads may
-// look up at once without locks.
+// The records of one cached component and the queries on them (blend, coverage, neighbours), over
+// two ball grids (cache/ball_grid.h): one finds the records covering a point, one the records
+// within a few radii of it. Lookups only read; inserts happen between lookup phases (the wave
+// scheduler), so many threads may look up at once without locks.
 #pragma once
 #include <cstdint>
 #include <vector>
+#include "cache/ball_grid.h"
 #include "cache/record.h"
 
 namespace vrc {
 
-class RecordOctree {
+class RecordCache {
  public:
-  RecordOctree(const vec3& lo, const vec3& hi);
+  RecordCache(const vec3& lo, const vec3& hi);
   void insert(const CacheRecord& record);
   // The blend of every record of `medium` covering x (|x - x_i| < R_i, and, for records flagged
   // near_surface, not hidden from x by a surface when `occlusion` is given); returns how many
   // records it blended, 0 (value untouched) when none covers.
   int lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion = nullptr) const;
+  // Whether some record of `medium` covers x (as lookup would count it), stopping at the first.
+  bool covers(const vec3& x, int medium, const SegmentOcclusion* occlusion = nullptr) const;
   // The smallest radius among records near x (whose centre is within a few radii), or `fallback`.
   float nearby_radius(const vec3& x, int medium, float fallback) const;
   // Gives every record the gradient of the weighted least-squares plane (value and gradient, per
@@ -30,16 +33,9 @@ class RecordOctree {
   size_t size() const { return records_.size(); }
 
  private:
-  struct Node {
-    vec3 center;
-    float half;
-    float max_radius = 0.0f;  // of the records in `items` (<= half below the root)
-    int32_t child[8];
-    std::vector<uint32_t> items;
-  };
-  template <class F>
-  void visit(const vec3& x, float radius_scale, F&& f) const;
-  std::vector<Node> nodes_;
+  // Neighbour queries reach this many radii (nearby_radius; fit_gradients up to it).
+  static constexpr float kNeighbourReach = 4.0f;
+  BallGrid covering_, neighbours_;
   std::vector<CacheRecord> records_;
 };
 

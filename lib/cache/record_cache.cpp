@@ -1,0 +1,128 @@
+#include "cache/record_cache.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace vrc {
+
+RecordCache::RecordCache(const vec3& lo, const vec3& hi)
+    : covering_(1.0f, lo, max_component(hi - lo)), neighbours_(kNeighbourReach, lo, max_component(hi - lo)) {}
+
+void RecordCache::insert(const CacheRecord& record) {
+  const uint32_t id = uint32_t(records_.size());
+  records_.push_back(record);
+  covering_.insert(id, record.position, record.radius);
+  neighbours_.insert(id, record.position, record.radius);
+}
+
+int RecordCache::lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion) const {
+  vec3 sum(0.0f);
+  float weight = 0.0f;
+  int count = 0;
+  covering_.query(x, [&](uint32_t id) {
+    const CacheRecord& r = records_[id];
+    const vec3 v = x - r.position;
+    const float d2 = dot(v, v);
+    if (r.medium != medium || d2 >= r.radius * r.radius) return true;
+    float w = blend_weight(std::sqrt(d2), r.radius);
+    if (w <= 0.0f) return true;
+    if (r.near_surface && occlusion && d2 > r.clearance * r.clearance && occlusion->blocked(x, r.position)) return true;
+    sum += extrapolate(r, x) * w;
+    weight += w;
+    ++count;
+    return true;
+  });
+  if (weight <= 0.0f) return 0;
+  value = sum / weight;
+  return count;
+}
+
+void RecordCache::fit_gradients(float reach) {
+  std::vector<std::array<vec3, 3>> fitted(records_.size());
+  std::vector<uint8_t> ok(records_.size(), 0);
+  for (size_t i = 0; i < records_.size(); ++i) {
+    const CacheRecord& ri = records_[i];
+    const float R = reach * ri.radius;
+    // Normal equations of sum_j w_j (L_j - a - g.d_j)^2 in the unknowns (a, g): A (4x4) shared by the
+    // three channels, b per channel.
+    double A[4][4] = {{0}}, b[3][4] = {{0}};
+    int n = 0;
+    // Every record within reach R_i of x_i with R_j >= R_i reach / kNeighbourReach is found; the
+    // neighbours a record fits to have radii like its own (the wave spacing sees to that).
+    neighbours_.query(ri.position, [&](uint32_t j) {
+      const CacheRecord& rj = records_[j];
+      if (rj.medium != ri.medium) return true;
+      const vec3 d = rj.position - ri.position;
+      const float w = blend_weight(length(d), R);
+      if (w <= 0.0f) return true;
+      const double phi[4] = {1.0, d.x, d.y, d.z};
+      for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 4; ++c) A[r][c] += w * phi[r] * phi[c];
+        for (int k = 0; k < 3; ++k) b[k][r] += w * phi[r] * rj.value[k];
+      }
+      ++n;
+      return true;
+    });
+    if (n < 6) continue;
+    // Gaussian elimination with partial pivoting on [A | b0 b1 b2].
+    double M[4][7];
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 4; ++c) M[r][c] = A[r][c];
+      for (int k = 0; k < 3; ++k) M[r][4 + k] = b[k][r];
+    }
+    bool singular = false;
+    for (int c = 0; c < 4 && !singular; ++c) {
+      int p = c;
+      for (int r = c + 1; r < 4; ++r)
+        if (std::fabs(M[r][c]) > std::fabs(M[p][c])) p = r;
+      // Relative to the scale of the column: a layout with no spread along some axis.
+      const double scale = c == 0 ? A[0][0] : A[0][0] * double(R) * R;
+      if (std::fabs(M[p][c]) < 1e-6 * scale) singular = true;
+      if (singular) break;
+      for (int k = 0; k < 7; ++k) std::swap(M[c][k], M[p][k]);
+      for (int r = 0; r < 4; ++r) {
+        if (r == c) continue;
+        const double f = M[r][c] / M[c][c];
+        for (int k = c; k < 7; ++k) M[r][k] -= f * M[c][k];
+      }
+    }
+    if (singular) continue;
+    for (int k = 0; k < 3; ++k)
+      fitted[i][k] = vec3(float(M[1][4 + k] / M[1][1]), float(M[2][4 + k] / M[2][2]), float(M[3][4 + k] / M[3][3]));
+    ok[i] = 1;
+  }
+  for (size_t i = 0; i < records_.size(); ++i) {
+    if (!ok[i]) continue;
+    records_[i].gradient = fitted[i];
+    records_[i].constant = false;
+    records_[i].linear = true;
+  }
+}
+
+bool RecordCache::covers(const vec3& x, int medium, const SegmentOcclusion* occlusion) const {
+  bool found = false;
+  covering_.query(x, [&](uint32_t id) -> bool {
+    const CacheRecord& r = records_[id];
+    const vec3 v = x - r.position;
+    const float d2 = dot(v, v);
+    if (r.medium != medium || d2 >= r.radius * r.radius) return true;
+    if (blend_weight(std::sqrt(d2), r.radius) <= 0.0f) return true;
+    if (r.near_surface && occlusion && d2 > r.clearance * r.clearance && occlusion->blocked(x, r.position)) return true;
+    found = true;
+    return false;
+  });
+  return found;
+}
+
+float RecordCache::nearby_radius(const vec3& x, int medium, float fallback) const {
+  float best = fallback;
+  neighbours_.query(x, [&](uint32_t id) {
+    const CacheRecord& r = records_[id];
+    if (r.medium == medium && length(x - r.position) < kNeighbourReach * r.radius) best = std::min(best, r.radius);
+    return true;
+  });
+  return best;
+}
+
+}  // namespace vrc
