@@ -30,10 +30,11 @@ typedef struct {
    * their in-scattering, lib/render/camera_pass.h). */
   int surface_first;
   int skip_direct_emission; /* 1: emitters hit before the first interaction do not count */
-  /* 1: the segments that surface_first makes only attenuate still collect single scattering from
-   * point-like lights (the radiance cache evaluates that component directly, here, instead of
-   * caching it: one shadow ray per sample costs less than a cache lookup, docs/rc.md). */
-  int direct_point_lights; /* > 0: that many light connections per such segment */
+  /* > 0: the segments that surface_first makes only attenuate still collect single scattering from
+   * the lights, with that many light connections per segment (the radiance cache evaluates that
+   * component directly, here, instead of caching it: a light connection costs less than a cache
+   * lookup, docs/rc.md). */
+  int direct_lights;
 } vrc_path_limits;
 
 /* Contribution to the segment integral at distance t from point-like light l (before 1/pdf):
@@ -74,6 +75,57 @@ VRC_FN float3 vrc_point_light_segment(const vrc_scene* s, float3 o, float3 d, fl
   return sum;
 }
 
+/* Density on [0, tmax] of the distance sampled by vrc_sample_segment: one channel's exponential
+ * truncated to the segment, averaged over the three channel choices. */
+VRC_FN float vrc_segment_pdf(float3 sigma_t, float tmax, float t) {
+  float sum = 0.0f;
+  for (int c = 0; c < 3; ++c) {
+    float sc = vrc_channel(sigma_t, c);
+    float mass = -expm1(-sc * tmax); /* 1 - e^(-sigma tmax) */
+    sum += mass > 1e-6f ? sc * exp(-sc * t) / mass : 1.0f / tmax;
+  }
+  return sum / 3.0f;
+}
+
+/* A distance in [0, tmax] with the density of vrc_segment_pdf. */
+VRC_FN float vrc_sample_segment(float3 sigma_t, float tmax, float u_channel, float u) {
+  float sc = vrc_channel(sigma_t, min((int)(u_channel * 3.0f), 2));
+  float mass = -expm1(-sc * tmax);
+  if (mass <= 1e-6f) return u * tmax;
+  return fmin(-log1p(-u * mass) / sc, tmax);
+}
+
+/* Single scattering from an area or directional light l over the medium segment [0, tmax] of
+ * o + t d, before 1/pmf: a distance from the truncated exponential of the segment and, for area
+ * lights, one from equiangular sampling about the triangle's centroid (balance heuristic), each
+ * connected to a point sampled on the light (u1, u2). */
+VRC_FN float3 vrc_extended_light_segment(const vrc_scene* s, float3 o, float3 d, float tmax,
+                                         __global const vrc_light* l, int medium, float3 sigma_t, float3 sigma_s,
+                                         float g, float u_channel, float ut, float ue, float u1, float u2) {
+  const int area = l->type == VRC_LIGHT_AREA;
+  vrc_equiangular e;
+  if (area) {
+    __global const vrc_triangle* tri = &s->tris[l->triangle];
+    float3 centroid = vrc_f3(tri->v0) + (vrc_f3(tri->e1) + vrc_f3(tri->e2)) * (1.0f / 3.0f);
+    /* h clamped at the float32 resolution of the points, as for point lights. */
+    e = vrc_equiangular_setup(o, d, centroid, tmax, fmax(VRC_ULP * fmax(vrc_mag3(o), vrc_mag3(centroid)), 1e-18f));
+  }
+  float3 sum = (float3)(0.0f);
+  for (int technique = 0; technique < 1 + area; ++technique) {
+    float t = technique == 0 ? vrc_sample_segment(sigma_t, tmax, u_channel, ut) : vrc_equiangular_sample(&e, ue);
+    if (!(t >= 0.0f && t <= tmax)) continue;
+    float pdf = vrc_segment_pdf(sigma_t, tmax, t) + (area ? vrc_equiangular_pdf(&e, t) : 0.0f);
+    float3 x = o + t * d;
+    vrc_light_sample ls = vrc_sample_light(s, l, x, u1, u2);
+    if (vrc_max3(ls.L) <= 0.0f || !(pdf > 0.0f)) continue;
+    /* The connection stops short of the light's own plane by its rounding (as pt's NEE does). */
+    float dist = area ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
+    float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium);
+    sum += vrc_medium_tr(s, medium, t) * sigma_s * vrc_hg_eval(dot(d, ls.wi), g) * ls.L * tr_l / pdf;
+  }
+  return sum;
+}
+
 /* Paths that did not finish, counted when `counters` is not null: [0] reached lim.max_depth
  * interactions (the light of their further interactions is not estimated), [1] were ended by the
  * crossing guard (4 VRC_MAX_CROSSINGS boundaries between two interactions). */
@@ -106,12 +158,11 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
       bool filtered = (lim.surface_first >= 1 && depth == 0) ||
                       (lim.surface_first >= 2 && depth == 1 && vrc_hg_is_isotropic(g));
       if (limited || filtered) {
-        if (lim.direct_point_lights > 0 && !limited && light_count > 0) {
-          /* A segment the surface filter excluded still takes its single scattering from point-like
-           * lights, with direct_point_lights connections stratified in the light choice and the
-           * equiangular distance. Distance sampling's point is drawn to weigh the MIS; nothing
-           * scatters there. */
-          const int n = lim.direct_point_lights;
+        if (lim.direct_lights > 0 && !limited && light_count > 0) {
+          /* A segment the surface filter excluded still takes its single scattering from the lights,
+           * with direct_lights connections stratified in the light choice and the equiangular
+           * distance. Nothing scatters there: the sampled distances only place the connections. */
+          const int n = lim.direct_lights;
           float u_light = vrc_rng_float(rng), u_angle = vrc_rng_float(rng);
           for (int j = 0; j < n; ++j) {
             float pmf;
@@ -120,7 +171,12 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
             /* The equiangular number: a rotated Weyl sequence, well spread for any n. */
             float ul = u_angle + 0.61803399f * (float)j;
             ul -= floor(ul);
-            if (!vrc_light_is_point_like(l->type)) continue;
+            if (!vrc_light_is_point_like(l->type)) {
+              float uc = vrc_rng_float(rng), ut = vrc_rng_float(rng), u1 = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
+              L += beta * vrc_extended_light_segment(s, o, d, tmax, l, medium, sigma_t, sigma_s, g, uc, ut, ul, u1, u2) /
+                   (pmf * (float)n);
+              continue;
+            }
             int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);
             float sc = vrc_channel(sigma_t, c);
             float ta = sc > 0.0f ? -log(1.0f - vrc_rng_float(rng)) / sc : INFINITY;
@@ -256,7 +312,7 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
                      __global int* invalid_samples, __global int* counters, uint seed, int sample_begin,
                      int sample_count,
                      int max_scatter, int max_depth, int rr_depth, int surface_first,
-                     int direct_point_lights) {
+                     int direct_lights) {
   int pixel = get_global_id(0);
   if (pixel >= info->width * info->height) return;
   vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
@@ -266,7 +322,7 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
   lim.rr_depth = rr_depth;
   lim.surface_first = surface_first;
   lim.skip_direct_emission = 0;
-  lim.direct_point_lights = direct_point_lights;
+  lim.direct_lights = direct_lights;
   int px = pixel % info->width, py = pixel / info->width;
   float4 sum = accum[pixel];
   for (int k = 0; k < sample_count; ++k) {
@@ -315,7 +371,7 @@ __kernel void vrc_pt_inscatter(__constant const vrc_scene_info* info, __global c
     lim.rr_depth = 5;
     lim.surface_first = surface_first;
     lim.skip_direct_emission = 1;
-    lim.direct_point_lights = 0;
+    lim.direct_lights = 0;
     for (int k = 0; k < samples; ++k) {
       vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ 0x5EED1Eu);
       float3 wi = vrc_sample_hg(vrc_rng_float(&rng), vrc_rng_float(&rng), omega, g);

@@ -198,8 +198,10 @@ TEST_P(RadianceCacheAgreement, MatchesTheRestrictedPathTracer) {
   auto scene = load(std::string(GetParam()) + ".json");
   std::vector<float> ref = render(scene, "pt", {{"spp", 1024}, {"max_depth", 1}});
   std::string stats;
-  // Only the single-scattering-from-lights cache, and the surface term cut to one interaction.
-  std::vector<float> rc = render(scene, "rc", {{"spp", 4}, {"ss_surfaces", 0}, {"ms", 0}, {"surface_depth", 1}}, &stats);
+  // Only the single-scattering-from-lights cache (direct_lights = 0: cached, not evaluated in the
+  // surface term's paths), and the surface term cut to one interaction.
+  std::vector<float> rc = render(
+      scene, "rc", {{"spp", 4}, {"ss_surfaces", 0}, {"ms", 0}, {"surface_depth", 1}, {"direct_lights", 0}}, &stats);
   double e = rel_mse(rc, ref);
   RecordProperty("relMSE", std::to_string(e));
   double mean_rc = 0, mean_ref = 0;
@@ -260,7 +262,7 @@ TEST(RadianceCacheIntegrator, SameSeedSameBitsWhateverTheThreadCount) {
     two = render(scene, "rc", {{"spp", 2}, {"seed", 5}}, &s2);
   }
   EXPECT_EQ(one, two);
-  auto records = [](const std::string& s) { return s.substr(s.find("\"ss_lights\""), 24); };
+  auto records = [](const std::string& s) { return s.substr(s.find("\"records\""), 48); };
   EXPECT_EQ(records(s1), records(s2));
   for (float v : one) ASSERT_TRUE(std::isfinite(v));
 }

@@ -30,8 +30,8 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   const cl_int rr_depth = cl_int(options.at("rr_depth"));
   auto sf = options.find("surface_first");
   const cl_int surface_first = sf == options.end() ? 0 : cl_int(sf->second);
-  auto dp = options.find("direct_point_lights");  // set by rc only (kernels/pt.cl, vrc_path_limits)
-  const cl_int direct_point_lights = dp == options.end() ? 0 : cl_int(dp->second);
+  auto dl = options.find("direct_lights");  // set by rc only (kernels/pt.cl, vrc_path_limits)
+  const cl_int direct_lights = dl == options.end() ? 0 : cl_int(dl->second);
   const size_t pixels = size_t(info.width) * size_t(info.height);
 
   Buffer info_buf(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
@@ -61,7 +61,7 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   set(sizeof(cl_int), &max_depth);
   set(sizeof(cl_int), &rr_depth);
   set(sizeof(cl_int), &surface_first);
-  set(sizeof(cl_int), &direct_point_lights);
+  set(sizeof(cl_int), &direct_lights);
 
   // Launch a growing number of samples per pixel at a time: early feedback, then few launches.
   auto start = std::chrono::steady_clock::now();

@@ -114,12 +114,13 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   surface_options["max_scatter"] = -1;
   surface_options["max_depth"] = surface_depth;
   surface_options["surface_first"] = gather_rays > 0 ? 2 : 1;
-  // Single scattering from point-like lights along the camera (and gather) segments costs one
-  // light connection per sample, less than a cache lookup, and its 1/r^2 peak at the light defeats
-  // extrapolation: the surface term's paths evaluate it directly (equiangular sampling, as pt), and
-  // the ss_lights cache holds only the other lights.
-  const bool direct_point_lights = options.at("direct_point_lights") != 0;
-  surface_options["direct_point_lights"] = options.at("direct_point_lights");
+  // Single scattering from the lights along the camera (and gather) segments: a light connection
+  // per sample costs less than a cache lookup, and a point light's 1/r^2 peak defeats
+  // extrapolation. So the surface term's paths evaluate it directly (direct_lights connections per
+  // segment: equiangular and distance sampling, kernels/pt.cl), and the ss_lights cache runs only
+  // when direct_lights is 0.
+  const bool direct_lights = options.at("direct_lights") != 0;
+  surface_options["direct_lights"] = options.at("direct_lights");
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
@@ -144,7 +145,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
 
   const RadiusMetric metric = int(options.at("metric")) == 1 ? RadiusMetric::First : RadiusMetric::Second;
   std::vector<Component> components = {
-      {"ss_lights", options.at("ss_lights") != 0 && !(direct_point_lights && scene.nonpoint_lights.empty()),
+      {"ss_lights", options.at("ss_lights") != 0 && !direct_lights,
        float(options.at("tolerance")), int(options.at("record_samples")),
        metric, true,
        [](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
@@ -240,7 +241,6 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       b.count = at.size();
       b.samples = comp.samples;
       b.seed = wave_seed(launch);
-      b.nonpoint_lights_only = direct_point_lights && comp.probe_boundaries;  // ss_lights only
       comp.evaluate(scene, b, value.data(), gradient.data(), metric_out.data());
       ++launch;
       check_cancel(0.2 + 0.7 * (component_index - 1 + (1.0 - 1.0 / (1.0 + launch))) / 3.0);
@@ -255,7 +255,6 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       b.count = at.size();
       b.samples = comp.samples;
       b.seed = wave_seed(launch - 1);  // the connections of the wave just evaluated
-      b.nonpoint_lights_only = direct_point_lights && comp.probe_boundaries;  // ss_lights only
       shrink_radii_at_boundaries(scene, b, radii.data(), halvings, near_surface.data());
     };
     const float radius_scale = float(options.at("radius_scale"));

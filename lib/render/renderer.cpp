@@ -37,7 +37,7 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"max_radius_px", {false, 32, 0, 1e6}},
         {"march_points", {true, 8, 1, 4096}},       // per camera ray through an opaque medium
         {"gather_march_points", {true, 4, 1, 4096}},  // the same per gather ray
-        {"direct_point_lights", {true, 4, 0, 64}},  // point-like lights' single scattering: direct, connections per segment
+        {"direct_lights", {true, 4, 0, 64}},        // single scattering from lights: direct, connections per segment
         {"boundary_halvings", {true, 6, 0, 30}},    // radius halvings allowed at shadow/emission boundaries
         {"ss_lights", {true, 1, 0, 1}},             // cached components, each switchable by name
         {"ss_surfaces", {true, 1, 0, 1}},

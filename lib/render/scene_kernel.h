@@ -13,19 +13,14 @@ namespace vrc {
 // info, triangles, BVH nodes, materials, media, lights), then its own, set in order with set().
 class SceneKernel {
  public:
-  // nonpoint_lights_only: the kernel sees only the scene's non-point-like lights.
-  SceneKernel(const DeviceScene& scene, const char* file, const char* name, bool nonpoint_lights_only = false)
-      : device_(scene.device()) {
+  SceneKernel(const DeviceScene& scene, const char* file, const char* name) : device_(scene.device()) {
     info_ = Buffer(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
-    vrc_scene_info info = scene.info();
-    if (nonpoint_lights_only) info.light_count = int(scene.nonpoint_lights.size());
-    info_.write(device_, &info, sizeof(vrc_scene_info));
+    info_.write(device_, &scene.info(), sizeof(vrc_scene_info));
     cl_int err = CL_SUCCESS;
     kernel_ = clCreateKernel(device_.program(file), name, &err);
     check_cl(err, name);
     for (const Buffer* b : {static_cast<const Buffer*>(&info_), &scene.triangles_buf, &scene.bvh_buf,
-                            &scene.materials_buf, &scene.media_buf,
-                            nonpoint_lights_only ? &scene.nonpoint_lights_buf : &scene.lights_buf})
+                            &scene.materials_buf, &scene.media_buf, &scene.lights_buf})
       set(sizeof(cl_mem), b->arg());
   }
   ~SceneKernel() { clReleaseKernel(kernel_); }

@@ -21,7 +21,7 @@ void shrink_radii_at_boundaries(const DeviceScene& scene, const InScatterBatch& 
   Buffer radii_buf(device, n * sizeof(float));
   radii_buf.write(device, radii, n * sizeof(float));
   Buffer flags_buf(device, n * sizeof(cl_int));
-  SceneKernel k(scene, "ss.cl", "vrc_visibility_radius", batch.nonpoint_lights_only);
+  SceneKernel k(scene, "ss.cl", "vrc_visibility_radius");
   const cl_int count = cl_int(n), samples = batch.samples, h = halvings;
   const cl_uint seed = batch.seed;
   k.set(sizeof(cl_mem), points_buf.arg());

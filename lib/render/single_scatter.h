@@ -18,8 +18,6 @@ struct InScatterBatch {
   size_t count = 0;
   int samples = 16;                   // light samples per point
   uint32_t seed = 0;
-  // Only the scene's non-point-like lights (DeviceScene::nonpoint_lights): what rc caches.
-  bool nonpoint_lights_only = false;
 };
 
 // value: 3 per point (RGB); gradient: 9 per point, d/dx d/dy d/dz of R, then of G, then of B.

@@ -42,7 +42,6 @@ DeviceScene::DeviceScene(std::shared_ptr<Device> device, const Scene& scene) : d
     materials_buf = Buffer::upload(d, materials);
     media_buf = Buffer::upload(d, media);
     lights_buf = Buffer::upload(d, lights);
-    nonpoint_lights_buf = Buffer::upload(d, nonpoint_lights);
   } catch (...) {
     if (rtc_scene_) rtcReleaseScene(rtc_scene_);
     if (rtc_surfaces_) rtcReleaseScene(rtc_surfaces_);
@@ -177,9 +176,6 @@ void DeviceScene::build_lights() {
     lights[i].cdf = i + 1 == lights.size() ? 1.0f : static_cast<float>(cdf);
   }
   info_.light_count = static_cast<int>(lights.size());
-  nonpoint_lights.clear();
-  for (const vrc_light& l : lights)
-    if (l.type == VRC_LIGHT_AREA || l.type == VRC_LIGHT_DIRECTIONAL) nonpoint_lights.push_back(l);
 }
 
 void DeviceScene::build_media() {

@@ -33,11 +33,8 @@ class DeviceScene {
   std::vector<vrc_material> materials;
   std::vector<vrc_medium> media;
   std::vector<vrc_light> lights;
-  // The lights that are not point-like (area, directional), in their order in `lights`: the only ones
-  // the radiance cache's single-scattering records hold; point-like lights are evaluated directly.
-  std::vector<vrc_light> nonpoint_lights;
 
-  Buffer triangles_buf, bvh_buf, materials_buf, media_buf, lights_buf, nonpoint_lights_buf;
+  Buffer triangles_buf, bvh_buf, materials_buf, media_buf, lights_buf;
 
  private:
   void build_triangles();
