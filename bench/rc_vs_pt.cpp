@@ -71,6 +71,7 @@ Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> sc
 int main(int argc, char** argv) {
   std::string scene_path = std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json";
   int reference_spp = 8192, rc_spp = 0, downsample = 1;
+  std::string save_dir;  // --save DIR: the compared images (filtered) as EXR, for FLIP and crops
   float tolerance = 0.05f;
   bool full = false;
   int width = 0;
@@ -84,6 +85,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--tolerance") && i + 1 < argc) tolerance = float(std::atof(argv[++i]));
     else if (!std::strcmp(argv[i], "--width") && i + 1 < argc) width = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--downsample") && i + 1 < argc) downsample = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--save") && i + 1 < argc) save_dir = argv[++i];
     else if (!std::strcmp(argv[i], "--rc-option") && i + 1 < argc) {
       std::string kv = argv[++i];
       size_t eq = kv.find('=');
@@ -148,6 +150,10 @@ int main(int argc, char** argv) {
     auto error = [&](const std::vector<float>& image) { return std::max(rel_mse(box(image), ref_box) - var_ref, 1e-12); };
     Run rc = render(device, scene, "rc", rc_spp, 1, tolerance, full);
     double e_rc = error(rc.image);
+    if (!save_dir.empty()) {
+      write_exr(save_dir + "/rc.exr", W / downsample, H / downsample, box(rc.image));
+      write_exr(save_dir + "/reference.exr", W / downsample, H / downsample, ref_box);
+    }
     std::fprintf(stderr, "reference: %s\n", reference.c_str());
     std::fprintf(stderr, "rc: %d spp, tolerance %g: %.3f s, relMSE %.3g\n", rc_spp, tolerance, rc.seconds, e_rc);
     double t_prev = 0, e_prev = 0, t_pt = -1;
@@ -157,6 +163,7 @@ int main(int argc, char** argv) {
       double e = error(pt.image);
       std::fprintf(stderr, "pt: %5d spp: %.3f s, relMSE %.3g\n", spp, pt.seconds, e);
       if (e <= e_rc) {
+        if (!save_dir.empty()) write_exr(save_dir + "/pt.exr", W / downsample, H / downsample, box(pt.image));
         // log-log interpolation between the last two points
         t_pt = spp == 1 ? pt.seconds
                         : std::exp(std::log(t_prev) + (std::log(e_rc) - std::log(e_prev)) *
