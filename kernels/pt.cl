@@ -145,7 +145,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
   float travelled = 0.0f; /* distance from the last scattering vertex to the current ray origin */
 
   for (;;) {
-    vrc_hit hit = vrc_intersect(s, o, d, tmin, INFINITY);
+    vrc_hit hit = vrc_intersect_tie(s, o, d, tmin, INFINITY, 1);
     if (hit.tri < 0) medium = -1; /* every medium is bounded: a miss means we have left them all */
 
     if (medium >= 0) {

@@ -422,6 +422,35 @@ TEST(PtHardCases, PointLightJustAboveFloorInFogMatchesQuadrature) {
   }
 }
 
+TEST(PtHardCases, FogOnAFloorDoesNotDependOnAGapOrTheExtent) {
+  // A fog box resting on a floor (its bottom face coplanar with the floor: the surface must win the
+  // tie) looks the same as one 1 mm above it, and neither changes when a tiny box 600 m away grows
+  // ray_epsilon to 6 cm. Before: +29% with the 1 mm gap (the bounce offset ray_epsilon ~ 1 mm put
+  // the ray's origin on the fog's bottom plane, which it then missed, crossing the fog as vacuum);
+  // +1% at the coplanar contact with the far box (a fog face within ray_epsilon of the floor lost
+  // the tie, so rays entering there bounced off the floor as if in vacuum).
+  auto scene = [](float gap, bool far) {
+    Scene s;
+    s.camera.origin = vec3(0, 2.5f, 6);
+    s.camera.target = vec3(0, 0.5f, 0);
+    s.camera.fov_degrees = 45;
+    s.camera.width = s.camera.height = 32;
+    add_surface(s, make_rectangle(vec3(0), vec3(4, 0, 0), vec3(0, 0, -4)), vec3(0.7f), vec3(0));
+    add_surface(s, make_sphere(vec3(0.1f, 1.0f, 0), 0.25f, 16), vec3(0.5f), vec3(0));
+    add_medium(s, make_box(vec3(-1, gap, -1), vec3(1, 1.6f, 1)), vec3(0.4f), vec3(0.7f), 0.0f);
+    s.lights.push_back(spot_light(vec3(0, 3, 0), vec3(0, -1, 0), vec3(40), 30, 20));
+    if (far) add_surface(s, make_box(vec3(-600.0f), vec3(-599.9f)), vec3(0.5f), vec3(0));
+    return s;
+  };
+  // The same seed everywhere: the four images differ by the geometry, not by their noise.
+  const double ref = mean_of(render(scene(0, false), 64).rgb);
+  for (float gap : {0.0f, 1e-3f})
+    for (bool far : {false, true}) {
+      double m = mean_of(render(scene(gap, far), 64).rgb);
+      EXPECT_NEAR(m / ref, 1.0, 0.005) << "gap " << gap << (far ? ", far box" : "");
+    }
+}
+
 // ---- walks that cross many boundaries ---------------------------------------------------------
 
 TEST(PtHardCases, FurnaceWithManyBoundariesConservesRadiance) {

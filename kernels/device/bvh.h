@@ -106,69 +106,6 @@ VRC_FN float vrc_intersect_triangle(const vrc_ray* r, __global const vrc_triangl
   return t;
 }
 
-/* Slab test; returns the entry distance or INFINITY when the box is missed within [0, tmax]. */
-VRC_FN float vrc_intersect_box(float3 o, float3 inv_d, __global const vrc_bvh_node* n, float tmax) {
-  float3 lo = ((float3)(n->lo[0], n->lo[1], n->lo[2]) - o) * inv_d;
-  float3 hi = ((float3)(n->hi[0], n->hi[1], n->hi[2]) - o) * inv_d;
-  float3 tn = fmin(lo, hi), tf = fmax(lo, hi);
-  float t0 = fmax(fmax(tn.x, tn.y), fmax(tn.z, 0.0f));
-  float t1 = fmin(fmin(tf.x, tf.y), fmin(tf.z, tmax));
-  return t0 <= t1 ? t0 : INFINITY;
-}
-
-/* Closest triangle hit on o + t d with t in (tmin, tmax). */
-VRC_FN vrc_hit vrc_intersect(const vrc_scene* s, float3 o, float3 d, float tmin, float tmax) {
-  vrc_hit hit;
-  hit.t = tmax;
-  hit.tri = -1;
-  hit.b1 = hit.b2 = 0.0f;
-  if (s->info->node_count == 0) return hit;
-  /* Axis-parallel rays: 1/0 = inf keeps the slab test correct. */
-  float3 inv_d = (float3)(1.0f / d.x, 1.0f / d.y, 1.0f / d.z);
-  float hit_key = tmax; /* hit.t, with the tie-break bias of boundaries */
-  vrc_ray ray = vrc_ray_make(o, d);
-  int stack[VRC_BVH_STACK];
-  int sp = 0;
-  int node = 0;
-  if (vrc_intersect_box(o, inv_d, &s->nodes[0], tmax) == INFINITY) return hit;
-  for (;;) {
-    __global const vrc_bvh_node* n = &s->nodes[node];
-    if (n->count > 0) {
-      for (int i = n->first; i < n->first + n->count; ++i) {
-        float b1, b2;
-        /* A medium boundary coplanar with a surface (fog resting on a floor) must not win the tie:
-         * boundaries compete as if they were ray_epsilon farther away. */
-        float bias = s->tris[i].medium >= 0 ? s->info->ray_epsilon : 0.0f;
-        float t = vrc_intersect_triangle(&ray, &s->tris[i], tmin, hit_key - bias, &b1, &b2);
-        if (t > 0.0f) {
-          hit_key = t + bias;
-          hit.t = t;
-          hit.tri = i;
-          hit.b1 = b1;
-          hit.b2 = b2;
-        }
-      }
-    } else {
-      int left = node + 1, right = n->first;
-      float tl = vrc_intersect_box(o, inv_d, &s->nodes[left], hit_key);
-      float tr = vrc_intersect_box(o, inv_d, &s->nodes[right], hit_key);
-      if (tl != INFINITY && tr != INFINITY) {
-        /* Visit the nearer child first; the farther one waits on the stack. */
-        int near_child = tl <= tr ? left : right;
-        int far_child = tl <= tr ? right : left;
-        if (sp < VRC_BVH_STACK) stack[sp++] = far_child;
-        node = near_child;
-        continue;
-      }
-      if (tl != INFINITY) { node = left; continue; }
-      if (tr != INFINITY) { node = right; continue; }
-    }
-    if (sp == 0) break;
-    node = stack[--sp];
-  }
-  return hit;
-}
-
 VRC_FN float3 vrc_triangle_normal(__global const vrc_triangle* tri) {
   return normalize(cross(vrc_f3(tri->e1), vrc_f3(tri->e2)));
 }
@@ -196,6 +133,84 @@ VRC_FN float vrc_triangle_tolerance(__global const vrc_triangle* tri) {
  * tri: the ray cannot re-hit tri's plane beyond this. Grazing directions are bounded at cos = 1e-3. */
 VRC_FN float vrc_leave_tmin(__global const vrc_triangle* tri, float3 d) {
   return vrc_triangle_tolerance(tri) / fmax(fabs(dot(vrc_triangle_normal(tri), d)), 1e-3f);
+}
+
+/* Slab test; returns the entry distance or INFINITY when the box is missed within [0, tmax]. */
+VRC_FN float vrc_intersect_box(float3 o, float3 inv_d, __global const vrc_bvh_node* n, float tmax) {
+  float3 lo = ((float3)(n->lo[0], n->lo[1], n->lo[2]) - o) * inv_d;
+  float3 hi = ((float3)(n->hi[0], n->hi[1], n->hi[2]) - o) * inv_d;
+  float3 tn = fmin(lo, hi), tf = fmax(lo, hi);
+  float t0 = fmax(fmax(tn.x, tn.y), fmax(tn.z, 0.0f));
+  float t1 = fmin(fmin(tf.x, tf.y), fmin(tf.z, tmax));
+  return t0 <= t1 ? t0 : INFINITY;
+}
+
+/* Closest triangle hit on o + t d with t in (tmin, tmax). A medium boundary coplanar with a surface
+ * (fog resting on a floor) must not win the tie: boundaries compete as if they were farther away by
+ * a bias. relative_tie = 0: ray_epsilon, 1e-4 of the scene's extent (the other kernels, whose tmin
+ * after a crossing is ray_epsilon too: a surface closer than that behind a boundary must win the tie
+ * or be skipped); 1: the float32 error of the two distances, vrc_leave_tmin of the boundary plus 32
+ * ulps of |o| + t (the path tracer, whose tmin after a crossing is that boundary's vrc_leave_tmin):
+ * with ray_epsilon a fog box 1 cm from a floor lost the ties once a far object grew the scene. */
+VRC_FN vrc_hit vrc_intersect_tie(const vrc_scene* s, float3 o, float3 d, float tmin, float tmax, int relative_tie) {
+  vrc_hit hit;
+  hit.t = tmax;
+  hit.tri = -1;
+  hit.b1 = hit.b2 = 0.0f;
+  if (s->info->node_count == 0) return hit;
+  /* Axis-parallel rays: 1/0 = inf keeps the slab test correct. */
+  float3 inv_d = (float3)(1.0f / d.x, 1.0f / d.y, 1.0f / d.z);
+  float hit_key = tmax; /* hit.t, with the tie-break bias of boundaries */
+  vrc_ray ray = vrc_ray_make(o, d);
+  const float o_mag = vrc_mag3(o);
+  int stack[VRC_BVH_STACK];
+  int sp = 0;
+  int node = 0;
+  if (vrc_intersect_box(o, inv_d, &s->nodes[0], tmax) == INFINITY) return hit;
+  for (;;) {
+    __global const vrc_bvh_node* n = &s->nodes[node];
+    if (n->count > 0) {
+      for (int i = n->first; i < n->first + n->count; ++i) {
+        float b1, b2;
+        __global const vrc_triangle* tri = &s->tris[i];
+        float t = vrc_intersect_triangle(&ray, tri, tmin, hit_key, &b1, &b2);
+        if (t > 0.0f) {
+          float key = t;
+          if (tri->medium >= 0) {
+            key += relative_tie ? vrc_leave_tmin(tri, d) + VRC_HIT_ULPS * VRC_ULP * (o_mag + t) : s->info->ray_epsilon;
+            if (!(key < hit_key)) continue;
+          }
+          hit_key = key;
+          hit.t = t;
+          hit.tri = i;
+          hit.b1 = b1;
+          hit.b2 = b2;
+        }
+      }
+    } else {
+      int left = node + 1, right = n->first;
+      float tl = vrc_intersect_box(o, inv_d, &s->nodes[left], hit_key);
+      float tr = vrc_intersect_box(o, inv_d, &s->nodes[right], hit_key);
+      if (tl != INFINITY && tr != INFINITY) {
+        /* Visit the nearer child first; the farther one waits on the stack. */
+        int near_child = tl <= tr ? left : right;
+        int far_child = tl <= tr ? right : left;
+        if (sp < VRC_BVH_STACK) stack[sp++] = far_child;
+        node = near_child;
+        continue;
+      }
+      if (tl != INFINITY) { node = left; continue; }
+      if (tr != INFINITY) { node = right; continue; }
+    }
+    if (sp == 0) break;
+    node = stack[--sp];
+  }
+  return hit;
+}
+
+/* vrc_intersect_tie with the ray_epsilon tie-break. */
+VRC_FN vrc_hit vrc_intersect(const vrc_scene* s, float3 o, float3 d, float tmin, float tmax) {
+  return vrc_intersect_tie(s, o, d, tmin, tmax, 0);
 }
 
 #endif

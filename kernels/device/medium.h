@@ -26,11 +26,12 @@ VRC_FN int vrc_medium_after(const vrc_scene* s, __global const vrc_triangle* tri
  * point on a surface passes vrc_leave_tmin, a medium point 0); the transmittance still covers the
  * whole way from p. After each boundary crossing the search resumes from the crossing point past
  * the rounding of that boundary's plane only (vrc_leave_tmin), so a surface or boundary right
- * behind it is still seen. */
+ * behind it is still seen; ties between boundaries and surfaces are broken at the same scale
+ * (vrc_intersect_tie, relative). */
 VRC_FN float3 vrc_transmittance_from(const vrc_scene* s, float3 p, float3 d, float tmin, float dist, int medium) {
   float3 tr = (float3)(1.0f);
   for (int i = 0; i < VRC_MAX_CROSSINGS; ++i) {
-    vrc_hit hit = vrc_intersect(s, p, d, tmin, dist);
+    vrc_hit hit = vrc_intersect_tie(s, p, d, tmin, dist, 1);
     if (hit.tri < 0) return tr * vrc_medium_tr(s, medium, dist);
     __global const vrc_triangle* tri = &s->tris[hit.tri];
     if (tri->medium < 0) return (float3)(0.0f);
