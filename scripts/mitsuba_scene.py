@@ -17,8 +17,13 @@ Mapping (see tests/data/README.md for what was verified and how):
     box -> "cube" scaled by the half extents; sphere -> analytic "sphere"; obj -> "obj" with
     face_normals (flat, like vrc's triangles) and to_world = translate * scale;
   * diffuse BSDF with reflectance = albedo, wrapped in "twosided" (both faces reflect; see README);
-    emissive shapes additionally get an "area" emitter (one-sided, front = normal side);
-  * media: "homogeneous" (sigma_t, albedo, phase "hg" or "isotropic"), boundary shape with a
+    an emissive shape becomes an "area" emitter (one-sided, front = normal side) with a "null" BSDF
+    plus a non-emissive copy of the shape a tiny distance behind it (opposite the emitting side)
+    that carries the diffuse BSDF, i.e. the emitter's reflection and occlusion. With the BSDF on the
+    emitter itself (--emitter-bsdf, the old mapping), volpath's shadow rays that cross a medium
+    boundary near the emitter hit the emitter and are blocked by its BSDF: light is lost (README);
+  * media: "homogeneous" (sigma_t, written as sigma_t / scale with scale = max(1, max channel) because
+    Mitsuba wants RGB sigma_t in [0, 1]; albedo; phase "hg" or "isotropic"), boundary shape with a
     "null" BSDF, interior = the medium, exterior = the medium it sits in (nesting);
     surfaces declare no media: Mitsuba's volpath then keeps the path's current medium at them
     (checked: same result as declaring the surrounding medium; --assign-surface-media does that);
@@ -436,10 +441,54 @@ def _mi_shape_geometry(s, sphere_mode="analytic"):
             "to_world": T().translate(s["translate"].tolist()) @ T().scale(np.asarray(s["scale"]).tolist())}
 
 
+def occluder_offset(s):
+    """How far behind an emitting shape its occluder copy sits (emitter_occluder_geometry): ten times
+    the offset Mitsuba's spawn_ray gives a ray leaving a surface, (1 + max|p|) * RayEpsilon with
+    RayEpsilon = 1500 * 2^-24 = 8.9e-5, so a ray that passes through the null-BSDF emitter cannot
+    start beyond the occluder."""
+    lo, hi = shape_bounds(s)
+    return 10.0 * (1.0 + float(np.max(np.abs(np.concatenate([lo, hi]))))) * (1500.0 * 2.0 ** -24)
+
+
+def emitter_occluder_geometry(s, sphere_mode="analytic"):
+    """Mitsuba geometry of the non-emissive copy of emitting shape s, moved a tiny distance
+    (occluder_offset) to the side opposite its emitting side: a rectangle moves along -normal, a box
+    and a sphere shrink by that distance, an obj mesh moves each vertex against its (area-weighted)
+    vertex normal. It carries the emitter's diffuse reflection and its occlusion; the emitter itself
+    gets a null BSDF (see to_mitsuba_dict)."""
+    mi = _mitsuba()
+    T = mi.ScalarTransform4f
+    t = s["type"]
+    dlt = occluder_offset(s)
+    if t == "rectangle":
+        n = _normalize(np.cross(s["u"], s["v"]))
+        return _mi_shape_geometry(dict(s, center=s["center"] - dlt * n), sphere_mode)
+    if t == "box":
+        if np.any(s["max"] - s["min"] <= 4 * dlt):
+            raise SceneError(f"emissive box '{s['name']}' is too thin for its occluder copy")
+        return _mi_shape_geometry(dict(s, min=s["min"] + dlt, max=s["max"] - dlt), sphere_mode)
+    if t == "sphere":
+        if s["radius"] <= 4 * dlt:
+            raise SceneError(f"emissive sphere '{s['name']}' is too small for its occluder copy")
+        return _mi_shape_geometry(dict(s, radius=s["radius"] - dlt), sphere_mode)
+    v, f = s["vertices"], s["triangles"]
+    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])  # area-weighted face normals
+    vn = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(vn, f[:, k], fn)
+    ln = np.linalg.norm(vn, axis=1, keepdims=True)
+    vn = np.where(ln > 0, vn / np.where(ln > 0, ln, 1.0), 0.0)
+    return {"type": "ply", "filename": _write_ply(v - dlt * vn, f), "face_normals": True}
+
+
 def to_mitsuba_dict(scene, spp=64, max_depth=-1, rr_depth=5, two_sided=True, seed=0, sphere_mode="analytic",
-                    surface_media=False):
+                    surface_media=False, emitter_bsdf=False):
     """Mitsuba 3 scene dict of a parsed vrc scene (parse_vrc_scene). Needs setup_mitsuba().
-    sphere_mode "analytic": Mitsuba's exact sphere; "mesh": vrc's tessellation (vrc_sphere_mesh)."""
+    sphere_mode "analytic": Mitsuba's exact sphere; "mesh": vrc's tessellation (vrc_sphere_mesh).
+    emitter_bsdf False (default): an emitting shape gets a null BSDF and a non-emissive copy just
+    behind it (emitter_occluder_geometry) with the diffuse BSDF; True: the old mapping, the diffuse
+    BSDF on the emitter itself, which makes volpath lose part of the light the emitter sends into
+    media (tests/data/README.md)."""
     mi = _mitsuba()
     T = mi.ScalarTransform4f
     cam = scene["camera"]
@@ -451,8 +500,11 @@ def to_mitsuba_dict(scene, spp=64, max_depth=-1, rr_depth=5, two_sided=True, see
     ref = lambda i: {"type": "ref", "id": mid[i]}
     for i, m in enumerate(media):
         phase = {"type": "isotropic"} if m["g"] == 0 else {"type": "hg", "g": float(m["g"])}
-        d[mid[i]] = {"type": "homogeneous", "sigma_t": _rgb(m["sigma_t"]), "albedo": _rgb(m["albedo"]),
-                     "scale": 1.0, "phase": phase}
+        # Mitsuba's RGB sigma_t is a reflectance-type spectrum that must lie in [0, 1], so a medium
+        # denser than 1/m is written as sigma_t / scale with scale = its largest channel.
+        scale = max(1.0, float(np.max(m["sigma_t"])))
+        d[mid[i]] = {"type": "homogeneous", "sigma_t": _rgb(m["sigma_t"] / scale), "albedo": _rgb(m["albedo"]),
+                     "scale": scale, "phase": phase}
 
     sensor = {"type": "perspective", "fov_axis": "x", "fov": float(cam["fov"]),
               "near_clip": NEAR_CLIP, "far_clip": FAR_CLIP,
@@ -482,9 +534,19 @@ def to_mitsuba_dict(scene, spp=64, max_depth=-1, rr_depth=5, two_sided=True, see
     for i, s in enumerate(scene["shapes"]):
         sh = _mi_shape_geometry(s, sphere_mode)
         bsdf = {"type": "diffuse", "reflectance": _rgb(s["albedo"])}
-        sh["bsdf"] = {"type": "twosided", "bsdf": bsdf} if two_sided else bsdf
+        bsdf = {"type": "twosided", "bsdf": bsdf} if two_sided else bsdf
+        sh["bsdf"] = bsdf
+        occluder = None
         if np.any(s["emission"] > 0):
             sh["emitter"] = {"type": "area", "radiance": _rgb(s["emission"])}
+            if not emitter_bsdf:
+                # Mitsuba 3.9's volpath/volpathmis lose about 5 % of the multiply scattered light of
+                # an area emitter that has a non-null BSDF (even a black one) when the emitter lies
+                # outside the medium. So the emitter only emits (null BSDF: rays pass through it)
+                # and a copy just behind it, opposite its emitting side, reflects and occludes.
+                sh["bsdf"] = {"type": "null"}
+                occluder = emitter_occluder_geometry(s, sphere_mode)
+                occluder["bsdf"] = bsdf
         # Mitsuba's volpath changes the current medium only at shapes that declare interior or
         # exterior; at any other surface the path keeps the medium it travels in, which is vrc's
         # rule (media change only at medium boundaries). So by default nothing is declared here;
@@ -494,7 +556,12 @@ def to_mitsuba_dict(scene, spp=64, max_depth=-1, rr_depth=5, two_sided=True, see
         if m is not None:
             sh["interior"] = ref(m)
             sh["exterior"] = ref(m)
+            if occluder is not None:
+                occluder["interior"] = ref(m)
+                occluder["exterior"] = ref(m)
         d[f"shape_{i}"] = sh
+        if occluder is not None:
+            d[f"shape_{i}_occluder"] = occluder
 
     for i, L in enumerate(scene["lights"]):
         t = L["type"]
@@ -553,13 +620,14 @@ def default_pass_count(width, height, spp):
 
 
 def render_vrc_scene(path_or_scene, spp, seed=0, variant=DEFAULT_VARIANT, max_depth=-1, rr_depth=5,
-                     two_sided=True, passes=None, sphere_mode="analytic", surface_media=False):
+                     two_sided=True, passes=None, sphere_mode="analytic", surface_media=False,
+                     emitter_bsdf=False):
     """Renders a vrc scene with Mitsuba; returns numpy float64 (H, W, 3). Pass k uses seed
     seed + k (k = 0 .. passes-1)."""
     setup_mitsuba(variant)
     sc, scene = load_mitsuba_scene(path_or_scene, spp=1, max_depth=max_depth, rr_depth=rr_depth,
                                    two_sided=two_sided, seed=seed, sphere_mode=sphere_mode,
-                                   surface_media=surface_media)
+                                   surface_media=surface_media, emitter_bsdf=emitter_bsdf)
     w, h = scene["camera"]["width"], scene["camera"]["height"]
     if passes is None:
         passes = default_pass_count(w, h, spp)
@@ -747,7 +815,8 @@ def verify_conventions(variant=DEFAULT_VARIANT):
           rx < 16 and abs(ry - 7.5) < 2 and gy < 8 and abs(gx - 15.5) < 2,
           f"red square at world left (-x) lands at column {rx} (of 32), green square above (+y) at row {gy} (of 16)")
 
-    # 7. Area emitter + diffuse BSDF on the same shape: hit radiance = emission + reflection.
+    # 7. Emissive shape with an albedo: hit radiance = emission + reflection (the emitter has a null
+    #    BSDF; the reflection comes from its occluder copy, occluder_offset behind it).
     I, dist = 4.0, 1.0
     scene = {"camera": {"origin": np.array([0, 0, 3.0]), "target": np.zeros(3), "up": np.array([0, 1.0, 0]),
                         "fov": 0.2, "width": 2, "height": 2},
@@ -758,10 +827,11 @@ def verify_conventions(variant=DEFAULT_VARIANT):
                          "emission": np.array([0.2] * 3)}]}
     # (volpath picks one of the two emitters per NEE sample: noisy, hence many samples.)
     img = np.array(mi.render(load(to_mitsuba_dict(scene, spp=16384)), spp=16384))
-    expect = 0.2 + 0.5 / math.pi * I / dist ** 2  # nothing else in the scene to bounce from
+    dlt = occluder_offset(scene["shapes"][0])
+    expect = 0.2 + 0.5 / math.pi * I / (dist + dlt) ** 2  # nothing else in the scene to bounce from
     got = float(img[:, :, 0].mean())
-    check("emissive shape also reflects with its diffuse BSDF (albedo/pi)", abs(got - expect) < 0.01 * expect,
-          f"pixel {got:.4f}, emission + albedo/pi * I/d^2 = {expect:.4f} (emission alone 0.2)")
+    check("emissive shape also reflects with its albedo (albedo/pi)", abs(got - expect) < 0.01 * expect,
+          f"pixel {got:.4f}, emission + albedo/pi * I/(d + {dlt:.2e})^2 = {expect:.4f} (emission alone 0.2)")
 
     # 8. Box filter + independent sampler: a half-covered pixel averages to ~0.5.
     scene = {"camera": {"origin": np.array([0, 0, 1.0]), "target": np.zeros(3), "up": np.array([0, 1.0, 0]),
@@ -885,6 +955,26 @@ def verify_conventions(variant=DEFAULT_VARIANT):
           and abs(got - expect) < 0.03 * expect,
           f"absorbing box (sigma {s1}, 4 m) around a sphere (sigma {s2}, 1 m): {got:.4f} vs "
           f"exp(-{s1}*3 - {s2}*1) = {expect:.4f}")
+
+    # 15. An emitter (null BSDF) still casts a shadow, through its occluder copy just behind it.
+    I = 4.0
+    scene = {"camera": {"origin": np.array([0, 0, 3.0]), "target": np.zeros(3), "up": np.array([0, 1.0, 0]),
+                        "fov": 0.2, "width": 2, "height": 2}, "media": [],
+             "lights": [{"type": "point", "position": np.array([2.0, 0, 1.0]), "intensity": np.array([I] * 3)}],
+             "shapes": [{"type": "rectangle", "center": np.zeros(3), "u": np.array([0.2, 0, 0]),
+                         "v": np.array([0, 0.2, 0]), "albedo": np.array([0.5] * 3), "emission": np.zeros(3)},
+                        {"type": "rectangle", "center": np.array([1.0, 0, 0.5]), "u": np.array([0.3, 0, 0]),
+                         "v": np.array([0, 0.3, 0]), "albedo": np.array([0.5] * 3),
+                         "emission": np.array([0.2] * 3)}]}
+    md = to_mitsuba_dict(scene, spp=1024)
+    got = float(np.array(mi.render(load(md), spp=1024)).mean())
+    del md["shape_1_occluder"]
+    bare = float(np.array(mi.render(load(md), spp=1024)).mean())
+    unblocked = 0.5 / math.pi * I * (1 / math.sqrt(5)) / 5
+    check("emitter = null BSDF + occluder copy behind it: still casts its shadow", got < 1e-6 and
+          abs(bare - unblocked) < 0.02 * unblocked,
+          f"plane behind an emitting panel (emitting away from it) as seen from a point light: {got:.2e}; "
+          f"without the occluder copy {bare:.4f} (unshadowed albedo/pi * I cos/d^2 = {unblocked:.4f})")
     return results
 
 
@@ -910,6 +1000,9 @@ def main(argv=None):
                          "path's medium at surfaces, like vrc)")
     ap.add_argument("--sphere-mesh", action="store_true",
                     help="spheres as vrc's tessellated mesh instead of Mitsuba's analytic sphere")
+    ap.add_argument("--emitter-bsdf", action="store_true",
+                    help="old mapping: the diffuse BSDF on the emitting shape itself instead of a null "
+                         "BSDF plus an occluder copy behind it (volpath then loses light; see README)")
     ap.add_argument("--print-dict", action="store_true", help="print the Mitsuba dict and exit")
     ap.add_argument("--verify-conventions", action="store_true")
     a = ap.parse_args(argv)
@@ -925,14 +1018,14 @@ def main(argv=None):
             d = to_mitsuba_dict(load_vrc_scene(a.scene), spp=a.spp, max_depth=a.max_depth,
                                 rr_depth=a.rr_depth, two_sided=not a.one_sided_bsdf, seed=a.seed,
                                 sphere_mode="mesh" if a.sphere_mesh else "analytic",
-                                surface_media=a.assign_surface_media)
+                                surface_media=a.assign_surface_media, emitter_bsdf=a.emitter_bsdf)
             print(json.dumps(d, indent=2, default=str))
             return 0
         t0 = time.time()
         img = render_vrc_scene(a.scene, a.spp, seed=a.seed, variant=variant, max_depth=a.max_depth,
                                rr_depth=a.rr_depth, two_sided=not a.one_sided_bsdf, passes=a.passes,
                                sphere_mode="mesh" if a.sphere_mesh else "analytic",
-                               surface_media=a.assign_surface_media)
+                               surface_media=a.assign_surface_media, emitter_bsdf=a.emitter_bsdf)
         dt = time.time() - t0
     except (SceneError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
