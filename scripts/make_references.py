@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""Renders the validation scenes tests/scenes/{fog_point,spot_sphere,cornell_aniso,camera_in_fog}.json
-(--all: every tests/scenes/*.json) with Mitsuba 3 into tests/data/<name>.exr (float32 RGB) and
+"""Renders the validation scenes (VALIDATION_SCENES below, tests/scenes/<name>.json; --all: every
+tests/scenes/*.json that has a reference) with Mitsuba 3 into tests/data/<name>.exr (float32 RGB) and
 tests/data/<name>_reference.json (spp, timing, mean, and the noise of the reference itself).
 
-    python3 scripts/make_references.py                  # all scenes, default spp
+    python3 scripts/make_references.py                  # the validation scenes, each at its SCENE_SPP
     python3 scripts/make_references.py --spp 4096 fog_point camera_in_fog
 
 Each reference is the average of two independent halves of spp/2 samples per pixel. Half h
@@ -36,7 +36,14 @@ import mitsuba_scene as ms  # noqa: E402
 
 DEFAULT_SPP = 32768
 # The validation scenes (tests/scenes holds other engineers' scenes too; --all renders every one).
-VALIDATION_SCENES = ["fog_point", "spot_sphere", "cornell_aniso", "camera_in_fog"]
+VALIDATION_SCENES = ["fog_point", "spot_sphere", "cornell_aniso", "camera_in_fog",
+                     "area_outside", "spot_fog_floor", "dense_block", "many_lights_fog", "cornell_box_g07"]
+# Default spp of scenes that need more samples than DEFAULT_SPP (point lights in fog); --spp overrides.
+SCENE_SPP = {"many_lights_fog": 131072}
+# Scenes whose correct image is known exactly, so they get no Mitsuba reference (--all skips them).
+NO_REFERENCE = {"boxed_light": "an opaque closed box around the only light: the image is exactly black"}
+EMITTER_MAPPING = ("area emitter with a null BSDF plus a non-emissive copy of the shape "
+                   "(twosided diffuse, the vrc albedo) moved 10 * (1 + max|p|) * 8.9e-5 behind its emitting side")
 RELMSE_EPS = 0.01
 
 
@@ -78,6 +85,7 @@ def render_reference(scene_path, spp, variant, rr_depth, pass_spp):
         "time_s": round(dt, 2),
         "samples_per_second": round(w * h * spp / dt),
         "threads": os.cpu_count(),
+        "emitters": EMITTER_MAPPING,
         "machine": platform.processor() or platform.machine(),
         "mean_rgb": [round(float(x), 6) for x in ref.reshape(-1, 3).mean(0)],
         "max": round(float(ref.max()), 6),
@@ -96,7 +104,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("names", nargs="*", help=f"scene names (default: {' '.join(VALIDATION_SCENES)})")
     ap.add_argument("--all", action="store_true", help="every tests/scenes/*.json")
-    ap.add_argument("--spp", type=int, default=DEFAULT_SPP, help=f"total spp per scene (default {DEFAULT_SPP})")
+    ap.add_argument("--spp", type=int, default=None,
+                    help=f"total spp per scene (default {DEFAULT_SPP}, or the scene's SCENE_SPP entry)")
     ap.add_argument("--variant", default=ms.DEFAULT_VARIANT)
     ap.add_argument("--rr-depth", type=int, default=5)
     ap.add_argument("--pass-spp", type=int, default=None, help="spp per mi.render call (default: 4M paths)")
@@ -105,6 +114,11 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.all:
         paths = sorted(glob.glob(os.path.join(a.scenes_dir, "*.json")))
+        for p in list(paths):
+            n = os.path.splitext(os.path.basename(p))[0]
+            if n in NO_REFERENCE:
+                print(f"skipping {n}: {NO_REFERENCE[n]}", file=sys.stderr)
+                paths.remove(p)
     else:
         paths = [os.path.join(a.scenes_dir, n + ".json") for n in (a.names or VALIDATION_SCENES)]
         for p in paths:
@@ -115,7 +129,8 @@ def main(argv=None):
     total = 0.0
     for p in paths:
         name = os.path.splitext(os.path.basename(p))[0]
-        img, info = render_reference(p, a.spp, a.variant, a.rr_depth, a.pass_spp)
+        spp = a.spp if a.spp is not None else SCENE_SPP.get(name, DEFAULT_SPP)
+        img, info = render_reference(p, spp, a.variant, a.rr_depth, a.pass_spp)
         info["command"] = command
         ms.write_exr(os.path.join(a.out_dir, name + ".exr"), img)
         with open(os.path.join(a.out_dir, name + "_reference.json"), "w") as f:
