@@ -68,7 +68,6 @@
  * weighted contribution is Le Tr q / (c + q), differentiated by the chain rule. */
 VRC_FN float3 vrc_ms_nee_medium(const vrc_scene* s, __global const vrc_light* l, float pmf, float3 p, float3 d,
                                 float g, int medium, float u1, float u2, float3* grad) {
-  const float eps = s->info->ray_epsilon;
   const int isotropic = vrc_hg_is_isotropic(g);
   grad[0] = grad[1] = grad[2] = (float3)(0.0f);
   float3 wi;
@@ -87,10 +86,10 @@ VRC_FN float3 vrc_ms_nee_medium(const vrc_scene* s, __global const vrc_light* l,
     if (area_light) y = vrc_sample_triangle(u1, u2, vrc_f3(tri->v0), vrc_f3(tri->e1), vrc_f3(tri->e2));
     float3 v = y - p;
     float len = length(v);
-    /* Within ray_epsilon of the light the distance is clamped (a finite value): the clamped
-     * connection's value no longer follows 1/r^2, and its gradient is left out. */
-    clamped = len < eps;
-    r = fmax(len, eps);
+    /* Within the float32 resolution of the points the distance is clamped (vrc_light_distance, a
+     * finite value): the clamped connection's gradient is left out. */
+    r = vrc_light_distance(v, p, y);
+    clamped = len < r;
     wi = v / r;
     vrc_dual profile = area_light ? vrc_area_cosine_term(vrc_triangle_normal(tri), wi, r)
                                   : vrc_emission_profile_term(l->type, vrc_f3(l->direction), wi, r, l->cos_cutoff,
@@ -106,7 +105,8 @@ VRC_FN float3 vrc_ms_nee_medium(const vrc_scene* s, __global const vrc_light* l,
   }
   if (f.v <= 0.0f) return (float3)(0.0f);
   float3 tau, dtau[3];
-  if (!vrc_optical_depth(s, p, wi, r, infinite, area_light, medium, &tau, dtau)) return (float3)(0.0f);
+  float short_by = area_light ? vrc_leave_tmin(&s->tris[l->triangle], wi) : 0.0f;
+  if (!vrc_optical_depth(s, p, wi, r, infinite, short_by, medium, &tau, dtau)) return (float3)(0.0f);
   float3 tr_I = vrc_exp3(-tau) * vrc_f3(l->intensity) * scale;
   if (clamped) return f.v * tr_I;
   grad[0] = (f.g - f.v * dtau[0]) * tr_I.x;
@@ -115,17 +115,18 @@ VRC_FN float3 vrc_ms_nee_medium(const vrc_scene* s, __global const vrc_light* l,
   return f.v * tr_I;
 }
 
-/* NEE at a diffuse surface point xo (offset along the shading normal ns), as in pt.cl: value only. */
-VRC_FN float3 vrc_ms_nee_surface(const vrc_scene* s, __global const vrc_light* l, float pmf, float3 xo, float3 ns,
-                                 float3 albedo, int medium, float u1, float u2) {
-  const float eps = s->info->ray_epsilon;
-  vrc_light_sample ls = vrc_sample_light(s, l, xo, u1, u2);
+/* NEE at a diffuse surface point x of triangle tri (shading normal ns), as in pt.cl: value only. The
+ * ray leaves x itself past the rounding of tri's plane (vrc_leave_tmin). */
+VRC_FN float3 vrc_ms_nee_surface(const vrc_scene* s, __global const vrc_light* l, float pmf, float3 x,
+                                 __global const vrc_triangle* tri, float3 ns, float3 albedo, int medium, float u1,
+                                 float u2) {
+  vrc_light_sample ls = vrc_sample_light(s, l, x, u1, u2);
   float cos_i = dot(ns, ls.wi);
   if (cos_i <= 0.0f || vrc_max3(ls.L) <= 0.0f) return (float3)(0.0f);
   float bsdf_pdf = cos_i * VRC_INV_PI;
   float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, bsdf_pdf) : 1.0f;
-  float dist = ls.pdf > 0.0f ? ls.dist - 2.0f * eps : ls.dist;
-  float3 tr_l = vrc_transmittance(s, xo, ls.wi, dist, medium);
+  float dist = ls.pdf > 0.0f ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
+  float3 tr_l = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium);
   return albedo * (VRC_INV_PI * cos_i) * ls.L * tr_l * (w / pmf);
 }
 
@@ -133,7 +134,6 @@ VRC_FN float3 vrc_ms_nee_surface(const vrc_scene* s, __global const vrc_light* l
  * translation gradient per channel in grad[3]. */
 VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_rng* rng, int max_depth,
                           int equiangular, float3* grad) {
-  const float eps = s->info->ray_epsilon;
   const int light_count = s->info->light_count;
   float3 L = (float3)(0.0f), beta = (float3)(1.0f);
   grad[0] = grad[1] = grad[2] = (float3)(0.0f);
@@ -177,7 +177,9 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
             m = 1;
           }
           if (equiangular && vrc_light_is_point_like(l->type)) {
-            vrc_equiangular e = vrc_equiangular_setup(o, d, vrc_f3(l->position), tmax, eps);
+            float3 y = vrc_f3(l->position);
+            vrc_equiangular e =
+                vrc_equiangular_setup(o, d, y, tmax, fmax(VRC_ULP * fmax(vrc_mag3(o), vrc_mag3(y)), 1e-18f));
             if (scatter) wv[0] = tr_a * sigma_s / (pdf_a + vrc_equiangular_pdf(&e, ta));
             float tb = vrc_equiangular_sample(&e, u1);
             if (tb >= 0.0f && tb <= tmax) {
@@ -207,7 +209,8 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
           d = nd;
           tmin = 0.0f;
           travelled = 0.0f;
-          if (!vrc_russian_roulette(&beta, depth, VRC_MS_RR_DEPTH, rng)) break;
+          crossings = 0;
+          if (!vrc_russian_roulette_throughput(&beta, depth, VRC_MS_RR_DEPTH, rng)) break;
           continue;
         }
         float p_pass = vrc_mean3(tr_a);
@@ -218,12 +221,14 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
 
     if (hit.tri < 0) break;
     __global const vrc_triangle* tri = &s->tris[hit.tri];
-    float3 x = o + hit.t * d;
+    float3 x = vrc_hit_point(tri, o, d, hit);
     if (tri->medium >= 0) { /* index-matched boundary: only the medium changes */
       medium = vrc_medium_after(s, tri, d);
       o = x;
       travelled += hit.t;
-      tmin = eps;
+      /* Past this boundary's rounding only (as pt.cl); the guard counts crossings since the last
+       * interaction, not over the walk. */
+      tmin = vrc_leave_tmin(tri, d);
       if (++crossings > 4 * VRC_MAX_CROSSINGS) break;
       continue;
     }
@@ -242,23 +247,23 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
     translating = 0;
     if (depth == 1) surface_v1 = 1;
     float3 ns = front ? n : -n;
-    float3 xo = x + ns * eps;
 
     if (light_count > 0) {
       float pmf;
       __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
       float u1 = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
-      if (depth > 1) L += beta * vrc_ms_nee_surface(s, l, pmf, xo, ns, albedo, medium, u1, u2);
+      if (depth > 1) L += beta * vrc_ms_nee_surface(s, l, pmf, x, tri, ns, albedo, medium, u1, u2);
     }
 
     float3 nd = vrc_sample_cosine_hemisphere(vrc_rng_float(rng), vrc_rng_float(rng), ns);
     prev_pdf = fmax(dot(ns, nd), 1e-8f) * VRC_INV_PI;
     beta *= albedo;
-    o = xo;
+    o = x;
     d = nd;
-    tmin = 0.0f;
+    tmin = vrc_leave_tmin(tri, nd);
     travelled = 0.0f;
-    if (!vrc_russian_roulette(&beta, depth, VRC_MS_RR_DEPTH, rng)) break;
+    crossings = 0;
+    if (!vrc_russian_roulette_throughput(&beta, depth, VRC_MS_RR_DEPTH, rng)) break;
   }
   return L;
 }

@@ -157,7 +157,8 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
                          profile);
       }
       float3 tau, dtau[3];
-      if (!vrc_optical_depth(&s, x, wi, r, infinite, area_light, medium, &tau, dtau)) continue;
+      float short_by = area_light ? vrc_leave_tmin(&tris[l->triangle], wi) : 0.0f;
+      if (!vrc_optical_depth(&s, x, wi, r, infinite, short_by, medium, &tau, dtau)) continue;
       vrc_ss_accumulate(&acc, f, tau, dtau, vrc_f3(l->intensity), 1.0f / (pdf * (float)n), wi, r, !infinite);
     }
   }
@@ -171,7 +172,7 @@ VRC_FN int vrc_ss_lit(const vrc_scene* s, float3 p, const vrc_ss_choice* ch, int
   __global const vrc_light* l = ch->light;
   float3 tau, dtau[3];
   if (l->type == VRC_LIGHT_DIRECTIONAL)
-    return vrc_optical_depth(s, p, -vrc_f3(l->direction), INFINITY, 1, 0, medium, &tau, dtau);
+    return vrc_optical_depth(s, p, -vrc_f3(l->direction), INFINITY, 1, 0.0f, medium, &tau, dtau);
   float3 v = ch->y - p;
   float r = fmax(length(v), s->info->ray_epsilon);
   float3 wi = v / r;
@@ -180,7 +181,8 @@ VRC_FN int vrc_ss_lit(const vrc_scene* s, float3 p, const vrc_ss_choice* ch, int
   } else if (vrc_max3(vrc_point_light_intensity(l, -wi)) <= 0.0f) {
     return 0;
   }
-  return vrc_optical_depth(s, p, wi, r, 0, l->type == VRC_LIGHT_AREA, medium, &tau, dtau);
+  float short_by = l->type == VRC_LIGHT_AREA ? vrc_leave_tmin(&s->tris[l->triangle], wi) : 0.0f;
+  return vrc_optical_depth(s, p, wi, r, 0, short_by, medium, &tau, dtau);
 }
 
 /* Distance from x to where light l's emission switches on or off or has a kink: the spot's cutoff and

@@ -60,8 +60,8 @@ VRC_FN int vrc_first_surface(const vrc_scene* s, float3 x, float3 wi, int medium
       return hit.tri;
     }
     medium = vrc_medium_after(s, tri, wi);
-    p += hit.t * wi;
-    tmin = s->info->ray_epsilon;
+    p = vrc_hit_point(tri, p, wi, hit);
+    tmin = vrc_leave_tmin(tri, wi);
   }
   return -1;
 }
@@ -71,19 +71,18 @@ VRC_FN int vrc_first_surface(const vrc_scene* s, float3 x, float3 wi, int medium
  * (kernels/pt.cl) without its MIS weight. `medium`: the medium on that side of y. */
 VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_triangle* tri, float3 y, float3 ns,
                                      int medium, float u_light, float u1, float u2) {
-  const float eps = s->info->ray_epsilon;
   float3 albedo = vrc_f3(s->materials[tri->material].albedo);
   if (vrc_max3(albedo) <= 0.0f) return (float3)(0.0f);
   float pmf;
   __global const vrc_light* l = &s->lights[vrc_pick_light(s, u_light, &pmf)];
   if (pmf <= 0.0f) return (float3)(0.0f);
-  float3 yo = y + ns * eps;
-  vrc_light_sample ls = vrc_sample_light(s, l, yo, u1, u2);
+  /* From y itself past the rounding of its plane, as pt.cl's NEE. */
+  vrc_light_sample ls = vrc_sample_light(s, l, y, u1, u2);
   float cos_i = dot(ns, ls.wi);
   if (cos_i <= 0.0f || vrc_max3(ls.L) <= 0.0f) return (float3)(0.0f);
-  /* Area lights: stop short of the emitter, as pt.cl does. */
-  float dist = ls.pdf > 0.0f ? ls.dist - 2.0f * eps : ls.dist;
-  float3 tr = vrc_transmittance(s, yo, ls.wi, dist, medium);
+  /* Area lights: stop short of the emitter's plane, as pt.cl does. */
+  float dist = ls.pdf > 0.0f ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
+  float3 tr = vrc_transmittance_from(s, y, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium);
   return albedo * (VRC_INV_PI * cos_i) * ls.L * tr * (1.0f / pmf);
 }
 
@@ -103,7 +102,6 @@ __kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __globa
   vrc_ss_accum acc = vrc_ss_accum_zero();
   /* Outside every medium nothing scatters: Ls_surf is 0. Without lights no surface is lit. */
   if (medium >= 0 && info->light_count > 0) {
-    const float eps = info->ray_epsilon;
     const vrc_ulong stream = ((vrc_ulong)VRC_SURFACE_STREAM << 32) | (vrc_ulong)seed;
     unsigned int key = (unsigned int)vrc_splitmix64((stream << 16) ^ vrc_splitmix64((vrc_ulong)i));
     for (int k = 0; k < samples; ++k) {
@@ -136,7 +134,7 @@ __kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __globa
       float3 Lr = vrc_reflected_radiance(&s, tri, y, ns, medium_y, u_light, v1, v2);
       if (vrc_max3(Lr) <= 0.0f) continue;
 
-      float r = fmax(t, eps);
+      float r = fmax(t, VRC_ULP * fmax(vrc_mag3(x), vrc_mag3(y)));
       vrc_dual cos_y = vrc_area_cosine_term(ns, wi, r);
       if (cos_y.v <= 0.0f) continue;
       vrc_dual inv_r2 = vrc_inv_r2_term(wi, r);
@@ -146,7 +144,7 @@ __kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __globa
       float3 tau, dtau[3];
       /* y is the first surface along wi: the connection stops just short of it (a block would be
        * rounding at a crossing; visibility is held, the sample is dropped). */
-      if (!vrc_optical_depth(&s, x, wi, r, 0, 1, medium, &tau, dtau)) continue;
+      if (!vrc_optical_depth(&s, x, wi, r, 0, vrc_leave_tmin(tri, wi), medium, &tau, dtau)) continue;
       vrc_ss_accumulate(&acc, f, tau, dtau, Lr, 1.0f / (pdf_area * (float)samples), wi, r, 1);
     }
   }

@@ -218,8 +218,11 @@ TEST(MultipleScatter, DenseHighAlbedoBoxIsFiniteConvergesAndFinishes) {
   std::printf("dense box: mean relative std error %.4f at n=16, %.4f at n=64 (std ratio %.2f, 1/sqrt(n): 2); "
               "mean Lm %.5f vs %.5f (se %.5f)\n",
               rel_a, rel_b, ratio, sum_a, sum_b, se_means);
-  EXPECT_GT(ratio, 1.6);
-  EXPECT_LT(ratio, 2.5);
+  // Each standard error comes from 8 seeds (about 25 % relative error each, more with the heavy
+  // tails of unbiased Russian roulette in an albedo-0.99 medium: the walks that used to be cut now
+  // run their course), so the ratio of two is 2 within about 2 x 35 %.
+  EXPECT_GT(ratio, 1.4);
+  EXPECT_LT(ratio, 2.7);
   EXPECT_LT(rel_b, 0.35);
   EXPECT_NEAR(sum_a, sum_b, 4 * se_means);
 }

@@ -67,8 +67,8 @@ VRC_FN int vrc_locate_medium(const vrc_scene* s, float3 x) {
       float3 n = cross(vrc_f3(tri->e1), vrc_f3(tri->e2));
       return dot(d, n) > 0.0f ? tri->medium : s->media[tri->medium].parent;
     }
-    o += hit.t * d;
-    tmin = s->info->ray_epsilon;
+    o = vrc_hit_point(tri, o, d, hit);
+    tmin = vrc_leave_tmin(tri, d);
   }
   return -1;
 }
@@ -87,18 +87,19 @@ VRC_FN float vrc_free_distance(const vrc_scene* s, float3 p, float3 d, float tma
  *   grad tau = -(tau / r) wi + sum over boundary crossings of (1 - t_b) jump(sigma_t) n / |n.wi|,
  * the crossing term being the integral of (1 - t) grad sigma_t for a step in sigma_t at parameter t_b
  * (n oriented along wi); for a fixed direction to infinity only the crossing terms remain, without
- * the (1 - t_b). `stop_short`: the light is a surface (area light), stop before hitting it.
- * Returns false when a surface blocks the connection. */
-VRC_FN bool vrc_optical_depth(const vrc_scene* s, float3 x, float3 wi, float dist, int infinite, int stop_short,
+ * the (1 - t_b). `stop_short`: how far short of dist the search for blockers ends (the rounding of
+ * an area light's or a surface's own plane, vrc_leave_tmin; 0 for a point). x is a medium point
+ * (nothing to skip at the start); after each crossing the search resumes past that boundary's
+ * rounding only, as vrc_transmittance_from does. Returns false when a surface blocks the connection. */
+VRC_FN bool vrc_optical_depth(const vrc_scene* s, float3 x, float3 wi, float dist, int infinite, float stop_short,
                               int medium, float3* tau, float3* dtau) {
-  const float eps = s->info->ray_epsilon;
   float3 p = x;
-  float travelled = 0.0f;
+  float travelled = 0.0f, tmin = 0.0f;
   *tau = (float3)(0.0f);
   dtau[0] = dtau[1] = dtau[2] = (float3)(0.0f);
   for (int i = 0; i <= VRC_MAX_CROSSINGS; ++i) {
-    float remaining = infinite ? INFINITY : dist - travelled - (stop_short ? eps : 0.0f);
-    vrc_hit hit = vrc_intersect(s, p, wi, eps, remaining);
+    float remaining = infinite ? INFINITY : dist - travelled - stop_short;
+    vrc_hit hit = vrc_intersect(s, p, wi, tmin, remaining);
     float3 sigma = vrc_sigma_t(s, medium);
     if (hit.tri < 0) {
       /* A directional connection still inside a medium has leaked out of its bounds: block it. */
@@ -121,7 +122,8 @@ VRC_FN bool vrc_optical_depth(const vrc_scene* s, float3 x, float3 wi, float dis
     dtau[1] += n_along * (jump.y * scale);
     dtau[2] += n_along * (jump.z * scale);
     medium = next;
-    p += hit.t * wi;
+    p = vrc_hit_point(tri, p, wi, hit);
+    tmin = vrc_leave_tmin(tri, wi);
     if (i == VRC_MAX_CROSSINGS) return false;
   }
   if (!infinite) {
