@@ -122,6 +122,16 @@ TEST(RcHardCases, DenseHighAlbedoBlock) {
   EXPECT_NEAR(rc.mean(8, 24, 8, 24) / pt.mean(8, 24, 8, 24), 1.0, 0.03);
 }
 
+TEST(RcHardCases, ALightBoxedInByOpaqueWallsLightsNothing) {
+  // An opaque box around a point light inside fog: no light can reach the fog or the camera.
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/boxed_light.json");
+  s.camera.width = s.camera.height = 32;
+  auto scene = std::make_shared<DeviceScene>(test::shared_device(), s);
+  Image rc = render(scene, "rc", {{"spp", 2}, {"seed", 1}});
+  for (float v : rc.rgb) ASSERT_EQ(v, 0.0f);
+}
+
 TEST(RcHardCases, RecordsGrowSlowerThanThePixels) {
   // World-space radii: 16x the pixels (128^2 to 512^2) may at most double the records of any
   // component (pixel limits bind only as limits).

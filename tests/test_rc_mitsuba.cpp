@@ -1,11 +1,11 @@
-// The complete radiance-cache integrator (single scattering from lights and from surfaces, multiple
-// scattering, path-traced surface term) against the Mitsuba 3 references of the validation scenes.
+// The complete radiance-cache integrator at its defaults against the Mitsuba 3 references of the
+// validation scenes (the first four and five of the kinds users write, tests/data/README.md).
 //
 // Bound, from the sample counts: rc is rendered as two halves with different seeds; their relMSE is
 // 4 var(full) (see test_mitsuba_agreement.cpp), the reference's variance comes from its JSON. An
 // unbiased renderer would give E[relMSE] = var(rc) + var(ref); rc's caches are biased by design
 // (extrapolation within the tolerance), so the bound adds 0.002 (a 4.5 % error per pixel in RMS)
-// to 1.5 x the noise. Means: per channel within 2 % (the bound).
+// to 1.5 x the noise. Means: per channel within 2 %, all channels together within 1.5 %.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -63,9 +63,12 @@ TEST_P(RcMitsubaAgreement, CompleteRadianceCacheMatchesMitsubaVolpath) {
   RecordProperty("relMSE", std::to_string(e));
   EXPECT_LT(e, bound);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean_rc[c] / mean_ref[c], 1.0, 0.02) << "channel " << c;
+  EXPECT_NEAR((mean_rc[0] + mean_rc[1] + mean_rc[2]) / (mean_ref[0] + mean_ref[1] + mean_ref[2]), 1.0, 0.015);
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenes, RcMitsubaAgreement, ::testing::Values("fog_point", "spot_sphere", "camera_in_fog", "cornell_aniso"),
+INSTANTIATE_TEST_SUITE_P(Scenes, RcMitsubaAgreement, ::testing::Values("fog_point", "spot_sphere", "camera_in_fog", "cornell_aniso",
+                                                                             "spot_fog_floor", "dense_block", "many_lights_fog",
+                                                                             "cornell_box_g07", "area_outside"),
                          [](const ::testing::TestParamInfo<const char*>& info) { return std::string(info.param); });
 
 }  // namespace
