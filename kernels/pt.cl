@@ -35,6 +35,10 @@ typedef struct {
    * component directly, here, instead of caching it: a light connection costs less than a cache
    * lookup, docs/rc.md). */
   int direct_lights;
+  /* surface_first applies only in media with |g| <= this: in more anisotropic media the radiance
+   * cache does not hold the in-scattered light (its lobe images what lies behind at a scale no
+   * world-space record resolves), so their camera segments are path traced here. */
+  float cache_max_g;
 } vrc_path_limits;
 
 /* Contribution to the segment integral at distance t from point-like light l (before 1/pdf):
@@ -155,7 +159,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
       /* A scattering vertex here would be interaction depth + 1: with none left to spend (either
        * limit), the segment only attenuates. */
       bool limited = (lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) || depth >= lim.max_depth;
-      bool filtered = (lim.surface_first >= 1 && depth == 0) ||
+      bool filtered = (lim.surface_first >= 1 && depth == 0 && fabs(g) <= lim.cache_max_g) ||
                       (lim.surface_first >= 2 && depth == 1 && vrc_hg_is_isotropic(g));
       if (limited || filtered) {
         if (lim.direct_lights > 0 && !limited && light_count > 0) {
@@ -312,7 +316,7 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
                      __global int* invalid_samples, __global int* counters, uint seed, int sample_begin,
                      int sample_count,
                      int max_scatter, int max_depth, int rr_depth, int surface_first,
-                     int direct_lights) {
+                     int direct_lights, float cache_max_g) {
   int pixel = get_global_id(0);
   if (pixel >= info->width * info->height) return;
   vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
@@ -323,6 +327,7 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
   lim.surface_first = surface_first;
   lim.skip_direct_emission = 0;
   lim.direct_lights = direct_lights;
+  lim.cache_max_g = cache_max_g;
   int px = pixel % info->width, py = pixel / info->width;
   float4 sum = accum[pixel];
   for (int k = 0; k < sample_count; ++k) {
@@ -372,6 +377,7 @@ __kernel void vrc_pt_inscatter(__constant const vrc_scene_info* info, __global c
     lim.surface_first = surface_first;
     lim.skip_direct_emission = 1;
     lim.direct_lights = 0;
+    lim.cache_max_g = 2.0f;
     for (int k = 0; k < samples; ++k) {
       vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ 0x5EED1Eu);
       float3 wi = vrc_sample_hg(vrc_rng_float(&rng), vrc_rng_float(&rng), omega, g);

@@ -122,6 +122,21 @@ TEST(RcHardCases, DenseHighAlbedoBlock) {
   EXPECT_NEAR(rc.mean(8, 24, 8, 24) / pt.mean(8, 24, 8, 24), 1.0, 0.03);
 }
 
+TEST(RcHardCases, NearlyForwardScatteringFogIsPathTracedNotCached) {
+  // g = 0.999999: the in-scattered light images what lies behind each point through a lobe of
+  // ~1e-3 rad, which no world-space record resolves (cached: 0.70 of pt, 0.84 at a fifth of the
+  // radii). Media with |g| > cache_max_g are path traced in the surface term instead; and the phase
+  // function no longer cancels to nothing in float32 at its peak (shared/phase.h).
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json");
+  s.media[0].g = 0.999999f;
+  s.camera.width = s.camera.height = 32;
+  auto scene = std::make_shared<DeviceScene>(test::shared_device(), s);
+  Image pt = render(scene, "pt", {{"spp", 1024}, {"seed", 2}});
+  Image rc = render(scene, "rc", {{"spp", 2}, {"seed", 2}});
+  EXPECT_NEAR(rc.mean() / pt.mean(), 1.0, 0.015);
+}
+
 TEST(RcHardCases, ALightBoxedInByOpaqueWallsLightsNothing) {
   // An opaque box around a point light inside fog: no light can reach the fog or the camera.
   Scene s;

@@ -112,7 +112,8 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
   const vec3 origin = v3(info.cam_origin), forward = v3(info.cam_forward), right = v3(info.cam_right),
              up = v3(info.cam_up);
   const float eps = info.ray_epsilon;
-  auto every_medium = [](const vrc_medium&) { return true; };
+  const float max_g = opt.max_g;
+  auto cached_media = [max_g](const vrc_medium& m) { return std::fabs(m.g) <= max_g; };
   // Only isotropic media are gathered: the caches hold the radiance scattered toward the eye, which
   // equals the radiance scattered along a gather ray only where the phase function is constant.
   auto isotropic = [](const vrc_medium& m) { return fp64::vrc_hg_is_isotropic(m.g) != 0; };
@@ -130,7 +131,7 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
         float sy = 1.0f - 2.0f * (float(py) + u2) / float(height);
         vec3 d = normalize(forward + right * sx + up * sy);
         RayEnd end = march_ray(scene, origin, d, info.camera_medium, rng, vec3(1.0f), uint32_t(pixel),
-                               opt.points_per_ray, every_medium, out);
+                               opt.points_per_ray, cached_media, out);
         if (end.tri < 0 || opt.gather_rays <= 0) continue;
         const vrc_triangle& tri = scene.triangles[end.tri];
         const vec3 albedo = v3(scene.materials[tri.material].albedo);

@@ -34,6 +34,7 @@ struct CameraPassOptions {
   int points_per_ray = 8;
   int gather_rays = 0;              // per camera ray ending on a surface (0: no gather)
   int gather_points_per_ray = 4;    // the same along gather rays
+  float max_g = 2.0f;               // no march points in media with |g| above this (path traced)
 };
 
 // All march points of all camera rays, in pixel-major, sample, then ray order (deterministic).

@@ -32,6 +32,8 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   const cl_int surface_first = sf == options.end() ? 0 : cl_int(sf->second);
   auto dl = options.find("direct_lights");  // set by rc only (kernels/pt.cl, vrc_path_limits)
   const cl_int direct_lights = dl == options.end() ? 0 : cl_int(dl->second);
+  auto mg = options.find("cache_max_g");  // rc only: surface_first holds in media with |g| <= this
+  const cl_float cache_max_g = mg == options.end() ? 2.0f : cl_float(mg->second);
   const size_t pixels = size_t(info.width) * size_t(info.height);
 
   Buffer info_buf(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
@@ -62,6 +64,7 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   set(sizeof(cl_int), &rr_depth);
   set(sizeof(cl_int), &surface_first);
   set(sizeof(cl_int), &direct_lights);
+  set(sizeof(cl_float), &cache_max_g);
 
   // Launch a growing number of samples per pixel at a time: early feedback, then few launches.
   auto start = std::chrono::steady_clock::now();

@@ -121,6 +121,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // when direct_lights is 0.
   const bool direct_lights = options.at("direct_lights") != 0;
   surface_options["direct_lights"] = options.at("direct_lights");
+  surface_options["cache_max_g"] = options.at("cache_max_g");
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
@@ -135,6 +136,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   cp.seed = seed;
   cp.points_per_ray = int(options.at("march_points"));
   cp.gather_points_per_ray = int(options.at("gather_march_points"));
+  cp.max_g = float(options.at("cache_max_g"));
   cp.gather_rays = gather_rays;
   std::vector<MarchPoint> march = camera_pass(scene, cp);
   std::vector<CacheQuery> queries(march.size());

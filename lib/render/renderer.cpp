@@ -38,6 +38,7 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"march_points", {true, 8, 1, 4096}},       // per camera ray through an opaque medium
         {"gather_march_points", {true, 4, 1, 4096}},  // the same per gather ray
         {"direct_lights", {true, 4, 0, 64}},        // single scattering from lights: direct, connections per segment
+        {"cache_max_g", {false, 0.9, 0, 1}},        // media with |g| above this are path traced, not cached
         {"boundary_halvings", {true, 6, 0, 30}},    // radius halvings allowed at shadow/emission boundaries
         {"ss_lights", {true, 1, 0, 1}},             // cached components, each switchable by name
         {"ss_surfaces", {true, 1, 0, 1}},
