@@ -13,6 +13,7 @@
  */
 #include "shared/types.h"
 #include "shared/rng.h"
+#include "shared/stratify.h"
 #include "shared/phase.h"
 #include "device/math.h"
 #include "device/sampling.h"
@@ -39,6 +40,7 @@ typedef struct {
    * cache does not hold the in-scattered light (its lobe images what lies behind at a scale no
    * world-space record resolves), so their camera segments are path traced here. */
   float cache_max_g;
+  float start_tmin; /* tmin of the first ray (a path that starts on a surface: its plane's rounding) */
 } vrc_path_limits;
 
 /* Contribution to the segment integral at distance t from point-like light l (before 1/pdf):
@@ -144,7 +146,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
   /* crossings: boundaries crossed since the last interaction (a bound on a ray stuck between
    * boundaries, not on the walk: a dense-medium walk may cross its boundary any number of times). */
   int n_scatter = 0, depth = 0, crossings = 0;
-  float tmin = 0.0f;
+  float tmin = lim.start_tmin;
   float prev_pdf = 0.0f; /* solid-angle pdf of the last sampled direction; 0: camera ray, no MIS */
   float travelled = 0.0f; /* distance from the last scattering vertex to the current ray origin */
 
@@ -328,6 +330,7 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
   lim.skip_direct_emission = 0;
   lim.direct_lights = direct_lights;
   lim.cache_max_g = cache_max_g;
+  lim.start_tmin = 0.0f;
   int px = pixel % info->width, py = pixel / info->width;
   float4 sum = accum[pixel];
   for (int k = 0; k < sample_count; ++k) {
@@ -378,6 +381,7 @@ __kernel void vrc_pt_inscatter(__constant const vrc_scene_info* info, __global c
     lim.skip_direct_emission = 1;
     lim.direct_lights = 0;
     lim.cache_max_g = 2.0f;
+    lim.start_tmin = 0.0f;
     for (int k = 0; k < samples; ++k) {
       vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ 0x5EED1Eu);
       float3 wi = vrc_sample_hg(vrc_rng_float(&rng), vrc_rng_float(&rng), omega, g);
@@ -387,4 +391,45 @@ __kernel void vrc_pt_inscatter(__constant const vrc_scene_info* info, __global c
     sum /= (float)samples;
   }
   out_value[i] = (float4)(sum, 0.0f);
+}
+
+/* Indirect light at points on diffuse surfaces, for the radiance cache's surface records: the
+ * cosine-weighted mean radiance arriving at surface point x (point i: xyz; triangle index in w) on
+ * the side of normal n (normals[i].xyz, unit), counting only light that interacted at least once
+ * (scattered in a medium or reflected) after leaving its emitter: emitters hit before the first
+ * interaction are left out (skip_direct_emission) — the surface term's next-event estimate at x has
+ * them. Albedo / pi times the irradiance is albedo times this mean. Directions are cosine-distributed
+ * and stratified over the samples; each is path traced as by vrc_pt from x, past the rounding of x's
+ * plane (vrc_leave_tmin), in the medium on that side (normals[i].w, -1: vacuum). Gradient and metric
+ * are not estimated (the cache fits gradients to neighbouring records). */
+__kernel void vrc_surface_irradiance(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
+                                     __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
+                                     __global const vrc_medium* media, __global const vrc_light* lights,
+                                     __global const float4* points, __global const float4* normals, int count,
+                                     int samples, uint seed, __global float4* out_value) {
+  int i = get_global_id(0);
+  if (i >= count) return;
+  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  float3 x = points[i].xyz, n = normalize(normals[i].xyz);
+  __global const vrc_triangle* tri = &tris[(int)points[i].w];
+  int medium = (int)normals[i].w;
+  vrc_path_limits lim;
+  lim.max_scatter = -1;
+  lim.max_depth = 1024;
+  lim.rr_depth = 5;
+  lim.surface_first = 0;
+  lim.skip_direct_emission = 1;
+  lim.direct_lights = 0;
+  lim.cache_max_g = 2.0f;
+  unsigned int key = (unsigned int)vrc_splitmix64(((vrc_ulong)seed << 32) ^ (vrc_ulong)i);
+  float3 sum = (float3)(0.0f);
+  for (int k = 0; k < samples; ++k) {
+    vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ 0x5EED5u);
+    float u1 = vrc_stratified(k, samples, key, 0, &rng), u2 = vrc_stratified(k, samples, key, 1, &rng);
+    float3 wi = vrc_sample_cosine_hemisphere(u1, u2, n);
+    lim.start_tmin = vrc_leave_tmin(tri, wi);
+    float3 L = vrc_pt_radiance(&s, x, wi, medium, &rng, lim, 0);
+    if (vrc_finite3(L)) sum += L;
+  }
+  out_value[i] = (float4)(sum / (float)samples, 0.0f);
 }

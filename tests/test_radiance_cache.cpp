@@ -231,8 +231,10 @@ TEST(RadianceCacheIntegrator, SurfaceGatherEstimatesTheLightTheMediaScatterOntoS
   // the image is ~13 %, the gathered light a part of it), relMSE between them under 0.003.
   auto scene = load("fog_point.json");
   std::string stats_off, stats_on;
-  std::vector<float> off = render(scene, "rc", {{"spp", 4}, {"gather_rays", 0}, {"surface_spp", 256}}, &stats_off);
-  std::vector<float> on = render(scene, "rc", {{"spp", 4}, {"gather_rays", 8}}, &stats_on);
+  // (surface_cache = 0: with the surface cache the surface term has no gather at all.)
+  std::vector<float> off =
+      render(scene, "rc", {{"spp", 4}, {"gather_rays", 0}, {"surface_spp", 256}, {"surface_cache", 0}}, &stats_off);
+  std::vector<float> on = render(scene, "rc", {{"spp", 4}, {"gather_rays", 8}, {"surface_cache", 0}}, &stats_on);
   double m_off[3] = {0, 0, 0}, m_on[3] = {0, 0, 0};
   for (size_t i = 0; i < on.size(); ++i) {
     ASSERT_TRUE(std::isfinite(on[i]));

@@ -16,7 +16,8 @@ void RecordCache::insert(const CacheRecord& record) {
   neighbours_.insert(id, record.position, record.radius);
 }
 
-int RecordCache::lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion) const {
+int RecordCache::lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion,
+                        const vec3* normal) const {
   vec3 sum(0.0f);
   float weight = 0.0f;
   int count = 0;
@@ -24,7 +25,7 @@ int RecordCache::lookup(const vec3& x, int medium, vec3& value, const SegmentOcc
     const CacheRecord& r = records_[id];
     const vec3 v = x - r.position;
     const float d2 = dot(v, v);
-    if (r.medium != medium || d2 >= r.radius * r.radius) return true;
+    if (r.medium != medium || d2 >= r.radius * r.radius || !serves_surface(r, x, normal)) return true;
     float w = blend_weight(std::sqrt(d2), r.radius);
     if (w <= 0.0f) return true;
     if (r.near_surface && occlusion && d2 > r.clearance * r.clearance && occlusion->blocked(x, r.position)) return true;
@@ -52,7 +53,8 @@ void RecordCache::fit_gradients(float reach) {
     // neighbours a record fits to have radii like its own (the wave spacing sees to that).
     neighbours_.query(ri.position, [&](uint32_t j) {
       const CacheRecord& rj = records_[j];
-      if (rj.medium != ri.medium) return true;
+      if (rj.medium != ri.medium || !serves_surface(rj, ri.position, dot(ri.normal, ri.normal) > 0 ? &ri.normal : nullptr))
+        return true;
       const vec3 d = rj.position - ri.position;
       const float w = blend_weight(length(d), R);
       if (w <= 0.0f) return true;
@@ -65,6 +67,10 @@ void RecordCache::fit_gradients(float reach) {
       return true;
     });
     if (n < 6) continue;
+    // Records on a surface have no spread along its normal: a small ridge on the gradient's
+    // diagonal keeps that component at 0 instead of making the system singular.
+    if (dot(ri.normal, ri.normal) > 0)
+      for (int r = 1; r < 4; ++r) A[r][r] += 1e-3 * A[0][0] * double(R) * R;
     // Gaussian elimination with partial pivoting on [A | b0 b1 b2].
     double M[4][7];
     for (int r = 0; r < 4; ++r) {
@@ -100,13 +106,13 @@ void RecordCache::fit_gradients(float reach) {
   }
 }
 
-bool RecordCache::covers(const vec3& x, int medium, const SegmentOcclusion* occlusion) const {
+bool RecordCache::covers(const vec3& x, int medium, const SegmentOcclusion* occlusion, const vec3* normal) const {
   bool found = false;
   covering_.query(x, [&](uint32_t id) -> bool {
     const CacheRecord& r = records_[id];
     const vec3 v = x - r.position;
     const float d2 = dot(v, v);
-    if (r.medium != medium || d2 >= r.radius * r.radius) return true;
+    if (r.medium != medium || d2 >= r.radius * r.radius || !serves_surface(r, x, normal)) return true;
     if (blend_weight(std::sqrt(d2), r.radius) <= 0.0f) return true;
     if (r.near_surface && occlusion && d2 > r.clearance * r.clearance && occlusion->blocked(x, r.position)) return true;
     found = true;

@@ -17,9 +17,13 @@ class RecordCache {
   // The blend of every record of `medium` covering x (|x - x_i| < R_i, and, for records flagged
   // near_surface, not hidden from x by a surface when `occlusion` is given); returns how many
   // records it blended, 0 (value untouched) when none covers.
-  int lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion = nullptr) const;
+  // On a surface, `normal` (unit, facing the query's side) selects the surface records that serve
+  // it (serves_surface); null for points in media.
+  int lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion = nullptr,
+             const vec3* normal = nullptr) const;
   // Whether some record of `medium` covers x (as lookup would count it), stopping at the first.
-  bool covers(const vec3& x, int medium, const SegmentOcclusion* occlusion = nullptr) const;
+  bool covers(const vec3& x, int medium, const SegmentOcclusion* occlusion = nullptr,
+              const vec3* normal = nullptr) const;
   // The smallest radius among records near x (whose centre is within a few radii), or `fallback`.
   float nearby_radius(const vec3& x, int medium, float fallback) const;
   // Gives every record the gradient of the weighted least-squares plane (value and gradient, per

@@ -106,7 +106,8 @@ vec3 cosine_direction(float u1, float u2, const vec3& n) {
 
 }  // namespace
 
-std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOptions& opt) {
+std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOptions& opt,
+                                    std::vector<SurfacePoint>* surfaces) {
   const vrc_scene_info& info = scene.info();
   const int width = info.width, height = info.height, spp = opt.spp;
   const vec3 origin = v3(info.cam_origin), forward = v3(info.cam_forward), right = v3(info.cam_right),
@@ -118,6 +119,7 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
   // equals the radiance scattered along a gather ray only where the phase function is constant.
   auto isotropic = [](const vrc_medium& m) { return fp64::vrc_hg_is_isotropic(m.g) != 0; };
   std::vector<std::vector<MarchPoint>> per_pixel(size_t(width) * height);
+  std::vector<std::vector<SurfacePoint>> surfaces_per_pixel(surfaces ? per_pixel.size() : 0);
 
   tbb::parallel_for(tbb::blocked_range<size_t>(0, per_pixel.size(), 16), [&](const tbb::blocked_range<size_t>& range) {
     for (size_t pixel = range.begin(); pixel != range.end(); ++pixel) {
@@ -132,12 +134,16 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
         vec3 d = normalize(forward + right * sx + up * sy);
         RayEnd end = march_ray(scene, origin, d, info.camera_medium, rng, vec3(1.0f), uint32_t(pixel),
                                opt.points_per_ray, cached_media, out);
-        if (end.tri < 0 || opt.gather_rays <= 0) continue;
+        if (end.tri < 0 || (opt.gather_rays <= 0 && !surfaces)) continue;
         const vrc_triangle& tri = scene.triangles[end.tri];
         const vec3 albedo = v3(scene.materials[tri.material].albedo);
         if (max_component(albedo * end.tr) <= 0.0f) continue;
         vec3 n = normalize(cross(v3(tri.e1), v3(tri.e2)));
         if (dot(d, n) > 0.0f) n = -n;  // both sides reflect, as in the kernels
+        if (surfaces)
+          surfaces_per_pixel[pixel].push_back(
+              {end.position, n, end.tr * albedo, length(end.position - origin), end.tri, end.medium, uint32_t(pixel)});
+        if (opt.gather_rays <= 0) continue;
         const vec3 scale = end.tr * albedo * (1.0f / float(opt.gather_rays));
         const vec3 xo = end.position + n * eps;
         for (int k = 0; k < opt.gather_rays; ++k) {
@@ -160,6 +166,10 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
   std::vector<MarchPoint> points;
   points.reserve(total);
   for (const auto& v : per_pixel) points.insert(points.end(), v.begin(), v.end());
+  if (surfaces) {
+    surfaces->clear();
+    for (const auto& v : surfaces_per_pixel) surfaces->insert(surfaces->end(), v.begin(), v.end());
+  }
   return points;
 }
 

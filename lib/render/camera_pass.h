@@ -37,7 +37,18 @@ struct CameraPassOptions {
   float max_g = 2.0f;               // no march points in media with |g| above this (path traced)
 };
 
-// All march points of all camera rays, in pixel-major, sample, then ray order (deterministic).
-std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOptions& options);
+// Where a camera ray ends on a diffuse surface: the point, its unit normal on the camera's side, the
+// weight Tr(eye -> x) albedo(x), the triangle and the medium on that side.
+struct SurfacePoint {
+  vec3 position, normal, weight;
+  float depth;
+  int tri, medium;
+  uint32_t pixel;
+};
+
+// All march points of all camera rays, in pixel-major, sample, then ray order (deterministic); with
+// `surfaces`, also every camera ray's first diffuse surface point, in the same order.
+std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOptions& options,
+                                    std::vector<SurfacePoint>* surfaces = nullptr);
 
 }  // namespace vrc

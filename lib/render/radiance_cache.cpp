@@ -14,6 +14,7 @@
 #include "render/single_scatter.h"
 #include "render/surface_scatter.h"
 #include "render/wave_scheduler.h"
+#include "render/surface_irradiance.h"
 #include "render/world_radius.h"
 #include "scene/device_scene.h"
 
@@ -104,7 +105,14 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // (1: emission and direct light at the first surface only). With the gather on, the light that
   // isotropic media scatter onto those first surfaces is left out here and read from the caches
   // instead (the gather rays of the camera pass).
-  const int surface_depth = int(options.at("surface_depth"));
+  // The surface cache (on by default): at the first surface a camera ray meets, the light that
+  // interacted at least once after leaving its emitter comes from records on the surfaces
+  // (render/surface_irradiance.h), so the surface term's paths stop after the direct light there
+  // (surface_depth 1) and need no gather. Off where a medium is path traced (|g| > cache_max_g):
+  // its paths need their full depth.
+  bool surface_cache = options.at("surface_cache") != 0 && int(options.at("surface_depth")) >= 2;
+  for (const vrc_medium& m : scene.media) surface_cache &= std::fabs(m.g) <= float(options.at("cache_max_g"));
+  const int surface_depth = surface_cache ? 1 : int(options.at("surface_depth"));
   const int gather_rays = surface_depth >= 2 ? int(options.at("gather_rays")) : 0;
   std::map<std::string, double> surface_options = options;
   // Its noise (with the directly evaluated point lights) dominates rc's error while a path costs
@@ -138,7 +146,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   cp.gather_points_per_ray = int(options.at("gather_march_points"));
   cp.max_g = float(options.at("cache_max_g"));
   cp.gather_rays = gather_rays;
-  std::vector<MarchPoint> march = camera_pass(scene, cp);
+  std::vector<SurfacePoint> surface_points;
+  std::vector<MarchPoint> march = camera_pass(scene, cp, surface_cache ? &surface_points : nullptr);
   std::vector<CacheQuery> queries(march.size());
   for (size_t i = 0; i < march.size(); ++i)
     queries[i] = {march[i].position, march[i].direction, march[i].depth, march[i].medium};
@@ -280,13 +289,64 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     waves += ws.waves;
   }
 
-  // Gather: pixel = surface term + sum over march points of weight * Li, averaged over camera rays.
+  // The surface cache: records on the surfaces the camera rays end on.
+  std::vector<vec3> indirect_at_surface;
+  if (surface_cache && !surface_points.empty()) {
+    std::vector<CacheQuery> sq(surface_points.size());
+    for (size_t i = 0; i < sq.size(); ++i) {
+      const SurfacePoint& p = surface_points[i];
+      sq[i] = {p.position, p.normal, p.depth, p.medium, p.tri};
+    }
+    WaveOptions wo;
+    wo.limits = limits;
+    wo.limits.max_px = 1e30f;
+    wo.limits.max_world = std::min(wo.limits.max_world, 0.1f * max_component(hi - lo));
+    // Where surfaces meet, the distance the hemisphere sees goes to 0 and the records would shrink
+    // to the pixel limit: their number would grow with the resolution along every crease. A
+    // record is at least half a percent of the scene wide.
+    wo.limits.min_world = std::max(wo.limits.min_world, 0.005f * max_component(hi - lo));
+    wo.constant = true;
+    wo.fit_reach = float(options.at("fit_reach"));
+    wo.on_surfaces = true;
+    const int samples = int(options.at("record_samples_irradiance"));
+    int launch = 0;
+    RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
+                                   std::vector<float>& gradient, std::vector<float>& metric_out) {
+      value.assign(3 * at.size(), 0.0f);
+      gradient.assign(9 * at.size(), 0.0f);
+      metric_out.assign(kMetricFloats * at.size(), 0.0f);
+      const uint32_t s = (seed * 0x9E3779B9u + uint32_t(launch++)) * 0x85EBCA6Bu + 0x5u;
+      surface_irradiance_device(scene, at, samples, s, value.data());
+      check_cancel(0.9);
+    };
+    const float radius_scale = float(options.at("surface_radius_scale"));
+    RadiusRefiner radii = [&](const std::vector<CacheQuery>& at, std::vector<float>& r, std::vector<uint8_t>&) {
+      surface_radii(scene, at, radius_scale, wo.limits, r);
+    };
+    caches.push_back(std::make_unique<RecordCache>(lo, hi));
+    WaveStats ws;
+    indirect_at_surface = fill_and_lookup(*caches.back(), sq, wo, evaluate, radii, nullptr, ws);
+    stats.extra["cache.records.surfaces"] = double(caches.back()->size());
+    stats.extra["cache.component_waves.surfaces"] = ws.waves;
+    stats.extra["time.components.surfaces"] = ws.kernel_s + ws.insert_s + ws.lookup_s;
+    total.kernel_s += ws.kernel_s;
+    total.insert_s += ws.insert_s;
+    total.lookup_s += ws.lookup_s;
+    waves += ws.waves;
+  }
+
+  // Gather: pixel = surface term + sum over march points of weight * Li (+ over first surface
+  // points of Tr albedo times the cached indirect light), averaged over camera rays.
   t0 = Clock::now();
   rgb = surface;
   std::vector<double> acc(3 * pixels, 0.0), coverage(pixels, 0.0), count(pixels, 0.0);
   for (size_t i = 0; i < march.size(); ++i) {
     const MarchPoint& m = march[i];
     for (int c = 0; c < 3; ++c) acc[3 * m.pixel + c] += double(m.weight[c]) * ls[i][c];
+  }
+  for (size_t i = 0; i < indirect_at_surface.size(); ++i) {
+    const SurfacePoint& p = surface_points[i];
+    for (int c = 0; c < 3; ++c) acc[3 * p.pixel + c] += double(p.weight[c]) * indirect_at_surface[i][c];
   }
   for (size_t i = 0; i < march.size(); ++i) {
     coverage[march[i].pixel] += cov[i];

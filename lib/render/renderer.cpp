@@ -37,8 +37,11 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"max_radius_px", {false, 32, 0, 1e6}},
         {"march_points", {true, 8, 1, 4096}},       // per camera ray through an opaque medium
         {"gather_march_points", {true, 4, 1, 4096}},  // the same per gather ray
-        {"direct_lights", {true, 4, 0, 64}},        // single scattering from lights: direct, connections per segment
+        {"direct_lights", {true, 2, 0, 64}},        // single scattering from lights: direct, connections per segment
         {"cache_max_g", {false, 0.9, 0, 1}},        // media with |g| above this are path traced, not cached
+        {"surface_cache", {true, 1, 0, 1}},         // indirect light at the first surfaces from surface records
+        {"surface_radius_scale", {false, 0.1, 1e-3, 100}},  // their radii (render/surface_irradiance.h)
+        {"record_samples_irradiance", {true, 512, 1, 1 << 16}},  // paths per surface record
         {"boundary_halvings", {true, 6, 0, 30}},    // radius halvings allowed at shadow/emission boundaries
         {"ss_lights", {true, 1, 0, 1}},             // cached components, each switchable by name
         {"ss_surfaces", {true, 1, 0, 1}},
@@ -49,7 +52,7 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"record_samples_ms", {true, 256, 1, 1 << 16}},
         {"surface_depth", {true, 1024, 1, 1 << 20}},  // interactions of the path-traced surface term
         {"surface_spp", {true, 0, 0, 1 << 20}},       // its samples per pixel (0: 16 x spp)
-        {"gather_rays", {true, 4, 0, 1024}},          // per camera ray on a surface (0: path traced)
+        {"gather_rays", {true, 8, 0, 1024}},          // per camera ray on a surface (0: path traced)
         {"rr_depth", {true, 5, 1, 1 << 20}},
     };
   } else {

@@ -74,10 +74,10 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
       for (size_t k = r.begin(); k != r.end(); ++k) {
         const CacheQuery& q = queries[pending[k]];
         if (refit) {  // the values come after the fit: here only whether some record covers
-          hit[k] = cache.covers(q.position, q.medium, occlusion) ? 1 : 0;
+          hit[k] = cache.covers(q.position, q.medium, occlusion, opt.on_surfaces ? &q.direction : nullptr) ? 1 : 0;
           continue;
         }
-        int n = cache.lookup(q.position, q.medium, result[pending[k]], occlusion);
+        int n = cache.lookup(q.position, q.medium, result[pending[k]], occlusion, opt.on_surfaces ? &q.direction : nullptr);
         hit[k] = n > 0 ? 1 : 0;
         if (coverage) (*coverage)[pending[k]] += n;  // each query is a hit once: no race
       }
@@ -187,6 +187,7 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
       records[k].radius = std::max(radii[k], 1e-6f * extent);
       records[k].near_surface = near_surface[k] != 0;
       records[k].clearance = clearance[k];
+      if (opt.on_surfaces) records[k].normal = wave[k].direction;
       records[k].constant = opt.constant;
       cache.insert(records[k]);
     }
@@ -201,7 +202,8 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
     t0 = Clock::now();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, queries.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t k = r.begin(); k != r.end(); ++k) {
-        int n = cache.lookup(queries[k].position, queries[k].medium, result[k], occlusion);
+        int n = cache.lookup(queries[k].position, queries[k].medium, result[k], occlusion,
+                             opt.on_surfaces ? &queries[k].direction : nullptr);
         if (coverage) (*coverage)[k] += n;
       }
     });

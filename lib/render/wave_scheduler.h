@@ -14,6 +14,7 @@ struct CacheQuery {
   vec3 direction;
   float depth;  // distance from the camera, for the screen-space radius limits
   int medium;
+  int tri = -1;  // a point on a surface: its triangle (direction is then its normal)
 };
 
 struct WaveOptions {
@@ -26,6 +27,9 @@ struct WaveOptions {
   // After filling, fit each record's gradient to its neighbours (RecordCache::fit_gradients, this
   // reach in radii; 0: off) and look every query up again with those gradients.
   float fit_reach = 0.0f;
+  // The queries lie on surfaces and CacheQuery::direction is their unit normal: records get it
+  // (CacheRecord::normal) and serve only queries on surfaces facing the same way.
+  bool on_surfaces = false;
 };
 
 struct WaveStats {
