@@ -1,6 +1,7 @@
 // Scene building blocks shared by the tests: one device for the whole test binary, surfaces,
 // media and lights made in code.
 #pragma once
+#include <functional>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -98,6 +99,24 @@ inline InScatterBatch make_batch(const std::vector<float>& pts, const std::vecto
   b.samples = samples;
   b.seed = seed;
   return b;
+}
+
+// A camera that sees (almost) a single ray: 1x1 pixel, fov 1e-3 degrees.
+inline Camera single_ray_camera(vec3 origin, vec3 target, vec3 up = vec3(0, 1, 0)) {
+  Camera c;
+  c.origin = origin;
+  c.target = target;
+  c.up = up;
+  c.fov_degrees = 1e-3f;
+  c.width = c.height = 1;
+  return c;
+}
+
+// Composite Simpson on [a, b] with n (even) intervals, in double.
+inline double simpson(const std::function<double(double)>& f, double a, double b, int n) {
+  double h = (b - a) / n, sum = f(a) + f(b);
+  for (int i = 1; i < n; ++i) sum += f(a + i * h) * (i % 2 ? 4.0 : 2.0);
+  return sum * h / 3.0;
 }
 
 }  // namespace vrc::test

@@ -30,23 +30,7 @@ std::vector<float> render(const Scene& s, int spp, int max_scatter, int seed = 0
   return r.framebuffer();
 }
 
-// A camera that sees (almost) a single ray: 1x1 pixel, a tiny field of view.
-Camera single_ray_camera(vec3 origin, vec3 target) {
-  Camera c;
-  c.origin = origin;
-  c.target = target;
-  c.up = vec3(0, 1, 0);
-  c.fov_degrees = 1e-3f;
-  c.width = c.height = 1;
-  return c;
-}
 
-// Composite Simpson on [a, b] with n (even) intervals, in double.
-double simpson(const std::function<double(double)>& f, double a, double b, int n) {
-  double h = (b - a) / n, sum = f(a) + f(b);
-  for (int i = 1; i < n; ++i) sum += f(a + i * h) * (i % 2 ? 4.0 : 2.0);
-  return sum * h / 3.0;
-}
 
 double hg(double cos_theta, double g) {
   double d = 1 + g * g - 2 * g * cos_theta;

@@ -39,23 +39,7 @@ Render render(const Scene& s, int spp, int max_scatter = -1, int max_depth = 102
   return {r.framebuffer(), nlohmann::json::parse(r.stats_json())};
 }
 
-// A camera that sees (almost) a single ray: 1x1 pixel, fov 1e-3 degrees.
-Camera single_ray_camera(vec3 origin, vec3 target, vec3 up = vec3(0, 1, 0)) {
-  Camera c;
-  c.origin = origin;
-  c.target = target;
-  c.up = up;
-  c.fov_degrees = 1e-3f;
-  c.width = c.height = 1;
-  return c;
-}
 
-// Composite Simpson on [a, b] with n (even) intervals, in double.
-double simpson(const std::function<double(double)>& f, double a, double b, int n) {
-  double h = (b - a) / n, sum = f(a) + f(b);
-  for (int i = 1; i < n; ++i) sum += f(a + i * h) * (i % 2 ? 4.0 : 2.0);
-  return sum * h / 3.0;
-}
 
 // A tiny opaque box 60 m away: it only makes the scene's extent ~100 m (ray_epsilon ~1e-2 m).
 void add_far_box(Scene& s) {
