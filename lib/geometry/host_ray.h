@@ -3,8 +3,10 @@
 #pragma once
 #include <embree3/rtcore.h>
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include "math/vec3.h"
+#include "shared/types.h"
 
 namespace vrc {
 
@@ -32,6 +34,14 @@ inline int closest_hit(RTCScene scene, const vec3& o, const vec3& d, float tmin,
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return -1;
   t = rh.ray.tfar;
   return int(rh.hit.primID);
+}
+
+// tmin of a ray along unit d leaving a point on triangle t: 32 ulps of the triangle's coordinates
+// over |cos| (bounded at 1e-3), the host twin of the kernels' vrc_leave_tmin (kernels/device/bvh.h).
+inline float leave_tmin(const vrc_triangle& t, const vec3& d) {
+  auto mag = [](const vrc_float4& v) { return std::max(std::fabs(v.s[0]), std::max(std::fabs(v.s[1]), std::fabs(v.s[2]))); };
+  const vec3 n = normalize(cross(vec3(t.e1.s[0], t.e1.s[1], t.e1.s[2]), vec3(t.e2.s[0], t.e2.s[1], t.e2.s[2])));
+  return 32.0f * 1.1920929e-7f * (mag(t.v0) + mag(t.e1) + mag(t.e2)) / std::max(std::fabs(dot(n, d)), 1e-3f);
 }
 
 // Distance from x to the nearest primitive of `scene` along 26 directions (the axes, the face and

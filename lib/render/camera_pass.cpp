@@ -36,10 +36,10 @@ struct RayEnd {
 // at least one. Unbiased for the interval's integral given exact Li.
 template <class Marched>
 RayEnd march_ray(const DeviceScene& scene, vec3 o, const vec3& d, int medium, vrc_rng& rng, const vec3& scale,
-                 uint32_t pixel, int points_per_ray, Marched&& marched, std::vector<MarchPoint>& out) {
-  const float eps = scene.info().ray_epsilon;
+                 uint32_t pixel, int points_per_ray, Marched&& marched, std::vector<MarchPoint>& out,
+                 float start_tmin = 0.0f) {
   RayEnd end;
-  float travelled = 0.0f, tmin = 0.0f;
+  float travelled = 0.0f, tmin = start_tmin;
   for (int crossing = 0; crossing < 256; ++crossing) {
     float t = 0.0f;
     int tri = closest_hit(scene.embree_scene(), o, d, tmin, t);
@@ -90,7 +90,7 @@ RayEnd march_ray(const DeviceScene& scene, vec3 o, const vec3& d, int medium, vr
     }
     vec3 n = cross(v3(hit.e1), v3(hit.e2));
     medium = dot(d, n) < 0.0f ? hit.medium : scene.media[hit.medium].parent;
-    tmin = eps;
+    tmin = leave_tmin(hit, d);  // past this boundary's rounding only, as the kernels do
     if (max_component(end.tr) < 1e-7f) return end;  // nothing behind this can be seen
   }
   return end;
@@ -112,7 +112,6 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
   const int width = info.width, height = info.height, spp = opt.spp;
   const vec3 origin = v3(info.cam_origin), forward = v3(info.cam_forward), right = v3(info.cam_right),
              up = v3(info.cam_up);
-  const float eps = info.ray_epsilon;
   const float max_g = opt.max_g;
   auto cached_media = [max_g](const vrc_medium& m) { return std::fabs(m.g) <= max_g; };
   // Only isotropic media are gathered: the caches hold the radiance scattered toward the eye, which
@@ -145,7 +144,6 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
               {end.position, n, end.tr * albedo, length(end.position - origin), end.tri, end.medium, uint32_t(pixel)});
         if (opt.gather_rays <= 0) continue;
         const vec3 scale = end.tr * albedo * (1.0f / float(opt.gather_rays));
-        const vec3 xo = end.position + n * eps;
         for (int k = 0; k < opt.gather_rays; ++k) {
           // Stratified in the first coordinate (cos^2 of the angle to the normal).
           float g1 = (float(k) + vrc_rng_float(&rng)) / float(opt.gather_rays), g2 = vrc_rng_float(&rng);
@@ -153,8 +151,9 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
           const size_t first = out.size();
           // From a surface in vacuum too: its gather rays may enter media farther on (a floor
           // outside a fog box is lit by what the fog scatters onto it).
-          march_ray(scene, xo, wi, end.medium, rng, scale, uint32_t(pixel), opt.gather_points_per_ray, isotropic,
-                    out);
+          // From the surface point itself, past its plane's rounding (as the kernels' rays leave it).
+          march_ray(scene, end.position, wi, end.medium, rng, scale, uint32_t(pixel), opt.gather_points_per_ray,
+                    isotropic, out, leave_tmin(tri, wi));
           // Distance from the camera, for the screen-space radius limits of records placed here.
           for (size_t i = first; i < out.size(); ++i) out[i].depth = length(out[i].position - origin);
         }
