@@ -15,16 +15,20 @@ struct CacheRecord {
   bool near_surface = false;     // a surface lies within R: serve only queries that see the centre
   float clearance = 0;           // ... but no surface lies within this distance: no check needed there
   bool constant = false;         // no extrapolation: the value as it is (noisy components: see extrapolate)
-  bool linear = false;           // first-order extrapolation, clamped at 0 (gradients fitted to neighbours)
+  bool linear = false;           // first-order extrapolation, clamped to [0, 2L] (gradients fitted to neighbours)
   // A record on a surface: its unit normal (zero for records in media). It serves only queries on
   // a surface facing the same way (within ~18 deg) and within 5 % of R of its plane, so a floor
   // record does not serve a box top above it or a wall meeting it.
   vec3 normal{0.0f};
 };
 
-// Whether a surface record may serve a query on a surface with unit normal n at x (see normal).
+// The record's surface normal, or null for a record in a medium.
+inline const vec3* surface_normal(const CacheRecord& r) { return dot(r.normal, r.normal) > 0.0f ? &r.normal : nullptr; }
+
+// Whether a surface record may serve a query on a surface with unit normal n at x (see normal); a
+// query in a medium (n null) only records in media.
 inline bool serves_surface(const CacheRecord& r, const vec3& x, const vec3* n) {
-  if (!n) return r.normal.x == 0.0f && r.normal.y == 0.0f && r.normal.z == 0.0f;
+  if (!n) return !surface_normal(r);
   return dot(r.normal, *n) > 0.95f && std::fabs(dot(x - r.position, r.normal)) < 0.05f * r.radius;
 }
 

@@ -16,6 +16,16 @@ void RecordCache::insert(const CacheRecord& record) {
   neighbours_.insert(id, record.position, record.radius);
 }
 
+bool RecordCache::serves(const CacheRecord& r, const vec3& x, int medium, const SegmentOcclusion* occlusion,
+                         const vec3* normal, float& weight) const {
+  const vec3 v = x - r.position;
+  const float d2 = dot(v, v);
+  if (r.medium != medium || d2 >= r.radius * r.radius || !serves_surface(r, x, normal)) return false;
+  weight = blend_weight(std::sqrt(d2), r.radius);
+  if (weight <= 0.0f) return false;
+  return !(r.near_surface && occlusion && d2 > r.clearance * r.clearance && occlusion->blocked(x, r.position));
+}
+
 int RecordCache::lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion,
                         const vec3* normal) const {
   vec3 sum(0.0f);
@@ -23,12 +33,8 @@ int RecordCache::lookup(const vec3& x, int medium, vec3& value, const SegmentOcc
   int count = 0;
   covering_.query(x, [&](uint32_t id) {
     const CacheRecord& r = records_[id];
-    const vec3 v = x - r.position;
-    const float d2 = dot(v, v);
-    if (r.medium != medium || d2 >= r.radius * r.radius || !serves_surface(r, x, normal)) return true;
-    float w = blend_weight(std::sqrt(d2), r.radius);
-    if (w <= 0.0f) return true;
-    if (r.near_surface && occlusion && d2 > r.clearance * r.clearance && occlusion->blocked(x, r.position)) return true;
+    float w;
+    if (!serves(r, x, medium, occlusion, normal, w)) return true;
     sum += extrapolate(r, x) * w;
     weight += w;
     ++count;
@@ -53,8 +59,7 @@ void RecordCache::fit_gradients(float reach) {
     // neighbours a record fits to have radii like its own (the wave spacing sees to that).
     neighbours_.query(ri.position, [&](uint32_t j) {
       const CacheRecord& rj = records_[j];
-      if (rj.medium != ri.medium || !serves_surface(rj, ri.position, dot(ri.normal, ri.normal) > 0 ? &ri.normal : nullptr))
-        return true;
+      if (rj.medium != ri.medium || !serves_surface(rj, ri.position, surface_normal(ri))) return true;
       const vec3 d = rj.position - ri.position;
       const float w = blend_weight(length(d), R);
       if (w <= 0.0f) return true;
@@ -69,7 +74,7 @@ void RecordCache::fit_gradients(float reach) {
     if (n < 6) continue;
     // Records on a surface have no spread along its normal: a small ridge on the gradient's
     // diagonal keeps that component at 0 instead of making the system singular.
-    if (dot(ri.normal, ri.normal) > 0)
+    if (surface_normal(ri))
       for (int r = 1; r < 4; ++r) A[r][r] += 1e-3 * A[0][0] * double(R) * R;
     // Gaussian elimination with partial pivoting on [A | b0 b1 b2].
     double M[4][7];
@@ -109,14 +114,9 @@ void RecordCache::fit_gradients(float reach) {
 bool RecordCache::covers(const vec3& x, int medium, const SegmentOcclusion* occlusion, const vec3* normal) const {
   bool found = false;
   covering_.query(x, [&](uint32_t id) -> bool {
-    const CacheRecord& r = records_[id];
-    const vec3 v = x - r.position;
-    const float d2 = dot(v, v);
-    if (r.medium != medium || d2 >= r.radius * r.radius || !serves_surface(r, x, normal)) return true;
-    if (blend_weight(std::sqrt(d2), r.radius) <= 0.0f) return true;
-    if (r.near_surface && occlusion && d2 > r.clearance * r.clearance && occlusion->blocked(x, r.position)) return true;
-    found = true;
-    return false;
+    float w;
+    found = serves(records_[id], x, medium, occlusion, normal, w);
+    return !found;
   });
   return found;
 }

@@ -39,6 +39,10 @@ class RecordCache {
  private:
   // Neighbour queries reach this many radii (nearby_radius; fit_gradients up to it).
   static constexpr float kNeighbourReach = 4.0f;
+  // Whether record r serves the query (x, medium, normal) — as lookup and covers both count it —
+  // and if so its blending weight.
+  bool serves(const CacheRecord& r, const vec3& x, int medium, const SegmentOcclusion* occlusion, const vec3* normal,
+              float& weight) const;
   BallGrid covering_, neighbours_;
   std::vector<CacheRecord> records_;
 };

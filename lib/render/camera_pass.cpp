@@ -88,8 +88,7 @@ RayEnd march_ray(const DeviceScene& scene, vec3 o, const vec3& d, int medium, vr
       end.position = o;
       return end;
     }
-    vec3 n = cross(v3(hit.e1), v3(hit.e2));
-    medium = dot(d, n) < 0.0f ? hit.medium : scene.media[hit.medium].parent;
+    medium = scene.medium_after(hit, d);
     tmin = leave_tmin(hit, d);  // past this boundary's rounding only, as the kernels do
     if (max_component(end.tr) < 1e-7f) return end;  // nothing behind this can be seen
   }
@@ -137,7 +136,7 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
         const vrc_triangle& tri = scene.triangles[end.tri];
         const vec3 albedo = v3(scene.materials[tri.material].albedo);
         if (max_component(albedo * end.tr) <= 0.0f) continue;
-        vec3 n = normalize(cross(v3(tri.e1), v3(tri.e2)));
+        vec3 n = triangle_normal(tri);
         if (dot(d, n) > 0.0f) n = -n;  // both sides reflect, as in the kernels
         if (surfaces)
           surfaces_per_pixel[pixel].push_back(

@@ -213,6 +213,32 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   std::vector<std::unique_ptr<RecordCache>> caches;
   WaveStats total;
   int component_index = 0, waves = 0;
+  // A fresh random stream per cache and wave, the same every run.
+  auto wave_seed = [&](uint32_t cache_salt, int wave) {
+    return (seed * 0x9E3779B9u + uint32_t(wave)) * 0x85EBCA6Bu + cache_salt;
+  };
+  // The caches whose records are Monte Carlo estimates (the noisy media components, the surfaces):
+  // constant-valued records whose gradients are fitted to their neighbours, radii in world space.
+  auto world_space = [&](WaveOptions& wo) {
+    wo.constant = true;
+    wo.fit_reach = float(options.at("fit_reach"));
+    // Their radii are world-space lengths of the scene; a cap in pixels would tie their number to
+    // the resolution again (only the lower pixel limit stays: sub-pixel records are waste).
+    wo.limits.max_px = 1e30f;
+    // A thin medium lit from afar has no length of its own below the scene's: a record covers at
+    // most a tenth of the scene, so that it has neighbours to fit its gradient to (with a quarter,
+    // camera_in_fog got 17 records and +1.4 %; with a tenth 135 and -0.1 %).
+    wo.limits.max_world = std::min(wo.limits.max_world, 0.1f * max_component(hi - lo));
+  };
+  auto account = [&](const std::string& name, const RecordCache& cache, const WaveStats& ws) {
+    stats.extra["cache.records." + name] = double(cache.size());
+    stats.extra["cache.component_waves." + name] = ws.waves;
+    stats.extra["time.components." + name] = ws.kernel_s + ws.insert_s + ws.lookup_s;
+    total.kernel_s += ws.kernel_s;
+    total.insert_s += ws.insert_s;
+    total.lookup_s += ws.lookup_s;
+    waves += ws.waves;
+  };
   for (const Component& comp : components) {
     ++component_index;
     if (!comp.enabled) continue;
@@ -220,20 +246,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     wo.tolerance = comp.tolerance;
     wo.metric = comp.metric;
     wo.limits = limits;
-    wo.constant = comp.metric == RadiusMetric::Fixed;  // the noisy components (see CacheRecord::constant)
-    if (wo.constant) {
-      wo.fit_reach = float(options.at("fit_reach"));
-      // Their radii are world-space lengths of the scene; a cap in pixels would tie their number
-      // to the resolution again (only the lower pixel limit stays: sub-pixel records are waste).
-      wo.limits.max_px = 1e30f;
-      // A thin medium lit from afar has no length of its own below the scene's: a record covers at
-      // most a tenth of the scene, so that it has neighbours to fit its gradient to (with a
-      // quarter, camera_in_fog got 17 records and +1.4 %; with a tenth 135 and -0.1 %).
-      wo.limits.max_world = std::min(wo.limits.max_world, 0.1f * max_component(hi - lo));
-    }
+    if (comp.metric == RadiusMetric::Fixed) world_space(wo);  // the noisy components
     int launch = 0;
-    // A fresh stream per wave and component, the same every run; the refiner reuses the wave's own.
-    auto wave_seed = [&](int wave) { return (seed * 0x9E3779B9u + uint32_t(wave)) * 0x85EBCA6Bu + component_index; };
     RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
                                    std::vector<float>& gradient, std::vector<float>& metric_out) {
       std::vector<float> points = wave_points(at), dirs(anisotropic ? 3 * at.size() : 0),
@@ -251,7 +265,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       b.eye_distances = anisotropic ? depths.data() : nullptr;
       b.count = at.size();
       b.samples = comp.samples;
-      b.seed = wave_seed(launch);
+      b.seed = wave_seed(uint32_t(component_index), launch);
       comp.evaluate(scene, b, value.data(), gradient.data(), metric_out.data());
       ++launch;
       check_cancel(0.2 + 0.7 * (component_index - 1 + (1.0 - 1.0 / (1.0 + launch))) / 3.0);
@@ -265,7 +279,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       b.points = points.data();
       b.count = at.size();
       b.samples = comp.samples;
-      b.seed = wave_seed(launch - 1);  // the connections of the wave just evaluated
+      b.seed = wave_seed(uint32_t(component_index), launch - 1);  // the connections of the wave just evaluated
       shrink_radii_at_boundaries(scene, b, radii.data(), halvings, near_surface.data());
     };
     const float radius_scale = float(options.at("radius_scale"));
@@ -279,14 +293,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     std::vector<vec3> values = fill_and_lookup(cache, queries, wo, evaluate,
                                                comp.probe_boundaries ? refine : world, &occlusion, ws, &cov);
     for (size_t i = 0; i < values.size(); ++i) ls[i] += values[i];
-    const std::string c = comp.name;
-    stats.extra["cache.records." + c] = double(cache.size());
-    stats.extra["cache.component_waves." + c] = ws.waves;
-    stats.extra["time.components." + c] = ws.kernel_s + ws.insert_s + ws.lookup_s;
-    total.kernel_s += ws.kernel_s;
-    total.insert_s += ws.insert_s;
-    total.lookup_s += ws.lookup_s;
-    waves += ws.waves;
+    account(comp.name, cache, ws);
   }
 
   // The surface cache: records on the surfaces the camera rays end on.
@@ -299,14 +306,11 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     }
     WaveOptions wo;
     wo.limits = limits;
-    wo.limits.max_px = 1e30f;
-    wo.limits.max_world = std::min(wo.limits.max_world, 0.1f * max_component(hi - lo));
+    world_space(wo);
     // Where surfaces meet, the distance the hemisphere sees goes to 0 and the records would shrink
     // to the pixel limit: their number would grow with the resolution along every crease. A
     // record is at least half a percent of the scene wide.
     wo.limits.min_world = std::max(wo.limits.min_world, 0.005f * max_component(hi - lo));
-    wo.constant = true;
-    wo.fit_reach = float(options.at("fit_reach"));
     wo.on_surfaces = true;
     const int samples = int(options.at("record_samples_irradiance"));
     int launch = 0;
@@ -315,8 +319,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       value.assign(3 * at.size(), 0.0f);
       gradient.assign(9 * at.size(), 0.0f);
       metric_out.assign(kMetricFloats * at.size(), 0.0f);
-      const uint32_t s = (seed * 0x9E3779B9u + uint32_t(launch++)) * 0x85EBCA6Bu + 0x5u;
-      surface_irradiance_device(scene, at, samples, s, value.data());
+      surface_irradiance_device(scene, at, samples, wave_seed(0x5u, launch++), value.data());
       check_cancel(0.9);
     };
     const float radius_scale = float(options.at("surface_radius_scale"));
@@ -326,13 +329,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     caches.push_back(std::make_unique<RecordCache>(lo, hi));
     WaveStats ws;
     indirect_at_surface = fill_and_lookup(*caches.back(), sq, wo, evaluate, radii, nullptr, ws);
-    stats.extra["cache.records.surfaces"] = double(caches.back()->size());
-    stats.extra["cache.component_waves.surfaces"] = ws.waves;
-    stats.extra["time.components.surfaces"] = ws.kernel_s + ws.insert_s + ws.lookup_s;
-    total.kernel_s += ws.kernel_s;
-    total.insert_s += ws.insert_s;
-    total.lookup_s += ws.lookup_s;
-    waves += ws.waves;
+    account("surfaces", *caches.back(), ws);
   }
 
   // Gather: pixel = surface term + sum over march points of weight * Li (+ over first surface

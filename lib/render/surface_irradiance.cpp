@@ -46,37 +46,31 @@ void surface_radii(const DeviceScene& scene, const std::vector<CacheQuery>& at, 
     const CacheQuery& q = at[k];
     const float cap = clamp_radius(std::numeric_limits<float>::infinity(), limits, q.depth) / scale;
     float best = std::min(cap, distance_to_lights(scene, q.position));
-    // Probes start past the rounding of the point's own plane (32 ulps of its coordinates).
-    const float tmin = 32.0f * 1.1920929e-7f * std::max(1.0f, max_component(vec3(std::fabs(q.position.x),
-                                                                                  std::fabs(q.position.y),
-                                                                                  std::fabs(q.position.z))));
-    for (int ix = -1; ix <= 1; ++ix)
-      for (int iy = -1; iy <= 1; ++iy)
-        for (int iz = -1; iz <= 1; ++iz) {
-          if (ix == 0 && iy == 0 && iz == 0) continue;
-          const vec3 d = normalize(vec3(float(ix), float(iy), float(iz)));
-          const float c = dot(d, q.direction);
-          if (c < 0.1f) continue;
-          float t = best;
-          const int hit = closest_hit(scene.embree_scene(), q.position, d, tmin / c, t, best);
-          if (hit < 0) continue;
-          const vrc_triangle& tri = scene.triangles[size_t(hit)];
-          const vec3 n = cross(vec3(tri.e1.s[0], tri.e1.s[1], tri.e1.s[2]), vec3(tri.e2.s[0], tri.e2.s[1], tri.e2.s[2]));
-          if (tri.medium >= 0 && std::fabs(dot(normalize(n), q.direction)) > 0.7f) {
-            // A medium boundary parallel to the surface (a layer over it): the medium behind it
-            // glows smoothly over its mean free path, so it counts as a source that much farther
-            // (fog resting 1 cm above a floor does not make the floor's records 1 cm wide). A
-            // boundary across the surface (a fog box standing beside a floor) is where the
-            // floor's light changes: it counts as it is.
-            const int entered = dot(d, n) < 0.0f ? tri.medium : scene.media[size_t(tri.medium)].parent;
-            if (entered >= 0) {
-              const vrc_medium& m = scene.media[size_t(entered)];
-              const float sigma = std::max(m.sigma_t.s[0], std::max(m.sigma_t.s[1], m.sigma_t.s[2]));
-              t += sigma > 0.0f ? 1.0f / sigma : std::numeric_limits<float>::infinity();
-            }
-          }
-          best = std::min(best, t);
+    const vrc_triangle& own = scene.triangles[size_t(q.tri)];
+    const vec3* dirs = probe_directions();
+    for (int j = 0; j < kProbeDirections; ++j) {
+      const vec3& d = dirs[j];
+      if (dot(d, q.direction) < 0.1f) continue;
+      // From the point itself, past the rounding of its own plane.
+      float t = best;
+      const int hit = closest_hit(scene.embree_scene(), q.position, d, leave_tmin(own, d), t, best);
+      if (hit < 0) continue;
+      const vrc_triangle& tri = scene.triangles[size_t(hit)];
+      if (tri.medium >= 0 && std::fabs(dot(triangle_normal(tri), q.direction)) > 0.7f) {
+        // A medium boundary parallel to the surface (a layer over it): the medium behind it glows
+        // smoothly over its mean free path, so it counts as a source that much farther (fog
+        // resting 1 cm above a floor does not make the floor's records 1 cm wide). A boundary
+        // across the surface (a fog box standing beside a floor) is where the floor's light
+        // changes: it counts as it is.
+        const int entered = scene.medium_after(tri, d);
+        if (entered >= 0) {
+          const vrc_medium& m = scene.media[size_t(entered)];
+          const float sigma = std::max(m.sigma_t.s[0], std::max(m.sigma_t.s[1], m.sigma_t.s[2]));
+          t += sigma > 0.0f ? 1.0f / sigma : std::numeric_limits<float>::infinity();
         }
+      }
+      best = std::min(best, t);
+    }
     radii[k] = clamp_radius(scale * best, limits, q.depth);
   });
 }

@@ -46,6 +46,8 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
                                   std::vector<int>* coverage) {
   std::vector<vec3> result(queries.size());
   const bool refit = opt.fit_reach > 0.0f;
+  // A query on a surface carries its normal in `direction` (WaveOptions::on_surfaces).
+  auto normal_of = [&](const CacheQuery& q) { return opt.on_surfaces ? &q.direction : nullptr; };
   vec3 lo(1e30f), hi(-1e30f);
   for (const CacheQuery& q : queries) {
     lo = min(lo, q.position);
@@ -74,10 +76,10 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
       for (size_t k = r.begin(); k != r.end(); ++k) {
         const CacheQuery& q = queries[pending[k]];
         if (refit) {  // the values come after the fit: here only whether some record covers
-          hit[k] = cache.covers(q.position, q.medium, occlusion, opt.on_surfaces ? &q.direction : nullptr) ? 1 : 0;
+          hit[k] = cache.covers(q.position, q.medium, occlusion, normal_of(q)) ? 1 : 0;
           continue;
         }
-        int n = cache.lookup(q.position, q.medium, result[pending[k]], occlusion, opt.on_surfaces ? &q.direction : nullptr);
+        int n = cache.lookup(q.position, q.medium, result[pending[k]], occlusion, normal_of(q));
         hit[k] = n > 0 ? 1 : 0;
         if (coverage) (*coverage)[pending[k]] += n;  // each query is a hit once: no race
       }
@@ -202,8 +204,7 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
     t0 = Clock::now();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, queries.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t k = r.begin(); k != r.end(); ++k) {
-        int n = cache.lookup(queries[k].position, queries[k].medium, result[k], occlusion,
-                             opt.on_surfaces ? &queries[k].direction : nullptr);
+        int n = cache.lookup(queries[k].position, queries[k].medium, result[k], occlusion, normal_of(queries[k]));
         if (coverage) (*coverage)[k] += n;
       }
     });

@@ -26,6 +26,14 @@ class DeviceScene {
   const vrc_scene_info& info() const { return info_; }
   RTCScene embree_scene() const { return rtc_scene_; }        // every triangle; primID indexes `triangles`
   RTCScene embree_surfaces() const { return rtc_surfaces_; }  // surfaces only (no medium boundaries)
+  // The medium a ray travelling along d is in after crossing medium boundary `boundary` (the host
+  // twin of the kernels' vrc_medium_after): its medium when entering against the outward normal,
+  // else the one around it.
+  int medium_after(const vrc_triangle& boundary, const vec3& d) const {
+    const vec3 n = cross(vec3(boundary.e1.s[0], boundary.e1.s[1], boundary.e1.s[2]),
+                         vec3(boundary.e2.s[0], boundary.e2.s[1], boundary.e2.s[2]));
+    return dot(d, n) < 0.0f ? boundary.medium : media[size_t(boundary.medium)].parent;
+  }
 
   // Host copies of what lives on the device (the FP64 references and tests read them).
   std::vector<vrc_triangle> triangles;
