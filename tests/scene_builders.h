@@ -1,6 +1,7 @@
 // Scene building blocks shared by the tests: one device for the whole test binary, surfaces,
 // media and lights made in code.
 #pragma once
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <utility>
@@ -118,5 +119,38 @@ inline double simpson(const std::function<double(double)>& f, double a, double b
   for (int i = 1; i < n; ++i) sum += f(a + i * h) * (i % 2 ? 4.0 : 2.0);
   return sum * h / 3.0;
 }
+
+// Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n from Chebyshev guesses).
+struct GaussLegendre {
+  std::vector<double> x, w;
+  explicit GaussLegendre(int n) {
+    for (int i = 0; i < n; ++i) {
+      double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), dp = 0;
+      for (int it = 0; it < 100; ++it) {
+        double p0 = 1, p1 = z;
+        for (int k = 2; k <= n; ++k) {
+          double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+          p0 = p1;
+          p1 = p2;
+        }
+        dp = n * (z * p1 - p0) / (z * z - 1);
+        double dz = p1 / dp;
+        z -= dz;
+        if (std::fabs(dz) < 1e-15) break;
+      }
+      x.push_back(z);
+      w.push_back(2 / ((1 - z * z) * dp * dp));
+    }
+  }
+  // Composite rule: `pieces` equal pieces of [a, b].
+  double integrate(const std::function<double(double)>& f, double a, double b, int pieces) const {
+    double sum = 0, h = (b - a) / pieces;
+    for (int p = 0; p < pieces; ++p) {
+      double lo = a + p * h;
+      for (size_t i = 0; i < x.size(); ++i) sum += w[i] * f(lo + (x[i] + 1) * 0.5 * h) * 0.5 * h;
+    }
+    return sum;
+  }
+};
 
 }  // namespace vrc::test

@@ -235,23 +235,11 @@ struct HFunction {
   double a;
   std::vector<double> mu, w, h;
   explicit HFunction(double albedo) : a(albedo) {
-    const int n = 128;
-    for (int i = 0; i < n; ++i) {  // Legendre roots on [-1, 1] by Newton, mapped to [0, 1]
-      double x = std::cos(M_PI * (i + 0.75) / (n + 0.5)), dp = 0;
-      for (int it = 0; it < 100; ++it) {
-        double p0 = 1, p1 = x;
-        for (int k = 2; k <= n; ++k) {
-          double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k;
-          p0 = p1;
-          p1 = p2;
-        }
-        dp = n * (x * p1 - p0) / (x * x - 1);
-        double dx = p1 / dp;
-        x -= dx;
-        if (std::fabs(dx) < 1e-15) break;
-      }
-      mu.push_back(0.5 * (x + 1));
-      w.push_back(1.0 / ((1 - x * x) * dp * dp));  // 2 / ((1 - x^2) P'^2), times 1/2 for [0, 1]
+    const GaussLegendre rule(128);
+    const int n = int(rule.x.size());
+    for (int i = 0; i < n; ++i) {  // mapped from [-1, 1] to [0, 1]
+      mu.push_back(0.5 * (rule.x[i] + 1));
+      w.push_back(0.5 * rule.w[i]);
     }
     h.assign(n, 1.0);
     for (int it = 0; it < 100000; ++it) {

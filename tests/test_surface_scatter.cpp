@@ -81,38 +81,6 @@ Stats stats_of(const std::vector<std::vector<double>>& runs) {
   return s;
 }
 
-// Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n from Chebyshev guesses).
-struct GaussLegendre {
-  std::vector<double> x, w;
-  explicit GaussLegendre(int n) {
-    for (int i = 0; i < n; ++i) {
-      double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), dp = 0;
-      for (int it = 0; it < 100; ++it) {
-        double p0 = 1, p1 = z;
-        for (int k = 2; k <= n; ++k) {
-          double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
-          p0 = p1;
-          p1 = p2;
-        }
-        dp = n * (z * p1 - p0) / (z * z - 1);
-        double dz = p1 / dp;
-        z -= dz;
-        if (std::fabs(dz) < 1e-15) break;
-      }
-      x.push_back(z);
-      w.push_back(2 / ((1 - z * z) * dp * dp));
-    }
-  }
-  // Composite rule: `pieces` equal pieces of [a, b].
-  double integrate(const std::function<double(double)>& f, double a, double b, int pieces) const {
-    double sum = 0, h = (b - a) / pieces;
-    for (int p = 0; p < pieces; ++p) {
-      double lo = a + p * h;
-      for (size_t i = 0; i < x.size(); ++i) sum += w[i] * f(lo + (x[i] + 1) * 0.5 * h) * 0.5 * h;
-    }
-    return sum;
-  }
-};
 
 // The integral over the directions from x that hit the rectangle [X0, X1] x [Z0, Z1] in the plane
 // y = yf below x (x's foot inside it) of F(wi, y, r), in polar coordinates about the nadir:
