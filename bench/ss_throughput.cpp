@@ -26,6 +26,7 @@
 
 #include "device/device.h"
 #include "math/fp64.h"
+#include "render/ray_queries.h"
 #include "render/single_scatter.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
@@ -206,7 +207,8 @@ double trace_segments(RTCScene scene, const std::vector<Segment>& segs, float ep
 
 struct Run {
   double kernel_s = 0, embree_s = 0;
-  size_t segments = 0, blocked = 0;
+  double occlusion_s = 0;  // the kernels' any-hit traversal (kernels/trace.cl) on the same segments
+  size_t segments = 0, blocked = 0, occlusion_blocked = 0;
   double mean_luminance = 0;
 };
 
@@ -236,6 +238,19 @@ Run run(std::shared_ptr<Device> device, bool sixteen, const std::vector<float>& 
   trace_segments(ds.embree_scene(), segs, ds.info().ray_epsilon, r.blocked);  // warm-up
   for (int i = 0; i < repeats; ++i)
     r.embree_s = std::min(r.embree_s, trace_segments(ds.embree_scene(), segs, ds.info().ray_epsilon, r.blocked));
+  std::vector<RaySegment> rays(segs.size());
+  for (size_t i = 0; i < segs.size(); ++i)
+    rays[i] = {{segs[i].o[0], segs[i].o[1], segs[i].o[2]}, ds.info().ray_epsilon,
+               {segs[i].d[0], segs[i].d[1], segs[i].d[2]}, segs[i].tfar};
+  DeviceRayBatch batch(ds, rays);
+  std::vector<int> blocked = batch.occluded();  // warm-up: program build (or cache load)
+  r.occlusion_s = 1e30;
+  for (int i = 0; i < repeats; ++i) {
+    auto t0 = Clock::now();
+    blocked = batch.occluded();
+    r.occlusion_s = std::min(r.occlusion_s, seconds_since(t0));
+  }
+  for (int b : blocked) r.occlusion_blocked += size_t(b);
   return r;
 }
 
@@ -278,6 +293,10 @@ int main(int argc, char** argv) {
                   r.segments, 100.0 * double(r.blocked) / double(std::max<size_t>(r.segments, 1)), rays);
       std::printf("           kernel light samples/s / Embree rays/s = %.3f (traced connections/s / rays/s = %.3f)\n",
                   lsamples / rays, traced / rays);
+      const double occ = double(r.segments) / r.occlusion_s;
+      std::printf("           like for like: kernel any-hit occlusion %.3f s (%.1f%% blocked), %.3g rays/s = %.3f of Embree\n",
+                  r.occlusion_s, 100.0 * double(r.occlusion_blocked) / double(std::max<size_t>(r.segments, 1)), occ,
+                  occ / rays);
     }
     const double ratio = runs[1].kernel_s / runs[0].kernel_s;
     std::printf("time per point, 16 lights / 1 light: %.2f\n", ratio);
@@ -286,13 +305,15 @@ int main(int argc, char** argv) {
         "\"kernel_evals_per_s_1\": %.4g, \"kernel_light_samples_per_s_1\": %.4g, \"embree_rays_per_s_1\": %.4g, "
         "\"rays_1\": %zu, \"kernel_evals_per_s_16\": %.4g, \"kernel_light_samples_per_s_16\": %.4g, "
         "\"embree_rays_per_s_16\": %.4g, \"rays_16\": %zu, \"time_per_point_ratio_16_over_1\": %.3f, "
-        "\"kernel_samples_over_embree_rays_1\": %.4f, \"kernel_samples_over_embree_rays_16\": %.4f}\n",
+        "\"kernel_samples_over_embree_rays_1\": %.4f, \"kernel_samples_over_embree_rays_16\": %.4f, "
+        "\"occlusion_over_embree_1\": %.4f, \"occlusion_over_embree_16\": %.4f}\n",
         n, samples, device->name().c_str(), threads, double(n) / runs[0].kernel_s,
         double(n) * samples / runs[0].kernel_s, double(runs[0].segments) / runs[0].embree_s, runs[0].segments,
         double(n) / runs[1].kernel_s, double(n) * samples / runs[1].kernel_s,
         double(runs[1].segments) / runs[1].embree_s, runs[1].segments, ratio,
         (double(n) * samples / runs[0].kernel_s) / (double(runs[0].segments) / runs[0].embree_s),
-        (double(n) * samples / runs[1].kernel_s) / (double(runs[1].segments) / runs[1].embree_s));
+        (double(n) * samples / runs[1].kernel_s) / (double(runs[1].segments) / runs[1].embree_s),
+        runs[0].embree_s / runs[0].occlusion_s, runs[1].embree_s / runs[1].occlusion_s);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vrc-bench-ss: %s\n", e.what());
     return 1;

@@ -4,7 +4,8 @@
 #include "device/math.h"
 #include "shared/types.h"
 
-#define VRC_BVH_STACK 64
+/* Traversal stack: at most 3 pending children per level, with room for the root's level. */
+#define VRC_BVH_STACK (3 * VRC_BVH_MAX_DEPTH + 8)
 
 typedef struct {
   __constant const vrc_scene_info* info;
@@ -135,14 +136,40 @@ VRC_FN float vrc_leave_tmin(__global const vrc_triangle* tri, float3 d) {
   return vrc_triangle_tolerance(tri) / fmax(fabs(dot(vrc_triangle_normal(tri), d)), 1e-3f);
 }
 
-/* Slab test; returns the entry distance or INFINITY when the box is missed within [0, tmax]. */
-VRC_FN float vrc_intersect_box(float3 o, float3 inv_d, __global const vrc_bvh_node* n, float tmax) {
-  float3 lo = ((float3)(n->lo[0], n->lo[1], n->lo[2]) - o) * inv_d;
-  float3 hi = ((float3)(n->hi[0], n->hi[1], n->hi[2]) - o) * inv_d;
-  float3 tn = fmin(lo, hi), tf = fmax(lo, hi);
-  float t0 = fmax(fmax(tn.x, tn.y), fmax(tn.z, 0.0f));
-  float t1 = fmin(fmin(tf.x, tf.y), fmin(tf.z, tmax));
-  return t0 <= t1 ? t0 : INFINITY;
+/* A ray's set-up for the four-wide slab test: its origin, 1/d (1/0 = inf keeps axis-parallel rays
+ * correct), and for each axis whether the near planes of the boxes are their lo (d >= 0, decided by
+ * the sign of 1/d so that d = -0 takes hi) or their hi faces. */
+typedef struct {
+  float3 o, inv_d;
+  int near_lo_x, near_lo_y, near_lo_z;
+} vrc_box_ray;
+
+VRC_FN vrc_box_ray vrc_box_ray_make(float3 o, float3 d) {
+  vrc_box_ray r;
+  r.o = o;
+  r.inv_d = (float3)(1.0f / d.x, 1.0f / d.y, 1.0f / d.z);
+  r.near_lo_x = r.inv_d.x >= 0.0f;
+  r.near_lo_y = r.inv_d.y >= 0.0f;
+  r.near_lo_z = r.inv_d.z >= 0.0f;
+  return r;
+}
+
+/* Entry distances of node n's four child boxes along the ray, INFINITY where a box is missed
+ * within [0, tmax]. Near and far planes are chosen per axis by the ray's direction, so an empty box
+ * (lo = +inf, hi = -inf: unused lanes) gives near > far on every axis and is missed. The far
+ * distance is widened by 2 gamma(3) (Ize, "Robust BVH Ray Traversal", JCGT 2013) so rounding never
+ * culls a box the ray grazes: the watertight triangle test needs every box it could hit visited. */
+VRC_FN float4 vrc_intersect_boxes(const vrc_box_ray* r, __global const vrc_bvh_node* n, float tmax) {
+  float4 tnx = ((r->near_lo_x ? n->lo_x : n->hi_x) - r->o.x) * r->inv_d.x;
+  float4 tfx = ((r->near_lo_x ? n->hi_x : n->lo_x) - r->o.x) * r->inv_d.x;
+  float4 tny = ((r->near_lo_y ? n->lo_y : n->hi_y) - r->o.y) * r->inv_d.y;
+  float4 tfy = ((r->near_lo_y ? n->hi_y : n->lo_y) - r->o.y) * r->inv_d.y;
+  float4 tnz = ((r->near_lo_z ? n->lo_z : n->hi_z) - r->o.z) * r->inv_d.z;
+  float4 tfz = ((r->near_lo_z ? n->hi_z : n->lo_z) - r->o.z) * r->inv_d.z;
+  float4 t0 = fmax(fmax(tnx, tny), fmax(tnz, (float4)(0.0f)));
+  float4 t1 = fmin(fmin(tfx, tfy), tfz) * 1.0000004f;
+  t1 = fmin(t1, (float4)(tmax));
+  return select((float4)(INFINITY), t0, t0 <= t1);
 }
 
 /* Closest triangle hit on o + t d with t in (tmin, tmax). A medium boundary coplanar with a surface
@@ -158,19 +185,37 @@ VRC_FN vrc_hit vrc_intersect_tie(const vrc_scene* s, float3 o, float3 d, float t
   hit.tri = -1;
   hit.b1 = hit.b2 = 0.0f;
   if (s->info->node_count == 0) return hit;
-  /* Axis-parallel rays: 1/0 = inf keeps the slab test correct. */
-  float3 inv_d = (float3)(1.0f / d.x, 1.0f / d.y, 1.0f / d.z);
   float hit_key = tmax; /* hit.t, with the tie-break bias of boundaries */
   vrc_ray ray = vrc_ray_make(o, d);
+  vrc_box_ray box_ray = vrc_box_ray_make(o, d);
   const float o_mag = vrc_mag3(o);
   int stack[VRC_BVH_STACK];
+  float stack_t[VRC_BVH_STACK];
   int sp = 0;
-  int node = 0;
-  if (vrc_intersect_box(o, inv_d, &s->nodes[0], tmax) == INFINITY) return hit;
+  int ref = 0;
+  float ref_t = 0.0f;
   for (;;) {
-    __global const vrc_bvh_node* n = &s->nodes[node];
-    if (n->count > 0) {
-      for (int i = n->first; i < n->first + n->count; ++i) {
+    if (ref >= 0) {
+      /* Inner node: its hit children go on the stack farthest first, so the nearest is visited next. */
+      __global const vrc_bvh_node* n = &s->nodes[ref];
+      float4 t4 = vrc_intersect_boxes(&box_ray, n, hit_key);
+      float ts[4] = {t4.x, t4.y, t4.z, t4.w};
+      int base = sp;
+      for (int k = 0; k < 4; ++k) {
+        if (ts[k] == INFINITY) continue;
+        /* Insertion into the new entries, kept in decreasing distance. */
+        int j = sp++;
+        while (j > base && stack_t[j - 1] < ts[k]) {
+          stack[j] = stack[j - 1];
+          stack_t[j] = stack_t[j - 1];
+          --j;
+        }
+        stack[j] = n->child[k];
+        stack_t[j] = ts[k];
+      }
+    } else {
+      int first = VRC_BVH_LEAF_FIRST(ref), end = first + VRC_BVH_LEAF_COUNT(ref);
+      for (int i = first; i < end; ++i) {
         float b1, b2;
         __global const vrc_triangle* tri = &s->tris[i];
         float t = vrc_intersect_triangle(&ray, tri, tmin, hit_key, &b1, &b2);
@@ -187,30 +232,50 @@ VRC_FN vrc_hit vrc_intersect_tie(const vrc_scene* s, float3 o, float3 d, float t
           hit.b2 = b2;
         }
       }
-    } else {
-      int left = node + 1, right = n->first;
-      float tl = vrc_intersect_box(o, inv_d, &s->nodes[left], hit_key);
-      float tr = vrc_intersect_box(o, inv_d, &s->nodes[right], hit_key);
-      if (tl != INFINITY && tr != INFINITY) {
-        /* Visit the nearer child first; the farther one waits on the stack. */
-        int near_child = tl <= tr ? left : right;
-        int far_child = tl <= tr ? right : left;
-        if (sp < VRC_BVH_STACK) stack[sp++] = far_child;
-        node = near_child;
-        continue;
-      }
-      if (tl != INFINITY) { node = left; continue; }
-      if (tr != INFINITY) { node = right; continue; }
     }
-    if (sp == 0) break;
-    node = stack[--sp];
+    /* Next: the nearest pending child that can still hold a closer hit. */
+    do {
+      if (sp == 0) return hit;
+      --sp;
+      ref = stack[sp];
+      ref_t = stack_t[sp];
+    } while (ref_t > hit_key);
   }
-  return hit;
 }
 
 /* vrc_intersect_tie with the ray_epsilon tie-break. */
 VRC_FN vrc_hit vrc_intersect(const vrc_scene* s, float3 o, float3 d, float tmin, float tmax) {
   return vrc_intersect_tie(s, o, d, tmin, tmax, 0);
+}
+
+/* Whether a surface (not a medium boundary) lies on o + t d, t in (tmin, tmax): any hit ends the
+ * search, so children are visited in any order and no tie is broken. */
+VRC_FN bool vrc_occluded(const vrc_scene* s, float3 o, float3 d, float tmin, float tmax) {
+  if (s->info->node_count == 0) return false;
+  vrc_ray ray = vrc_ray_make(o, d);
+  vrc_box_ray box_ray = vrc_box_ray_make(o, d);
+  int stack[VRC_BVH_STACK];
+  int sp = 0;
+  int ref = 0;
+  for (;;) {
+    if (ref >= 0) {
+      __global const vrc_bvh_node* n = &s->nodes[ref];
+      float4 t4 = vrc_intersect_boxes(&box_ray, n, tmax);
+      if (t4.x != INFINITY) stack[sp++] = n->child[0];
+      if (t4.y != INFINITY) stack[sp++] = n->child[1];
+      if (t4.z != INFINITY) stack[sp++] = n->child[2];
+      if (t4.w != INFINITY) stack[sp++] = n->child[3];
+    } else {
+      int first = VRC_BVH_LEAF_FIRST(ref), end = first + VRC_BVH_LEAF_COUNT(ref);
+      for (int i = first; i < end; ++i) {
+        float b1, b2;
+        __global const vrc_triangle* tri = &s->tris[i];
+        if (tri->medium < 0 && vrc_intersect_triangle(&ray, tri, tmin, tmax, &b1, &b2) > 0.0f) return true;
+      }
+    }
+    if (sp == 0) return false;
+    ref = stack[--sp];
+  }
 }
 
 #endif

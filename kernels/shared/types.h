@@ -25,14 +25,27 @@ typedef struct {
   int pad;
 } vrc_triangle;
 
-/* Flattened binary BVH in depth-first order. Leaf (count > 0): triangles [first, first+count).
- * Inner (count == 0): left child is the next node, right child is node `first`. */
+/* Four-wide BVH node, children in structure-of-arrays form so one ray tests all four boxes with
+ * 4-wide vector operations (lib/geometry/device_bvh.cpp builds it). Lane k: box [lo, hi] and
+ * child[k] = VRC_BVH_INNER(node index), VRC_BVH_LEAF(first triangle, count) or VRC_BVH_EMPTY. The
+ * root's children are node 0's lanes. 128 bytes: two cache lines. */
 typedef struct {
-  float lo[3];
-  int first;
-  float hi[3];
-  int count;
+  vrc_float4 lo_x, lo_y, lo_z;
+  vrc_float4 hi_x, hi_y, hi_z;
+  int child[4];
+  int pad[4];
 } vrc_bvh_node;
+
+/* Child references: an inner node by its index (>= 0); a leaf, triangles [first, first + count)
+ * with 1 <= count <= 32, as -2 - (first << 5 | (count - 1)); an unused lane as VRC_BVH_EMPTY, its
+ * box empty (lo = +inf, hi = -inf) and masked out by traversal. */
+#define VRC_BVH_MAX_DEPTH 40 /* levels below the root; the kernels' stack holds 3 entries per level */
+#define VRC_BVH_LEAF_BITS 5
+#define VRC_BVH_MAX_LEAF (1 << VRC_BVH_LEAF_BITS)
+#define VRC_BVH_EMPTY (-1)
+#define VRC_BVH_LEAF(first, count) (-2 - (((first) << VRC_BVH_LEAF_BITS) | ((count) - 1)))
+#define VRC_BVH_LEAF_FIRST(ref) ((-2 - (ref)) >> VRC_BVH_LEAF_BITS)
+#define VRC_BVH_LEAF_COUNT(ref) (((-2 - (ref)) & (VRC_BVH_MAX_LEAF - 1)) + 1)
 
 typedef struct {
   vrc_float4 albedo;   /* diffuse reflectance */

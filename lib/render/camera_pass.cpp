@@ -42,7 +42,7 @@ RayEnd march_ray(const DeviceScene& scene, vec3 o, const vec3& d, int medium, vr
   float travelled = 0.0f, tmin = start_tmin;
   for (int crossing = 0; crossing < 256; ++crossing) {
     float t = 0.0f;
-    int tri = closest_hit(scene.embree_scene(), o, d, tmin, t);
+    int tri = scene.closest_hit(o, d, tmin, t);
     if (tri < 0) return end;  // left the scene (and every medium with it)
     if (medium >= 0) {
       const vrc_medium& m = scene.media[medium];

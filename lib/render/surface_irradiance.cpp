@@ -53,7 +53,7 @@ void surface_radii(const DeviceScene& scene, const std::vector<CacheQuery>& at, 
       if (dot(d, q.direction) < 0.1f) continue;
       // From the point itself, past the rounding of its own plane.
       float t = best;
-      const int hit = closest_hit(scene.embree_scene(), q.position, d, leave_tmin(own, d), t, best);
+      const int hit = scene.closest_hit(q.position, d, leave_tmin(own, d), t, best);
       if (hit < 0) continue;
       const vrc_triangle& tri = scene.triangles[size_t(hit)];
       if (tri.medium >= 0 && std::fabs(dot(triangle_normal(tri), q.direction)) > 0.7f) {

@@ -6,6 +6,7 @@
 #include <limits>
 #include "api/error.h"
 #include "geometry/device_bvh.h"
+#include "geometry/host_ray.h"
 #include "geometry/point_in_mesh.h"
 
 namespace vrc {
@@ -266,6 +267,22 @@ void DeviceScene::build_embree() {
   // The same (reordered) triangle order as the device, so primID indexes `triangles` directly.
   rtc_scene_ = embree_scene_of(rtc_device_, triangles, [](size_t) { return true; });
   rtc_surfaces_ = embree_scene_of(rtc_device_, triangles, [&](size_t i) { return triangles[i].medium < 0; });
+  surface_triangles_.clear();
+  for (size_t i = 0; i < triangles.size(); ++i)
+    if (triangles[i].medium < 0) surface_triangles_.push_back(int(i));
+}
+
+int DeviceScene::closest_hit(const vec3& o, const vec3& d, float tmin, float& t, float tmax) const {
+  const int tri = vrc::closest_hit(rtc_scene_, o, d, tmin, t, tmax);
+  if (tri < 0 || triangles[size_t(tri)].medium < 0) return tri;
+  // A boundary: does a surface lie within the rounding of the two distances behind it?
+  const float o_mag = std::max(std::fabs(o.x), std::max(std::fabs(o.y), std::fabs(o.z)));
+  const float window = leave_tmin(triangles[size_t(tri)], d) + 32.0f * 1.1920929e-7f * (o_mag + t);
+  float ts = 0.0f;
+  const int surface = vrc::closest_hit(rtc_surfaces_, o, d, tmin, ts, std::min(t + window, tmax));
+  if (surface < 0) return tri;
+  t = ts;
+  return surface_triangles_[size_t(surface)];
 }
 
 }  // namespace vrc

@@ -2,6 +2,7 @@
 // flat triangles, the device BVH (built with Embree's rtcBuildBVH), lights, media — on one device,
 // plus an Embree scene for host rays.
 #pragma once
+#include <limits>
 #include <memory>
 #include <vector>
 #include "device/device.h"
@@ -35,6 +36,13 @@ class DeviceScene {
     return dot(d, n) < 0.0f ? boundary.medium : media[size_t(boundary.medium)].parent;
   }
 
+  // Closest triangle hit of o + t d, t in (tmin, tmax), on the host (Embree), with the kernels'
+  // tie-break (vrc_intersect_tie, relative): a surface within the float32 rounding behind a medium
+  // boundary wins over it, so fog resting on a floor ends a ray on the floor whatever order
+  // Embree meets the two coplanar triangles in. Returns the index into `triangles` and sets t, or -1.
+  int closest_hit(const vec3& o, const vec3& d, float tmin, float& t,
+                  float tmax = std::numeric_limits<float>::infinity()) const;
+
   // Host copies of what lives on the device (the FP64 references and tests read them).
   std::vector<vrc_triangle> triangles;
   std::vector<vrc_bvh_node> bvh_nodes;
@@ -56,6 +64,7 @@ class DeviceScene {
   RTCDevice rtc_device_ = nullptr;
   RTCScene rtc_scene_ = nullptr;
   RTCScene rtc_surfaces_ = nullptr;
+  std::vector<int> surface_triangles_;  // primID of rtc_surfaces_ -> index into `triangles`
 };
 
 }  // namespace vrc
