@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// CPU seconds of the whole process (every PoCL and TBB thread): on a machine shared with other
+// work, the ratio of CPU times says what wall-clock ratios blur.
+double cpu_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 void add_surface(Scene& s, Mesh m, vec3 albedo, vec3 emission) {
   s.materials.push_back({albedo, emission});
@@ -208,6 +217,7 @@ double trace_segments(RTCScene scene, const std::vector<Segment>& segs, float ep
 struct Run {
   double kernel_s = 0, embree_s = 0;
   double occlusion_s = 0;  // the kernels' any-hit traversal (kernels/trace.cl) on the same segments
+  double kernel_cpu = 0, embree_cpu = 0, occlusion_cpu = 0;  // CPU seconds of the same (best) runs
   size_t segments = 0, blocked = 0, occlusion_blocked = 0;
   double mean_luminance = 0;
 };
@@ -222,34 +232,38 @@ Run run(std::shared_ptr<Device> device, bool sixteen, const std::vector<float>& 
   b.samples = samples;
   b.seed = 1;
   std::vector<float> v(3 * b.count), g(9 * b.count);
-  single_scatter_device(ds, b, v.data(), g.data());  // warm-up: program build (or cache load), first touch
-  Run r;
-  r.kernel_s = 1e30;
-  for (int i = 0; i < repeats; ++i) {
-    auto t0 = Clock::now();
-    single_scatter_device(ds, b, v.data(), g.data());
-    r.kernel_s = std::min(r.kernel_s, seconds_since(t0));
-  }
-  for (size_t i = 0; i < b.count; ++i) r.mean_luminance += 0.2126 * v[3 * i] + 0.7152 * v[3 * i + 1] + 0.0722 * v[3 * i + 2];
-  r.mean_luminance /= double(b.count);
   std::vector<Segment> segs = shadow_segments(ds, pts, samples, b.seed);
-  r.segments = segs.size();
-  r.embree_s = 1e30;
-  trace_segments(ds.embree_scene(), segs, ds.info().ray_epsilon, r.blocked);  // warm-up
-  for (int i = 0; i < repeats; ++i)
-    r.embree_s = std::min(r.embree_s, trace_segments(ds.embree_scene(), segs, ds.info().ray_epsilon, r.blocked));
   std::vector<RaySegment> rays(segs.size());
   for (size_t i = 0; i < segs.size(); ++i)
     rays[i] = {{segs[i].o[0], segs[i].o[1], segs[i].o[2]}, ds.info().ray_epsilon,
                {segs[i].d[0], segs[i].d[1], segs[i].d[2]}, segs[i].tfar};
   DeviceRayBatch batch(ds, rays);
-  std::vector<int> blocked = batch.occluded();  // warm-up: program build (or cache load)
-  r.occlusion_s = 1e30;
+  // Warm-up (program builds or cache loads, first touch), then the three timed in turn, repeat by
+  // repeat, so a load that comes and goes on the machine weighs on all three alike.
+  single_scatter_device(ds, b, v.data(), g.data());
+  std::vector<int> blocked = batch.occluded();
+  Run r;
+  r.segments = segs.size();
+  trace_segments(ds.embree_scene(), segs, ds.info().ray_epsilon, r.blocked);
+  r.kernel_s = r.embree_s = r.occlusion_s = 1e30;
+  r.kernel_cpu = r.embree_cpu = r.occlusion_cpu = 1e30;
   for (int i = 0; i < repeats; ++i) {
     auto t0 = Clock::now();
+    double c0 = cpu_seconds();
+    single_scatter_device(ds, b, v.data(), g.data());
+    r.kernel_s = std::min(r.kernel_s, seconds_since(t0));
+    r.kernel_cpu = std::min(r.kernel_cpu, cpu_seconds() - c0);
+    c0 = cpu_seconds();
+    r.embree_s = std::min(r.embree_s, trace_segments(ds.embree_scene(), segs, ds.info().ray_epsilon, r.blocked));
+    r.embree_cpu = std::min(r.embree_cpu, cpu_seconds() - c0);
+    t0 = Clock::now();
+    c0 = cpu_seconds();
     blocked = batch.occluded();
     r.occlusion_s = std::min(r.occlusion_s, seconds_since(t0));
+    r.occlusion_cpu = std::min(r.occlusion_cpu, cpu_seconds() - c0);
   }
+  for (size_t i = 0; i < b.count; ++i) r.mean_luminance += 0.2126 * v[3 * i] + 0.7152 * v[3 * i + 1] + 0.0722 * v[3 * i + 2];
+  r.mean_luminance /= double(b.count);
   for (int b : blocked) r.occlusion_blocked += size_t(b);
   return r;
 }
@@ -297,6 +311,9 @@ int main(int argc, char** argv) {
       std::printf("           like for like: kernel any-hit occlusion %.3f s (%.1f%% blocked), %.3g rays/s = %.3f of Embree\n",
                   r.occlusion_s, 100.0 * double(r.occlusion_blocked) / double(std::max<size_t>(r.segments, 1)), occ,
                   occ / rays);
+      std::printf("           CPU seconds: kernel %.3f, Embree %.3f, occlusion %.3f; full %.3f, like for like %.3f of Embree\n",
+                  r.kernel_cpu, r.embree_cpu, r.occlusion_cpu,
+                  (double(n) * samples / r.kernel_cpu) / (double(r.segments) / r.embree_cpu), r.embree_cpu / r.occlusion_cpu);
     }
     const double ratio = runs[1].kernel_s / runs[0].kernel_s;
     std::printf("time per point, 16 lights / 1 light: %.2f\n", ratio);

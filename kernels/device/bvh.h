@@ -248,10 +248,23 @@ VRC_FN vrc_hit vrc_intersect(const vrc_scene* s, float3 o, float3 d, float tmin,
   return vrc_intersect_tie(s, o, d, tmin, tmax, 0);
 }
 
-/* Whether a surface (not a medium boundary) lies on o + t d, t in (tmin, tmax): any hit ends the
- * search, so children are visited in any order and no tie is broken. */
-VRC_FN bool vrc_occluded(const vrc_scene* s, float3 o, float3 d, float tmin, float tmax) {
-  if (s->info->node_count == 0) return false;
+/* Up to this many medium-boundary crossings are collected in one traversal of a connection; a
+ * connection that crosses more is traced again boundary by boundary (vrc_transmittance_from). */
+#define VRC_SEGMENT_CROSSINGS 8
+
+typedef struct {
+  int count; /* -1: more than VRC_SEGMENT_CROSSINGS */
+  float t[VRC_SEGMENT_CROSSINGS];
+  int tri[VRC_SEGMENT_CROSSINGS];
+} vrc_crossings;
+
+/* One traversal of o + t d, t in (tmin, tmax), ended by the first surface found (any hit: children
+ * in any order, no tie to break): returns false when a surface lies on the segment. Otherwise, when
+ * c is not null, c holds the medium boundaries the segment crosses, nearest first. With c null,
+ * boundaries are passed over: plain occlusion by surfaces. */
+VRC_FN bool vrc_segment_clear(const vrc_scene* s, float3 o, float3 d, float tmin, float tmax, vrc_crossings* c) {
+  if (c) c->count = 0;
+  if (s->info->node_count == 0) return true;
   vrc_ray ray = vrc_ray_make(o, d);
   vrc_box_ray box_ray = vrc_box_ray_make(o, d);
   int stack[VRC_BVH_STACK];
@@ -268,14 +281,49 @@ VRC_FN bool vrc_occluded(const vrc_scene* s, float3 o, float3 d, float tmin, flo
     } else {
       int first = VRC_BVH_LEAF_FIRST(ref), end = first + VRC_BVH_LEAF_COUNT(ref);
       for (int i = first; i < end; ++i) {
-        float b1, b2;
         __global const vrc_triangle* tri = &s->tris[i];
-        if (tri->medium < 0 && vrc_intersect_triangle(&ray, tri, tmin, tmax, &b1, &b2) > 0.0f) return true;
+        if (tri->medium >= 0 && !c) continue;
+        float b1, b2;
+        float t = vrc_intersect_triangle(&ray, tri, tmin, tmax, &b1, &b2);
+        if (!(t > 0.0f)) continue;
+        if (tri->medium < 0) return false;
+        if (c->count < 0) continue;
+        if (c->count == VRC_SEGMENT_CROSSINGS) {
+          c->count = -1;
+          continue;
+        }
+        int j = c->count++;
+        while (j > 0 && c->t[j - 1] > t) {
+          c->t[j] = c->t[j - 1];
+          c->tri[j] = c->tri[j - 1];
+          --j;
+        }
+        c->t[j] = t;
+        c->tri[j] = i;
       }
     }
-    if (sp == 0) return false;
+    if (sp == 0) break;
     ref = stack[--sp];
   }
+  /* A second hit within the rounding of the boundary just crossed (the other triangle of an edge the
+   * ray passes through) is the same crossing: the boundary-by-boundary search, which resumes past
+   * that rounding, never sees it. */
+  if (c && c->count > 0) {
+    int m = 1;
+    for (int j = 1; j < c->count; ++j) {
+      if (c->t[j] - c->t[m - 1] <= vrc_leave_tmin(&s->tris[c->tri[m - 1]], d)) continue;
+      c->t[m] = c->t[j];
+      c->tri[m] = c->tri[j];
+      ++m;
+    }
+    c->count = m;
+  }
+  return true;
+}
+
+/* Whether a surface (not a medium boundary) lies on o + t d, t in (tmin, tmax). */
+VRC_FN bool vrc_occluded(const vrc_scene* s, float3 o, float3 d, float tmin, float tmax) {
+  return !vrc_segment_clear(s, o, d, tmin, tmax, 0);
 }
 
 #endif

@@ -24,12 +24,23 @@ VRC_FN int vrc_medium_after(const vrc_scene* s, __global const vrc_triangle* tri
 /* Transmittance from p along unit d over distance dist, starting in `medium`: 0 if a surface blocks
  * the way, else the product over the media crossed. Hits closer than tmin are not looked for (a
  * point on a surface passes vrc_leave_tmin, a medium point 0); the transmittance still covers the
- * whole way from p. After each boundary crossing the search resumes from the crossing point past
- * the rounding of that boundary's plane only (vrc_leave_tmin), so a surface or boundary right
- * behind it is still seen; ties between boundaries and surfaces are broken at the same scale
- * (vrc_intersect_tie, relative). */
+ * whole way from p. One traversal finds the blockers and the crossings (vrc_segment_clear); a way
+ * through more boundaries than it lists is searched boundary by boundary, each search resuming
+ * from the crossing point past the rounding of that boundary's plane only (vrc_leave_tmin), ties
+ * between boundaries and surfaces broken at the same scale (vrc_intersect_tie, relative). */
 VRC_FN float3 vrc_transmittance_from(const vrc_scene* s, float3 p, float3 d, float tmin, float dist, int medium) {
+  vrc_crossings c;
+  if (!vrc_segment_clear(s, p, d, tmin, dist, &c)) return (float3)(0.0f);
   float3 tr = (float3)(1.0f);
+  if (c.count >= 0) {
+    float at = 0.0f;
+    for (int j = 0; j < c.count; ++j) {
+      tr *= vrc_medium_tr(s, medium, c.t[j] - at);
+      medium = vrc_medium_after(s, &s->tris[c.tri[j]], d);
+      at = c.t[j];
+    }
+    return tr * vrc_medium_tr(s, medium, dist - at);
+  }
   for (int i = 0; i < VRC_MAX_CROSSINGS; ++i) {
     vrc_hit hit = vrc_intersect_tie(s, p, d, tmin, dist, 1);
     if (hit.tri < 0) return tr * vrc_medium_tr(s, medium, dist);
@@ -89,42 +100,63 @@ VRC_FN float vrc_free_distance(const vrc_scene* s, float3 p, float3 d, float tma
  * (n oriented along wi); for a fixed direction to infinity only the crossing terms remain, without
  * the (1 - t_b). `stop_short`: how far short of dist the search for blockers ends (the rounding of
  * an area light's or a surface's own plane, vrc_leave_tmin; 0 for a point). x is a medium point
- * (nothing to skip at the start); after each crossing the search resumes past that boundary's
- * rounding only, as vrc_transmittance_from does. Returns false when a surface blocks the connection. */
+ * (nothing to skip at the start). Blockers and crossings come from one traversal, or boundary by
+ * boundary, as in vrc_transmittance_from. Returns false when a surface blocks the connection. */
+/* Adds boundary crossing `tri` at distance travelled along wi, from medium `from`, to tau's gradient
+ * (see vrc_optical_depth); returns the medium after it. */
+VRC_FN int vrc_optical_depth_crossing(const vrc_scene* s, __global const vrc_triangle* tri, float3 wi,
+                                      float travelled, float dist, int infinite, int from, float3* dtau) {
+  int next = vrc_medium_after(s, tri, wi);
+  float3 jump = vrc_sigma_t(s, next) - vrc_sigma_t(s, from);
+  float3 n = vrc_triangle_normal(tri);
+  float cn = dot(n, wi);
+  float3 n_along = cn > 0.0f ? n : -n;
+  /* Grazing crossings make the gradient singular; the bound keeps it finite (documented). */
+  float scale = (infinite ? 1.0f : fmax(0.0f, 1.0f - travelled / dist)) / fmax(fabs(cn), 1e-3f);
+  dtau[0] += n_along * (jump.x * scale);
+  dtau[1] += n_along * (jump.y * scale);
+  dtau[2] += n_along * (jump.z * scale);
+  return next;
+}
+
 VRC_FN bool vrc_optical_depth(const vrc_scene* s, float3 x, float3 wi, float dist, int infinite, float stop_short,
                               int medium, float3* tau, float3* dtau) {
-  float3 p = x;
-  float travelled = 0.0f, tmin = 0.0f;
   *tau = (float3)(0.0f);
   dtau[0] = dtau[1] = dtau[2] = (float3)(0.0f);
-  for (int i = 0; i <= VRC_MAX_CROSSINGS; ++i) {
-    float remaining = infinite ? INFINITY : dist - travelled - stop_short;
-    vrc_hit hit = vrc_intersect(s, p, wi, tmin, remaining);
-    float3 sigma = vrc_sigma_t(s, medium);
-    if (hit.tri < 0) {
-      /* A directional connection still inside a medium has leaked out of its bounds: block it. */
-      if (infinite) return medium < 0;
-      *tau += sigma * (dist - travelled);
-      break;
+  vrc_crossings c;
+  if (!vrc_segment_clear(s, x, wi, 0.0f, infinite ? INFINITY : dist - stop_short, &c)) return false;
+  float travelled = 0.0f;
+  if (c.count >= 0) {
+    for (int j = 0; j < c.count; ++j) {
+      *tau += vrc_sigma_t(s, medium) * (c.t[j] - travelled);
+      travelled = c.t[j];
+      medium = vrc_optical_depth_crossing(s, &s->tris[c.tri[j]], wi, travelled, dist, infinite, medium, dtau);
     }
-    __global const vrc_triangle* tri = &s->tris[hit.tri];
-    if (tri->medium < 0) return false;
-    *tau += sigma * hit.t;
-    travelled += hit.t;
-    int next = vrc_medium_after(s, tri, wi);
-    float3 jump = vrc_sigma_t(s, next) - sigma;
-    float3 n = vrc_triangle_normal(tri);
-    float cn = dot(n, wi);
-    float3 n_along = cn > 0.0f ? n : -n;
-    /* Grazing crossings make the gradient singular; the bound keeps it finite (documented). */
-    float scale = (infinite ? 1.0f : fmax(0.0f, 1.0f - travelled / dist)) / fmax(fabs(cn), 1e-3f);
-    dtau[0] += n_along * (jump.x * scale);
-    dtau[1] += n_along * (jump.y * scale);
-    dtau[2] += n_along * (jump.z * scale);
-    medium = next;
-    p = vrc_hit_point(tri, p, wi, hit);
-    tmin = vrc_leave_tmin(tri, wi);
-    if (i == VRC_MAX_CROSSINGS) return false;
+    /* A directional connection still inside a medium has leaked out of its bounds: block it. */
+    if (infinite) return medium < 0;
+    *tau += vrc_sigma_t(s, medium) * (dist - travelled);
+  } else {
+    /* More crossings than one traversal lists: boundary by boundary. */
+    float3 p = x;
+    float tmin = 0.0f;
+    for (int i = 0; i <= VRC_MAX_CROSSINGS; ++i) {
+      float remaining = infinite ? INFINITY : dist - travelled - stop_short;
+      vrc_hit hit = vrc_intersect(s, p, wi, tmin, remaining);
+      float3 sigma = vrc_sigma_t(s, medium);
+      if (hit.tri < 0) {
+        if (infinite) return medium < 0;
+        *tau += sigma * (dist - travelled);
+        break;
+      }
+      __global const vrc_triangle* tri = &s->tris[hit.tri];
+      if (tri->medium < 0) return false;
+      *tau += sigma * hit.t;
+      travelled += hit.t;
+      medium = vrc_optical_depth_crossing(s, tri, wi, travelled, dist, infinite, medium, dtau);
+      p = vrc_hit_point(tri, p, wi, hit);
+      tmin = vrc_leave_tmin(tri, wi);
+      if (i == VRC_MAX_CROSSINGS) return false;
+    }
   }
   if (!infinite) {
     float inv = 1.0f / dist;

@@ -6,7 +6,9 @@
  *   value   f e^-tau L w,
  *   grad_c  (grad f - f dtau_c) e^-tau_c L_c w             (channel c),
  *   metric  |grad| and the Hessian, in luminance (kMetricFloats in lib/render/single_scatter.h).
- * Both kernels share this so their outputs mean the same and the radiance cache can add them. */
+ * Both kernels share this so their outputs mean the same and the radiance cache can add them.
+ * Built with -DVRC_SS_NO_METRIC (the caller asked for no metric) the metric is not accumulated and
+ * stored as 0, and the compiler drops the Hessians of the factor products with it. */
 #ifndef VRC_DEVICE_SS_ACCUMULATE_H
 #define VRC_DEVICE_SS_ACCUMULATE_H
 #include "device/math.h"
@@ -44,6 +46,7 @@ VRC_FN bool vrc_ss_accumulate(vrc_ss_accum* a, vrc_dual f, float3 tau, const flo
   a->grad[0] += g0;
   a->grad[1] += g1;
   a->grad[2] += g2;
+#ifndef VRC_SS_NO_METRIC
   a->grad_abs += length(lum.x * g0 + lum.y * g1 + lum.z * g2);
   /* H(f Tr) = Tr [H_f - (g_f dtau^T + dtau g_f^T) + f (dtau dtau^T - H_tau)], with H_tau of a
    * single homogeneous segment at the connection's mean extinction, (tau / r) P / r (crossing
@@ -56,6 +59,7 @@ VRC_FN bool vrc_ss_accumulate(vrc_ss_accum* a, vrc_dual f, float3 tau, const flo
     if (segment) Hc = vrc_sym3_axpy(Hc, 1.0f, vrc_sym3_projector(wi, -f.v * vrc_channel(tau, c) / (r * r)), 1.0f);
     a->hess = vrc_sym3_axpy(a->hess, 1.0f, Hc, w);
   }
+#endif
   return true;
 }
 

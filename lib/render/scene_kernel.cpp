@@ -3,7 +3,8 @@
 namespace vrc {
 
 void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char* kernel, const InScatterBatch& batch,
-                          float* value, float* gradient, float* metric, std::initializer_list<cl_int> extra) {
+                          float* value, float* gradient, float* metric, std::initializer_list<cl_int> extra,
+                          const std::string& options) {
   Device& device = scene.device();
   const size_t n = batch.count;
   if (n == 0) return;
@@ -14,7 +15,7 @@ void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char
   Buffer points_buf = Buffer::upload(device, points), dirs_buf = Buffer::upload(device, dirs);
   Buffer value_buf(device, n * sizeof(cl_float4)), grad_buf(device, 3 * n * sizeof(cl_float4)),
       metric_buf(device, 2 * n * sizeof(cl_float4));
-  SceneKernel k(scene, file, kernel);
+  SceneKernel k(scene, file, kernel, options);
   const cl_int has_dirs = batch.directions ? 1 : 0, count = cl_int(n), samples = batch.samples;
   const cl_uint seed = batch.seed;
   k.set(sizeof(cl_mem), points_buf.arg());

@@ -1,6 +1,7 @@
 // Launch helper shared by the point-batch kernels (ss.cl, ss_surfaces.cl, ms.cl, ...).
 #pragma once
 #include <initializer_list>
+#include <string>
 #include <vector>
 #include "api/error.h"
 #include "device/device.h"
@@ -13,11 +14,13 @@ namespace vrc {
 // info, triangles, BVH nodes, materials, media, lights), then its own, set in order with set().
 class SceneKernel {
  public:
-  SceneKernel(const DeviceScene& scene, const char* file, const char* name) : device_(scene.device()) {
+  // `options`: build options of the program (defines), "" for the plain build.
+  SceneKernel(const DeviceScene& scene, const char* file, const char* name, const std::string& options = "")
+      : device_(scene.device()) {
     info_ = Buffer(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
     info_.write(device_, &scene.info(), sizeof(vrc_scene_info));
     cl_int err = CL_SUCCESS;
-    kernel_ = clCreateKernel(device_.program(file), name, &err);
+    kernel_ = clCreateKernel(device_.program(file, options), name, &err);
     check_cl(err, name);
     for (const Buffer* b : {static_cast<const Buffer*>(&info_), &scene.triangles_buf, &scene.bvh_buf,
                             &scene.materials_buf, &scene.media_buf, &scene.lights_buf})
@@ -52,7 +55,9 @@ inline std::vector<cl_float4> to_float4(const float* xyz, size_t n) {
 // Runs a point-batch kernel of the common signature — scene arguments, points, directions (w: eye
 // distance), has_directions, count, samples, seed, value, gradient, metric, then `extra` ints — and
 // reads its outputs back in the layouts of single_scatter_device (gradient and metric may be null).
+// `options`: the program's build options (kernels that skip work nobody reads when told so by a define).
 void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char* kernel, const InScatterBatch& batch,
-                          float* value, float* gradient, float* metric, std::initializer_list<cl_int> extra = {});
+                          float* value, float* gradient, float* metric, std::initializer_list<cl_int> extra = {},
+                          const std::string& options = "");
 
 }  // namespace vrc

@@ -9,7 +9,9 @@ namespace vrc {
 
 void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient,
                            float* metric) {
-  run_inscatter_kernel(scene, "ss.cl", "vrc_single_scatter", batch, value, gradient, metric);
+  // Without a metric to return, the kernel skips the Hessians (device/ss_accumulate.h).
+  run_inscatter_kernel(scene, "ss.cl", "vrc_single_scatter", batch, value, gradient, metric, {},
+                       metric ? "" : "-DVRC_SS_NO_METRIC");
 }
 
 void shrink_radii_at_boundaries(const DeviceScene& scene, const InScatterBatch& batch, float* radii, int halvings,

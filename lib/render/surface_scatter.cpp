@@ -12,7 +12,9 @@ void surface_scatter_device(const DeviceScene& scene, const InScatterBatch& batc
                             float* metric) {
   require(batch.count == 0 || batch.points, "surface_scatter_device: points must not be null");
   require(batch.samples > 0, "surface_scatter_device: samples must be > 0");
-  run_inscatter_kernel(scene, "ss_surfaces.cl", "vrc_surface_scatter", batch, value, gradient, metric);
+  // Without a metric to return, the kernel skips the Hessians (device/ss_accumulate.h).
+  run_inscatter_kernel(scene, "ss_surfaces.cl", "vrc_surface_scatter", batch, value, gradient, metric, {},
+                       metric ? "" : "-DVRC_SS_NO_METRIC");
 }
 
 }  // namespace vrc
