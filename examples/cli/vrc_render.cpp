@@ -1,6 +1,6 @@
 // vrc-render: renders a JSON scene to an EXR (plus a tonemapped PNG beside it) through the C API.
 //
-//   vrc-render SCENE.json -o OUT.exr [--integrator pt] [--spp N] [--seed S] [--device D]
+//   vrc-render SCENE.json -o OUT.exr [--integrator pt|rc|pm] [--spp N] [--seed S] [--device D]
 //              [--max-scatter K] [--max-depth D] [--stats STATS.json] [--list-devices] [--quiet]
 //
 // Every failure prints exactly one line, "vrc-render: <message>", on stderr and exits with status 1
@@ -339,6 +339,8 @@ int main(int argc, char** argv) {
   int samples = 0;
   auto* samples_opt = app.add_option("--record-samples", samples, "rc: light samples per cache record");
   app.add_option("--metric", args.metric, "rc: valid-radius metric, first or second");
+  int photons = 0;
+  auto* photons_opt = app.add_option("--photons", photons, "pm: photon paths emitted");
   app.add_option("--option", args.generic_options,
                  "any renderer option by name, NAME=VALUE (repeatable; e.g. --option ms=0, see docs/c-api.md)");
   app.add_option("--debug-records", args.debug_records, "rc: write the record positions/radii view here (.exr/.png)");
@@ -364,6 +366,7 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < float_opts.size(); ++i)
       if (float_opts[i].first->count() > 0) args.float_options[float_opts[i].second] = float_values[i];
     if (samples_opt->count() > 0) args.int_options["record_samples"] = samples;
+    if (photons_opt->count() > 0) args.int_options["photons"] = photons;
     if (args.list_devices) return list_devices();
 
     std::signal(SIGINT, on_sigint);

@@ -5,6 +5,7 @@
 #include "api/error.h"
 #include "device/device.h"
 #include "render/path_tracer.h"
+#include "render/photon_map.h"
 #include "render/radiance_cache.h"
 #include "scene/device_scene.h"
 
@@ -55,8 +56,22 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"gather_rays", {true, 8, 0, 1024}},          // per camera ray on a surface (0: path traced)
         {"rr_depth", {true, 5, 1, 1 << 20}},
     };
+  } else if (integrator == "pm") {
+    integrator_ = std::make_unique<PhotonMapIntegrator>(*device_);
+    options_ = {
+        {"spp", {true, 2, 1, 1 << 16}},           // camera rays per pixel (marched through the volume map)
+        {"seed", {true, 0, -2147483648.0, 2147483647.0}},
+        {"photons", {true, 1 << 18, 1, 1 << 28}},  // photon paths emitted
+        {"pm_k", {false, 32, 1, 1e6}},             // photons per estimate at a map's mean density (sets the radii)
+        {"pm_radius", {false, 0, 0, 1e30}},        // > 0: both maps' radius in world units instead
+        {"march_points", {true, 8, 1, 4096}},      // per camera ray through an opaque medium
+        {"direct_lights", {true, 2, 0, 64}},       // single scattering from lights: connections per segment
+        {"surface_spp", {true, 0, 0, 1 << 20}},    // paths of the surface term per pixel (0: 16 x spp)
+        {"max_depth", {true, 1024, 1, 1 << 20}},   // interactions per photon path
+        {"rr_depth", {true, 5, 1, 1 << 20}},
+    };
   } else {
-    fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator '" + integrator + "' (available: pt, rc)");
+    fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator '" + integrator + "' (available: pt, rc, pm)");
   }
 }
 

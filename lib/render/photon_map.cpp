@@ -1,0 +1,251 @@
+#include "render/photon_map.h"
+
+#include <tbb/parallel_for.h>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include "api/error.h"
+#include "cache/ball_grid.h"
+#include "render/camera_pass.h"
+#include "render/scene_kernel.h"
+#include "scene/device_scene.h"
+#include "math/fp64.h"  // fp64::vrc_hg_eval
+
+namespace vrc {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+vec3 v3(const cl_float4& v) { return vec3(v.s[0], v.s[1], v.s[2]); }
+
+// The layout of kernels/pm.cl's vrc_photon.
+struct DevicePhoton {
+  cl_float4 position, power, direction, normal;
+};
+
+struct Photon {
+  vec3 position, power, direction, normal;
+  int medium;  // volume photons: their medium; surface photons: -1
+};
+
+struct PhotonMaps {
+  std::vector<Photon> volume, surface;
+  long long emitted = 0;
+};
+
+// Traces `count` photon paths in launches of at most 2^18, two passes each (count, then store at
+// the prefix-summed offsets: the maps do not depend on the device's scheduling).
+PhotonMaps trace_photons(const DeviceScene& scene, long long count, uint32_t seed, int max_depth, int rr_depth,
+                         const std::function<void(double)>& progress) {
+  PhotonMaps maps;
+  maps.emitted = count;
+  if (scene.info().light_count == 0) return maps;
+  Device& device = scene.device();
+  const long long launch = 1 << 18;
+  const cl_float scale = cl_float(1.0 / double(count));
+  const cl_uint sd = seed;
+  const cl_int md = max_depth, rd = rr_depth;
+  for (long long first = 0; first < count; first += launch) {
+    const cl_int n = cl_int(std::min(launch, count - first)), f = cl_int(first);
+    Buffer counts(device, size_t(n) * sizeof(cl_int));
+    {
+      SceneKernel k(scene, "pm.cl", "vrc_pm_count");
+      k.set(sizeof(cl_int), &f);
+      k.set(sizeof(cl_int), &n);
+      k.set(sizeof(cl_uint), &sd);
+      k.set(sizeof(cl_float), &scale);
+      k.set(sizeof(cl_int), &md);
+      k.set(sizeof(cl_int), &rd);
+      k.set(sizeof(cl_mem), counts.arg());
+      k.run(size_t(n));
+    }
+    std::vector<cl_int> c(static_cast<size_t>(n)), offsets(static_cast<size_t>(n));
+    counts.read(device, c.data(), c.size() * sizeof(cl_int));
+    long long total = 0;
+    for (size_t i = 0; i < c.size(); ++i) {
+      offsets[i] = cl_int(total);
+      total += c[i];
+    }
+    require(total < (1LL << 31), "photon tracing: more than 2^31 photon records in one launch; emit fewer photons",
+            VRC_ERROR_OUT_OF_MEMORY);
+    if (total > 0) {
+      Buffer offsets_buf = Buffer::upload(device, offsets);
+      Buffer photons(device, size_t(total) * sizeof(DevicePhoton));
+      SceneKernel k(scene, "pm.cl", "vrc_pm_store");
+      k.set(sizeof(cl_int), &f);
+      k.set(sizeof(cl_int), &n);
+      k.set(sizeof(cl_uint), &sd);
+      k.set(sizeof(cl_float), &scale);
+      k.set(sizeof(cl_int), &md);
+      k.set(sizeof(cl_int), &rd);
+      k.set(sizeof(cl_mem), offsets_buf.arg());
+      k.set(sizeof(cl_mem), photons.arg());
+      k.run(size_t(n));
+      std::vector<DevicePhoton> out(static_cast<size_t>(total));
+      photons.read(device, out.data(), out.size() * sizeof(DevicePhoton));
+      for (const DevicePhoton& p : out) {
+        Photon q{v3(p.position), v3(p.power), v3(p.direction), v3(p.normal), int(p.position.s[3])};
+        // A non-finite record would poison every estimate around it: never kept (and never expected).
+        if (!(std::isfinite(q.power.x) && std::isfinite(q.power.y) && std::isfinite(q.power.z))) continue;
+        (q.medium >= 0 ? maps.volume : maps.surface).push_back(q);
+      }
+    }
+    progress(double(first + n) / double(count));
+  }
+  return maps;
+}
+
+// Volume of the media: the divergence theorem over each closed boundary (outward normals).
+double media_volume(const DeviceScene& scene) {
+  double v = 0;
+  for (const vrc_triangle& t : scene.triangles) {
+    if (t.medium < 0) continue;
+    const vec3 a = v3(t.v0), b = a + v3(t.e1), c = a + v3(t.e2);
+    v += double(dot(a, cross(b, c))) / 6.0;
+  }
+  return std::fabs(v);
+}
+
+// Area of the surfaces that reflect (albedo > 0): where surface photons can land.
+double reflecting_area(const DeviceScene& scene) {
+  double a = 0;
+  for (const vrc_triangle& t : scene.triangles)
+    if (t.medium < 0 && max_component(v3(scene.materials[size_t(t.material)].albedo)) > 0.0f)
+      a += 0.5 * double(length(cross(v3(t.e1), v3(t.e2))));
+  return a;
+}
+
+}  // namespace
+
+PhotonMapIntegrator::PhotonMapIntegrator(Device& device) : device_(device), surface_(device) {}
+
+void PhotonMapIntegrator::render(const DeviceScene& scene, const std::map<std::string, double>& options,
+                                 const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) {
+  auto start = Clock::now();
+  const vrc_scene_info& info = scene.info();
+  const size_t pixels = size_t(info.width) * info.height;
+  const int spp = int(options.at("spp"));
+  const uint32_t seed = uint32_t(int(options.at("seed")));
+  auto check_cancel = [&](double p) {
+    if (progress && !progress(p)) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
+  };
+
+  // Surface term, as rc's (render/radiance_cache.cpp): paths whose first interaction from the eye is
+  // at a surface, stopped after the direct light there; the camera segments before it only
+  // attenuate and take single scattering from the lights by direct connections, in every medium
+  // (photon estimates serve any phase function: none is path traced).
+  std::map<std::string, double> surface_options = options;
+  surface_options["spp"] = options.at("surface_spp") > 0 ? options.at("surface_spp") : 16 * options.at("spp");
+  surface_options["max_scatter"] = -1;
+  surface_options["max_depth"] = 1;
+  surface_options["surface_first"] = 1;
+  surface_options["direct_lights"] = options.at("direct_lights");
+  surface_options["cache_max_g"] = 2.0;
+  RenderStats surface_stats;
+  std::vector<float> surface;
+  auto t0 = Clock::now();
+  surface_.render(scene, surface_options, nullptr, surface, surface_stats);
+  stats.extra["time.surface"] = seconds_since(t0);
+  check_cancel(0.1);
+
+  t0 = Clock::now();
+  const long long photons = (long long)options.at("photons");
+  PhotonMaps maps = trace_photons(scene, photons, seed ^ 0x9E0704u, int(options.at("max_depth")),
+                                  int(options.at("rr_depth")), [&](double p) { check_cancel(0.1 + 0.4 * p); });
+  stats.extra["time.photons"] = seconds_since(t0);
+
+  // Camera pass: march points in every medium, and the first diffuse surface of each camera ray.
+  t0 = Clock::now();
+  CameraPassOptions cp;
+  cp.spp = spp;
+  cp.seed = seed;
+  cp.points_per_ray = int(options.at("march_points"));
+  cp.max_g = 2.0f;
+  std::vector<SurfacePoint> surface_points;
+  std::vector<MarchPoint> march = camera_pass(scene, cp, &surface_points);
+  stats.extra["time.camera_pass"] = seconds_since(t0);
+  check_cancel(0.6);
+
+  // Radii: fixed per map. pm_radius > 0 sets both (world units); else each holds pm_k photons at
+  // the map's mean density, over the media's volume or the reflecting surfaces' area.
+  t0 = Clock::now();
+  const float k = float(options.at("pm_k")), fixed = float(options.at("pm_radius"));
+  const double volume = media_volume(scene), area = reflecting_area(scene);
+  const float r_volume = fixed > 0 ? fixed
+                         : maps.volume.empty() ? 0.0f
+                                               : float(std::cbrt(3.0 * k * volume / (4.0 * M_PI * double(maps.volume.size()))));
+  const float r_surface = fixed > 0 ? fixed
+                          : maps.surface.empty() ? 0.0f
+                                                 : float(std::sqrt(k * area / (M_PI * double(maps.surface.size()))));
+  const vec3 lo = v3(info.bounds_lo), hi = v3(info.bounds_hi);
+  const float extent = std::max(max_component(hi - lo), 1e-6f);
+  BallGrid volume_grid(1.0f, lo, extent), surface_grid(1.0f, lo, extent);
+  for (size_t i = 0; i < maps.volume.size(); ++i) volume_grid.insert(uint32_t(i), maps.volume[i].position, r_volume);
+  for (size_t i = 0; i < maps.surface.size(); ++i) surface_grid.insert(uint32_t(i), maps.surface[i].position, r_surface);
+
+  // In-scattered radiance at a march point x toward the eye (direction -d of travel d):
+  //   L(x, -d) = sum over volume photons p within r of p(d . -w_p) Phi_p / (sigma_s(x) 4/3 pi r^3),
+  // photons of x's medium only; Phi_p already carries sigma_s (kernels/pm.cl), which the march
+  // weight multiplies back.
+  std::vector<vec3> in_scattered(march.size(), vec3(0.0f));
+  const double ball = 4.0 / 3.0 * M_PI * double(r_volume) * r_volume * r_volume;
+  tbb::parallel_for(size_t(0), march.size(), [&](size_t i) {
+    const MarchPoint& m = march[i];
+    if (maps.volume.empty()) return;
+    const vrc_medium& med = scene.media[size_t(m.medium)];
+    vec3 sum(0.0f);
+    volume_grid.query(m.position, [&](uint32_t id) {
+      const Photon& p = maps.volume[id];
+      if (p.medium == m.medium && length(p.position - m.position) < r_volume)
+        sum = sum + p.power * float(fp64::vrc_hg_eval(-double(dot(m.direction, p.direction)), double(med.g)));
+      return true;
+    });
+    const vec3 sigma_s = v3(med.sigma_s);
+    for (int c = 0; c < 3; ++c) in_scattered[i][c] = sigma_s[c] > 0 ? float(sum[c] / (double(sigma_s[c]) * ball)) : 0.0f;
+  });
+  // Reflected radiance at a first surface point, divided by its albedo (the point's weight holds
+  // it): E / pi with the irradiance E = sum over surface photons on the same side of the same
+  // surface within r of Phi_p / (pi r^2).
+  std::vector<vec3> reflected(surface_points.size(), vec3(0.0f));
+  const double disc = M_PI * double(r_surface) * r_surface;
+  tbb::parallel_for(size_t(0), surface_points.size(), [&](size_t i) {
+    const SurfacePoint& q = surface_points[i];
+    if (maps.surface.empty()) return;
+    vec3 sum(0.0f);
+    surface_grid.query(q.position, [&](uint32_t id) {
+      const Photon& p = maps.surface[id];
+      const vec3 v = p.position - q.position;
+      if (dot(p.normal, q.normal) > 0.9f && length(v) < r_surface && std::fabs(dot(v, q.normal)) < 0.1f * r_surface)
+        sum = sum + p.power;
+      return true;
+    });
+    reflected[i] = sum * float(1.0 / (M_PI * disc));
+  });
+  stats.extra["time.estimate"] = seconds_since(t0);
+
+  // Pixel = surface term + sum over march points of weight * L + over first surface points of
+  // weight * E / pi, averaged over the camera rays.
+  rgb = surface;
+  std::vector<double> acc(3 * pixels, 0.0);
+  for (size_t i = 0; i < march.size(); ++i)
+    for (int c = 0; c < 3; ++c) acc[3 * march[i].pixel + c] += double(march[i].weight[c]) * in_scattered[i][c];
+  for (size_t i = 0; i < surface_points.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      acc[3 * surface_points[i].pixel + c] += double(surface_points[i].weight[c]) * reflected[i][c];
+  for (size_t p = 0; p < pixels; ++p)
+    for (int c = 0; c < 3; ++c) rgb[3 * p + c] += float(acc[3 * p + c] / spp);
+
+  stats.time_s = seconds_since(start);
+  stats.samples = (long long)pixels * spp;
+  stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
+  stats.invalid_samples = surface_stats.invalid_samples;
+  stats.extra["pm.photons_emitted"] = double(maps.emitted);
+  stats.extra["pm.volume_photons"] = double(maps.volume.size());
+  stats.extra["pm.surface_photons"] = double(maps.surface.size());
+  stats.extra["pm.radius_volume"] = r_volume;
+  stats.extra["pm.radius_surface"] = r_surface;
+  if (progress) progress(1.0);
+}
+
+}  // namespace vrc
