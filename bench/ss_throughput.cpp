@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "device/device.h"
+#include "geometry/host_ray.h"
 #include "math/fp64.h"
 #include "render/ray_queries.h"
 #include "render/single_scatter.h"
@@ -191,19 +192,7 @@ double trace_segments(RTCScene scene, const std::vector<Segment>& segs, float ep
     rtcInitIntersectContext(&context);
     for (size_t i = r.begin(); i != r.end(); ++i) {
       const Segment& s = segs[i];
-      RTCRay ray;
-      ray.org_x = s.o[0];
-      ray.org_y = s.o[1];
-      ray.org_z = s.o[2];
-      ray.dir_x = s.d[0];
-      ray.dir_y = s.d[1];
-      ray.dir_z = s.d[2];
-      ray.tnear = eps;
-      ray.tfar = s.tfar;
-      ray.mask = 0xFFFFFFFFu;
-      ray.time = 0.0f;
-      ray.flags = 0;
-      ray.id = 0;
+      RTCRay ray = rtc_ray(s.o, s.d, eps, s.tfar);
       rtcOccluded1(scene, &context, &ray);
       hit[i] = ray.tfar < 0.0f;  // Embree sets tfar = -inf on an occlusion
     }

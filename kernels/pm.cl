@@ -114,37 +114,32 @@ VRC_FN int vrc_pm_trace(const vrc_scene* s, int i, uint seed, float scale, int m
     if (hit.tri < 0) medium = -1; /* every medium is bounded: a miss means we have left them all */
     if (medium >= 0) {
       __global const vrc_medium* M = &s->media[medium];
-      float3 sigma_t = vrc_f3(M->sigma_t), sigma_s = vrc_f3(M->sigma_s);
-      int c = min((int)(vrc_rng_float(&rng) * 3.0f), 2);
-      float sc = vrc_channel(sigma_t, c);
-      float ta = sc > 0.0f ? -log(1.0f - vrc_rng_float(&rng)) / sc : INFINITY;
-      bool scatter = ta < hit.t && depth < max_depth;
-      float3 tr_a = vrc_medium_tr(s, medium, scatter ? ta : hit.t);
-      if (scatter) {
-        beta *= tr_a * sigma_s / vrc_distance_pdf(sigma_t, tr_a);
-        o += ta * d;
-        if (depth > 0) {
-          if (out) {
-            out[stored].position = (float4)(o, (float)medium);
-            out[stored].power = (float4)(power * beta, 0.0f);
-            out[stored].direction = (float4)(d, 0.0f);
-            out[stored].normal = (float4)(0.0f);
-          }
-          ++stored;
-        }
-        ++depth;
-        d = vrc_sample_hg(vrc_rng_float(&rng), vrc_rng_float(&rng), d, M->g);
-        tmin = 0.0f;
-        crossings = 0;
-        if (!vrc_russian_roulette_throughput(&beta, depth, rr_depth, &rng)) break;
-        continue;
-      }
       if (depth >= max_depth) {
-        beta *= tr_a; /* no interaction left to spend: the segment only attenuates */
+        beta *= vrc_medium_tr(s, medium, hit.t); /* no interaction left to spend: the segment only attenuates */
       } else {
-        float p_pass = vrc_mean3(tr_a);
+        vrc_free_flight f = vrc_sample_free_flight(s, medium, hit.t, &rng);
+        if (f.scatter) {
+          beta *= f.tr * vrc_f3(M->sigma_s) / f.pdf;
+          o += f.t * d;
+          if (depth > 0) {
+            if (out) {
+              out[stored].position = (float4)(o, (float)medium);
+              out[stored].power = (float4)(power * beta, 0.0f);
+              out[stored].direction = (float4)(d, 0.0f);
+              out[stored].normal = (float4)(0.0f);
+            }
+            ++stored;
+          }
+          ++depth;
+          d = vrc_sample_hg(vrc_rng_float(&rng), vrc_rng_float(&rng), d, M->g);
+          tmin = 0.0f;
+          crossings = 0;
+          if (!vrc_russian_roulette_throughput(&beta, depth, rr_depth, &rng)) break;
+          continue;
+        }
+        float p_pass = vrc_mean3(f.tr);
         if (p_pass <= 0.0f) break;
-        beta *= tr_a / p_pass;
+        beta *= f.tr / p_pass;
       }
     }
     if (hit.tri < 0) break;

@@ -183,23 +183,17 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
                    (pmf * (float)n);
               continue;
             }
-            int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);
-            float sc = vrc_channel(sigma_t, c);
-            float ta = sc > 0.0f ? -log(1.0f - vrc_rng_float(rng)) / sc : INFINITY;
-            int hit_in = ta < tmax;
-            float3 tr_a = vrc_medium_tr(s, medium, hit_in ? ta : tmax);
-            L += beta * vrc_point_light_segment(s, o, d, tmax, l, medium, sigma_t, sigma_s, g, hit_in, ta, tr_a,
-                                                vrc_distance_pdf(sigma_t, tr_a), ul) / (pmf * (float)n);
+            vrc_free_flight f = vrc_sample_free_flight(s, medium, tmax, rng);
+            L += beta * vrc_point_light_segment(s, o, d, tmax, l, medium, sigma_t, sigma_s, g, f.scatter, f.t, f.tr,
+                                                f.pdf, ul) / (pmf * (float)n);
           }
         }
         beta *= vrc_medium_tr(s, medium, tmax);
       } else {
-        int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);
-        float sc = vrc_channel(sigma_t, c);
-        float ta = sc > 0.0f ? -log(1.0f - vrc_rng_float(rng)) / sc : INFINITY;
-        bool scatter = ta < tmax;
-        float3 tr_a = vrc_medium_tr(s, medium, scatter ? ta : tmax);
-        float pdf_a = vrc_distance_pdf(sigma_t, tr_a);
+        vrc_free_flight f = vrc_sample_free_flight(s, medium, tmax, rng);
+        const bool scatter = f.scatter;
+        const float ta = f.t, pdf_a = f.pdf;
+        const float3 tr_a = f.tr;
 
         if (light_count > 0) {
           float pmf;

@@ -10,6 +10,7 @@
 #include <functional>
 #include <random>
 #include "geometry/device_bvh.h"
+#include "geometry/host_ray.h"
 #include "render/ray_queries.h"
 #include "scene/device_scene.h"
 #include "scene_builders.h"
@@ -172,22 +173,7 @@ std::vector<RaySegment> random_rays(size_t n, unsigned seed) {
   return rays;
 }
 
-RTCRay embree_ray(const RaySegment& s) {
-  RTCRay r;
-  r.org_x = s.o[0];
-  r.org_y = s.o[1];
-  r.org_z = s.o[2];
-  r.dir_x = s.d[0];
-  r.dir_y = s.d[1];
-  r.dir_z = s.d[2];
-  r.tnear = s.tmin;
-  r.tfar = s.tmax;
-  r.mask = 0xFFFFFFFFu;
-  r.time = 0.0f;
-  r.flags = 0;
-  r.id = 0;
-  return r;
-}
+RTCRay embree_ray(const RaySegment& s) { return rtc_ray(s.o, s.d, s.tmin, s.tmax); }
 
 }  // namespace
 

@@ -3,6 +3,7 @@
 #ifndef VRC_DEVICE_MEDIUM_H
 #define VRC_DEVICE_MEDIUM_H
 #include "device/bvh.h"
+#include "shared/rng.h"
 
 #define VRC_MAX_CROSSINGS 64
 
@@ -13,6 +14,35 @@ VRC_FN float3 vrc_medium_tr(const vrc_scene* s, int m, float t) {
   /* exp underflows to exactly 0 for sigma_t t > ~88: the intended answer, no NaN (0 * inf avoided). */
   return (float3)(sigma_t.x > 0.0f ? exp(-sigma_t.x * t) : 1.0f, sigma_t.y > 0.0f ? exp(-sigma_t.y * t) : 1.0f,
                   sigma_t.z > 0.0f ? exp(-sigma_t.z * t) : 1.0f);
+}
+
+/* Density of free-flight sampling at distance t, averaged over the three channel choices. */
+VRC_FN float vrc_distance_pdf(float3 sigma_t, float3 tr) { return vrc_mean3(sigma_t * tr); }
+
+/* A free flight over the medium segment [0, tmax] of a ray in medium m: one RGB channel chosen
+ * uniformly, an exponential distance t in its extinction (chromatic media stay unbiased with the
+ * density averaged over the channel choices). scatter: t falls inside the segment; tr: the
+ * transmittance to t (scatter) or over the whole segment; pdf: the density of t, averaged over the
+ * channels (vrc_distance_pdf; the walkers divide by mean(tr), the probability of passing, when the
+ * flight passes). The one place free flights are drawn: a heterogeneous medium samples them by
+ * tracking against its majorants here. */
+typedef struct {
+  float t;
+  int scatter;
+  float3 tr;
+  float pdf;
+} vrc_free_flight;
+
+VRC_FN vrc_free_flight vrc_sample_free_flight(const vrc_scene* s, int m, float tmax, vrc_rng* rng) {
+  float3 sigma_t = vrc_f3(s->media[m].sigma_t);
+  int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);
+  float sc = vrc_channel(sigma_t, c);
+  vrc_free_flight f;
+  f.t = sc > 0.0f ? -log(1.0f - vrc_rng_float(rng)) / sc : INFINITY;
+  f.scatter = f.t < tmax;
+  f.tr = vrc_medium_tr(s, m, f.scatter ? f.t : tmax);
+  f.pdf = vrc_distance_pdf(sigma_t, f.tr);
+  return f;
 }
 
 /* The medium a ray travelling along d is in after crossing boundary triangle `tri` of medium m. */

@@ -34,7 +34,4 @@ VRC_FN bool vrc_russian_roulette_throughput(float3* beta, int depth, int rr_dept
   return true;
 }
 
-/* Density of free-flight sampling at distance t, averaged over the three channel choices. */
-VRC_FN float vrc_distance_pdf(float3 sigma_t, float3 tr) { return vrc_mean3(sigma_t * tr); }
-
 #endif

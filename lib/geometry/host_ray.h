@@ -10,6 +10,24 @@
 
 namespace vrc {
 
+// Embree's ray o + t d, t in [tnear, tfar], every geometry visible.
+inline RTCRay rtc_ray(const float o[3], const float d[3], float tnear, float tfar) {
+  RTCRay r;
+  r.org_x = o[0];
+  r.org_y = o[1];
+  r.org_z = o[2];
+  r.dir_x = d[0];
+  r.dir_y = d[1];
+  r.dir_z = d[2];
+  r.tnear = tnear;
+  r.tfar = tfar;
+  r.mask = 0xFFFFFFFFu;
+  r.time = 0.0f;
+  r.flags = 0;
+  r.id = 0;
+  return r;
+}
+
 // Closest hit of o + t d for t in (tmin, tmax); returns the primitive (the index into
 // DeviceScene::triangles for its Embree scenes) and sets t, or returns -1.
 inline int closest_hit(RTCScene scene, const vec3& o, const vec3& d, float tmin, float& t,
@@ -17,17 +35,8 @@ inline int closest_hit(RTCScene scene, const vec3& o, const vec3& d, float tmin,
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
-  rh.ray.org_x = o.x;
-  rh.ray.org_y = o.y;
-  rh.ray.org_z = o.z;
-  rh.ray.dir_x = d.x;
-  rh.ray.dir_y = d.y;
-  rh.ray.dir_z = d.z;
-  rh.ray.tnear = tmin;
-  rh.ray.tfar = tmax;
-  rh.ray.mask = 0xFFFFFFFFu;
-  rh.ray.time = 0.0f;
-  rh.ray.flags = 0;
+  const float of[3] = {o.x, o.y, o.z}, df[3] = {d.x, d.y, d.z};
+  rh.ray = rtc_ray(of, df, tmin, tmax);
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(scene, &context, &rh);

@@ -48,15 +48,19 @@ PhotonMaps trace_photons(const DeviceScene& scene, long long count, uint32_t see
   const cl_int md = max_depth, rd = rr_depth;
   for (long long first = 0; first < count; first += launch) {
     const cl_int n = cl_int(std::min(launch, count - first)), f = cl_int(first);
-    Buffer counts(device, size_t(n) * sizeof(cl_int));
-    {
-      SceneKernel k(scene, "pm.cl", "vrc_pm_count");
+    // Both passes take the same leading arguments: the paths' range and how to trace them.
+    auto path_args = [&](SceneKernel& k) {
       k.set(sizeof(cl_int), &f);
       k.set(sizeof(cl_int), &n);
       k.set(sizeof(cl_uint), &sd);
       k.set(sizeof(cl_float), &scale);
       k.set(sizeof(cl_int), &md);
       k.set(sizeof(cl_int), &rd);
+    };
+    Buffer counts(device, size_t(n) * sizeof(cl_int));
+    {
+      SceneKernel k(scene, "pm.cl", "vrc_pm_count");
+      path_args(k);
       k.set(sizeof(cl_mem), counts.arg());
       k.run(size_t(n));
     }
@@ -73,12 +77,7 @@ PhotonMaps trace_photons(const DeviceScene& scene, long long count, uint32_t see
       Buffer offsets_buf = Buffer::upload(device, offsets);
       Buffer photons(device, size_t(total) * sizeof(DevicePhoton));
       SceneKernel k(scene, "pm.cl", "vrc_pm_store");
-      k.set(sizeof(cl_int), &f);
-      k.set(sizeof(cl_int), &n);
-      k.set(sizeof(cl_uint), &sd);
-      k.set(sizeof(cl_float), &scale);
-      k.set(sizeof(cl_int), &md);
-      k.set(sizeof(cl_int), &rd);
+      path_args(k);
       k.set(sizeof(cl_mem), offsets_buf.arg());
       k.set(sizeof(cl_mem), photons.arg());
       k.run(size_t(n));

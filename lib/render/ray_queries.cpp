@@ -18,18 +18,22 @@ DeviceRayBatch::DeviceRayBatch(const DeviceScene& scene, const std::vector<RaySe
   dirs_ = Buffer::upload(scene.device(), d);
 }
 
+void DeviceRayBatch::trace(const char* kernel, const Buffer& out) const {
+  SceneKernel k(scene_, "trace.cl", kernel);
+  const cl_int count = cl_int(count_);
+  k.set(sizeof(cl_mem), origins_.arg());
+  k.set(sizeof(cl_mem), dirs_.arg());
+  k.set(sizeof(cl_int), &count);
+  k.set(sizeof(cl_mem), out.arg());
+  k.run(count_);
+}
+
 std::vector<RayHit> DeviceRayBatch::closest() const {
   std::vector<RayHit> out(count_);
   if (count_ == 0) return out;
   Device& device = scene_.device();
   Buffer hits(device, count_ * sizeof(cl_float4));
-  SceneKernel k(scene_, "trace.cl", "vrc_trace_closest");
-  const cl_int count = cl_int(count_);
-  k.set(sizeof(cl_mem), origins_.arg());
-  k.set(sizeof(cl_mem), dirs_.arg());
-  k.set(sizeof(cl_int), &count);
-  k.set(sizeof(cl_mem), hits.arg());
-  k.run(count_);
+  trace("vrc_trace_closest", hits);
   std::vector<cl_float4> h(count_);
   hits.read(device, h.data(), h.size() * sizeof(cl_float4));
   for (size_t i = 0; i < count_; ++i) {
@@ -46,13 +50,7 @@ std::vector<int> DeviceRayBatch::occluded() const {
   if (count_ == 0) return out;
   Device& device = scene_.device();
   Buffer blocked(device, count_ * sizeof(cl_int));
-  SceneKernel k(scene_, "trace.cl", "vrc_trace_occluded");
-  const cl_int count = cl_int(count_);
-  k.set(sizeof(cl_mem), origins_.arg());
-  k.set(sizeof(cl_mem), dirs_.arg());
-  k.set(sizeof(cl_int), &count);
-  k.set(sizeof(cl_mem), blocked.arg());
-  k.run(count_);
+  trace("vrc_trace_occluded", blocked);
   blocked.read(device, out.data(), out.size() * sizeof(cl_int));
   return out;
 }

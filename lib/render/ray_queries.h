@@ -31,6 +31,7 @@ class DeviceRayBatch {
   std::vector<int> occluded() const;
 
  private:
+  void trace(const char* kernel, const Buffer& out) const;  // one launch of a kernels/trace.cl query
   const DeviceScene& scene_;
   size_t count_;
   Buffer origins_, dirs_;
