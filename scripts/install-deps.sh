@@ -9,6 +9,7 @@ PACKAGES=(
   pocl-opencl-icd ocl-icd-opencl-dev opencl-headers clinfo
   libembree-dev libopenvdb-dev libboost-dev libboost-iostreams-dev libopenexr-dev libtbb-dev
   libgtest-dev nlohmann-json3-dev libcli11-dev libpng-dev
+  python3 python3-numpy python3-pytest python3-pyopencl
 )
 
 missing=()

@@ -25,6 +25,14 @@ if(TARGET vrc-render)
   set_tests_properties(cli.bad_inputs cli.good_run PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
 endif()
 
+if(TARGET vrc-render)
+  # The Python bindings (bindings/python) against this build's libvrc: pytest and the example.
+  add_test(NAME python.bindings
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python_tests.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:vrc>
+                   $<TARGET_FILE:vrc-render>)
+  set_tests_properties(python.bindings PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
+endif()
+
 if(TARGET vrc-minimal-c)
   add_test(NAME example.minimal_c COMMAND vrc-minimal-c ${CMAKE_CURRENT_BINARY_DIR}/minimal.exr)
   set_tests_properties(example.minimal_c PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)

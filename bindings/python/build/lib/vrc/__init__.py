@@ -1,0 +1,292 @@
+"""Python bindings of vrc, thin over its C API (include/vrc.h): devices (own or on a pyopencl
+context), scenes from JSON or numpy meshes, renderers with options by name, batched in-scattering
+queries, images as numpy arrays. Every C error is raised as VrcError with the library's message."""
+import ctypes
+import json
+
+import numpy as np
+
+from . import _capi
+from ._capi import COMPONENT_MS, COMPONENT_SS_LIGHTS, COMPONENT_SS_SURFACES, lib
+
+__all__ = ["VrcError", "Device", "Scene", "Renderer", "version", "devices", "write_image", "read_image",
+           "COMPONENT_SS_LIGHTS", "COMPONENT_SS_SURFACES", "COMPONENT_MS", "COMPONENT_ALL"]
+
+COMPONENT_ALL = COMPONENT_SS_LIGHTS | COMPONENT_SS_SURFACES | COMPONENT_MS
+
+
+class VrcError(RuntimeError):
+    """A vrc call failed: code (e.g. "INVALID_ARGUMENT", "CANCELLED") and the library's message."""
+
+    def __init__(self, code, message):
+        self.code = _capi.ERROR_NAMES.get(code, str(code))
+        self.message = message
+        super().__init__("%s: %s" % (self.code, message))
+
+
+def _raise_last(device=None):
+    msg = ctypes.c_char_p()
+    code = lib.vrcGetError(device, ctypes.byref(msg))
+    raise VrcError(code or 1, (msg.value or b"unknown error").decode("utf-8", "replace"))
+
+
+def _check(code, device=None):
+    if code != 0:
+        _raise_last(device)
+
+
+def _handle(h, device=None):
+    if not h:
+        _raise_last(device)
+    return h
+
+
+def _floats(a, shape_last=None, name="array"):
+    """A C-contiguous float32 copy-or-view of a (numpy accepts lists too) and its pointer."""
+    arr = np.ascontiguousarray(a, dtype=np.float32)
+    if shape_last is not None and (arr.ndim == 0 or arr.shape[-1] != shape_last):
+        raise ValueError("%s must have %d values per row, got shape %s" % (name, shape_last, arr.shape))
+    return arr, arr.ctypes.data_as(_capi.c_float_p)
+
+
+def _vec3(v, name):
+    arr = np.ascontiguousarray(v, dtype=np.float32).reshape(-1)
+    if arr.size != 3:
+        raise ValueError("%s must have 3 values" % name)
+    return arr
+
+
+def version():
+    return lib.vrcGetVersion().decode()
+
+
+def devices():
+    """One line per OpenCL device: "P:D platform / device (type)"."""
+    n = lib.vrcGetDeviceCount()
+    if n < 0:
+        _raise_last()
+    out = []
+    for i in range(n):
+        buf = ctypes.create_string_buffer(512)
+        _check(lib.vrcGetDeviceDescription(i, buf, len(buf)))
+        out.append(buf.value.decode())
+    return out
+
+
+class _Owned:
+    """Releases its handle once, when closed or collected; usable as a context manager."""
+    _release = None
+
+    def close(self):
+        h, self._h = getattr(self, "_h", None), None
+        if h:
+            type(self)._release(h)
+
+    def __del__(self):
+        self.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    @property
+    def handle(self):
+        if not self._h:
+            raise VrcError(3, "%s was closed" % type(self).__name__)
+        return self._h
+
+
+class Device(_Owned):
+    """An OpenCL device vrc renders on: Device() the default ($VRC_DEVICE or the first), Device("cpu"),
+    Device("gpu"), Device("P:D"); Device.from_pyopencl(queue) shares a pyopencl context and queue."""
+    _release = staticmethod(lib.vrcReleaseDevice)
+
+    def __init__(self, spec=None, _handle_value=None):
+        self._h = None
+        if _handle_value is not None:
+            self._h = _handle_value
+        else:
+            self._h = _handle(lib.vrcNewDevice(spec.encode() if spec else None))
+        self._keep = None
+
+    @classmethod
+    def from_pyopencl(cls, queue):
+        """vrc on the caller's pyopencl CommandQueue (its context and device): vrc creates no context of
+        its own, and buffers of either side live on the same context."""
+        h = lib.vrcNewDeviceFromCL(ctypes.c_void_p(queue.context.int_ptr), ctypes.c_void_p(queue.device.int_ptr),
+                                   ctypes.c_void_p(queue.int_ptr))
+        d = cls(_handle_value=_handle(h))
+        d._keep = queue  # the queue (and its context) must outlive the device
+        return d
+
+    def info(self, name):
+        """"name", "platform", "type" ("cpu"/"gpu"/"other") or "spec"."""
+        s = lib.vrcGetDeviceString(self.handle, name.encode())
+        if s is None:
+            _raise_last(self.handle)
+        return s.decode()
+
+
+class Scene(_Owned):
+    """A scene on a device: load JSON (docs/scene-format.md), add meshes from numpy, set the camera,
+    commit() before rendering or querying."""
+    _release = staticmethod(lib.vrcReleaseScene)
+
+    def __init__(self, device):
+        self._h = None
+        self.device = device
+        self._h = _handle(lib.vrcNewScene(device.handle), device.handle)
+
+    def load_file(self, path):
+        _check(lib.vrcSceneLoadFile(self.handle, str(path).encode()), self.device.handle)
+        return self
+
+    def load(self, description, base_dir=None):
+        """A JSON scene as a string or a dict; base_dir resolves relative paths in it."""
+        text = description if isinstance(description, str) else json.dumps(description)
+        _check(lib.vrcSceneLoadString(self.handle, text.encode(), str(base_dir).encode() if base_dir else None),
+               self.device.handle)
+        return self
+
+    def add_mesh(self, positions, indices, albedo=(0.5, 0.5, 0.5), emission=(0.0, 0.0, 0.0)):
+        """positions: (n, 3) floats; indices: (m, 3) vertex indices, counter-clockwise from the front."""
+        p, pp = _floats(positions, 3, "positions")
+        i = np.ascontiguousarray(indices, dtype=np.uint32)
+        if i.ndim == 0 or i.shape[-1] != 3:
+            raise ValueError("indices must have 3 values per row, got shape %s" % (i.shape,))
+        a, e = _vec3(albedo, "albedo"), _vec3(emission, "emission")
+        _check(lib.vrcSceneAddMesh(self.handle, pp, p.size // 3, i.ctypes.data_as(_capi.c_uint32_p), i.size // 3,
+                                   a.ctypes.data_as(_capi.c_float_p), e.ctypes.data_as(_capi.c_float_p)),
+               self.device.handle)
+        return self
+
+    def set_camera(self, origin, target, up=(0, 1, 0), fov=45.0, width=64, height=64):
+        o, t, u = _vec3(origin, "origin"), _vec3(target, "target"), _vec3(up, "up")
+        _check(lib.vrcSceneSetCamera(self.handle, o.ctypes.data_as(_capi.c_float_p), t.ctypes.data_as(_capi.c_float_p),
+                                     u.ctypes.data_as(_capi.c_float_p), float(fov), int(width), int(height)),
+               self.device.handle)
+        return self
+
+    def commit(self):
+        _check(lib.vrcCommitScene(self.handle), self.device.handle)
+        return self
+
+    def in_scattering(self, points, directions=None, components=COMPONENT_ALL, samples=64, seed=0, gradient=False):
+        """In-scattered radiance (n, 3) at points (n, 3) of the committed scene, and with gradient=True
+        its gradient (n, 3 channels, 3 axes) too (vrcQueryInScattering)."""
+        p, pp = _floats(points, 3, "points")
+        n = p.size // 3
+        dp = None
+        if directions is not None:
+            d, dp = _floats(directions, 3, "directions")
+            if d.size != p.size:
+                raise ValueError("directions must have as many rows as points")
+        radiance = np.zeros((n, 3), np.float32)
+        grad = np.zeros((n, 3, 3), np.float32) if gradient else None
+        _check(lib.vrcQueryInScattering(self.handle, pp, dp, n, int(components), int(samples), int(seed) & 0xFFFFFFFF,
+                                        radiance.ctypes.data_as(_capi.c_float_p),
+                                        grad.ctypes.data_as(_capi.c_float_p) if gradient else None),
+               self.device.handle)
+        return (radiance, grad) if gradient else radiance
+
+
+class Renderer(_Owned):
+    """A renderer running integrator "pt", "rc" or "pm" over a committed scene; options by name."""
+    _release = staticmethod(lib.vrcReleaseRenderer)
+
+    def __init__(self, device, integrator="pt", scene=None, **options):
+        self._h = None
+        self.device = device
+        self._h = _handle(lib.vrcNewRenderer(device.handle, integrator.encode()), device.handle)
+        self._scene = None
+        if scene is not None:
+            self.set_scene(scene)
+        for name, value in options.items():
+            self[name] = value
+
+    def set_scene(self, scene):
+        _check(lib.vrcSetRendererScene(self.handle, scene.handle), self.device.handle)
+        self._scene = scene
+        return self
+
+    def _is_int(self, name):
+        v = ctypes.c_int()
+        if lib.vrcGetRenderer1i(self.handle, name.encode(), ctypes.byref(v)) == 0:
+            return True
+        lib.vrcGetError(self.device.handle, None)  # a float option answers the integer query with an error
+        f = ctypes.c_float()
+        _check(lib.vrcGetRenderer1f(self.handle, name.encode(), ctypes.byref(f)), self.device.handle)
+        return False
+
+    def __setitem__(self, name, value):
+        if self._is_int(name):
+            if float(value) != int(value):
+                raise VrcError(2, "renderer option '%s' takes an integer, got %r" % (name, value))
+            _check(lib.vrcSetRenderer1i(self.handle, name.encode(), int(value)), self.device.handle)
+        else:
+            _check(lib.vrcSetRenderer1f(self.handle, name.encode(), float(value)), self.device.handle)
+
+    def __getitem__(self, name):
+        if self._is_int(name):
+            v = ctypes.c_int()
+            _check(lib.vrcGetRenderer1i(self.handle, name.encode(), ctypes.byref(v)), self.device.handle)
+        else:
+            v = ctypes.c_float()
+            _check(lib.vrcGetRenderer1f(self.handle, name.encode(), ctypes.byref(v)), self.device.handle)
+        return v.value
+
+    def render(self, progress=None):
+        """Renders (blocking) and returns the image, (height, width, 3) float32 linear RGB. progress:
+        called with a fraction in [0, 1]; returning False cancels (VrcError code "CANCELLED")."""
+        callback = None
+        if progress is not None:
+            def trampoline(_user, fraction):
+                try:
+                    return progress(fraction) is not False
+                except Exception:  # an exception must not unwind through C: cancel instead
+                    return False
+            callback = _capi.ProgressFunction(trampoline)
+        _check(lib.vrcSetRendererProgressFunction(self.handle, callback or _capi.ProgressFunction(0), None),
+               self.device.handle)
+        try:
+            _check(lib.vrcRender(self.handle), self.device.handle)
+        finally:
+            lib.vrcSetRendererProgressFunction(self.handle, _capi.ProgressFunction(0), None)
+        return self.image()
+
+    def image(self, name=None):
+        """The last render's image, or an auxiliary one by name ("records", "heatmap" for rc)."""
+        w, h = ctypes.c_int(), ctypes.c_int()
+        _check(lib.vrcGetFramebufferSize(self.handle, ctypes.byref(w), ctypes.byref(h)), self.device.handle)
+        out = np.zeros((h.value, w.value, 3), np.float32)
+        ptr = out.ctypes.data_as(_capi.c_float_p)
+        if name is None:
+            _check(lib.vrcGetFramebuffer(self.handle, ptr, out.size), self.device.handle)
+        else:
+            _check(lib.vrcGetRendererImage(self.handle, name.encode(), ptr, out.size), self.device.handle)
+        return out
+
+    def stats(self):
+        s = lib.vrcGetRendererStats(self.handle)
+        if s is None:
+            _raise_last(self.device.handle)
+        return json.loads(s.decode())
+
+
+def write_image(path, rgb):
+    """rgb: (height, width, 3) linear floats to .exr (float) or .png (8-bit sRGB)."""
+    a = np.ascontiguousarray(rgb, dtype=np.float32)
+    if a.ndim != 3 or a.shape[2] != 3:
+        raise ValueError("rgb must have shape (height, width, 3), got %s" % (a.shape,))
+    _check(lib.vrcWriteImage(str(path).encode(), a.ctypes.data_as(_capi.c_float_p), a.shape[1], a.shape[0]))
+
+
+def read_image(path):
+    w, h = ctypes.c_int(), ctypes.c_int()
+    _check(lib.vrcReadImage(str(path).encode(), None, 0, ctypes.byref(w), ctypes.byref(h)))
+    out = np.zeros((h.value, w.value, 3), np.float32)
+    _check(lib.vrcReadImage(str(path).encode(), out.ctypes.data_as(_capi.c_float_p), out.size, ctypes.byref(w),
+                            ctypes.byref(h)))
+    return out

@@ -1,0 +1,138 @@
+"""pytest for the Python bindings: renders equal to the C API's (vrc-render), errors as exceptions
+with the library's message, a progress callback that cancels, scenes built from numpy, in-scattering
+queries, pyopencl interop, and no leak over 1000 create/release cycles."""
+import json
+import os
+import subprocess
+import tempfile
+
+import numpy as np
+import pytest
+
+import vrc
+
+ROOT = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+SCENE = os.path.join(ROOT, "tests", "scenes", "cli_tiny.json")
+
+
+@pytest.fixture(scope="module")
+def device():
+    return vrc.Device()
+
+
+def test_render_equals_vrc_render(device):
+    scene = vrc.Scene(device).load_file(SCENE).commit()
+    image = vrc.Renderer(device, "pt", scene, spp=8, seed=3).render()
+    renderer = os.environ.get("VRC_RENDER", os.path.join(ROOT, "build", "vrc-render"))
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "a.exr")
+        subprocess.run([renderer, SCENE, "-o", out, "--spp", "8", "--seed", "3", "-q"], check=True)
+        cli = vrc.read_image(out)
+    assert image.shape == cli.shape
+    assert np.array_equal(image, cli)  # the same C API underneath: the same bits
+    assert np.isfinite(image).all() and image.mean() > 0
+
+
+def test_errors_carry_the_message(device):
+    with pytest.raises(vrc.VrcError) as e:
+        vrc.Renderer(device, "no_such_integrator")
+    assert e.value.code == "INVALID_ARGUMENT" and "no_such_integrator" in e.value.message
+    r = vrc.Renderer(device, "rc")
+    with pytest.raises(vrc.VrcError) as e:
+        r["spp"] = 0
+    assert "out of range" in e.value.message
+    with pytest.raises(vrc.VrcError) as e:
+        r["no_such_option"] = 1
+    assert "no_such_option" in e.value.message
+    with pytest.raises(vrc.VrcError) as e:
+        r.render()  # no scene
+    assert e.value.code == "INVALID_OPERATION"
+    with pytest.raises(vrc.VrcError) as e:
+        vrc.Scene(device).load('{"camera": {"fov": "wide"}}')
+    assert e.value.code == "PARSE"
+    # A failed call leaves no error behind for the next one.
+    r["spp"] = 1
+    assert r["spp"] == 1
+
+
+def test_progress_cancels(device):
+    scene = vrc.Scene(device).load_file(SCENE).commit()
+    seen = []
+
+    def stop(fraction):
+        seen.append(fraction)
+        return False
+
+    with pytest.raises(vrc.VrcError) as e:
+        vrc.Renderer(device, "pt", scene, spp=64).render(progress=stop)
+    assert e.value.code == "CANCELLED" and seen
+    # The renderer stays usable after a cancel.
+    r = vrc.Renderer(device, "pt", scene, spp=2)
+    assert np.isfinite(r.render(progress=lambda f: True)).all()
+
+
+def test_scene_from_numpy_and_queries(device):
+    scene = vrc.Scene(device)
+    scene.load({"media": [{"sigma_t": 1.0, "albedo": 0.8, "shape": {"type": "box", "min": [-1, -1, -1],
+                                                                     "max": [1, 1, 1]}}],
+                "lights": [{"type": "point", "position": [0, 0.5, 0], "intensity": 5}]})
+    floor = np.array([[-2, -1, -2], [2, -1, -2], [2, -1, 2], [-2, -1, 2]], np.float32)
+    scene.add_mesh(floor, [[0, 2, 1], [0, 3, 2]], albedo=(0.6, 0.6, 0.6))
+    scene.set_camera((0, 0, 4), (0, 0, 0), fov=45, width=16, height=12)
+    scene.commit()
+    image = vrc.Renderer(device, "pt", scene, spp=4).render()
+    assert image.shape == (12, 16, 3) and np.isfinite(image).all() and image.max() > 0
+    points = np.array([[0, 0, 0], [0.3, -0.2, 0.1], [5, 5, 5]], np.float32)
+    value, grad = scene.in_scattering(points, samples=64, components=vrc.COMPONENT_SS_LIGHTS, gradient=True)
+    assert value.shape == (3, 3) and grad.shape == (3, 3, 3)
+    assert (value[:2] > 0).all() and (value[2] == 0).all()  # the last point is outside the medium
+    with pytest.raises(ValueError):
+        scene.in_scattering(np.zeros((2, 2)))
+
+
+def test_device_on_a_pyopencl_context():
+    cl = pytest.importorskip("pyopencl")
+    ctx = cl.Context([cl.get_platforms()[0].get_devices()[0]])
+    queue = cl.CommandQueue(ctx)
+    device = vrc.Device.from_pyopencl(queue)
+    assert device.info("spec") == "interop"
+    scene = vrc.Scene(device).load_file(SCENE).commit()
+    image = vrc.Renderer(device, "pt", scene, spp=8, seed=3).render()
+    own = vrc.Device()
+    reference = vrc.Renderer(own, "pt", vrc.Scene(own).load_file(SCENE).commit(), spp=8, seed=3).render()
+    assert np.array_equal(image, reference)
+    # The caller's context still works after vrc used it: a pyopencl kernel on it.
+    prg = cl.Program(ctx, "__kernel void twice(__global float* a) { a[get_global_id(0)] *= 2.0f; }").build()
+    a = np.arange(8, dtype=np.float32)
+    buf = cl.Buffer(ctx, cl.mem_flags.READ_WRITE | cl.mem_flags.COPY_HOST_PTR, hostbuf=a)
+    prg.twice(queue, a.shape, None, buf)
+    out = np.empty_like(a)
+    cl.enqueue_copy(queue, out, buf)
+    assert np.array_equal(out, 2 * a)
+
+
+def rss_kib():
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    return 0
+
+
+def test_no_leak_over_1000_cycles(device):
+    description = json.load(open(SCENE))
+
+    def cycle():
+        s = vrc.Scene(device).load(description, os.path.dirname(SCENE)).commit()
+        r = vrc.Renderer(device, "pt", s, spp=1)
+        r.close()
+        s.close()
+
+    for _ in range(100):  # warm-up: allocators and caches settle
+        cycle()
+    before = rss_kib()
+    for _ in range(1000):
+        cycle()
+    grown = rss_kib() - before
+    print("RSS growth over 1000 scene + renderer cycles: %d KiB" % grown)
+    assert grown < 2048

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Runs the Python bindings' pytest suite (bindings/python/tests) and the Python example against this
+# build's libvrc, with the first python3 that has numpy and pytest (scripts/install-deps.sh installs
+# Debian's python3-numpy, python3-pytest and python3-pyopencl).
+#   tests/python_tests.sh SOURCE_DIR LIBVRC VRC_RENDER
+set -euo pipefail
+src="$1" lib="$2" render="$3"
+py=""
+for candidate in /usr/bin/python3 python3; do
+  if command -v "$candidate" >/dev/null 2>&1 && "$candidate" -c "import numpy, pytest" 2>/dev/null; then
+    py="$candidate"; break
+  fi
+done
+if [[ -z "$py" ]]; then
+  echo "python_tests: no python3 with numpy and pytest (bash scripts/install-deps.sh installs them)" >&2
+  exit 1
+fi
+export VRC_LIBRARY="$lib" VRC_RENDER="$render" PYTHONPATH="$src/bindings/python${PYTHONPATH:+:$PYTHONPATH}"
+"$py" -m pytest -q -p no:cacheprovider "$src/bindings/python/tests"
+out="$(mktemp -d)"; trap 'rm -rf "$out"' EXIT
+"$py" "$src/examples/python/render.py" "$src/tests/scenes/cli_tiny.json" "$out/tiny.png" rc 1
+test -s "$out/tiny.png"
