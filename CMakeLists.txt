@@ -32,6 +32,9 @@ add_custom_command(
   COMMENT "Embedding OpenCL kernels")
 
 file(GLOB_RECURSE VRC_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.cpp)
+# lib/reference is not part of libvrc: the FP64 oracle, the radius study and the image metrics that
+# tests and benchmarks hold the library to (vrc_reference below).
+list(FILTER VRC_LIB_SOURCES EXCLUDE REGEX "/lib/reference/")
 # One set of objects, two libraries: the shared libvrc that users link (only the C API exported)
 # and a static copy the tests link so they can reach internal classes.
 add_library(vrc_objects OBJECT ${VRC_LIB_SOURCES} ${VRC_EMBEDDED})
@@ -56,6 +59,11 @@ target_include_directories(vrc_static PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            ${CMAKE_CURRENT_SOURCE_DIR}/lib ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_compile_definitions(vrc_static PUBLIC CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(vrc_static PUBLIC ${VRC_DEPS})
+
+file(GLOB VRC_REFERENCE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/reference/*.cpp)
+add_library(vrc_reference STATIC ${VRC_REFERENCE_SOURCES})
+target_link_libraries(vrc_reference PUBLIC vrc_static)
+target_compile_options(vrc_reference PRIVATE -Wall -Wextra -Wno-unused-parameter)
 
 if(VRC_BUILD_EXAMPLES)
   find_package(CLI11 REQUIRED)

@@ -2,16 +2,16 @@
 
 # The seed's Figure 1f: valid radius of each metric vs the optimal one on a line (bench/radius-1d).
 add_executable(vrc-bench-radius-1d radius_1d.cpp)
-target_link_libraries(vrc-bench-radius-1d PRIVATE vrc_static)
+target_link_libraries(vrc-bench-radius-1d PRIVATE vrc_reference)
 target_compile_options(vrc-bench-radius-1d PRIVATE -Wall -Wextra -Wno-unused-parameter)
 
 # Single-scattering kernel throughput (1 vs 16 lights) against Embree shadow rays on the host.
 add_executable(vrc-bench-ss ss_throughput.cpp)
-target_link_libraries(vrc-bench-ss PRIVATE vrc_static TBB::tbb)
+target_link_libraries(vrc-bench-ss PRIVATE vrc_reference TBB::tbb)
 target_compile_options(vrc-bench-ss PRIVATE -Wall -Wextra -Wno-unused-parameter)
 
 # rc against the path tracer restricted to the same paths: time to the same relMSE.
 add_executable(vrc-bench-rc-vs-pt rc_vs_pt.cpp)
-target_link_libraries(vrc-bench-rc-vs-pt PRIVATE vrc_static)
+target_link_libraries(vrc-bench-rc-vs-pt PRIVATE vrc_reference)
 target_compile_definitions(vrc-bench-rc-vs-pt PRIVATE VRC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(vrc-bench-rc-vs-pt PRIVATE -Wall -Wextra -Wno-unused-parameter)

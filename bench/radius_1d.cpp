@@ -11,7 +11,7 @@
 #include <cstring>
 #include <exception>
 #include <string>
-#include "cache/radius_study.h"
+#include "reference/radius_study.h"
 #include "device/device.h"
 
 int main(int argc, char** argv) {

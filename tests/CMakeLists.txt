@@ -8,7 +8,7 @@ set(VRC_TEST_ENV "VRC_CACHE_DIR=${CMAKE_BINARY_DIR}/kernel-cache")
 file(GLOB VRC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(VRC_TEST_SOURCES)
   add_executable(vrc_tests ${VRC_TEST_SOURCES})
-  target_link_libraries(vrc_tests PRIVATE vrc_static GTest::gtest_main)
+  target_link_libraries(vrc_tests PRIVATE vrc_reference GTest::gtest_main)
   target_compile_definitions(vrc_tests PRIVATE VRC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                VRC_BINARY_DIR="${PROJECT_BINARY_DIR}")
   target_compile_options(vrc_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)

@@ -12,7 +12,7 @@
 #include <cmath>
 #include "device/device.h"
 #include "io/image_io.h"
-#include "render/image_metrics.h"
+#include "reference/image_metrics.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"

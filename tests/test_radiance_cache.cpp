@@ -11,7 +11,7 @@
 #include "cache/radius.h"
 #include "device/device.h"
 #include "io/image_io.h"
-#include "render/image_metrics.h"
+#include "reference/image_metrics.h"
 #include "render/renderer.h"
 #include "render/single_scatter.h"
 #include "render/wave_scheduler.h"

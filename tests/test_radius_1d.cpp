@@ -8,7 +8,7 @@
 #include <cmath>
 #include <iostream>
 #include <sstream>
-#include "cache/radius_study.h"
+#include "reference/radius_study.h"
 #include "device/device.h"
 
 using namespace vrc;

@@ -14,7 +14,7 @@
 #include "device/device.h"
 #include "math/fp64.h"
 #include "render/multiple_scatter.h"
-#include "render/single_scatter.h"
+#include "reference/single_scatter_fp64.h"
 #include "render/surface_scatter.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
@@ -383,7 +383,7 @@ std::vector<float> random_directions(size_t n, uint64_t seed) {
   return d;
 }
 
-// The selection importances the reference computes (lib/render/single_scatter_fp64.cpp,
+// The selection importances the reference computes (lib/reference/single_scatter_fp64.cpp,
 // HostScene::importance), in double, for the CDF-margin test below.
 std::vector<double> host_importances(const DeviceScene& ds, fp64::vrc_real3 x, double sigma) {
   std::vector<double> q;

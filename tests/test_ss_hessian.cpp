@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include "device/device.h"
-#include "render/single_scatter.h"
+#include "reference/single_scatter_fp64.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
 #include "scene_builders.h"

@@ -1,5 +1,5 @@
 // Single scattering from lights at a batch of points: Ls(x, omega) and grad_x Ls, on the device
-// (kernels/ss.cl) and, for tests, the same estimator in FP64 on the host.
+// (kernels/ss.cl); its FP64 host twin is in the reference library (reference/single_scatter_fp64.h).
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -26,8 +26,6 @@ struct InScatterBatch {
 constexpr int kMetricFloats = 7;
 void single_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient,
                            float* metric = nullptr);
-void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, double* value, double* gradient,
-                         double* metric = nullptr);
 
 // Shrinks radii (halving up to `halvings` times) until no probe at distance R along the six axes
 // lies in another medium or sees the batch's light connections with a different visibility: the

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 #include "math/fp64.h"
-#include "render/single_scatter.h"
+#include "reference/single_scatter_fp64.h"
 #include "scene/device_scene.h"
 
 namespace vrc {

@@ -1,4 +1,4 @@
-#include "cache/radius_study.h"
+#include "reference/radius_study.h"
 
 #include <tbb/parallel_for.h>
 
@@ -8,7 +8,7 @@
 #include "api/error.h"
 #include "cache/radius.h"
 #include "device/device.h"
-#include "render/single_scatter.h"
+#include "reference/single_scatter_fp64.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
 
