@@ -157,6 +157,17 @@ VRC_API VRCError vrcGetFramebuffer(VRCRenderer renderer, float* rgb, size_t floa
 VRC_API VRCError vrcGetRendererImage(VRCRenderer renderer, const char* name, float* rgb, size_t float_count);
 /* Statistics of the last render as a JSON object (NUL-terminated, valid until the next render). */
 VRC_API const char* vrcGetRendererStats(VRCRenderer renderer);
+/* The effects plan for the renderer's scene and current options, as JSON text
+ * ({"effects": [{"name", "enabled", "method", "estimate", "reason", "numbers"}], "tolerance", ...};
+ * docs/plan.md), made by the planner now if the scene, options or forces changed since it last ran
+ * (a render reuses it). Needs a scene. NUL-terminated, valid until the next call on this renderer;
+ * NULL on error. */
+VRC_API const char* vrcGetRendererPlan(VRCRenderer renderer);
+/* Overrides the planner for one effect: value "on", "off" or "auto" (the planner decides). Effects:
+ * "ss_lights", "ss_surfaces", "ms", "surface_cache" (integrator "rc"), "light:N" (N-th light in plan
+ * order: the scene's point-like lights, then its emissive meshes). An N beyond the scene's lights
+ * is reported at the next render or plan query. */
+VRC_API VRCError vrcSetRendererForce(VRCRenderer renderer, const char* effect, const char* value);
 
 /* ---- images ----------------------------------------------------------------------------- */
 

@@ -2,6 +2,9 @@
 //
 //   vrc-render SCENE.json -o OUT.exr [--integrator pt] [--spp N] [--seed S] [--device D]
 //              [--max-scatter K] [--max-depth D] [--stats STATS.json] [--list-devices] [--quiet]
+//              [--plan] [--plan-json PLAN.json] [--force EFFECT=on|off ...]
+//
+// With --plan or --plan-json and no -o, it prints / writes the effects plan and renders nothing.
 //
 // Every failure prints exactly one line, "vrc-render: <message>", on stderr and exits with status 1
 // (with --verbose, a device build log may follow that line).
@@ -177,6 +180,9 @@ struct Args {
   std::string metric;                            // rc: "first" | "second"
   std::string debug_records, debug_heatmap;      // rc debug views
   std::vector<std::string> generic_options;      // --option NAME=VALUE
+  bool plan = false;                             // print the effects plan
+  std::string plan_json;                         // write it as JSON here
+  std::vector<std::string> forces;               // --force EFFECT=on|off
 };
 
 int list_devices() {
@@ -193,11 +199,22 @@ int list_devices() {
 
 int render(const Args& args, ProgressBar& progress) {
   if (args.scene.empty()) fail("a scene file is required (vrc-render SCENE.json -o OUT.exr)");
-  if (args.output.empty()) fail("an output file is required (-o OUT.exr)");
-  if (!ends_with_nocase(args.output, ".exr")) fail("the output '" + args.output + "' must end in .exr");
+  const bool plan_only = args.output.empty() && (args.plan || !args.plan_json.empty());
+  if (args.output.empty() && !plan_only) fail("an output file is required (-o OUT.exr)");
+  if (!plan_only && !ends_with_nocase(args.output, ".exr")) fail("the output '" + args.output + "' must end in .exr");
+  if (!args.plan_json.empty()) check_writable_folder(args.plan_json);
+  std::vector<std::pair<std::string, std::string>> forces;
+  for (const std::string& kv : args.forces) {
+    const size_t eq = kv.find('=');
+    const std::string effect = eq == std::string::npos ? kv : kv.substr(0, eq);
+    const std::string value = eq == std::string::npos ? "" : kv.substr(eq + 1);
+    if (eq == std::string::npos || effect.empty() || (value != "on" && value != "off"))
+      fail("--force expects EFFECT=on or EFFECT=off, got '" + kv + "'");
+    forces.emplace_back(effect, value);
+  }
   if (args.spp_set && args.spp < 1) fail("--spp must be at least 1, got " + std::to_string(args.spp));
-  const std::string png = args.output.substr(0, args.output.size() - 4) + ".png";
-  check_writable_folder(args.output);
+  const std::string png = plan_only ? std::string() : args.output.substr(0, args.output.size() - 4) + ".png";
+  if (!plan_only) check_writable_folder(args.output);
   if (!args.stats.empty()) check_writable_folder(args.stats);
 
   Handles h;
@@ -248,8 +265,36 @@ int render(const Args& args, ProgressBar& progress) {
       fail("--metric must be 'first' or 'second', got '" + args.metric + "'");
     check(vrcSetRenderer1i(h.renderer, "metric", args.metric == "first" ? 1 : 2), h.device, "setting metric");
   }
+  for (const auto& [effect, value] : forces)
+    check(vrcSetRendererForce(h.renderer, effect.c_str(), value.c_str()), h.device, ("forcing " + effect).c_str());
   check(vrcSetRendererProgressFunction(h.renderer, &ProgressBar::callback, &progress), h.device,
         "setting the progress function");
+
+  if (args.plan || !args.plan_json.empty()) {
+    const char* plan_text = vrcGetRendererPlan(h.renderer);
+    if (!plan_text) fail_vrc(h.device, "planning");
+    nlohmann::json plan = nlohmann::json::parse(plan_text, nullptr, /*allow_exceptions=*/false);
+    if (!plan.is_object() || !plan["effects"].is_array()) fail("the renderer returned a plan that is not a JSON object");
+    if (args.plan) {
+      std::printf("%-14s %-7s %-44s %-9s %s\n", "effect", "", "method", "estimate", "reason");
+      for (const auto& e : plan["effects"]) {
+        char est[32] = "-";
+        if (e["estimate"].is_number()) std::snprintf(est, sizeof est, "%.3g", e["estimate"].get<double>());
+        std::printf("%-14s %-7s %-44s %-9s %s\n", e["name"].get<std::string>().c_str(),
+                    e["enabled"].get<bool>() ? "kept" : "skipped", e["method"].get<std::string>().c_str(), est,
+                    e["reason"].get<std::string>().c_str());
+      }
+    }
+    if (!args.plan_json.empty()) {
+      errno = 0;
+      std::ofstream out(args.plan_json, std::ios::trunc);
+      if (!out) fail("cannot write '" + args.plan_json + "': " + (errno ? std::strerror(errno) : "cannot open file"));
+      out << plan.dump(2) << '\n';
+      out.close();
+      if (!out) fail("cannot write '" + args.plan_json + "': write failed");
+    }
+    if (plan_only) return 0;
+  }
 
   const auto start = std::chrono::steady_clock::now();
   check(vrcRender(h.renderer), h.device, "rendering");
@@ -343,6 +388,10 @@ int main(int argc, char** argv) {
                  "any renderer option by name, NAME=VALUE (repeatable; e.g. --option ms=0, see docs/c-api.md)");
   app.add_option("--debug-records", args.debug_records, "rc: write the record positions/radii view here (.exr/.png)");
   app.add_option("--debug-heatmap", args.debug_heatmap, "rc: write the records-per-pixel heat map here (.exr/.png)");
+  app.add_flag("--plan", args.plan, "print the effects plan (docs/plan.md); without -o, render nothing");
+  app.add_option("--plan-json", args.plan_json, "write the effects plan as JSON to this file");
+  app.add_option("--force", args.forces,
+                 "override the planner, EFFECT=on|off (repeatable; ss_lights, ss_surfaces, ms, surface_cache, light:N)");
   app.add_flag("--list-devices", args.list_devices, "list the OpenCL devices and exit");
   app.add_flag("-q,--quiet", args.quiet, "no progress bar and no summary line");
   app.add_flag("-v,--verbose", args.verbose, "print device build logs after an error");

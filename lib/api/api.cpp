@@ -728,6 +728,39 @@ VRC_API const char* vrcGetRendererStats(VRCRenderer renderer) {
   });
 }
 
+VRC_API const char* vrcGetRendererPlan(VRCRenderer renderer) {
+  return guard_value(__func__, static_cast<const char*>(nullptr), [&](Call& call) {
+    VRCRendererImpl* r = get_renderer(call, renderer);
+    auto lock = lock_renderer(r);
+    if (!r->scene) fail(VRC_ERROR_INVALID_OPERATION, "the renderer has no scene (call vrcSetRendererScene)");
+    {
+      std::lock_guard<std::mutex> scene_lock(r->scene->mutex);
+      if (!r->scene->committed || r->scene->dirty)
+        fail(VRC_ERROR_INVALID_OPERATION, "scene is not committed: it changed after the last vrcCommitScene");
+      if (r->scene->committed != r->current) {
+        r->renderer.set_scene(r->scene->committed);
+        r->current = r->scene->committed;
+      }
+    }
+    std::string text = r->renderer.plan().json();
+    r->plan_json.swap(text);
+    return r->plan_json.c_str();
+  });
+}
+
+VRC_API VRCError vrcSetRendererForce(VRCRenderer renderer, const char* effect, const char* value) {
+  return guard_code(__func__, [&](Call& call) {
+    VRCRendererImpl* r = get_renderer(call, renderer);
+    require_string(effect, "effect");
+    require_string(value, "value");
+    const std::string v = value;
+    require(v == "on" || v == "off" || v == "auto",
+            std::string("effect '") + effect + "': value must be \"on\", \"off\" or \"auto\", got \"" + v + "\"");
+    auto lock = lock_renderer(r);
+    r->renderer.set_force(effect, v == "on" ? Force::On : v == "off" ? Force::Off : Force::Auto);
+  });
+}
+
 // ---- images -----------------------------------------------------------------------------------
 
 VRC_API VRCError vrcWriteImage(const char* path, const float* rgb, int width, int height) {

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 
 #include "device/device.h"
@@ -67,4 +68,5 @@ struct VRCRendererImpl : vrc::api::HandleBase {
   vrc::Renderer renderer;
   VRCSceneImpl* scene = nullptr;                   // retained
   std::shared_ptr<const vrc::DeviceScene> current;  // what renderer.set_scene last received
+  std::string plan_json;  // what vrcGetRendererPlan last returned
 };

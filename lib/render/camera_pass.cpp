@@ -123,6 +123,7 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
     for (size_t pixel = range.begin(); pixel != range.end(); ++pixel) {
       std::vector<MarchPoint>& out = per_pixel[pixel];
       const int px = int(pixel % width), py = int(pixel / width);
+      if (px % opt.pixel_stride != 0 || py % opt.pixel_stride != 0) continue;
       for (int s = 0; s < spp; ++s) {
         // Same camera model as the kernels (kernels/pt.cl, vrc_camera_dir); its own random stream.
         vrc_rng rng = vrc_rng_seed(vrc_ulong(pixel), vrc_ulong(s), vrc_ulong(opt.seed) ^ 0xCA3E7A55u);

@@ -35,6 +35,8 @@ struct CameraPassOptions {
   int gather_rays = 0;              // per camera ray ending on a surface (0: no gather)
   int gather_points_per_ray = 4;    // the same along gather rays
   float max_g = 2.0f;               // no march points in media with |g| above this (path traced)
+  // Only pixels whose row and column are multiples of this get rays (the planner's pilot, lib/plan).
+  int pixel_stride = 1;
 };
 
 // Where a camera ray ends on a diffuse surface: the point, its unit normal on the camera's side, the

@@ -22,7 +22,13 @@ PathTracer::~PathTracer() {
 
 void PathTracer::render(const DeviceScene& scene, const std::map<std::string, double>& options,
                         const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) {
-  const vrc_scene_info& info = scene.info();
+  // The planner's pilot renders the same camera at 1/image_downscale of the resolution.
+  vrc_scene_info info = scene.info();
+  auto ds = options.find("image_downscale");
+  if (ds != options.end() && ds->second > 1) {
+    info.width = std::max(1, int(info.width / ds->second));
+    info.height = std::max(1, int(info.height / ds->second));
+  }
   const int spp = int(options.at("spp"));
   const cl_uint seed = cl_uint(int(options.at("seed")));
   const cl_int max_scatter = cl_int(options.at("max_scatter"));

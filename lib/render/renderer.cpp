@@ -22,6 +22,8 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"max_scatter", {true, -1, -1, 1 << 20}},
         {"max_depth", {true, 1024, 1, 1 << 20}},
         {"rr_depth", {true, 5, 1, 1 << 20}},
+        {"planner", {true, 1, 0, 1}},                // the effects planner (lib/plan): 0 renders everything
+        {"plan_tolerance", {false, 0.01, 1e-6, 1}},  // share of the image below which an effect is skipped
     };
   } else if (integrator == "rc") {
     integrator_ = std::make_unique<RadianceCacheIntegrator>(*device_);
@@ -54,6 +56,8 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"surface_spp", {true, 0, 0, 1 << 20}},       // its samples per pixel (0: 16 x spp)
         {"gather_rays", {true, 8, 0, 1024}},          // per camera ray on a surface (0: path traced)
         {"rr_depth", {true, 5, 1, 1 << 20}},
+        {"planner", {true, 1, 0, 1}},
+        {"plan_tolerance", {false, 0.01, 1e-6, 1}},
     };
   } else {
     fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator '" + integrator + "' (available: pt, rc)");
@@ -104,15 +108,53 @@ void Renderer::set_scene(std::shared_ptr<const DeviceScene> scene) {
   require(scene != nullptr, "renderer needs a committed scene");
   require(&scene->device() == device_.get(), "the scene was committed on another device", VRC_ERROR_INVALID_OPERATION);
   scene_ = std::move(scene);
+  planned_ = PlannedScene();  // made again for this scene at the next render or plan query
+}
+
+void Renderer::set_force(const std::string& effect, Force force) {
+  int light = -1;
+  require(parse_effect_name(effect, light),
+          "unknown effect '" + effect + "' (ss_lights, ss_surfaces, ms, surface_cache or light:N)");
+  require(integrator_name_ == "rc" || light >= 0,
+          "effect '" + effect + "' cannot be forced for integrator '" + integrator_name_ + "' (only light:N)");
+  if (force == Force::Auto)
+    forces_.erase(effect);
+  else
+    forces_[effect] = force;
+}
+
+const PlannedScene& Renderer::planned(const std::map<std::string, double>& values) {
+  nlohmann::json key;
+  key["scene"] = reinterpret_cast<uintptr_t>(scene_.get());
+  for (const auto& [name, v] : values) key["options"][name] = v;
+  for (const auto& [name, f] : forces_) key["forces"][name] = int(f);
+  std::string k = key.dump();
+  if (k != plan_key_ || !planned_.scene) {
+    PlannedScene p = make_plan(device_, scene_, integrator_name_, values, forces_);
+    planned_ = std::move(p);
+    plan_key_ = std::move(k);
+  }
+  return planned_;
+}
+
+const Plan& Renderer::plan() {
+  require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
+  std::map<std::string, double> values;
+  for (const auto& [name, o] : options_) values[name] = o.value;
+  return planned(values).plan;
 }
 
 void Renderer::render() {
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
   std::map<std::string, double> values;
   for (const auto& [name, o] : options_) values[name] = o.value;
+  const PlannedScene& planned_scene = planned(values);
+  // The integrator renders what the plan kept: its option values and the scene without dropped lights.
+  std::map<std::string, double> run = values;
+  for (const auto& [name, v] : planned_scene.plan.overrides) run[name] = v;
   std::vector<float> rgb;
   RenderStats stats;
-  integrator_->render(*scene_, values, progress_, rgb, stats);
+  integrator_->render(*planned_scene.scene, run, progress_, rgb, stats);
   rgb_.swap(rgb);
   width_ = scene_->info().width;
   height_ = scene_->info().height;
@@ -141,6 +183,7 @@ void Renderer::render() {
     }
     (*node)[key.substr(begin)] = value;
   }
+  j["plan"] = nlohmann::json::parse(planned_scene.plan.json());
   images_.swap(stats.images);
   stats_json_ = j.dump();
 }

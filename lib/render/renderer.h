@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 #include <vector>
+#include "plan/planner.h"
 
 namespace vrc {
 
@@ -40,6 +41,11 @@ class Renderer {
   bool is_int_option(const std::string& name) const;  // throws on unknown names
   float get_float(const std::string& name) const;
   void set_scene(std::shared_ptr<const DeviceScene> scene);
+  // Overrides the planner's decision for one effect (lib/plan/plan.h: ss_lights, ss_surfaces, ms,
+  // surface_cache, light:N; pt: lights only). Throws VRC_ERROR_INVALID_ARGUMENT for other names.
+  void set_force(const std::string& effect, Force force);
+  // The plan for the current scene and options (made by the planner if they changed since the last).
+  const Plan& plan();
   void set_progress(ProgressFn f) { progress_ = std::move(f); }
   void render();  // throws VRC_ERROR_CANCELLED if the progress function returned false
   int width() const { return width_; }
@@ -62,6 +68,10 @@ class Renderer {
   int width_ = 0, height_ = 0;
   std::string stats_json_ = "{}";
   std::map<std::string, std::vector<float>> images_;
+  std::map<std::string, Force> forces_;
+  PlannedScene planned_;
+  std::string plan_key_;  // the scene, options and forces planned_ was made for
+  const PlannedScene& planned(const std::map<std::string, double>& values);
 };
 
 }  // namespace vrc

@@ -1,0 +1,71 @@
+#include "plan/plan.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+
+namespace vrc {
+
+const Effect* Plan::find(const std::string& name) const {
+  for (const Effect& e : effects)
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+std::string Plan::json() const {
+  nlohmann::json j;
+  j["effects"] = nlohmann::json::array();
+  for (const Effect& e : effects) {
+    nlohmann::json x;
+    x["name"] = e.name;
+    x["enabled"] = e.enabled;
+    x["method"] = e.method;
+    x["estimate"] = std::isfinite(e.estimate) ? nlohmann::json(e.estimate) : nlohmann::json(nullptr);
+    x["reason"] = e.reason;
+    if (!e.numbers.empty()) {
+      nlohmann::json n = nlohmann::json::object();
+      for (const auto& [k, v] : e.numbers) n[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+      x["numbers"] = n;
+    }
+    j["effects"].push_back(x);
+  }
+  j["tolerance"] = tolerance;
+  j["time_s"] = seconds;
+  for (const auto& [k, v] : numbers) j["pilot"][k] = v;
+  return j.dump();
+}
+
+std::string Plan::text() const {
+  std::string out;
+  for (const Effect& e : effects) {
+    char est[32];
+    if (std::isfinite(e.estimate))
+      std::snprintf(est, sizeof est, "%.3g", e.estimate);
+    else
+      std::snprintf(est, sizeof est, "-");
+    char line[128];
+    std::snprintf(line, sizeof line, "%-14s %-7s %-28s %-9s ", e.name.c_str(), e.enabled ? "kept" : "skipped",
+                  e.method.c_str(), est);
+    out += line + e.reason + "\n";
+  }
+  return out;
+}
+
+const std::vector<std::string>& forceable_effects() {
+  static const std::vector<std::string> names = {"ss_lights", "ss_surfaces", "ms", "surface_cache"};
+  return names;
+}
+
+bool parse_effect_name(const std::string& name, int& light) {
+  light = -1;
+  for (const std::string& n : forceable_effects())
+    if (n == name) return true;
+  if (name.rfind("light:", 0) != 0 || name.size() == 6 || name.size() > 15) return false;
+  for (size_t i = 6; i < name.size(); ++i)
+    if (name[i] < '0' || name[i] > '9') return false;
+  light = std::atoi(name.c_str() + 6);
+  return true;
+}
+
+}  // namespace vrc

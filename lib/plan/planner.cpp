@@ -1,0 +1,335 @@
+#include "plan/planner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include "api/error.h"
+#include "plan/light_reach.h"
+#include "plan/pilot.h"
+#include "scene/device_scene.h"
+
+namespace vrc {
+namespace {
+
+vec3 v3(const cl_float4& v) { return vec3(v.s[0], v.s[1], v.s[2]); }
+
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+// The committed scene without the dropped lights: point-like lights removed, dropped emissive
+// meshes given a copy of their material without emission (their triangles stay: they still block).
+std::shared_ptr<const DeviceScene> without_lights(const std::shared_ptr<Device>& device, const DeviceScene& committed,
+                                                  const std::vector<int>& lights, const std::vector<int>& meshes) {
+  Scene s = committed.scene();
+  std::vector<int> sorted = lights;
+  std::sort(sorted.rbegin(), sorted.rend());
+  for (int i : sorted) s.lights.erase(s.lights.begin() + i);
+  for (int m : meshes) {
+    Material dark = s.materials[size_t(s.meshes[size_t(m)].material)];
+    dark.emission = vec3(0.0f);
+    s.materials.push_back(dark);
+    s.meshes[size_t(m)].material = int(s.materials.size()) - 1;
+  }
+  return std::make_shared<DeviceScene>(device, s);
+}
+
+Force force_of(const std::map<std::string, Force>& forces, const std::string& name) {
+  auto it = forces.find(name);
+  return it == forces.end() ? Force::Auto : it->second;
+}
+
+}  // namespace
+
+PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_ptr<const DeviceScene>& committed,
+                       const std::string& integrator, const std::map<std::string, double>& options,
+                       const std::map<std::string, Force>& forces) {
+  const auto start = std::chrono::steady_clock::now();
+  PlannedScene out;
+  out.scene = committed;
+  Plan& plan = out.plan;
+  plan.tolerance = options.at("plan_tolerance");
+  const bool planner = options.at("planner") != 0;
+  const bool rc = integrator == "rc";
+  const uint32_t seed = uint32_t(int(options.at("seed")));
+  const double tol = plan.tolerance;
+
+  // ---- lights: reach walks -----------------------------------------------------------------
+  const int kWalks = 256, kBounces = 8;
+  std::vector<LightReach> reach = planner ? light_reach(*committed, kWalks, kBounces, seed)
+                                          : light_reach(*committed, 0, 0, seed);
+  for (const auto& [name, f] : forces) {
+    int light = -1;
+    require(parse_effect_name(name, light), "unknown effect '" + name +
+                                                "' to force (ss_lights, ss_surfaces, ms, surface_cache, light:N)");
+    require(light < 0 || light < int(reach.size()),
+            "cannot force '" + name + "': the scene has " + std::to_string(reach.size()) + " light(s)");
+    require(rc || light >= 0, "cannot force '" + name + "' for integrator '" + integrator + "' (only lights)");
+  }
+  for (size_t i = 0; i < reach.size(); ++i) {
+    const LightReach& r = reach[i];
+    Effect e;
+    e.name = "light:" + std::to_string(i);
+    e.method = r.label;
+    e.estimate = r.tested && r.vertices > 0 ? double(r.seen) / r.vertices : NAN;
+    e.numbers["walk_vertices"] = r.vertices;
+    e.numbers["vertices_seeing_camera"] = r.seen;
+    e.numbers["walks_leaving_scene"] = r.escaped;
+    const Force f = force_of(forces, e.name);
+    if (f != Force::Auto) {
+      e.enabled = f == Force::On;
+      e.reason = std::string("forced ") + (e.enabled ? "on" : "off");
+    } else if (!planner) {
+      e.reason = "planner off";
+    } else if (!r.tested) {
+      e.reason = "arrives from outside the scene: not tested, kept";
+    } else if (r.reaches()) {
+      e.reason = r.seen > 0 ? "reaches the camera's free space (" + std::to_string(r.seen) + " of " +
+                                  std::to_string(r.vertices) + " walk vertices see the camera)"
+                            : "a walk leaves the scene: not shut in, kept";
+    } else {
+      e.enabled = false;
+      e.reason = "shut in: none of " + std::to_string(r.vertices) + " walk vertices (" + std::to_string(kWalks) +
+                 " walks, " + std::to_string(kBounces) + " bounces) sees the camera, none leaves the scene";
+    }
+    if (!e.enabled) (r.scene_light >= 0 ? plan.dropped_lights : plan.dropped_area_meshes).push_back(
+        r.scene_light >= 0 ? r.scene_light : r.mesh);
+    plan.effects.push_back(e);
+  }
+  if (!plan.dropped_lights.empty() || !plan.dropped_area_meshes.empty())
+    out.scene = without_lights(device, *committed, plan.dropped_lights, plan.dropped_area_meshes);
+  const DeviceScene& scene = *out.scene;
+
+  // ---- what the scene holds ----------------------------------------------------------------
+  const bool lights = scene.info().light_count > 0;
+  const float cache_max_g = rc ? float(options.at("cache_max_g")) : 2.0f;
+  double max_medium_albedo = 0.0, max_g = 0.0, max_cached_g = 0.0;
+  bool scattering = false, path_traced_medium = false;
+  for (const vrc_medium& m : scene.media) {
+    const vec3 st = v3(m.sigma_t), ss = v3(m.sigma_s);
+    for (int c = 0; c < 3; ++c)
+      if (st[c] > 0.0f) max_medium_albedo = std::max(max_medium_albedo, double(ss[c] / st[c]));
+    scattering |= max_component(ss) > 0.0f;
+    max_g = std::max(max_g, double(std::fabs(m.g)));
+    if (std::fabs(m.g) > cache_max_g)
+      path_traced_medium = true;
+    else
+      max_cached_g = std::max(max_cached_g, double(std::fabs(m.g)));
+  }
+  double max_surface_albedo = 0.0;
+  for (const Mesh& mesh : scene.scene().meshes)
+    if (mesh.material >= 0)
+      max_surface_albedo = std::max(max_surface_albedo, double(max_component(scene.scene().materials[size_t(mesh.material)].albedo)));
+  const bool media = !scene.media.empty();
+
+  {
+    Effect e;
+    e.name = "transmittance";
+    e.enabled = media;
+    e.method = media ? "closed-form" : "none";
+    e.estimate = 0.0;  // heterogeneous media: none exist yet
+    e.numbers["media"] = double(scene.media.size());
+    e.numbers["heterogeneous_media"] = 0.0;
+    e.reason = media ? "homogeneous media only: Tr = exp(-sigma_t d) (tracking comes with grid media)"
+                     : "no media: rays do no medium work";
+    plan.effects.push_back(e);
+  }
+
+  if (!rc) {
+    // pt is the reference: it skips only what is exactly zero.
+    for (const char* name : {"ss_lights", "ss_surfaces", "ms"}) {
+      Effect e;
+      e.name = name;
+      const bool zero = !media || !scattering || !lights || (e.name == "ss_surfaces" && max_surface_albedo <= 0.0);
+      e.enabled = !zero;
+      e.method = "path traced";
+      e.estimate = zero ? 0.0 : NAN;
+      e.reason = !media ? "no media" : !scattering ? "no medium scatters" : !lights ? "no lights"
+                 : zero ? "black surfaces reflect nothing (pt still traces them: nothing to skip)"
+                        : "pt is the unbiased reference: not estimated, never skipped";
+      plan.effects.push_back(e);
+    }
+    plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return out;
+  }
+
+  // ---- rc: the components ------------------------------------------------------------------
+  const int direct_lights = int(options.at("direct_lights"));
+  const bool user_ss_lights = direct_lights > 0 || options.at("ss_lights") != 0;
+  const bool user_ss_surfaces = options.at("ss_surfaces") != 0, user_ms = options.at("ms") != 0;
+  const bool user_surface_cache = options.at("surface_cache") != 0 && int(options.at("surface_depth")) >= 2;
+
+  const char* zero_ss = !media ? "no media" : !scattering ? "no medium scatters" : !lights ? "no lights" : nullptr;
+  const char* zero_ssurf = zero_ss ? zero_ss : max_surface_albedo <= 0.0 ? "black surfaces: nothing reflects" : nullptr;
+  const char* zero_ms = zero_ss ? zero_ss : max_medium_albedo <= 0.0 ? "media absorb only" : nullptr;
+  const char* zero_surf = !lights ? "no lights" : max_surface_albedo <= 0.0 ? "black surfaces: nothing reflects" : nullptr;
+
+  auto wanted = [&](const char* name, const char* zero, bool user) {
+    const Force f = force_of(forces, name);
+    return planner && !zero && (f == Force::On || (f == Force::Auto && user));
+  };
+  PilotOptions po;
+  po.seed = seed;
+  po.points_per_ray = int(options.at("march_points"));
+  po.cache_max_g = cache_max_g;
+  po.ss_lights = wanted("ss_lights", zero_ss, user_ss_lights);
+  po.ss_surfaces = wanted("ss_surfaces", zero_ssurf, user_ss_surfaces);
+  po.ms = wanted("ms", zero_ms, user_ms);
+  po.surface = wanted("surface_cache", zero_surf, true);
+  po.radius_scale = float(options.at("radius_scale"));
+  po.surface_radius_scale = float(options.at("surface_radius_scale"));
+  {
+    const vrc_scene_info& info = scene.info();
+    const vec3 extent = v3(info.bounds_hi) - v3(info.bounds_lo);
+    RadiusLimits l;
+    l.min_world = float(options.at("min_radius"));
+    l.max_world = float(options.at("max_radius"));
+    l.min_px = float(options.at("min_radius_px"));
+    l.max_px = 1e30f;  // as rc's world-space caches (radiance_cache.cpp)
+    l.pixel_angle = 2.0f * std::sqrt(dot(v3(info.cam_right), v3(info.cam_right))) / float(info.width);
+    l.max_world = std::min(l.max_world, 0.1f * max_component(extent));
+    po.limits = l;
+    l.min_world = std::max(l.min_world, 0.005f * max_component(extent));
+    po.surface_limits = l;
+  }
+  Pilot pilot;
+  if (po.ss_lights || po.ss_surfaces || po.ms || po.surface) pilot = run_pilot(scene, po);
+  const double camera_rays = double(scene.info().width) * scene.info().height * options.at("spp");
+
+  // Force, then the user's switch, then the planner's threshold on the pilot share.
+  auto decide = [&](Effect& e, const PilotShare& s, const char* zero, bool user, const std::string& user_off) {
+    const Force f = force_of(forces, e.name);
+    if (s.measured) {
+      e.estimate = s.share;
+      e.numbers["stderr"] = s.stderr_;
+      e.numbers["pilot_points"] = s.points;
+      e.numbers["pilot_samples"] = s.samples;
+      e.numbers["pilot_kernel_s"] = s.seconds;
+      if (std::isfinite(s.ns_per_sample)) e.numbers["ns_per_sample"] = s.ns_per_sample;
+    } else {
+      e.estimate = zero ? 0.0 : NAN;
+    }
+    std::string why;
+    if (f != Force::Auto) {
+      e.enabled = f == Force::On;
+      why = std::string("forced ") + (e.enabled ? "on" : "off");
+    } else if (!user) {
+      e.enabled = false;
+      why = "off by option " + user_off;
+    } else if (!planner) {
+      e.enabled = true;
+      why = "planner off";
+    } else if (zero) {
+      e.enabled = false;
+      why = std::string(zero) + ": exactly 0";
+    } else {
+      const double upper = s.share + 2.0 * s.stderr_;
+      e.enabled = !(upper < tol);
+      why = "share " + num(s.share) + " +- " + num(s.stderr_) + " of the image (pilot: " + std::to_string(s.points) +
+            " points x " + std::to_string(s.samples) + ")" + (e.enabled ? " >= " : " < ") + "tolerance " + num(tol);
+    }
+    e.reason = why;
+  };
+
+  {  // single scattering from the lights
+    Effect e;
+    e.name = "ss_lights";
+    decide(e, pilot.ss_lights, zero_ss, user_ss_lights, "direct_lights = 0, ss_lights = 0");
+    e.method = direct_lights > 0 ? "direct (" + std::to_string(direct_lights) + " connections per camera segment)"
+                                 : "cache (ss_lights records)";
+    if (e.enabled && direct_lights > 0)
+      e.reason += "; direct (heuristic kept, docs/rc.md: a light connection costs less than a cache lookup)";
+    plan.effects.push_back(e);
+    if (!e.enabled) {
+      plan.overrides["direct_lights"] = 0;
+      plan.overrides["ss_lights"] = 0;
+    } else if (direct_lights == 0) {
+      plan.overrides["ss_lights"] = 1;
+    }
+  }
+  // The indirect cache: its predicted records against the camera rays it serves (the cost model:
+  // at equal samples per estimate, the cache evaluates records, direct evaluation one per ray).
+  const double records = std::max(std::isfinite(pilot.ms.predicted_records) ? pilot.ms.predicted_records : 0.0,
+                                  std::isfinite(pilot.ss_surfaces.predicted_records) ? pilot.ss_surfaces.predicted_records : 0.0);
+  auto indirect_method = [&](Effect& e) {
+    e.method = path_traced_medium ? "cache; path traced where |g| > cache_max_g" : "cache (indirect records)";
+    if (records > 0.0) {
+      e.numbers["predicted_records"] = records;
+      e.numbers["camera_rays"] = camera_rays;
+      if (e.enabled)
+        e.reason += "; cached (heuristic kept): ~" + num(records) + " records for " + num(camera_rays) + " camera rays";
+    }
+  };
+  for (const char* name : {"ss_surfaces", "ms"}) {
+    Effect e;
+    e.name = name;
+    const bool ms = e.name == "ms";
+    decide(e, ms ? pilot.ms : pilot.ss_surfaces, ms ? zero_ms : zero_ssurf, ms ? user_ms : user_ss_surfaces,
+           ms ? "ms = 0" : "ss_surfaces = 0");
+    if (ms && media) {
+      // In power, each scattering order is at most albedo x the one before it (the rest is absorbed or
+      // escapes), so multiple scattering is at most a / (1 - a) of single scattering.
+      const double a = std::min(max_medium_albedo, 0.999999);
+      e.numbers["max_albedo"] = max_medium_albedo;
+      e.numbers["albedo_bound_ms_over_ss"] = a / (1.0 - a);
+    }
+    indirect_method(e);
+    plan.effects.push_back(e);
+    plan.overrides[name] = e.enabled ? 1 : 0;
+  }
+  {  // the indirect light at the first surfaces
+    Effect e;
+    e.name = "surface_cache";
+    decide(e, pilot.surface, zero_surf, true, "");
+    const bool cached = media && !path_traced_medium && (user_surface_cache || force_of(forces, e.name) == Force::On);
+    e.method = cached ? "cache (surface records)" : "path traced";
+    if (e.enabled && !cached)
+      e.reason += !media ? "; path traced: no media, rc runs pt's estimator (no caches)"
+                  : path_traced_medium ? "; path traced: a medium with |g| > cache_max_g needs full-depth paths"
+                                       : "; path traced: option surface_cache = 0";
+    if (std::isfinite(pilot.surface.predicted_records)) {
+      e.numbers["predicted_records"] = pilot.surface.predicted_records;
+      e.numbers["camera_rays"] = camera_rays;
+      if (e.enabled && cached)
+        e.reason += "; cached (heuristic kept): ~" + num(pilot.surface.predicted_records) + " records for " +
+                    num(camera_rays) + " camera rays";
+    }
+    plan.effects.push_back(e);
+    if (!e.enabled) {
+      plan.overrides["surface_cache"] = 0;
+      plan.overrides["surface_depth"] = 1;  // paths stop after the direct light at the first surface
+    } else {
+      plan.overrides["surface_cache"] = cached ? 1 : 0;
+      if (cached && int(options.at("surface_depth")) < 2) plan.overrides["surface_depth"] = 1024;
+    }
+  }
+  {  // records: SH or RGB
+    Effect e;
+    e.name = "sh";
+    e.enabled = false;
+    e.method = "rgb";
+    e.estimate = max_cached_g;
+    e.numbers["max_abs_g"] = max_g;
+    e.numbers["cache_max_g"] = cache_max_g;
+    e.reason = !media ? "no media: no medium records"
+               : max_cached_g == 0.0 ? "g = 0: isotropic, direction-free RGB records"
+                                     : "SH records not implemented: media with |g| <= cache_max_g cached as RGB for the "
+                                       "camera direction";
+    if (path_traced_medium) e.reason += "; |g| > cache_max_g path traced";
+    plan.effects.push_back(e);
+  }
+  if (pilot.pixels > 0) {
+    plan.numbers["pilot_image_mean"] = pilot.image_mean;
+    plan.numbers["pilot_pt_s"] = pilot.pt_seconds;
+    plan.numbers["pilot_camera_pass_s"] = pilot.camera_seconds;
+    plan.numbers["pilot_stride"] = pilot.stride;
+    plan.numbers["pilot_pixels"] = pilot.pixels;
+  }
+  plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace vrc
