@@ -1,0 +1,264 @@
+// The effects planner (lib/plan, docs/plan.md) on scenes built for each decision
+// (tests/scenes/plan_*.json): what it skips changes the image by less than the tolerance when
+// forced on, what it keeps changes it by more when forced off; the C API's plan query and forces.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <string>
+#include <nlohmann/json.hpp>
+#include "api/error.h"
+#include "plan/plan.h"
+#include "render/renderer.h"
+#include "scene/device_scene.h"
+#include "scene/scene.h"
+#include "scene_builders.h"
+#include "vrc.h"
+
+using namespace vrc;
+
+namespace {
+
+std::shared_ptr<DeviceScene> load(const std::string& name, int size = 64) {
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/" + name + ".json");
+  s.camera.width = s.camera.height = size;
+  return std::make_shared<DeviceScene>(test::shared_device(), s);
+}
+
+struct Result {
+  std::vector<float> rgb;
+  nlohmann::json stats, plan;
+  double sum() const {
+    double s = 0.0;
+    for (float v : rgb) s += v;
+    return s;
+  }
+};
+
+Result render(const std::shared_ptr<DeviceScene>& scene, const std::string& integrator,
+           const std::map<std::string, Force>& forces = {}, const std::map<std::string, double>& options = {}) {
+  Renderer r(test::shared_device(), integrator);
+  for (const auto& [k, v] : options) {
+    if (r.is_int_option(k)) r.set_int(k, int(v));
+    else r.set_float(k, float(v));
+  }
+  for (const auto& [k, f] : forces) r.set_force(k, f);
+  r.set_scene(scene);
+  r.render();
+  Result out{r.framebuffer(), nlohmann::json::parse(r.stats_json()), {}};
+  out.plan = out.stats["plan"];
+  return out;
+}
+
+const nlohmann::json& effect(const nlohmann::json& plan, const std::string& name) {
+  for (const auto& e : plan["effects"])
+    if (e["name"] == name) return e;
+  static const nlohmann::json none;
+  ADD_FAILURE() << "no effect " << name << " in " << plan.dump();
+  return none;
+}
+
+// The change of the image a force makes: |sum(forced) - sum(planned)| / sum(planned), the same
+// measure as the planner's shares.
+double change(const Result& planned, const Result& forced) { return std::fabs(forced.sum() - planned.sum()) / planned.sum(); }
+
+// Every forceable effect of the plan: a skipped one forced on changes the image by less than the
+// tolerance, a kept one forced off by more (the planner is not "all on").
+void check_every_decision(const std::shared_ptr<DeviceScene>& scene, const std::string& integrator,
+                          const std::map<std::string, double>& options = {}) {
+  const Result planned = render(scene, integrator, {}, options);
+  ASSERT_GT(planned.sum(), 0.0);
+  const double tol = planned.plan["tolerance"].get<double>();
+  for (const auto& e : planned.plan["effects"]) {
+    const std::string name = e["name"];
+    int light = -1;
+    if (!parse_effect_name(name, light) || (integrator == "pt" && light < 0)) continue;
+    const bool kept = e["enabled"];
+    const Result forced = render(scene, integrator, {{name, kept ? Force::Off : Force::On}}, options);
+    const double c = change(planned, forced);
+    if (kept)
+      EXPECT_GT(c, tol) << name << " kept (" << e["reason"] << "), but forcing it off changes the image by " << c;
+    else
+      EXPECT_LT(c, tol) << name << " skipped (" << e["reason"] << "), but forcing it on changes the image by " << c;
+  }
+}
+
+TEST(Planner, LowAlbedoSkipsMultipleScattering) {
+  auto scene = load("plan_low_albedo");
+  const Result run = render(scene, "rc");
+  EXPECT_FALSE(effect(run.plan, "ms")["enabled"].get<bool>()) << run.plan.dump();
+  EXPECT_LT(effect(run.plan, "ms")["estimate"].get<double>(), 0.01);
+  EXPECT_TRUE(effect(run.plan, "ss_lights")["enabled"].get<bool>());
+  // The albedo bound the plan reports: a / (1 - a) for albedo 0.02.
+  EXPECT_NEAR(effect(run.plan, "ms")["numbers"]["albedo_bound_ms_over_ss"].get<double>(), 0.02 / 0.98, 1e-4);
+  check_every_decision(scene, "rc");
+}
+
+TEST(Planner, BlackSurfacesSkipSurfaceScattering) {
+  auto scene = load("plan_black_surfaces");
+  const Result run = render(scene, "rc");
+  for (const char* name : {"ss_surfaces", "surface_cache"}) {
+    EXPECT_FALSE(effect(run.plan, name)["enabled"].get<bool>()) << name;
+    EXPECT_EQ(effect(run.plan, name)["estimate"].get<double>(), 0.0) << name;
+  }
+  EXPECT_TRUE(effect(run.plan, "ms")["enabled"].get<bool>());
+  check_every_decision(scene, "rc");
+}
+
+TEST(Planner, IsotropicMediaGetRgbRecords) {
+  const Result run = render(load("plan_thin_point", 32), "rc");
+  const auto& sh = effect(run.plan, "sh");
+  EXPECT_EQ(sh["method"], "rgb");
+  EXPECT_EQ(sh["estimate"].get<double>(), 0.0);
+  EXPECT_NE(sh["reason"].get<std::string>().find("g = 0"), std::string::npos) << sh.dump();
+  // Anisotropic: still RGB (no SH records yet), and the plan says so.
+  Scene s = load("plan_thin_point", 32)->scene();
+  s.media[0].g = 0.5f;
+  Renderer r(test::shared_device(), "rc");
+  r.set_scene(std::make_shared<DeviceScene>(test::shared_device(), s));
+  const nlohmann::json plan = nlohmann::json::parse(r.plan().json());
+  EXPECT_EQ(effect(plan, "sh")["method"], "rgb");
+  EXPECT_NEAR(effect(plan, "sh")["estimate"].get<double>(), 0.5, 1e-6);
+  EXPECT_NE(effect(plan, "sh")["reason"].get<std::string>().find("not implemented"), std::string::npos);
+}
+
+TEST(Planner, NoMediaNoCaches) {
+  auto scene = load("plan_no_media");
+  const Result run = render(scene, "rc");
+  for (const char* name : {"ss_lights", "ss_surfaces", "ms", "transmittance"})
+    EXPECT_FALSE(effect(run.plan, name)["enabled"].get<bool>()) << name;
+  EXPECT_EQ(effect(run.plan, "surface_cache")["method"], "path traced");
+  // No cache ran: no records, no waves.
+  EXPECT_FALSE(run.stats.contains("cache") && run.stats["cache"].contains("records") &&
+               !run.stats["cache"]["records"].empty())
+      << run.stats["cache"].dump();
+  EXPECT_EQ(run.stats["cache"]["waves"].get<double>(), 0.0);
+  // The same image as pt's, within noise.
+  const Result pt = render(scene, "pt", {}, {{"spp", 64}});
+  EXPECT_NEAR(run.sum() / pt.sum(), 1.0, 0.02);
+  check_every_decision(scene, "rc");
+}
+
+TEST(Planner, BoxedInLightIsDropped) {
+  auto scene = load("plan_boxed_light");
+  for (const char* integrator : {"rc", "pt"}) {
+    const Result run = render(scene, integrator, {}, {{"spp", integrator == std::string("pt") ? 16 : 2}});
+    EXPECT_FALSE(effect(run.plan, "light:0")["enabled"].get<bool>()) << integrator;
+    EXPECT_EQ(effect(run.plan, "light:0")["numbers"]["vertices_seeing_camera"].get<double>(), 0.0);
+    EXPECT_TRUE(effect(run.plan, "light:1")["enabled"].get<bool>()) << integrator;
+  }
+  check_every_decision(scene, "rc");
+  // Forcing a light on changes the light choice, hence every random stream: pt's image mean varies
+  // by ~1 % between seeds at 128 spp (the point light inside the fog), so the pt check takes 512.
+  check_every_decision(scene, "pt", {{"spp", 512}});
+}
+
+TEST(Planner, ThinMediumEvaluatesSingleScatteringDirectly) {
+  auto scene = load("plan_thin_point");
+  const Result run = render(scene, "rc");
+  const auto& ss = effect(run.plan, "ss_lights");
+  EXPECT_TRUE(ss["enabled"].get<bool>());
+  EXPECT_EQ(ss["method"].get<std::string>().rfind("direct", 0), 0u) << ss.dump();
+  EXPECT_GT(ss["estimate"].get<double>(), 0.5);
+  check_every_decision(scene, "rc");
+}
+
+TEST(Planner, ExistingScenesKeepEveryComponent) {
+  // Scenes the radiance cache was built on: every component matters at 1 %, so the default
+  // render is today's (nothing skipped, no light dropped).
+  for (const char* name : {"fog_point", "cornell_box_g07", "dense_block"}) {
+    Renderer r(test::shared_device(), "rc");
+    r.set_scene(load(name, 32));
+    const nlohmann::json plan = nlohmann::json::parse(r.plan().json());
+    for (const char* e : {"light:0", "ss_lights", "ss_surfaces", "ms", "surface_cache"})
+      EXPECT_TRUE(effect(plan, e)["enabled"].get<bool>()) << name << " " << e;
+  }
+}
+
+TEST(Planner, PlannerOffAndForcesAreReported) {
+  auto scene = load("plan_low_albedo", 32);
+  Renderer r(test::shared_device(), "rc");
+  r.set_scene(scene);
+  r.set_int("planner", 0);
+  nlohmann::json plan = nlohmann::json::parse(r.plan().json());
+  EXPECT_TRUE(effect(plan, "ms")["enabled"].get<bool>());
+  EXPECT_EQ(effect(plan, "ms")["reason"], "planner off");
+  r.set_int("planner", 1);
+  r.set_force("ss_lights", Force::Off);
+  plan = nlohmann::json::parse(r.plan().json());
+  EXPECT_FALSE(effect(plan, "ss_lights")["enabled"].get<bool>());
+  EXPECT_EQ(effect(plan, "ss_lights")["reason"], "forced off");
+  EXPECT_THROW(r.set_force("sh", Force::On), Error);
+  EXPECT_THROW(r.set_force("light:x", Force::On), Error);
+  r.set_force("light:3", Force::Off);  // the scene has one light: reported when planning
+  EXPECT_THROW(r.plan(), Error);
+  Renderer pt(test::shared_device(), "pt");
+  EXPECT_THROW(pt.set_force("ms", Force::Off), Error);
+}
+
+// ---- the C API --------------------------------------------------------------------------------
+
+std::string take_error(VRCError& code) {
+  const char* m = nullptr;
+  code = vrcGetError(nullptr, &m);
+  return m ? m : "";
+}
+
+TEST(PlannerApi, ValidatesArgumentsAndReportsErrors) {
+  vrcGetError(nullptr, nullptr);
+  VRCError code;
+  EXPECT_EQ(vrcGetRendererPlan(nullptr), nullptr);
+  EXPECT_NE(take_error(code).find("renderer is NULL"), std::string::npos);
+  EXPECT_EQ(code, VRC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(vrcSetRendererForce(nullptr, "ms", "on"), VRC_ERROR_INVALID_ARGUMENT);
+  take_error(code);
+
+  VRCDevice device = vrcNewDevice(nullptr);
+  ASSERT_NE(device, nullptr);
+  VRCRenderer renderer = vrcNewRenderer(device, "rc");
+  ASSERT_NE(renderer, nullptr);
+  EXPECT_EQ(vrcGetRendererPlan(renderer), nullptr);  // no scene yet
+  EXPECT_NE(take_error(code).find("no scene"), std::string::npos);
+  EXPECT_EQ(code, VRC_ERROR_INVALID_OPERATION);
+  EXPECT_EQ(vrcSetRendererForce(renderer, nullptr, "on"), VRC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(take_error(code).find("effect is NULL"), std::string::npos);
+  EXPECT_EQ(vrcSetRendererForce(renderer, "ms", "maybe"), VRC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(take_error(code).find("\"on\", \"off\" or \"auto\""), std::string::npos);
+  EXPECT_EQ(vrcSetRendererForce(renderer, "fog", "on"), VRC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(take_error(code).find("unknown effect 'fog'"), std::string::npos);
+
+  VRCScene scene = vrcNewScene(device);
+  ASSERT_EQ(vrcSceneLoadFile(scene, (std::string(VRC_SOURCE_DIR) + "/tests/scenes/plan_boxed_light.json").c_str()),
+            VRC_ERROR_NONE);
+  ASSERT_EQ(vrcCommitScene(scene), VRC_ERROR_NONE);
+  ASSERT_EQ(vrcSetRendererScene(renderer, scene), VRC_ERROR_NONE);
+  const char* text = vrcGetRendererPlan(renderer);
+  ASSERT_NE(text, nullptr) << take_error(code);
+  nlohmann::json plan = nlohmann::json::parse(text);
+  ASSERT_TRUE(plan["effects"].is_array());
+  for (const auto& e : plan["effects"])
+    for (const char* key : {"name", "enabled", "method", "estimate", "reason"}) EXPECT_TRUE(e.contains(key)) << key;
+  EXPECT_FALSE(effect(plan, "light:0")["enabled"].get<bool>());
+  // Forcing it back on is visible in the next plan; a light the scene lacks is an error there.
+  EXPECT_EQ(vrcSetRendererForce(renderer, "light:0", "on"), VRC_ERROR_NONE);
+  text = vrcGetRendererPlan(renderer);
+  ASSERT_NE(text, nullptr);
+  EXPECT_TRUE(effect(nlohmann::json::parse(text), "light:0")["enabled"].get<bool>());
+  EXPECT_EQ(vrcSetRendererForce(renderer, "light:7", "off"), VRC_ERROR_NONE);
+  EXPECT_EQ(vrcGetRendererPlan(renderer), nullptr);
+  EXPECT_NE(take_error(code).find("2 light(s)"), std::string::npos);
+  EXPECT_EQ(code, VRC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(vrcSetRendererForce(renderer, "light:7", "auto"), VRC_ERROR_NONE);
+  EXPECT_NE(vrcGetRendererPlan(renderer), nullptr);
+
+  VRCRenderer pt = vrcNewRenderer(device, "pt");
+  EXPECT_EQ(vrcSetRendererForce(pt, "ms", "off"), VRC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(take_error(code).find("only light:N"), std::string::npos);
+  vrcReleaseRenderer(pt);
+  vrcReleaseRenderer(renderer);
+  vrcReleaseScene(scene);
+  vrcReleaseDevice(device);
+}
+
+}  // namespace
