@@ -23,6 +23,9 @@ if(TARGET vrc-render)
   add_test(NAME cli.good_run
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.sh $<TARGET_FILE:vrc-render> ${PROJECT_SOURCE_DIR} good)
   set_tests_properties(cli.bad_inputs cli.good_run PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
+  # --plan, --plan-json, --force (docs/plan.md).
+  add_test(NAME cli.plan COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_plan_tests.sh $<TARGET_FILE:vrc-render> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.plan PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
 endif()
 
 if(TARGET vrc-minimal-c)
