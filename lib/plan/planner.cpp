@@ -284,6 +284,12 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     Effect e;
     e.name = "surface_cache";
     decide(e, pilot.surface, zero_surf, true, "");
+    if (path_traced_medium && !e.enabled && force_of(forces, e.name) == Force::Auto) {
+      // Its paths also carry the path-traced media's scattering: stopping them at the first surface
+      // would cut that, which the pilot (cached media only) does not see.
+      e.enabled = true;
+      e.reason += "; kept: a medium with |g| > cache_max_g is path traced in these paths to full depth";
+    }
     const bool cached = media && !path_traced_medium && (user_surface_cache || force_of(forces, e.name) == Force::On);
     e.method = cached ? "cache (surface records)" : "path traced";
     if (e.enabled && !cached)
