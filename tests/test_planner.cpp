@@ -75,9 +75,17 @@ void check_every_decision(const std::shared_ptr<DeviceScene>& scene, const std::
     int light = -1;
     if (!parse_effect_name(name, light) || (integrator == "pt" && light < 0)) continue;
     const bool kept = e["enabled"];
-    const Result forced = render(scene, integrator, {{name, kept ? Force::Off : Force::On}}, options);
+    std::map<std::string, Force> forces = {{name, kept ? Force::Off : Force::On}};
+    // Kept only because the skips together would reach the tolerance (its own share is below it):
+    // forced off, it changes the image by its estimated share.
+    const bool by_budget = e.contains("numbers") && e["numbers"].contains("kept_by_budget");
+    const Result forced = render(scene, integrator, forces, options);
     const double c = change(planned, forced);
-    if (kept)
+    if (by_budget) {
+      const double est = e["estimate"].get<double>();
+      EXPECT_GT(c, 0.3 * est) << name << " kept by the budget: forced off it changes the image by " << c;
+      EXPECT_LT(c, 3.0 * est) << name << " kept by the budget: forced off it changes the image by " << c;
+    } else if (kept)
       EXPECT_GT(c, tol) << name << " kept (" << e["reason"] << "), but forcing it off changes the image by " << c;
     else
       EXPECT_LT(c, tol) << name << " skipped (" << e["reason"] << "), but forcing it on changes the image by " << c;
@@ -161,6 +169,25 @@ TEST(Planner, ThinMediumEvaluatesSingleScatteringDirectly) {
   EXPECT_TRUE(ss["enabled"].get<bool>());
   EXPECT_EQ(ss["method"].get<std::string>().rfind("direct", 0), 0u) << ss.dump();
   EXPECT_GT(ss["estimate"].get<double>(), 0.5);
+  check_every_decision(scene, "rc");
+}
+
+TEST(Planner, SkipsTogetherStayBelowTheTolerance) {
+  // With a floor of albedo 0.02 under the thin haze, single scattering from the floor and the light
+  // it sends to the surfaces are each below 1 % but not together: one of them stays.
+  Scene s = load("plan_thin_point")->scene();
+  s.materials[size_t(s.meshes[0].material)].albedo = vec3(0.02f);
+  auto scene = std::make_shared<DeviceScene>(test::shared_device(), s);
+  const Result planned = render(scene, "rc");
+  const double tol = planned.plan["tolerance"].get<double>();
+  int by_budget = 0;
+  for (const auto& e : planned.plan["effects"])
+    by_budget += e.contains("numbers") && e["numbers"].contains("kept_by_budget");
+  EXPECT_EQ(by_budget, 1) << planned.plan.dump();
+  EXPECT_LT(planned.plan["numbers"]["skipped_share_bound"].get<double>(), tol);
+  // Everything the plan skipped together changes the image by less than the tolerance.
+  const Result all_on = render(scene, "rc", {}, {{"planner", 0}});
+  EXPECT_LT(change(all_on, planned), tol);
   check_every_decision(scene, "rc");
 }
 

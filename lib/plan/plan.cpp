@@ -1,7 +1,6 @@
 #include "plan/plan.h"
 
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
@@ -32,24 +31,8 @@ std::string Plan::json() const {
   }
   j["tolerance"] = tolerance;
   j["time_s"] = seconds;
-  for (const auto& [k, v] : numbers) j["pilot"][k] = v;
+  for (const auto& [k, v] : numbers) j["numbers"][k] = v;
   return j.dump();
-}
-
-std::string Plan::text() const {
-  std::string out;
-  for (const Effect& e : effects) {
-    char est[32];
-    if (std::isfinite(e.estimate))
-      std::snprintf(est, sizeof est, "%.3g", e.estimate);
-    else
-      std::snprintf(est, sizeof est, "-");
-    char line[128];
-    std::snprintf(line, sizeof line, "%-14s %-7s %-28s %-9s ", e.name.c_str(), e.enabled ? "kept" : "skipped",
-                  e.method.c_str(), est);
-    out += line + e.reason + "\n";
-  }
-  return out;
 }
 
 const std::vector<std::string>& forceable_effects() {

@@ -31,11 +31,10 @@ struct Plan {
   std::vector<int> dropped_area_meshes;  // indices into Scene::meshes (emissive meshes)
   // Option values the integrator renders with instead of the renderer's (rc: ms, ss_surfaces, ...).
   std::map<std::string, double> overrides;
-  std::map<std::string, double> numbers;  // the pilot's own (its image mean, times, pixel grid)
+  std::map<std::string, double> numbers;  // the sum of the skipped shares' bounds; the pilot's image mean, times, grid
 
   const Effect* find(const std::string& name) const;
   std::string json() const;  // {"effects": [{"name","enabled","method","estimate","reason","numbers"}], ...}
-  std::string text() const;  // one line per effect: name, kept/skipped, method, estimate, reason
 };
 
 // The names an effect force may use besides "light:N" (N >= 0).

@@ -199,6 +199,9 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   if (po.ss_lights || po.ss_surfaces || po.ms || po.surface) pilot = run_pilot(scene, po);
   const double camera_rays = double(scene.info().width) * scene.info().height * options.at("spp");
 
+  // Skips the pilot proposes: (effect, upper bound of its share). They are granted below while
+  // their sum stays under the tolerance, so that everything skipped together matters less than it.
+  std::vector<std::pair<std::string, double>> candidates;
   // Force, then the user's switch, then the planner's threshold on the pilot share.
   auto decide = [&](Effect& e, const PilotShare& s, const char* zero, bool user, const std::string& user_off) {
     const Force f = force_of(forces, e.name);
@@ -228,6 +231,7 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     } else {
       const double upper = s.share + 2.0 * s.stderr_;
       e.enabled = !(upper < tol);
+      if (!e.enabled) candidates.emplace_back(e.name, upper);
       why = "share " + num(s.share) + " +- " + num(s.stderr_) + " of the image (pilot: " + std::to_string(s.points) +
             " points x " + std::to_string(s.samples) + ")" + (e.enabled ? " >= " : " < ") + "tolerance " + num(tol);
     }
@@ -243,12 +247,6 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     if (e.enabled && direct_lights > 0)
       e.reason += "; direct (heuristic kept, docs/rc.md: a light connection costs less than a cache lookup)";
     plan.effects.push_back(e);
-    if (!e.enabled) {
-      plan.overrides["direct_lights"] = 0;
-      plan.overrides["ss_lights"] = 0;
-    } else if (direct_lights == 0) {
-      plan.overrides["ss_lights"] = 1;
-    }
   }
   // The indirect cache: its predicted records against the camera rays it serves (the cost model:
   // at equal samples per estimate, the cache evaluates records, direct evaluation one per ray).
@@ -278,8 +276,8 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     }
     indirect_method(e);
     plan.effects.push_back(e);
-    plan.overrides[name] = e.enabled ? 1 : 0;
   }
+  bool surface_cached = false;
   {  // the indirect light at the first surfaces
     Effect e;
     e.name = "surface_cache";
@@ -289,8 +287,14 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
       // would cut that, which the pilot (cached media only) does not see.
       e.enabled = true;
       e.reason += "; kept: a medium with |g| > cache_max_g is path traced in these paths to full depth";
+      candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
+                                      [](const auto& c) { return c.first == "surface_cache"; }),
+                       candidates.end());
     }
-    const bool cached = media && !path_traced_medium && (user_surface_cache || force_of(forces, e.name) == Force::On);
+    // Without media rc runs pt's estimator for the surfaces (no caches); with the planner off, the
+    // options decide as before the planner.
+    const bool cached = (media || !planner) && !path_traced_medium &&
+                        (user_surface_cache || force_of(forces, e.name) == Force::On);
     e.method = cached ? "cache (surface records)" : "path traced";
     if (e.enabled && !cached)
       e.reason += !media ? "; path traced: no media, rc runs pt's estimator (no caches)"
@@ -304,13 +308,40 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
                     num(camera_rays) + " camera rays";
     }
     plan.effects.push_back(e);
-    if (!e.enabled) {
-      plan.overrides["surface_cache"] = 0;
-      plan.overrides["surface_depth"] = 1;  // paths stop after the direct light at the first surface
+    surface_cached = cached;
+  }
+  // The budget: the smallest proposed skips first, while their upper bounds sum to less than the
+  // tolerance; the rest are kept.
+  std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  double skipped = 0.0;
+  for (const auto& [name, upper] : candidates) {
+    Effect& e = *std::find_if(plan.effects.begin(), plan.effects.end(), [&](const Effect& x) { return x.name == name; });
+    if (skipped + upper < tol) {
+      skipped += upper;
+      e.reason += " (skipped so far: " + num(skipped) + ")";
     } else {
-      plan.overrides["surface_cache"] = cached ? 1 : 0;
-      if (cached && int(options.at("surface_depth")) < 2) plan.overrides["surface_depth"] = 1024;
+      e.enabled = true;
+      e.reason += ", but kept: with it the skips would sum to " + num(skipped + upper) + " >= tolerance";
+      e.numbers["kept_by_budget"] = 1;
     }
+  }
+  plan.numbers["skipped_share_bound"] = skipped;
+  // What the integrator renders with.
+  auto enabled = [&](const char* name) { return plan.find(name)->enabled; };
+  if (!enabled("ss_lights")) {
+    plan.overrides["direct_lights"] = 0;
+    plan.overrides["ss_lights"] = 0;
+  } else if (direct_lights == 0) {
+    plan.overrides["ss_lights"] = 1;
+  }
+  plan.overrides["ss_surfaces"] = enabled("ss_surfaces") ? 1 : 0;
+  plan.overrides["ms"] = enabled("ms") ? 1 : 0;
+  if (!enabled("surface_cache")) {
+    plan.overrides["surface_cache"] = 0;
+    plan.overrides["surface_depth"] = 1;  // paths stop after the direct light at the first surface
+  } else {
+    plan.overrides["surface_cache"] = surface_cached ? 1 : 0;
+    if (surface_cached && int(options.at("surface_depth")) < 2) plan.overrides["surface_depth"] = 1024;
   }
   {  // records: SH or RGB
     Effect e;
