@@ -143,12 +143,16 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     for (const char* name : {"ss_lights", "ss_surfaces", "ms"}) {
       Effect e;
       e.name = name;
-      const bool zero = !media || !scattering || !lights || (e.name == "ss_surfaces" && max_surface_albedo <= 0.0);
-      e.enabled = !zero;
-      e.method = "path traced";
+      // Without a medium pt's paths do no medium work; otherwise it traces everything, and a zero
+      // is only reported.
+      const bool none = !media;
+      const bool zero = none || !scattering || !lights || (e.name == "ss_surfaces" && max_surface_albedo <= 0.0);
+      e.enabled = !none;
+      e.method = none ? "none" : "path traced";
       e.estimate = zero ? 0.0 : NAN;
-      e.reason = !media ? "no media" : !scattering ? "no medium scatters" : !lights ? "no lights"
-                 : zero ? "black surfaces reflect nothing (pt still traces them: nothing to skip)"
+      e.reason = none ? "no media" : !scattering ? "exactly 0: no medium scatters (traced anyway)"
+                 : !lights ? "exactly 0: no lights (traced anyway)"
+                 : zero ? "exactly 0: black surfaces reflect nothing (traced anyway)"
                         : "pt is the unbiased reference: not estimated, never skipped";
       plan.effects.push_back(e);
     }
