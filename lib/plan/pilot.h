@@ -35,7 +35,7 @@ struct PilotOptions {
   bool ss_lights = true, ss_surfaces = true, ms = true, surface = true;  // which shares to measure
   int ss_points = 1024, ss_samples = 4;
   int ssurf_points = 512, ssurf_samples = 8;
-  int ms_points = 512, ms_walks = 4;
+  int ms_points = 512, ms_walks = 8;
   int surface_points = 512, surface_samples = 16;
   // For the record-count prediction: rc's world-space radius policies and limits.
   float radius_scale = 0.25f, surface_radius_scale = 0.1f;

@@ -203,9 +203,11 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   if (po.ss_lights || po.ss_surfaces || po.ms || po.surface) pilot = run_pilot(scene, po);
   const double camera_rays = double(scene.info().width) * scene.info().height * options.at("spp");
 
-  // Skips the pilot proposes: (effect, upper bound of its share). They are granted below while
-  // their sum stays under the tolerance, so that everything skipped together matters less than it.
-  std::vector<std::pair<std::string, double>> candidates;
+  // Skips the pilot proposes: (effect, share, standard error). They are granted below while the
+  // upper bound of their sum stays under the tolerance, so that everything skipped together
+  // matters less than it.
+  struct Candidate { std::string name; double share, stderr_; };
+  std::vector<Candidate> candidates;
   // Force, then the user's switch, then the planner's threshold on the pilot share.
   auto decide = [&](Effect& e, const PilotShare& s, const char* zero, bool user, const std::string& user_off) {
     const Force f = force_of(forces, e.name);
@@ -235,7 +237,7 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     } else {
       const double upper = s.share + 2.0 * s.stderr_;
       e.enabled = !(upper < tol);
-      if (!e.enabled) candidates.emplace_back(e.name, upper);
+      if (!e.enabled) candidates.push_back({e.name, s.share, s.stderr_});
       why = "share " + num(s.share) + " +- " + num(s.stderr_) + " of the image (pilot: " + std::to_string(s.points) +
             " points x " + std::to_string(s.samples) + ")" + (e.enabled ? " >= " : " < ") + "tolerance " + num(tol);
     }
@@ -292,7 +294,7 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
       e.enabled = true;
       e.reason += "; kept: a medium with |g| > cache_max_g is path traced in these paths to full depth";
       candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
-                                      [](const auto& c) { return c.first == "surface_cache"; }),
+                                      [](const Candidate& c) { return c.name == "surface_cache"; }),
                        candidates.end());
     }
     // Without media rc runs pt's estimator for the surfaces (no caches); with the planner off, the
@@ -314,22 +316,28 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     plan.effects.push_back(e);
     surface_cached = cached;
   }
-  // The budget: the smallest proposed skips first, while their upper bounds sum to less than the
+  // The budget: the smallest proposed skips first, while the sum of their shares plus twice its
+  // standard error (independent pilot estimates: the errors add in quadrature) stays below the
   // tolerance; the rest are kept.
-  std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
-  double skipped = 0.0;
-  for (const auto& [name, upper] : candidates) {
-    Effect& e = *std::find_if(plan.effects.begin(), plan.effects.end(), [&](const Effect& x) { return x.name == name; });
-    if (skipped + upper < tol) {
-      skipped += upper;
-      e.reason += " (skipped so far: " + num(skipped) + ")";
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+    return a.share + 2.0 * a.stderr_ < b.share + 2.0 * b.stderr_;
+  });
+  double sum = 0.0, var = 0.0, bound = 0.0;
+  for (const Candidate& c : candidates) {
+    Effect& e = *std::find_if(plan.effects.begin(), plan.effects.end(), [&](const Effect& x) { return x.name == c.name; });
+    const double with = sum + c.share + 2.0 * std::sqrt(var + c.stderr_ * c.stderr_);
+    if (with < tol) {
+      sum += c.share;
+      var += c.stderr_ * c.stderr_;
+      bound = with;
+      e.reason += " (skipped so far: " + num(bound) + ")";
     } else {
       e.enabled = true;
-      e.reason += ", but kept: with it the skips would sum to " + num(skipped + upper) + " >= tolerance";
+      e.reason += ", but kept: with it the skips would reach " + num(with) + " >= tolerance";
       e.numbers["kept_by_budget"] = 1;
     }
   }
-  plan.numbers["skipped_share_bound"] = skipped;
+  plan.numbers["skipped_share_bound"] = bound;
   // What the integrator renders with.
   auto enabled = [&](const char* name) { return plan.find(name)->enabled; };
   if (!enabled("ss_lights")) {
