@@ -162,6 +162,23 @@ TEST(Planner, BoxedInLightIsDropped) {
   check_every_decision(scene, "pt", {{"spp", 512}});
 }
 
+TEST(Planner, BoxedInAreaLightIsDropped) {
+  // Emissive meshes are lights too (plan order: the scene's lights, then emissive meshes): a panel
+  // inside the closed box is dropped, one in the open kept.
+  Scene s = load("plan_boxed_light")->scene();
+  test::add_surface(s, make_rectangle(vec3(-0.9f, 1.3f, 0), vec3(0.1f, 0, 0), vec3(0, 0, 0.1f)), vec3(0), vec3(5));
+  test::add_surface(s, make_rectangle(vec3(0.5f, 1.9f, 0), vec3(0.1f, 0, 0), vec3(0, 0, -0.1f)), vec3(0), vec3(5));
+  for (const char* integrator : {"rc", "pt"}) {
+    Renderer r(test::shared_device(), integrator);
+    r.set_scene(std::make_shared<DeviceScene>(test::shared_device(), s));
+    const nlohmann::json plan = nlohmann::json::parse(r.plan().json());
+    EXPECT_FALSE(effect(plan, "light:2")["enabled"].get<bool>()) << integrator;
+    EXPECT_EQ(effect(plan, "light:2")["method"], "area 'rectangle'");
+    EXPECT_TRUE(effect(plan, "light:3")["enabled"].get<bool>()) << integrator;
+    EXPECT_GT(effect(plan, "light:3")["estimate"].get<double>(), 0.0) << integrator;  // it faces the camera
+  }
+}
+
 TEST(Planner, ThinMediumEvaluatesSingleScatteringDirectly) {
   auto scene = load("plan_thin_point");
   const Result run = render(scene, "rc");
