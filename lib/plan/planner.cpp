@@ -51,10 +51,15 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   PlannedScene out;
   out.scene = committed;
   Plan& plan = out.plan;
-  plan.tolerance = options.at("plan_tolerance");
-  const bool planner = options.at("planner") != 0;
+  // An integrator without the planner's options (none yet besides pt and rc) gets only the forces.
+  auto option = [&](const char* name, double fallback) {
+    auto it = options.find(name);
+    return it == options.end() ? fallback : it->second;
+  };
+  plan.tolerance = option("plan_tolerance", 0.01);
+  const bool planner = option("planner", 0) != 0;
   const bool rc = integrator == "rc";
-  const uint32_t seed = uint32_t(int(options.at("seed")));
+  const uint32_t seed = uint32_t(int(option("seed", 0)));
   const double tol = plan.tolerance;
 
   // ---- lights: reach walks -----------------------------------------------------------------
@@ -148,12 +153,13 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
       const bool none = !media;
       const bool zero = none || !scattering || !lights || (e.name == "ss_surfaces" && max_surface_albedo <= 0.0);
       e.enabled = !none;
-      e.method = none ? "none" : "path traced";
+      e.method = none ? "none" : integrator == "pt" ? "path traced" : "by integrator " + integrator;
       e.estimate = zero ? 0.0 : NAN;
       e.reason = none ? "no media" : !scattering ? "exactly 0: no medium scatters (traced anyway)"
                  : !lights ? "exactly 0: no lights (traced anyway)"
                  : zero ? "exactly 0: black surfaces reflect nothing (traced anyway)"
-                        : "pt is the unbiased reference: not estimated, never skipped";
+                 : integrator == "pt" ? "pt is the unbiased reference: not estimated, never skipped"
+                                      : "not planned for this integrator";
       plan.effects.push_back(e);
     }
     plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
