@@ -111,6 +111,19 @@ def test_device_on_a_pyopencl_context():
     assert np.array_equal(out, 2 * a)
 
 
+def test_plan_and_forces(device):
+    scene = vrc.Scene(device).load_file(SCENE).commit()
+    r = vrc.Renderer(device, "rc", scene, spp=1)
+    plan = r.plan()
+    names = [e["name"] for e in plan["effects"]]
+    assert "ms" in names and all("enabled" in e and "reason" in e for e in plan["effects"])
+    r.force("ms", False)
+    assert [e for e in r.plan()["effects"] if e["name"] == "ms"][0]["enabled"] is False
+    with pytest.raises(vrc.VrcError) as e:
+        r.force("ms", "sometimes")
+    assert e.value.code == "INVALID_ARGUMENT"
+
+
 def rss_kib():
     with open("/proc/self/status") as f:
         for line in f:

@@ -268,6 +268,19 @@ class Renderer(_Owned):
             _check(lib.vrcGetRendererImage(self.handle, name.encode(), ptr, out.size), self.device.handle)
         return out
 
+    def plan(self):
+        """The effects plan for the scene and options (docs/plan.md) as a dict: {"effects": [...], ...}."""
+        s = lib.vrcGetRendererPlan(self.handle)
+        if s is None:
+            _raise_last(self.device.handle)
+        return json.loads(s.decode())
+
+    def force(self, effect, value):
+        """Overrides the planner: effect "ss_lights", "ss_surfaces", "ms", "surface_cache", "light:N";
+        value "on", "off" or "auto" (or True / False / None)."""
+        value = {True: "on", False: "off", None: "auto"}.get(value, value)
+        _check(lib.vrcSetRendererForce(self.handle, effect.encode(), str(value).encode()), self.device.handle)
+
     def stats(self):
         s = lib.vrcGetRendererStats(self.handle)
         if s is None:

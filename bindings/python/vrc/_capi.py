@@ -77,6 +77,8 @@ _SIGNATURES = {
     "vrcGetFramebuffer": (ctypes.c_int, [Handle, c_float_p, ctypes.c_size_t]),
     "vrcGetRendererImage": (ctypes.c_int, [Handle, ctypes.c_char_p, c_float_p, ctypes.c_size_t]),
     "vrcGetRendererStats": (ctypes.c_char_p, [Handle]),
+    "vrcGetRendererPlan": (ctypes.c_char_p, [Handle]),
+    "vrcSetRendererForce": (ctypes.c_int, [Handle, ctypes.c_char_p, ctypes.c_char_p]),
     "vrcWriteImage": (ctypes.c_int, [ctypes.c_char_p, c_float_p, ctypes.c_int, ctypes.c_int]),
     "vrcReadImage": (ctypes.c_int, [ctypes.c_char_p, c_float_p, ctypes.c_size_t, ctypes.POINTER(ctypes.c_int),
                                     ctypes.POINTER(ctypes.c_int)]),
