@@ -8,9 +8,11 @@
 // 3 spot, 3 cosine, 2 emissive rectangles = 4 area-light triangles). Every light sits inside the fog
 // box, so no shadow segment crosses a medium boundary: rtcOccluded1 on a segment (which would stop at
 // a boundary triangle) then answers the same visibility question the kernel's connection answers.
-// The kernel does more per connection than the occlusion query: a closest-hit traversal through
-// boundaries with the optical depth and its gradient, the light choice (16 importance evaluations
-// per sample), the emission profile, the phase function and the product-rule gradient.
+// Two figures per light set: the full one (the kernel's light samples per second, each with its
+// light choice, emission profile, phase function, transmittance and product-rule gradient, against
+// Embree's occlusion rays per second on the same connections) and the like-for-like one (the
+// kernels' own any-hit traversal, kernels/trace.cl, against rtcOccluded1 on the same segments).
+// Timings alternate repeat by repeat, best of each; CPU seconds are printed beside wall-clock.
 // Prints a table and, as the last line, a JSON summary. Not part of the test suite.
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
@@ -109,16 +111,26 @@ struct Segment {
 // sequence (shared/stratify.h, shared/rng.h) and the shared light math in FP64 (a choice may differ
 // from the kernel's at an FP32 tie of the CDF: negligible for a throughput count): the chosen light,
 // the point on it, and nothing where the emission profile is 0 (the kernel skips those before
-// tracing).
-std::vector<Segment> shadow_segments(const DeviceScene& ds, const std::vector<float>& pts, int samples, uint32_t seed) {
+// tracing). Near an area light the kernel draws more samples (vrc_ss_sample_count: `samples` times
+// the light's boost, up to 16): so does the replay, and `drawn` receives how many in all.
+std::vector<Segment> shadow_segments(const DeviceScene& ds, const std::vector<float>& pts, int samples, uint32_t seed,
+                                     size_t& drawn) {
   using namespace fp64;
   const size_t n = pts.size() / 3;
   const double eps = ds.info().ray_epsilon;
   const vrc_medium& med = ds.media[0];
   const double sigma = (double(med.sigma_t.s[0]) + med.sigma_t.s[1] + med.sigma_t.s[2]) / 3;
   std::vector<std::vector<Segment>> per_point(n);
+  std::vector<int> per_point_samples(n, 0);
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     vrc_real3 x{pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]};
+    int boost = 1;
+    for (const vrc_light& l : ds.lights) {
+      if (l.type != VRC_LIGHT_AREA) continue;
+      const vrc_triangle& t = ds.triangles[l.triangle];
+      boost = std::max(boost, vrc_area_light_sample_boost(x, from_cl(t.v0), from_cl(t.e1), from_cl(t.e2)));
+    }
+    const int count = samples * boost;
     std::vector<double> q;
     double total = 0;
     for (const vrc_light& l : ds.lights) {
@@ -136,10 +148,11 @@ std::vector<Segment> shadow_segments(const DeviceScene& ds, const std::vector<fl
       total += q.back();
     }
     const unsigned key = unsigned(vrc_splitmix64((vrc_ulong(seed) << 32) ^ vrc_ulong(i)));
-    for (int k = 0; k < samples && total > 0; ++k) {
+    if (total > 0) per_point_samples[i] = count;
+    for (int k = 0; k < count && total > 0; ++k) {
       vrc_rng rng = vrc_rng_seed(vrc_ulong(i), vrc_ulong(k), vrc_ulong(seed));
-      double u_light = vrc_stratified(k, samples, key, 0, &rng);
-      double u1 = vrc_stratified(k, samples, key, 1, &rng), u2 = vrc_stratified(k, samples, key, 2, &rng);
+      double u_light = vrc_stratified(k, count, key, 0, &rng);
+      double u1 = vrc_stratified(k, count, key, 1, &rng), u2 = vrc_stratified(k, count, key, 2, &rng);
       double target = u_light * total, acc = 0;
       size_t j = 0;
       for (; j < q.size(); ++j) {
@@ -180,6 +193,8 @@ std::vector<Segment> shadow_segments(const DeviceScene& ds, const std::vector<fl
   });
   std::vector<Segment> all;
   for (auto& p : per_point) all.insert(all.end(), p.begin(), p.end());
+  drawn = 0;
+  for (int c : per_point_samples) drawn += size_t(c);
   return all;
 }
 
@@ -208,6 +223,7 @@ struct Run {
   double occlusion_s = 0;  // the kernels' any-hit traversal (kernels/trace.cl) on the same segments
   double kernel_cpu = 0, embree_cpu = 0, occlusion_cpu = 0;  // CPU seconds of the same (best) runs
   size_t segments = 0, blocked = 0, occlusion_blocked = 0;
+  size_t light_samples = 0;  // the kernel's samples in all (points x samples, more near area lights)
   double mean_luminance = 0;
 };
 
@@ -221,7 +237,8 @@ Run run(std::shared_ptr<Device> device, bool sixteen, const std::vector<float>& 
   b.samples = samples;
   b.seed = 1;
   std::vector<float> v(3 * b.count), g(9 * b.count);
-  std::vector<Segment> segs = shadow_segments(ds, pts, samples, b.seed);
+  size_t drawn = 0;
+  std::vector<Segment> segs = shadow_segments(ds, pts, samples, b.seed, drawn);
   std::vector<RaySegment> rays(segs.size());
   for (size_t i = 0; i < segs.size(); ++i)
     rays[i] = {{segs[i].o[0], segs[i].o[1], segs[i].o[2]}, ds.info().ray_epsilon,
@@ -233,6 +250,7 @@ Run run(std::shared_ptr<Device> device, bool sixteen, const std::vector<float>& 
   std::vector<int> blocked = batch.occluded();
   Run r;
   r.segments = segs.size();
+  r.light_samples = drawn;
   trace_segments(ds.embree_scene(), segs, ds.info().ray_epsilon, r.blocked);
   r.kernel_s = r.embree_s = r.occlusion_s = 1e30;
   r.kernel_cpu = r.embree_cpu = r.occlusion_cpu = 1e30;
@@ -288,7 +306,7 @@ int main(int argc, char** argv) {
     for (int s = 0; s < 2; ++s) {
       runs[s] = run(device, s == 1, pts, dirs, samples, repeats);
       const Run& r = runs[s];
-      const double evals = double(n) / r.kernel_s, lsamples = double(n) * samples / r.kernel_s;
+      const double evals = double(n) / r.kernel_s, lsamples = double(r.light_samples) / r.kernel_s;
       const double traced = double(r.segments) / r.kernel_s, rays = double(r.segments) / r.embree_s;
       std::printf("%2d light%s  kernel %.3f s: %.3g evaluations/s, %.3g light samples/s (%.3g traced connections/s)\n",
                   light_counts[s], s ? "s" : " ", r.kernel_s, evals, lsamples, traced);
@@ -302,7 +320,7 @@ int main(int argc, char** argv) {
                   occ / rays);
       std::printf("           CPU seconds: kernel %.3f, Embree %.3f, occlusion %.3f; full %.3f, like for like %.3f of Embree\n",
                   r.kernel_cpu, r.embree_cpu, r.occlusion_cpu,
-                  (double(n) * samples / r.kernel_cpu) / (double(r.segments) / r.embree_cpu), r.embree_cpu / r.occlusion_cpu);
+                  (double(r.light_samples) / r.kernel_cpu) / (double(r.segments) / r.embree_cpu), r.embree_cpu / r.occlusion_cpu);
     }
     const double ratio = runs[1].kernel_s / runs[0].kernel_s;
     std::printf("time per point, 16 lights / 1 light: %.2f\n", ratio);
@@ -314,11 +332,11 @@ int main(int argc, char** argv) {
         "\"kernel_samples_over_embree_rays_1\": %.4f, \"kernel_samples_over_embree_rays_16\": %.4f, "
         "\"occlusion_over_embree_1\": %.4f, \"occlusion_over_embree_16\": %.4f}\n",
         n, samples, device->name().c_str(), threads, double(n) / runs[0].kernel_s,
-        double(n) * samples / runs[0].kernel_s, double(runs[0].segments) / runs[0].embree_s, runs[0].segments,
-        double(n) / runs[1].kernel_s, double(n) * samples / runs[1].kernel_s,
+        double(runs[0].light_samples) / runs[0].kernel_s, double(runs[0].segments) / runs[0].embree_s, runs[0].segments,
+        double(n) / runs[1].kernel_s, double(runs[1].light_samples) / runs[1].kernel_s,
         double(runs[1].segments) / runs[1].embree_s, runs[1].segments, ratio,
-        (double(n) * samples / runs[0].kernel_s) / (double(runs[0].segments) / runs[0].embree_s),
-        (double(n) * samples / runs[1].kernel_s) / (double(runs[1].segments) / runs[1].embree_s),
+        (double(runs[0].light_samples) / runs[0].kernel_s) / (double(runs[0].segments) / runs[0].embree_s),
+        (double(runs[1].light_samples) / runs[1].kernel_s) / (double(runs[1].segments) / runs[1].embree_s),
         runs[0].embree_s / runs[0].occlusion_s, runs[1].embree_s / runs[1].occlusion_s);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vrc-bench-ss: %s\n", e.what());

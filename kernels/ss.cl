@@ -19,7 +19,7 @@
 #include "device/ss_accumulate.h"
 #include "device/ss_query.h"
 
-VRC_FN float vrc_ss_importance(const vrc_scene* s, __global const vrc_light* l, float3 x, float sigma) {
+VRC_FN_INLINE float vrc_ss_importance(const vrc_scene* s, __global const vrc_light* l, float3 x, float sigma) {
   float area = 0.0f;
   float3 position = vrc_f3(l->position), axis = vrc_f3(l->direction);
   float lum = vrc_luminance(vrc_f3(l->intensity));
@@ -46,7 +46,7 @@ typedef struct {
   float pdf; /* of choosing the light and the point (area measure for area lights) */
 } vrc_ss_choice;
 
-VRC_FN int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total, int i, int k, int samples, uint seed,
+VRC_FN_INLINE int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total, int i, int k, int samples, uint seed,
                          int uniform, const float* importance, vrc_ss_choice* out) {
   unsigned int key = (unsigned int)vrc_splitmix64(((vrc_ulong)seed << 32) ^ (vrc_ulong)i);
   vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed);
@@ -75,7 +75,7 @@ VRC_FN int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total,
 
 /* Samples at x: `samples`, times the largest boost any area light asks for there
  * (vrc_area_light_sample_boost). Both kernels of this file and the FP64 reference use it. */
-VRC_FN int vrc_ss_sample_count(const vrc_scene* s, float3 x, int samples) {
+VRC_FN_INLINE int vrc_ss_sample_count(const vrc_scene* s, float3 x, int samples) {
   int boost = 1;
   for (int j = 0; j < s->info->light_count; ++j) {
     __global const vrc_light* l = &s->lights[j];
@@ -92,7 +92,7 @@ VRC_FN int vrc_ss_sample_count(const vrc_scene* s, float3 x, int samples) {
 
 /* Total light importance at x, in x's medium of mean extinction sigma; the importances themselves go
  * to `importance` when it is not null (light_count <= VRC_SS_CACHED_LIGHTS). */
-VRC_FN float vrc_ss_total_importance(const vrc_scene* s, float3 x, float sigma, float* importance) {
+VRC_FN_INLINE float vrc_ss_total_importance(const vrc_scene* s, float3 x, float sigma, float* importance) {
   float total = 0.0f;
   for (int j = 0; j < s->info->light_count; ++j) {
     float q = vrc_ss_importance(s, &s->lights[j], x, sigma);

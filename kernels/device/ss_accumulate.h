@@ -21,7 +21,7 @@ typedef struct {
   vrc_sym3 hess;   /* luminance Hessian estimate */
 } vrc_ss_accum;
 
-VRC_FN vrc_ss_accum vrc_ss_accum_zero(void) {
+VRC_FN_INLINE vrc_ss_accum vrc_ss_accum_zero(void) {
   vrc_ss_accum a;
   a.value = (float3)(0.0f);
   a.grad[0] = a.grad[1] = a.grad[2] = (float3)(0.0f);
@@ -34,7 +34,7 @@ VRC_FN vrc_ss_accum vrc_ss_accum_zero(void) {
  * along wi (a light point or a surface point), so tau's Hessian is approximated by that of one
  * homogeneous segment; 0 for directional connections (fixed direction, no such term). Returns false,
  * adding nothing, when the sample's value or gradient is not finite (the per-sample NaN guard). */
-VRC_FN bool vrc_ss_accumulate(vrc_ss_accum* a, vrc_dual f, float3 tau, const float3* dtau, float3 radiance,
+VRC_FN_INLINE bool vrc_ss_accumulate(vrc_ss_accum* a, vrc_dual f, float3 tau, const float3* dtau, float3 radiance,
                               float weight, float3 wi, float r, int segment) {
   const float3 lum = (float3)(0.2126f, 0.7152f, 0.0722f);
   float3 tr_I = vrc_exp3(-tau) * radiance * weight;
@@ -65,7 +65,7 @@ VRC_FN bool vrc_ss_accumulate(vrc_ss_accum* a, vrc_dual f, float3 tau, const flo
 
 /* Writes point i's results: value (float4 per point), gradient (3 float4: one per channel),
  * metric (2 float4: grad_abs, Hxx, Hyy, Hzz | Hxy, Hxz, Hyz, 0). */
-VRC_FN void vrc_ss_accum_store(const vrc_ss_accum* a, int i, __global float4* out_value, __global float4* out_gradient,
+VRC_FN_INLINE void vrc_ss_accum_store(const vrc_ss_accum* a, int i, __global float4* out_value, __global float4* out_gradient,
                                __global float4* out_metric) {
   out_value[i] = (float4)(a->value, 0.0f);
   out_gradient[3 * i + 0] = (float4)(a->grad[0], 0.0f);

@@ -13,14 +13,14 @@ typedef struct {
   vrc_real xx, yy, zz, xy, xz, yz;
 } vrc_sym3;
 
-VRC_FN vrc_sym3 vrc_sym3_zero(void) {
+VRC_FN_INLINE vrc_sym3 vrc_sym3_zero(void) {
   vrc_sym3 m;
   m.xx = m.yy = m.zz = m.xy = m.xz = m.yz = 0;
   return m;
 }
 
 /* s * (a b^T + b a^T) / 2 ... written as the symmetric part of s a b^T, times 2: s (a b^T + b a^T). */
-VRC_FN vrc_sym3 vrc_sym3_outer2(vrc_real3 a, vrc_real3 b, vrc_real s) {
+VRC_FN_INLINE vrc_sym3 vrc_sym3_outer2(vrc_real3 a, vrc_real3 b, vrc_real s) {
   vrc_sym3 m;
   m.xx = 2 * s * a.x * b.x;
   m.yy = 2 * s * a.y * b.y;
@@ -32,10 +32,10 @@ VRC_FN vrc_sym3 vrc_sym3_outer2(vrc_real3 a, vrc_real3 b, vrc_real s) {
 }
 
 /* s a a^T */
-VRC_FN vrc_sym3 vrc_sym3_outer(vrc_real3 a, vrc_real s) { return vrc_sym3_outer2(a, a, s / 2); }
+VRC_FN_INLINE vrc_sym3 vrc_sym3_outer(vrc_real3 a, vrc_real s) { return vrc_sym3_outer2(a, a, s / 2); }
 
 /* s (I - w w^T) */
-VRC_FN vrc_sym3 vrc_sym3_projector(vrc_real3 w, vrc_real s) {
+VRC_FN_INLINE vrc_sym3 vrc_sym3_projector(vrc_real3 w, vrc_real s) {
   vrc_sym3 m = vrc_sym3_outer(w, -s);
   m.xx += s;
   m.yy += s;
@@ -44,7 +44,7 @@ VRC_FN vrc_sym3 vrc_sym3_projector(vrc_real3 w, vrc_real s) {
 }
 
 /* a * sa + b * sb */
-VRC_FN vrc_sym3 vrc_sym3_axpy(vrc_sym3 a, vrc_real sa, vrc_sym3 b, vrc_real sb) {
+VRC_FN_INLINE vrc_sym3 vrc_sym3_axpy(vrc_sym3 a, vrc_real sa, vrc_sym3 b, vrc_real sb) {
   vrc_sym3 m;
   m.xx = a.xx * sa + b.xx * sb;
   m.yy = a.yy * sa + b.yy * sb;
@@ -62,7 +62,7 @@ typedef struct {
   vrc_sym3 H;
 } vrc_dual;
 
-VRC_FN vrc_dual vrc_dual_make(vrc_real v, vrc_real3 g, vrc_sym3 H) {
+VRC_FN_INLINE vrc_dual vrc_dual_make(vrc_real v, vrc_real3 g, vrc_sym3 H) {
   vrc_dual d;
   d.v = v;
   d.g = g;
@@ -70,22 +70,22 @@ VRC_FN vrc_dual vrc_dual_make(vrc_real v, vrc_real3 g, vrc_sym3 H) {
   return d;
 }
 
-VRC_FN vrc_dual vrc_dual_const(vrc_real v) { return vrc_dual_make(v, VRC_REAL3(0, 0, 0), vrc_sym3_zero()); }
+VRC_FN_INLINE vrc_dual vrc_dual_const(vrc_real v) { return vrc_dual_make(v, VRC_REAL3(0, 0, 0), vrc_sym3_zero()); }
 
 /* Product rule to second order: H(ab) = a H_b + b H_a + g_a g_b^T + g_b g_a^T. */
-VRC_FN vrc_dual vrc_dual_mul(vrc_dual a, vrc_dual b) {
+VRC_FN_INLINE vrc_dual vrc_dual_mul(vrc_dual a, vrc_dual b) {
   vrc_sym3 H = vrc_sym3_axpy(a.H, b.v, b.H, a.v);
   H = vrc_sym3_axpy(H, 1, vrc_sym3_outer2(a.g, b.g, 1), 1);
   return vrc_dual_make(a.v * b.v, a.g * b.v + b.g * a.v, H);
 }
 
 /* f(c) for c a dual, given f(c), f'(c), f''(c): chain rule to second order. */
-VRC_FN vrc_dual vrc_dual_chain(vrc_dual c, vrc_real f, vrc_real df, vrc_real d2f) {
+VRC_FN_INLINE vrc_dual vrc_dual_chain(vrc_dual c, vrc_real f, vrc_real df, vrc_real d2f) {
   return vrc_dual_make(f, c.g * df, vrc_sym3_axpy(vrc_sym3_outer(c.g, d2f), 1, c.H, df));
 }
 
 /* Geometry term of a point: 1 / r^2; gradient 2 wi / r^3; Hessian 2 (4 wi wi^T - I) / r^4. */
-VRC_FN vrc_dual vrc_inv_r2_term(vrc_real3 wi, vrc_real r) {
+VRC_FN_INLINE vrc_dual vrc_inv_r2_term(vrc_real3 wi, vrc_real r) {
   vrc_real inv_r2 = 1 / (r * r);
   vrc_sym3 H = vrc_sym3_projector(wi, -2 * inv_r2 * inv_r2);
   H = vrc_sym3_axpy(H, 1, vrc_sym3_outer(wi, 6 * inv_r2 * inv_r2), 1);
@@ -94,7 +94,7 @@ VRC_FN vrc_dual vrc_inv_r2_term(vrc_real3 wi, vrc_real r) {
 
 /* c = k . w for a fixed vector k: gradient P k / r = (k - c w) / r;
  * Hessian -(w g^T + g w^T) / r - c P / r^2. */
-VRC_FN vrc_dual vrc_cosine_to_x(vrc_real3 k, vrc_real3 w, vrc_real r) {
+VRC_FN_INLINE vrc_dual vrc_cosine_to_x(vrc_real3 k, vrc_real3 w, vrc_real r) {
   vrc_real c = dot(k, w);
   vrc_real3 g = (k - w * c) * (1 / r);
   vrc_sym3 H = vrc_sym3_axpy(vrc_sym3_outer2(w, g, -1 / r), 1, vrc_sym3_projector(w, -c / (r * r)), 1);
@@ -105,7 +105,7 @@ VRC_FN vrc_dual vrc_cosine_to_x(vrc_real3 k, vrc_real3 w, vrc_real r) {
  * on x; nor does wi for directional lights (fixed_direction). eye_distance > 0: omega is not fixed
  * but the direction from an eye at that distance behind x (a camera ray), omega(x) = (x - eye) / d,
  * which adds (I - omega omega^T) wi / d to grad c (its second-order terms are neglected). */
-VRC_FN vrc_dual vrc_phase_term(vrc_real3 omega, vrc_real3 wi, vrc_real r, vrc_real g, int isotropic,
+VRC_FN_INLINE vrc_dual vrc_phase_term(vrc_real3 omega, vrc_real3 wi, vrc_real r, vrc_real g, int isotropic,
                                int fixed_direction, vrc_real eye_distance) {
   if (isotropic) return vrc_dual_const((vrc_real)VRC_INV_4PI);
   vrc_dual c = fixed_direction ? vrc_dual_const(dot(omega, wi)) : vrc_cosine_to_x(-omega, -wi, r);
@@ -115,7 +115,7 @@ VRC_FN vrc_dual vrc_phase_term(vrc_real3 omega, vrc_real3 wi, vrc_real r, vrc_re
 
 /* Mitsuba 3 spot profile in terms of c = cos(angle to the axis): 1 inside the beam, linear in angle
  * down to 0 at the cutoff. */
-VRC_FN vrc_real vrc_spot_profile(vrc_real c, vrc_real cos_cutoff, vrc_real cos_beam, vrc_real cutoff,
+VRC_FN_INLINE vrc_real vrc_spot_profile(vrc_real c, vrc_real cos_cutoff, vrc_real cos_beam, vrc_real cutoff,
                                  vrc_real inv_transition) {
   if (c <= cos_cutoff) return 0;
   if (c >= cos_beam) return 1;
@@ -124,7 +124,7 @@ VRC_FN vrc_real vrc_spot_profile(vrc_real c, vrc_real cos_cutoff, vrc_real cos_b
 
 /* Angular emission profile of a point-like light toward x: 1 (point), max(0, a.w) (cosine), the
  * spot profile of a.w (spot). */
-VRC_FN vrc_dual vrc_emission_profile_term(int type, vrc_real3 axis, vrc_real3 wi, vrc_real r, vrc_real cos_cutoff,
+VRC_FN_INLINE vrc_dual vrc_emission_profile_term(int type, vrc_real3 axis, vrc_real3 wi, vrc_real r, vrc_real cos_cutoff,
                                           vrc_real cos_beam, vrc_real cutoff, vrc_real inv_transition) {
   if (type == VRC_LIGHT_POINT) return vrc_dual_const(1);
   vrc_dual c = vrc_cosine_to_x(axis, -wi, r);
@@ -138,7 +138,7 @@ VRC_FN vrc_dual vrc_emission_profile_term(int type, vrc_real3 axis, vrc_real3 wi
 
 /* Cosine at an area-light point with unit normal n: cos' = -n.wi = n.w (0 behind the one-sided
  * emitter). */
-VRC_FN vrc_dual vrc_area_cosine_term(vrc_real3 n, vrc_real3 wi, vrc_real r) {
+VRC_FN_INLINE vrc_dual vrc_area_cosine_term(vrc_real3 n, vrc_real3 wi, vrc_real r) {
   vrc_dual c = vrc_cosine_to_x(n, -wi, r);
   return c.v > 0 ? c : vrc_dual_const(0);
 }
@@ -148,7 +148,7 @@ VRC_FN vrc_dual vrc_area_cosine_term(vrc_real3 n, vrc_real3 wi, vrc_real r) {
  * single scattering grows like A / h^2 near the emitter (the 1/r^2 of the solid-angle conversion:
  * one sample close below the light can weigh 1000 times the mean), so points nearer than sqrt(A)/2
  * get up to 16 times the samples. It depends on x alone, so the estimate stays unbiased. */
-VRC_FN int vrc_area_light_sample_boost(vrc_real3 x, vrc_real3 v0, vrc_real3 e1, vrc_real3 e2) {
+VRC_FN_INLINE int vrc_area_light_sample_boost(vrc_real3 x, vrc_real3 v0, vrc_real3 e1, vrc_real3 e2) {
   vrc_real3 n = cross(e1, e2);
   vrc_real twice_area = length(n), area = (vrc_real)0.5 * twice_area;
   vrc_real h = fabs(dot(x - v0, n)) / twice_area, c = length(x - (v0 + (e1 + e2) * ((vrc_real)1 / 3)));
@@ -162,7 +162,7 @@ VRC_FN int vrc_area_light_sample_boost(vrc_real3 x, vrc_real3 v0, vrc_real3 e1, 
  * (sigma: its mean extinction, capped so no estimate underflows to an impossible choice). Area
  * lights use their centroid, with r^2 kept >= area so nearby ones are not overrated, and a cosine
  * floor so a light seen edge-on from its centroid stays possible. */
-VRC_FN vrc_real vrc_light_importance(int type, vrc_real luminance, vrc_real3 position, vrc_real3 axis,
+VRC_FN_INLINE vrc_real vrc_light_importance(int type, vrc_real luminance, vrc_real3 position, vrc_real3 axis,
                                      vrc_real cos_cutoff, vrc_real cos_beam, vrc_real cutoff, vrc_real inv_transition,
                                      vrc_real area, vrc_real3 x, vrc_real sigma, vrc_real r_min) {
   if (type == VRC_LIGHT_DIRECTIONAL) return luminance;
