@@ -121,7 +121,7 @@ std::vector<Segment> shadow_segments(const DeviceScene& ds, const std::vector<fl
         position = from_cl(t.v0) + (from_cl(t.e1) + from_cl(t.e2)) * (1.0 / 3.0);
       }
       q.push_back(vrc_light_importance(l.type, 0.2126 * I.x + 0.7152 * I.y + 0.0722 * I.z, position, axis,
-                                       l.cos_cutoff, l.cos_beam, l.cutoff, l.inv_transition, area, x, sigma, eps));
+                                       l.cutoff, l.beam, l.inv_transition, area, x, sigma, eps));
       total += q.back();
     }
     const unsigned key = unsigned(vrc_splitmix64((vrc_ulong(seed) << 32) ^ vrc_ulong(i)));
@@ -150,8 +150,7 @@ std::vector<Segment> shadow_segments(const DeviceScene& ds, const std::vector<fl
       } else {
         y = from_cl(l.position);
         double r = std::max(length(y - x), eps);
-        profile = vrc_emission_profile_term(l.type, from_cl(l.direction), (y - x) / r, r, l.cos_cutoff, l.cos_beam,
-                                            l.cutoff, l.inv_transition)
+        profile = vrc_emission_profile_term(l.type, from_cl(l.direction), (y - x) / r, r, l.cutoff, l.beam, l.inv_transition)
                       .v;
       }
       if (profile <= 0) continue;

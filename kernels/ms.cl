@@ -92,8 +92,8 @@ VRC_FN float3 vrc_ms_nee_medium(const vrc_scene* s, __global const vrc_light* l,
     clamped = len < r;
     wi = v / r;
     vrc_dual profile = area_light ? vrc_area_cosine_term(vrc_triangle_normal(tri), wi, r)
-                                  : vrc_emission_profile_term(l->type, vrc_f3(l->direction), wi, r, l->cos_cutoff,
-                                                              l->cos_beam, l->cutoff, l->inv_transition);
+                                  : vrc_emission_profile_term(l->type, vrc_f3(l->direction), wi, r, l->cutoff,
+                                                              l->beam, l->inv_transition);
     if (profile.v <= 0.0f) return (float3)(0.0f);
     f = vrc_dual_mul(vrc_dual_mul(vrc_phase_term(d, wi, r, g, isotropic, 0, 0.0f), vrc_inv_r2_term(wi, r)), profile);
     if (area_light) {

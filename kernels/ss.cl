@@ -31,7 +31,7 @@ VRC_FN float vrc_ss_importance(const vrc_scene* s, __global const vrc_light* l, 
     axis = n / (2.0f * area);
     position = vrc_f3(tri->v0) + (e1 + e2) * (1.0f / 3.0f);
   }
-  return vrc_light_importance(l->type, lum, position, axis, l->cos_cutoff, l->cos_beam, l->cutoff, l->inv_transition,
+  return vrc_light_importance(l->type, lum, position, axis, l->cutoff, l->beam, l->inv_transition,
                               area, x, sigma, s->info->ray_epsilon);
 }
 
@@ -149,8 +149,7 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
           __global const vrc_triangle* tri = &tris[l->triangle];
           profile = vrc_area_cosine_term(vrc_triangle_normal(tri), wi, r);
         } else {
-          profile = vrc_emission_profile_term(l->type, vrc_f3(l->direction), wi, r, l->cos_cutoff, l->cos_beam,
-                                              l->cutoff, l->inv_transition);
+          profile = vrc_emission_profile_term(l->type, vrc_f3(l->direction), wi, r, l->cutoff, l->beam, l->inv_transition);
         }
         if (profile.v <= 0.0f) continue;
         f = vrc_dual_mul(vrc_dual_mul(vrc_phase_term(q.omega, wi, r, q.g, q.isotropic, 0, q.eye_distance), vrc_inv_r2_term(wi, r)),
@@ -199,8 +198,8 @@ VRC_FN float vrc_emission_support_distance(const vrc_scene* s, __global const vr
   if (l->type == VRC_LIGHT_COSINE) return fabs(dot(v, axis));
   float r = length(v);
   if (r <= 0.0f) return 0.0f;
-  float theta = acos(clamp(dot(v, axis) / r, -1.0f, 1.0f));
-  float beam = acos(clamp(l->cos_beam, -1.0f, 1.0f));
+  float theta = atan2(length(cross(axis, v)), dot(v, axis)); /* exact at small angles, unlike acos */
+  float beam = l->beam;
   /* Distance to a cone of half-angle a about the axis: r sin|theta - a| while |theta - a| < 90 deg. */
   float d_cut = fabs(theta - l->cutoff) < 1.5707963f ? r * sin(fabs(theta - l->cutoff)) : r;
   float d_beam = fabs(theta - beam) < 1.5707963f ? r * sin(fabs(theta - beam)) : r;

@@ -92,6 +92,24 @@ run_bad() {
   expect_fail "no scene given" "" -o "$out"
   expect_fail "output not .exr" "" "$TINY" -o "$WORK/out.tiff"
   expect_fail "output folder missing" "" "$TINY" -o "$WORK/no/such/folder/out.exr"
+  # Issue 14: debug views are checked before the render, so a bad one leaves no main image.
+  expect_fail "--debug-heatmap not .exr/.png" "debug-heatmap.*\\.exr or \\.png" \
+    "$TINY" -o "$out" --integrator rc --spp 1 --debug-heatmap "$WORK/heat.tiff"
+  expect_fail "--debug-records with pt" "debug-records needs --integrator rc" \
+    "$TINY" -o "$out" --debug-records "$WORK/records.png"
+  # Special files: refused by type, never read (a FIFO would block, /dev/zero never ends).
+  mkfifo "$WORK/fifo.json"
+  expect_fail "a FIFO as the scene file" "FIFO, not a regular file" "$WORK/fifo.json" -o "$out"
+  expect_fail "/dev/zero as an OBJ file" "OBJ file '/dev/zero'.*character device" \
+    "$(scene dev_zero "{$CAM, \"shapes\": [{\"type\": \"obj\", \"file\": \"/dev/zero\"}], $LIGHT}")" -o "$out"
+  # A NUL byte in a scene file is named as such, with its place.
+  printf '{"camera": {"width": 16,\0 "height": 16}}' >"$WORK/nul.json"
+  expect_fail "a NUL byte in the scene file" "line 1, column [0-9]+ \\(byte 25\\): a NUL byte" "$WORK/nul.json" -o "$out"
+  # Values that would overflow float32 paths are refused, not rendered black.
+  expect_fail "intensity 1e38" "intensity = 1e\\+38 is above 1e\\+20" \
+    "$(scene huge_intensity "{$CAM, \"shapes\": [$FLOOR], \"lights\": [{\"type\": \"point\", \"position\": [0, 1.2, 0], \"intensity\": 1e38}]}")" -o "$out"
+  # An option name is quoted with its control characters escaped: still one line.
+  expect_fail "option name with a newline" "unknown renderer option 'a\\\\nb'" "$TINY" -o "$out" --option "$(printf 'a\nb')=1"
 }
 
 hex4() { od -An -tx1 -N4 "$1" | tr -d ' \n'; }

@@ -399,7 +399,7 @@ std::vector<double> host_importances(const DeviceScene& ds, fp64::vrc_real3 x, d
       axis = n / (2 * area);
       position = fp64::from_cl(t.v0) + (a + b) * (1.0 / 3.0);
     }
-    q.push_back(fp64::vrc_light_importance(l.type, lum, position, axis, l.cos_cutoff, l.cos_beam, l.cutoff,
+    q.push_back(fp64::vrc_light_importance(l.type, lum, position, axis, l.cutoff, l.beam,
                                            l.inv_transition, area, x, sigma, eps));
   }
   return q;
@@ -437,7 +437,7 @@ std::string ill_conditioned(const DeviceScene& ds, const float* p, size_t index,
       double c = fp64::dot(w, fp64::from_cl(l.direction));
       if (l.type == VRC_LIGHT_COSINE && std::fabs(c) < 1e-4) return "cosine horizon";
       double angle = std::acos(std::min(1.0, std::max(-1.0, c)));
-      double beam = std::acos(double(l.cos_beam)), cut = double(l.cutoff);
+      double beam = double(l.beam), cut = double(l.cutoff);
       if (l.type == VRC_LIGHT_SPOT && (std::fabs(angle - beam) < 0.01 * M_PI / 180 || std::fabs(angle - cut) < 0.01 * M_PI / 180))
         return "spot cone edge";
     }

@@ -199,6 +199,16 @@ int render(const Args& args, ProgressBar& progress) {
   const std::string png = args.output.substr(0, args.output.size() - 4) + ".png";
   check_writable_folder(args.output);
   if (!args.stats.empty()) check_writable_folder(args.stats);
+  // The debug views are checked before rendering, so a bad one fails before any image is written.
+  for (const auto& [flag, path] : {std::pair<const char*, std::string>{"--debug-records", args.debug_records},
+                                   std::pair<const char*, std::string>{"--debug-heatmap", args.debug_heatmap}}) {
+    if (path.empty()) continue;
+    if (args.integrator != "rc")
+      fail(std::string(flag) + " needs --integrator rc (the debug views are the radiance cache's)");
+    if (!ends_with_nocase(path, ".exr") && !ends_with_nocase(path, ".png"))
+      fail(std::string(flag) + ": '" + path + "' must end in .exr or .png");
+    check_writable_folder(path);
+  }
 
   Handles h;
   h.device = vrcNewDevice(args.device.empty() ? nullptr : args.device.c_str());

@@ -23,9 +23,11 @@ VRC_FN bool vrc_light_is_point_like(int type) {
 /* Radiant intensity of a point-like light toward unit direction w (pointing away from the light). */
 VRC_FN float3 vrc_point_light_intensity(__global const vrc_light* l, float3 w) {
   if (l->type == VRC_LIGHT_POINT) return vrc_f3(l->intensity);
-  float c = dot(vrc_f3(l->direction), w);
-  float profile = l->type == VRC_LIGHT_COSINE ? fmax(0.0f, c)
-                                              : vrc_spot_profile(c, l->cos_cutoff, l->cos_beam, l->cutoff, l->inv_transition);
+  float3 axis = vrc_f3(l->direction);
+  float c = dot(axis, w);
+  float profile = l->type == VRC_LIGHT_COSINE
+                      ? fmax(0.0f, c)
+                      : vrc_spot_profile(c, length(cross(axis, w)), l->cutoff, l->beam, l->inv_transition);
   return vrc_f3(l->intensity) * profile;
 }
 

@@ -113,27 +113,31 @@ VRC_FN vrc_dual vrc_phase_term(vrc_real3 omega, vrc_real3 wi, vrc_real r, vrc_re
   return vrc_dual_chain(c, vrc_hg_eval(c.v, g), vrc_hg_dcos(c.v, g), vrc_hg_d2cos(c.v, g));
 }
 
-/* Mitsuba 3 spot profile in terms of c = cos(angle to the axis): 1 inside the beam, linear in angle
- * down to 0 at the cutoff. */
-VRC_FN vrc_real vrc_spot_profile(vrc_real c, vrc_real cos_cutoff, vrc_real cos_beam, vrc_real cutoff,
-                                 vrc_real inv_transition) {
-  if (c <= cos_cutoff) return 0;
-  if (c >= cos_beam) return 1;
-  return (cutoff - acos(c)) * inv_transition;
+/* Mitsuba 3 spot profile of the angle to the axis, given as its cosine c and sine s (s = |axis x w|):
+ * 1 inside the beam, linear in angle down to 0 at the cutoff. The angle is atan2(s, c), never a
+ * comparison of cosines: in float32 cos(0.0125 deg) rounds to 1, so a cone that narrow (and the
+ * transition of any cone under ~0.03 deg) would vanish, while s keeps full relative precision at
+ * small angles. cutoff and beam in radians. */
+VRC_FN vrc_real vrc_spot_profile(vrc_real c, vrc_real s, vrc_real cutoff, vrc_real beam, vrc_real inv_transition) {
+  vrc_real angle = atan2(s, c);
+  if (angle >= cutoff) return 0;
+  if (angle <= beam) return 1;
+  return (cutoff - angle) * inv_transition;
 }
 
 /* Angular emission profile of a point-like light toward x: 1 (point), max(0, a.w) (cosine), the
- * spot profile of a.w (spot). */
-VRC_FN vrc_dual vrc_emission_profile_term(int type, vrc_real3 axis, vrc_real3 wi, vrc_real r, vrc_real cos_cutoff,
-                                          vrc_real cos_beam, vrc_real cutoff, vrc_real inv_transition) {
+ * spot profile of the angle between a and w (spot). */
+VRC_FN vrc_dual vrc_emission_profile_term(int type, vrc_real3 axis, vrc_real3 wi, vrc_real r, vrc_real cutoff,
+                                          vrc_real beam, vrc_real inv_transition) {
   if (type == VRC_LIGHT_POINT) return vrc_dual_const(1);
   vrc_dual c = vrc_cosine_to_x(axis, -wi, r);
   if (type == VRC_LIGHT_COSINE) return c.v > 0 ? c : vrc_dual_const(0);
-  vrc_real f = vrc_spot_profile(c.v, cos_cutoff, cos_beam, cutoff, inv_transition);
-  if (c.v <= cos_cutoff || c.v >= cos_beam) return vrc_dual_const(f);
-  /* d/dc (cutoff - acos c) = (1 - c^2)^(-1/2); d2/dc2 = c (1 - c^2)^(-3/2) */
-  vrc_real s2 = fmax(1 - c.v * c.v, (vrc_real)1e-12), s = sqrt(s2);
-  return vrc_dual_chain(c, f, inv_transition / s, inv_transition * c.v / (s2 * s));
+  vrc_real s = length(cross(axis, wi));
+  vrc_real f = vrc_spot_profile(c.v, s, cutoff, beam, inv_transition);
+  if (f <= 0 || f >= 1) return vrc_dual_const(f);
+  /* d/dc (cutoff - acos c) = (1 - c^2)^(-1/2) = 1 / s; d2/dc2 = c (1 - c^2)^(-3/2) */
+  s = fmax(s, (vrc_real)1e-6);
+  return vrc_dual_chain(c, f, inv_transition / s, inv_transition * c.v / (s * s * s));
 }
 
 /* Cosine at an area-light point with unit normal n: cos' = -n.wi = n.w (0 behind the one-sided
@@ -163,7 +167,7 @@ VRC_FN int vrc_area_light_sample_boost(vrc_real3 x, vrc_real3 v0, vrc_real3 e1, 
  * lights use their centroid, with r^2 kept >= area so nearby ones are not overrated, and a cosine
  * floor so a light seen edge-on from its centroid stays possible. */
 VRC_FN vrc_real vrc_light_importance(int type, vrc_real luminance, vrc_real3 position, vrc_real3 axis,
-                                     vrc_real cos_cutoff, vrc_real cos_beam, vrc_real cutoff, vrc_real inv_transition,
+                                     vrc_real cutoff, vrc_real beam, vrc_real inv_transition,
                                      vrc_real area, vrc_real3 x, vrc_real sigma, vrc_real r_min) {
   if (type == VRC_LIGHT_DIRECTIONAL) return luminance;
   vrc_real3 v = position - x;
@@ -177,7 +181,7 @@ VRC_FN vrc_real vrc_light_importance(int type, vrc_real luminance, vrc_real3 pos
     return luminance * area * fmax(c / r, (vrc_real)0.05) / fmax(r * r, area) * attenuation;
   }
   vrc_real profile =
-      vrc_emission_profile_term(type, axis, wi, r, cos_cutoff, cos_beam, cutoff, inv_transition).v;
+      vrc_emission_profile_term(type, axis, wi, r, cutoff, beam, inv_transition).v;
   return luminance * profile / (r * r) * attenuation;
 }
 

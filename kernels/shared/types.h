@@ -62,9 +62,9 @@ typedef struct {
   vrc_float4 intensity; /* W/sr; W/m^2 (directional); radiance (area) */
   int type;
   int triangle;         /* area: index into the triangle array */
-  float cos_cutoff;     /* spot */
-  float cos_beam;       /* spot */
   float cutoff;         /* spot, radians */
+  float beam;           /* spot: beam_width, radians (compared as angles: see vrc_spot_profile) */
+  float pad_spot;
   float inv_transition; /* spot: 1 / (cutoff - beam_width), radians */
   float pmf;            /* probability of choosing this light */
   float cdf;            /* sum of pmf up to and including this light */

@@ -10,6 +10,7 @@
 
 #include "api/error.h"
 #include "api/handles.h"
+#include "api/quote.h"
 #include "io/image_io.h"
 #include "vrc.h"
 #include "render/multiple_scatter.h"
@@ -352,8 +353,8 @@ VRC_API const char* vrcGetDeviceString(VRCDevice device, const char* name) {
     if (std::strcmp(name, "platform") == 0) return dev.platform().c_str();
     if (std::strcmp(name, "type") == 0) return dev.type().c_str();
     if (std::strcmp(name, "spec") == 0) return dev.spec().c_str();
-    fail(VRC_ERROR_INVALID_ARGUMENT, std::string("unknown device property \"") + name +
-                                         "\" (known: name, platform, type, spec)");
+    fail(VRC_ERROR_INVALID_ARGUMENT, "unknown device property " + squote(name) +
+                                         " (known: name, platform, type, spec)");
   });
 }
 
@@ -712,10 +713,10 @@ VRC_API VRCError vrcGetRendererImage(VRCRenderer renderer, const char* name, flo
     require_pointer(rgb, "rgb");
     auto lock = lock_renderer(r);
     const std::vector<float>* img = r->renderer.image(name);
-    require(img != nullptr, "the last render of integrator '" + r->renderer.integrator_name() + "' has no image '" +
-                                std::string(name) + "'");
-    require(float_count >= img->size(), "rgb holds " + std::to_string(float_count) + " floats, image '" +
-                                            std::string(name) + "' needs " + std::to_string(img->size()));
+    require(img != nullptr, "the last render of integrator '" + r->renderer.integrator_name() + "' has no image " +
+                                squote(name));
+    require(float_count >= img->size(), "rgb holds " + std::to_string(float_count) + " floats, image " +
+                                            squote(name) + " needs " + std::to_string(img->size()));
     std::memcpy(rgb, img->data(), img->size() * sizeof(float));
   });
 }
@@ -741,15 +742,15 @@ VRC_API VRCError vrcWriteImage(const char* path, const float* rgb, int width, in
     std::string ext = dot != std::string::npos && p[dot] == '.' ? p.substr(dot) : "";
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     require(ext == ".exr" || ext == ".png",
-            "cannot write '" + p + "': the extension must be .exr or .png" +
-                (ext.empty() ? std::string() : " (got " + ext + ")"));
+            "cannot write " + squote(p) + ": the extension must be .exr or .png" +
+                (ext.empty() ? std::string() : " (got " + squote(ext) + ")"));
     const size_t count = 3 * static_cast<size_t>(width) * static_cast<size_t>(height);
     std::vector<float> pixels(rgb, rgb + count);
     for (size_t i = 0; i < count; ++i)
       if (!std::isfinite(pixels[i]))
         fail(VRC_ERROR_INVALID_ARGUMENT, "pixel (" + std::to_string(i / 3 % static_cast<size_t>(width)) + ", " +
                                              std::to_string(i / 3 / static_cast<size_t>(width)) +
-                                             ") has a non-finite value; nothing written to '" + p + "'");
+                                             ") has a non-finite value; nothing written to " + squote(p));
     if (ext == ".exr")
       write_exr(p, width, height, pixels);
     else
@@ -770,9 +771,9 @@ VRC_API VRCError vrcReadImage(const char* path, float* rgb, size_t float_count, 
       read_exr(path, w, h, pixels);
       const size_t need = 3 * static_cast<size_t>(w) * static_cast<size_t>(h);
       require(float_count >= need, "rgb holds " + std::to_string(float_count) + " floats, the " +
-                                       std::to_string(w) + "x" + std::to_string(h) + " image in '" + path +
-                                       "' needs " + std::to_string(need));
-      require(pixels.size() >= need, "'" + std::string(path) + "': fewer pixels read than its size says",
+                                       std::to_string(w) + "x" + std::to_string(h) + " image in " + squote(path) +
+                                       " needs " + std::to_string(need));
+      require(pixels.size() >= need, squote(path) + ": fewer pixels read than its size says",
               VRC_ERROR_IO);
       std::memcpy(rgb, pixels.data(), need * sizeof(float));
     }

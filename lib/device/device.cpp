@@ -1,6 +1,10 @@
 // OpenCL device layer: device selection, include expansion of the embedded kernel sources,
 // program builds with an in-memory and an on-disk binary cache, and RAII buffers.
 #include "device/device.h"
+#include "api/quote.h"
+
+#include <chrono>
+#include <thread>
 
 #include <unistd.h>
 
@@ -217,7 +221,7 @@ std::shared_ptr<Device> Device::create(const std::string& spec_in) {
     size_t colon = spec.find(':');
     if (colon == std::string::npos || !parse_index(spec.substr(0, colon), want_p) ||
         !parse_index(spec.substr(colon + 1), want_d))
-      fail(VRC_ERROR_INVALID_ARGUMENT, "invalid device spec '" + spec + "'" + origin +
+      fail(VRC_ERROR_INVALID_ARGUMENT, "invalid device spec " + squote(spec) + origin +
                                            ": expected \"default\", \"cpu\", \"gpu\" or \"P:D\" (e.g. \"0:0\")");
     kind = Kind::Index;
   }
@@ -252,7 +256,7 @@ std::shared_ptr<Device> Device::create(const std::string& spec_in) {
       for (size_t d = 0; d < all[p].devices.size(); ++d)
         available += (available.empty() ? "" : "; ") + describe(p, d, all[p].platform, all[p].devices[d]);
     if (available.empty()) available = "none";
-    fail(VRC_ERROR_NO_DEVICE, "no OpenCL device matches '" + spec + "'" + origin + " (available: " + available + ")");
+    fail(VRC_ERROR_NO_DEVICE, "no OpenCL device matches " + squote(spec) + origin + " (available: " + available + ")");
   }
 
   std::shared_ptr<Device> dev(new Device());
@@ -322,6 +326,26 @@ Device::~Device() {
   if (context_) clReleaseContext(context_);
   // Devices from create() are root devices (never retained); from_cl() retained its device.
   if (device_ && spec_ == "interop") clReleaseDevice(device_);
+}
+
+void Device::wait(cl_event event, const char* what) {
+  const cl_int err = clWaitForEvents(1, &event);
+  if (err == CL_SUCCESS && !slow_event_release_) {
+    // Bounded, for runtimes that keep events longer: waiting is only for the reference it holds.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    for (;;) {
+      cl_uint refs = 0;
+      if (clGetEventInfo(event, CL_EVENT_REFERENCE_COUNT, sizeof refs, &refs, nullptr) != CL_SUCCESS || refs <= 1)
+        break;
+      if (std::chrono::steady_clock::now() > deadline) {
+        slow_event_release_ = true;
+        break;
+      }
+      std::this_thread::yield();
+    }
+  }
+  clReleaseEvent(event);
+  check_cl(err, what);
 }
 
 // ---- include expansion ------------------------------------------------------------------------
@@ -663,8 +687,10 @@ void Buffer::write(Device& device, const void* data, size_t bytes, size_t offset
           "buffer write of " + std::to_string(bytes) + " bytes at offset " + std::to_string(offset) +
               " exceeds the buffer (" + std::to_string(bytes_) + " bytes)");
   if (bytes == 0) return;
-  check_cl(clEnqueueWriteBuffer(device.queue(), mem_, CL_TRUE, offset, bytes, data, 0, nullptr, nullptr),
+  cl_event done = nullptr;
+  check_cl(clEnqueueWriteBuffer(device.queue(), mem_, CL_TRUE, offset, bytes, data, 0, nullptr, &done),
            "clEnqueueWriteBuffer");
+  device.wait(done, "clEnqueueWriteBuffer");
 }
 
 void Buffer::read(Device& device, void* data, size_t bytes, size_t offset) const {
@@ -673,17 +699,20 @@ void Buffer::read(Device& device, void* data, size_t bytes, size_t offset) const
           "buffer read of " + std::to_string(bytes) + " bytes at offset " + std::to_string(offset) +
               " exceeds the buffer (" + std::to_string(bytes_) + " bytes)");
   if (bytes == 0) return;
-  check_cl(clEnqueueReadBuffer(device.queue(), mem_, CL_TRUE, offset, bytes, data, 0, nullptr, nullptr),
+  cl_event done = nullptr;
+  check_cl(clEnqueueReadBuffer(device.queue(), mem_, CL_TRUE, offset, bytes, data, 0, nullptr, &done),
            "clEnqueueReadBuffer");
+  device.wait(done, "clEnqueueReadBuffer");
 }
 
 void Buffer::fill_zero(Device& device) {
   require(mem_ != nullptr, "fill of an empty buffer", VRC_ERROR_INVALID_OPERATION);
   if (bytes_ == 0) return;
   const cl_uchar zero = 0;
-  // The queue is in-order, so every later command (kernels, blocking reads) sees the zeros.
-  check_cl(clEnqueueFillBuffer(device.queue(), mem_, &zero, sizeof(zero), 0, bytes_, 0, nullptr, nullptr),
+  cl_event done = nullptr;
+  check_cl(clEnqueueFillBuffer(device.queue(), mem_, &zero, sizeof(zero), 0, bytes_, 0, nullptr, &done),
            "clEnqueueFillBuffer");
+  device.wait(done, "clEnqueueFillBuffer");
 }
 
 }  // namespace vrc

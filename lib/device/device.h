@@ -65,6 +65,12 @@ class Device {
   // or "" when none can be determined.
   static std::string cache_dir();
 
+  // Waits for a command vrc enqueued and releases its event only after the runtime has released
+  // its own reference. PoCL wakes the waiting thread before its worker retires the command, and a
+  // command holds a reference to its queue: without this, vrc's last command could still hold the
+  // caller's queue (interop) after the vrc call returned. Every vrc command goes through here.
+  void wait(cl_event event, const char* what);
+
  private:
   Device() = default;
   cl_context context_ = nullptr;
@@ -74,6 +80,8 @@ class Device {
   std::mutex mutex_;
   std::map<std::string, cl_program> programs_;
   std::atomic<int> cache_loads_{0}, source_builds_{0};
+  // Set when a runtime kept its reference to an event for longer than wait() allows: not waited for again.
+  std::atomic<bool> slow_event_release_{false};
 };
 
 // A device buffer (RAII). Empty uploads allocate one element so kernels always get a valid pointer.

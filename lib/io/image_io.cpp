@@ -18,6 +18,7 @@
 #include <fstream>
 
 #include "api/error.h"
+#include "api/quote.h"
 
 namespace vrc {
 namespace {
@@ -25,7 +26,7 @@ namespace {
 // Corrupt headers can claim absurd sizes; refuse them before allocating.
 constexpr size_t kMaxPixels = size_t(1) << 30;
 
-std::string quoted(const std::string& path) { return "'" + path + "'"; }
+std::string quoted(const std::string& path) { return squote(path); }
 
 std::string errno_text(int err, const char* fallback) {
   return err != 0 ? std::string(std::strerror(err)) : std::string(fallback);

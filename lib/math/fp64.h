@@ -33,6 +33,7 @@ inline vrc_real3 cross(vrc_real3 a, vrc_real3 b) {
 inline double length(vrc_real3 a) { return std::sqrt(dot(a, a)); }
 inline vrc_real3 normalize(vrc_real3 a) { return a / length(a); }
 using std::acos;
+using std::atan2;
 using std::exp;
 using std::fabs;
 using std::fmax;

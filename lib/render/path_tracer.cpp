@@ -74,9 +74,10 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
     check_cl(clSetKernelArg(kernel_, sample_begin_arg, sizeof(cl_int), &begin), "clSetKernelArg(vrc_pt)");
     check_cl(clSetKernelArg(kernel_, sample_begin_arg + 1, sizeof(cl_int), &count), "clSetKernelArg(vrc_pt)");
     size_t local = kWorkGroupSize, global = (pixels + local - 1) / local * local;  // see kWorkGroupSize
-    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, nullptr),
+    cl_event launched = nullptr;
+    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &launched),
              "clEnqueueNDRangeKernel(vrc_pt)");
-    check_cl(clFinish(device_.queue()), "clFinish(vrc_pt)");
+    device_.wait(launched, "vrc_pt");
     done += count;
     double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed < 0.5) batch = std::min(batch * 2, 64);

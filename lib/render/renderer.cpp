@@ -3,6 +3,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include "api/error.h"
+#include "api/quote.h"
 #include "device/device.h"
 #include "render/path_tracer.h"
 #include "render/radiance_cache.h"
@@ -56,13 +57,13 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"rr_depth", {true, 5, 1, 1 << 20}},
     };
   } else {
-    fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator '" + integrator + "' (available: pt, rc)");
+    fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator " + squote(integrator) + " (available: pt, rc)");
   }
 }
 
 void Renderer::set_int(const std::string& name, int value) {
   auto it = options_.find(name);
-  require(it != options_.end(), "unknown renderer option '" + name + "' for integrator '" + integrator_name_ + "'");
+  require(it != options_.end(), "unknown renderer option " + squote(name) + " for integrator '" + integrator_name_ + "'");
   Option& o = it->second;
   require(o.is_int, "renderer option '" + name + "' is a float: use vrcSetRenderer1f");
   require(value >= o.min && value <= o.max, "renderer option '" + name + "' = " + std::to_string(value) +
@@ -73,7 +74,7 @@ void Renderer::set_int(const std::string& name, int value) {
 
 void Renderer::set_float(const std::string& name, float value) {
   auto it = options_.find(name);
-  require(it != options_.end(), "unknown renderer option '" + name + "' for integrator '" + integrator_name_ + "'");
+  require(it != options_.end(), "unknown renderer option " + squote(name) + " for integrator '" + integrator_name_ + "'");
   Option& o = it->second;
   require(!o.is_int, "renderer option '" + name + "' is an integer: use vrcSetRenderer1i");
   require(o.min <= o.max, "renderer option '" + name + "' is not settable");
@@ -84,19 +85,19 @@ void Renderer::set_float(const std::string& name, float value) {
 
 bool Renderer::is_int_option(const std::string& name) const {
   auto it = options_.find(name);
-  require(it != options_.end(), "unknown renderer option '" + name + "' for integrator '" + integrator_name_ + "'");
+  require(it != options_.end(), "unknown renderer option " + squote(name) + " for integrator '" + integrator_name_ + "'");
   return it->second.is_int;
 }
 
 int Renderer::get_int(const std::string& name) const {
   auto it = options_.find(name);
-  require(it != options_.end() && it->second.is_int, "unknown integer renderer option '" + name + "'");
+  require(it != options_.end() && it->second.is_int, "unknown integer renderer option " + squote(name));
   return int(it->second.value);
 }
 
 float Renderer::get_float(const std::string& name) const {
   auto it = options_.find(name);
-  require(it != options_.end() && !it->second.is_int, "unknown float renderer option '" + name + "'");
+  require(it != options_.end() && !it->second.is_int, "unknown float renderer option " + squote(name));
   return float(it->second.value);
 }
 
@@ -113,6 +114,7 @@ void Renderer::render() {
   std::vector<float> rgb;
   RenderStats stats;
   integrator_->render(*scene_, values, progress_, rgb, stats);
+  check_finite_result(rgb, stats);
   rgb_.swap(rgb);
   width_ = scene_->info().width;
   height_ = scene_->info().height;
@@ -145,6 +147,22 @@ void Renderer::render() {
   stats_json_ = j.dump();
 }
 
+
+void Renderer::check_finite_result(const std::vector<float>& rgb, const RenderStats& stats) const {
+  // An integrator drops a non-finite sample rather than let it poison a pixel; a render with any
+  // is refused here, for every integrator, so that no image that lost light silently reaches the
+  // caller (the previous image stays).
+  if (stats.invalid_samples > 0)
+    fail(VRC_ERROR_INVALID_OPERATION,
+         integrator_name_ + ": " + std::to_string(stats.invalid_samples) + " of " + std::to_string(stats.samples) +
+             " samples were not finite (float32 overflow or NaN); no image was produced");
+  const int width = scene_->info().width;
+  for (size_t i = 0; i < rgb.size(); ++i)
+    if (!std::isfinite(rgb[i]))
+      fail(VRC_ERROR_INVALID_OPERATION, integrator_name_ + ": pixel (" + std::to_string(i / 3 % size_t(width)) +
+                                            ", " + std::to_string(i / 3 / size_t(width)) +
+                                            ") is not finite (float32 overflow or NaN); no image was produced");
+}
 
 const std::vector<float>* Renderer::image(const std::string& name) const {
   auto it = images_.find(name);

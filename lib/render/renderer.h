@@ -41,7 +41,9 @@ class Renderer {
   float get_float(const std::string& name) const;
   void set_scene(std::shared_ptr<const DeviceScene> scene);
   void set_progress(ProgressFn f) { progress_ = std::move(f); }
-  void render();  // throws VRC_ERROR_CANCELLED if the progress function returned false
+  // Throws VRC_ERROR_CANCELLED if the progress function returned false, VRC_ERROR_INVALID_OPERATION
+  // if a sample or pixel was not finite (nothing is kept of that render).
+  void render();
   int width() const { return width_; }
   int height() const { return height_; }
   const std::vector<float>& framebuffer() const { return rgb_; }
@@ -52,6 +54,8 @@ class Renderer {
 
  private:
   struct Option { bool is_int; double value, min, max; };
+  // Throws VRC_ERROR_INVALID_OPERATION when the integrator dropped samples or left a pixel non-finite.
+  void check_finite_result(const std::vector<float>& rgb, const RenderStats& stats) const;
   std::shared_ptr<Device> device_;
   std::string integrator_name_;
   std::unique_ptr<Integrator> integrator_;

@@ -30,9 +30,10 @@ class SceneKernel {
   // One work item per point, in groups of kWorkGroupSize (see there), blocking.
   void run(size_t n) {
     size_t local = kWorkGroupSize, global = (n + local - 1) / local * local;
-    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, nullptr),
+    cl_event done = nullptr;
+    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &done),
              "clEnqueueNDRangeKernel");
-    check_cl(clFinish(device_.queue()), "clFinish");
+    device_.wait(done, "clEnqueueNDRangeKernel");
   }
 
  private:

@@ -124,7 +124,7 @@ struct HostScene {
       axis = n / (2 * area);
       position = v0(l.triangle) + (a + b) * (1.0 / 3.0);
     }
-    return vrc_light_importance(l.type, lum, position, axis, l.cos_cutoff, l.cos_beam, l.cutoff, l.inv_transition, area,
+    return vrc_light_importance(l.type, lum, position, axis, l.cutoff, l.beam, l.inv_transition, area,
                                 x, sigma, eps);
   }
 };
@@ -201,7 +201,7 @@ void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, 
             vrc_real3 v = y - x;
             r = std::fmax(length(v), hs.eps);
             wi = v / r;
-            profile = vrc_emission_profile_term(l.type, from_cl(l.direction), wi, r, l.cos_cutoff, l.cos_beam, l.cutoff,
+            profile = vrc_emission_profile_term(l.type, from_cl(l.direction), wi, r, l.cutoff, l.beam,
                                                 l.inv_transition);
           }
           if (profile.v <= 0) continue;

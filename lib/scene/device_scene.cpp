@@ -136,10 +136,11 @@ void DeviceScene::build_lights() {
         d.type = VRC_LIGHT_SPOT;
         d.cutoff = l.cutoff_angle * kDegrees;
         float beam = std::min(l.beam_width, l.cutoff_angle) * kDegrees;
-        d.cos_cutoff = std::cos(d.cutoff);
-        d.cos_beam = std::cos(beam);
+        d.beam = beam;
         d.inv_transition = d.cutoff > beam ? 1.0f / (d.cutoff - beam) : 0.0f;
-        solid_angle = 2.0f * 3.14159265f * (1.0f - std::cos(0.5f * (d.cutoff + beam)));
+        // 2 pi (1 - cos a) written as 4 pi sin^2(a / 2): no cancellation for narrow cones.
+        const float half = 0.25f * (d.cutoff + beam), sin_half = std::sin(half);
+        solid_angle = 4.0f * 3.14159265f * sin_half * sin_half;
         break;
       }
       case LightType::Directional:

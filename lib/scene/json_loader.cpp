@@ -158,6 +158,12 @@ class StrictDomBuilder : public nlohmann::json_sax<json> {
 };
 
 json parse_strict(const std::string& text) {
+  // nlohmann's lexer reads a NUL byte as the end of the input ("unexpected end of input"), which
+  // hides what is wrong with the file: JSON text never contains one outside a \u0000 escape.
+  const size_t nul = text.find('\0');
+  // location() takes the 1-based count of bytes read, as nlohmann reports positions.
+  if (nul != std::string::npos)
+    fail(VRC_ERROR_PARSE, "malformed scene JSON at " + location(text, nul + 1) + ": a NUL byte (JSON text cannot contain one)");
   StrictDomBuilder builder(text);
   const bool ok = json::sax_parse(text, &builder, json::input_format_t::json, /*strict=*/true,
                                   /*ignore_comments=*/false);
@@ -526,7 +532,7 @@ void load_scene_json(Scene& scene, const std::string& json_text, const std::stri
 }
 
 void load_scene_file(Scene& scene, const std::string& path) {
-  const std::string text = scene_detail::read_text_file(path, "scene file");
+  const std::string text = scene_detail::read_text_file(path, "scene file", scene_detail::kMaxSceneFileBytes);
   const std::string base_dir = std::filesystem::path(path).parent_path().string();
   try {
     load_scene_json(scene, text, base_dir);

@@ -13,35 +13,6 @@
 namespace vrc {
 namespace scene_detail {
 
-std::string squote(const std::string& text) {
-  constexpr size_t kMaxShown = 1024;
-  std::string out = "'";
-  size_t shown = 0;
-  for (char ch : text) {
-    if (shown == kMaxShown) {
-      out += "...";
-      break;
-    }
-    const auto c = static_cast<unsigned char>(ch);
-    if (c == '\n') {
-      out += "\\n";
-    } else if (c == '\r') {
-      out += "\\r";
-    } else if (c == '\t') {
-      out += "\\t";
-    } else if (c < 0x20 || c == 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02x", c);
-      out += buf;
-    } else {
-      out += ch;
-    }
-    ++shown;
-  }
-  out += "'";
-  return out;
-}
-
 std::string fmt(float v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
@@ -124,6 +95,14 @@ void check_non_negative(const vec3& c, const std::string& label, const char* key
   require(ok, label + ": " + key + " = " + fmt_colour(c) + " must be finite and >= 0");
 }
 
+// Emitted quantities (intensity, irradiance, radiance): finite, >= 0 and at most kMaxEmission.
+void check_emission(const vec3& c, const std::string& label, const char* key) {
+  check_non_negative(c, label, key);
+  require(max_component(c) <= kMaxEmission,
+          label + ": " + key + " = " + fmt_colour(c) + " is above " + fmt(kMaxEmission) +
+              ", where float32 paths can overflow (1/r^2, phase and pdf factors multiply it); use larger units");
+}
+
 void check_finite(const vec3& v, const std::string& label, const char* key) {
   require(all_finite(v), label + ": " + key + " = " + fmt(v) + " must be finite");
 }
@@ -191,7 +170,7 @@ void check_camera(const Camera& camera) {
 
 void check_material(const Material& material, const std::string& label) {
   check_unit_colour(material.albedo, label, "albedo");
-  check_non_negative(material.emission, label, "emission");
+  check_emission(material.emission, label, "emission");
 }
 
 // Shortest mean free path accepted, in float32 ulps of the medium's largest coordinate (Scene::validate).
@@ -218,7 +197,7 @@ void check_light(const Light& light, const std::string& label) {
       fail(VRC_ERROR_INVALID_ARGUMENT, label + ": unknown light type " + std::to_string(static_cast<int>(light.type)));
   }
   check_finite(light.position, label, "position");
-  check_non_negative(light.intensity, label, directional ? "irradiance" : "intensity");
+  check_emission(light.intensity, label, directional ? "irradiance" : "intensity");
   if (light.type != LightType::Point) {
     check_finite(light.direction, label, "direction");
     require(length(dvec3(light.direction)) > 0.0, label + ": direction = " + fmt(light.direction) + " must be non-zero");
@@ -319,6 +298,8 @@ void Scene::validate() const {
                 fmt(float(resolution)) + " m); lower sigma_t to at most " + fmt(float(1.0 / resolution)) +
                 " (a medium that thick looks the same at any greater density) or move it nearer the origin");
   }
+
+  check_media_nesting(*this);
 
   for (size_t i = 0; i < lights.size(); ++i) check_light(lights[i], item_label("lights", i, ""));
 }

@@ -142,26 +142,8 @@ bool ignored_statement(std::string_view k) {
 
 }  // namespace
 
-namespace scene_detail {
-
-std::string read_text_file(const std::string& path, const char* what) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) fail(VRC_ERROR_IO, std::string("cannot open ") + what + " " + squote(path) + ": " + std::strerror(errno));
-  std::string data;
-  char buf[1 << 16];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) data.append(buf, n);
-  const bool failed = std::ferror(f) != 0;
-  const int err = errno;
-  std::fclose(f);
-  if (failed) fail(VRC_ERROR_IO, std::string("cannot read ") + what + " " + squote(path) + ": " + std::strerror(err));
-  return data;
-}
-
-}  // namespace scene_detail
-
 Mesh load_obj(const std::string& path) {
-  const std::string data = scene_detail::read_text_file(path, "OBJ file");
+  const std::string data = scene_detail::read_text_file(path, "OBJ file", scene_detail::kMaxObjFileBytes);
   Mesh mesh;
   mesh.name = std::filesystem::path(path).stem().string();
   const std::string where = "OBJ file " + squote(path);
