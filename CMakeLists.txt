@@ -11,6 +11,16 @@ endif()
 option(VRC_BUILD_TESTS "Build the test suite" ON)
 option(VRC_BUILD_EXAMPLES "Build vrc-render and the examples" ON)
 option(VRC_BUILD_BENCH "Build the benchmarks" ON)
+# Sanitizers for every target, e.g. -DVRC_SANITIZE=address,undefined (scripts/sanitize.sh). Undefined
+# behaviour is fatal, so a test that hits it fails.
+set(VRC_SANITIZE "" CACHE STRING "comma-separated -fsanitize= list for every target (empty: none)")
+if(VRC_SANITIZE)
+  add_compile_options(-fsanitize=${VRC_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${VRC_SANITIZE})
+  if(VRC_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
 
 include(GNUInstallDirs)
 find_package(OpenCL REQUIRED)

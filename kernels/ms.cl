@@ -105,7 +105,8 @@ VRC_FN float3 vrc_ms_nee_medium(const vrc_scene* s, __global const vrc_light* l,
   }
   if (f.v <= 0.0f) return (float3)(0.0f);
   float3 tau, dtau[3];
-  float short_by = area_light ? vrc_leave_tmin(&s->tris[l->triangle], wi) : 0.0f;
+  float short_by = area_light ? vrc_leave_tmin(&s->tris[l->triangle], wi)
+                              : vrc_point_light_clearance(p, vrc_f3(l->position), r);
   if (!vrc_optical_depth(s, p, wi, r, infinite, short_by, medium, &tau, dtau)) return (float3)(0.0f);
   float3 tr_I = vrc_exp3(-tau) * vrc_f3(l->intensity) * scale;
   if (clamped) return f.v * tr_I;
@@ -125,7 +126,7 @@ VRC_FN float3 vrc_ms_nee_surface(const vrc_scene* s, __global const vrc_light* l
   if (cos_i <= 0.0f || vrc_max3(ls.L) <= 0.0f) return (float3)(0.0f);
   float bsdf_pdf = cos_i * VRC_INV_PI;
   float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, bsdf_pdf) : 1.0f;
-  float dist = ls.pdf > 0.0f ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
+  float dist = vrc_shadow_length(s, l, &ls, x);
   float3 tr_l = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium);
   return albedo * (VRC_INV_PI * cos_i) * ls.L * tr_l * (w / pmf);
 }

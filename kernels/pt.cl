@@ -54,7 +54,7 @@ VRC_FN float3 vrc_segment_light(const vrc_scene* s, float3 o, float3 d, float t,
   float3 wi = v / r;
   float3 I = vrc_point_light_intensity(l, -wi);
   if (vrc_max3(I) <= 0.0f) return (float3)(0.0f);
-  float3 tr_light = vrc_transmittance(s, x, wi, r, medium);
+  float3 tr_light = vrc_transmittance(s, x, wi, r - vrc_point_light_clearance(x, y, r), medium);
   return tr_t * sigma_s * vrc_hg_eval(dot(d, wi), g) * I / (r * r) * tr_light;
 }
 
@@ -125,7 +125,7 @@ VRC_FN float3 vrc_extended_light_segment(const vrc_scene* s, float3 o, float3 d,
     vrc_light_sample ls = vrc_sample_light(s, l, x, u1, u2);
     if (vrc_max3(ls.L) <= 0.0f || !(pdf > 0.0f)) continue;
     /* The connection stops short of the light's own plane by its rounding (as pt's NEE does). */
-    float dist = area ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
+    float dist = vrc_shadow_length(s, l, &ls, x);
     float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium);
     sum += vrc_medium_tr(s, medium, t) * sigma_s * vrc_hg_eval(dot(d, ls.wi), g) * ls.L * tr_l / pdf;
   }
@@ -215,7 +215,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
               float ph = vrc_hg_eval(dot(d, ls.wi), g);
               float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, ph) : 1.0f;
               /* An area light: stop short of its own plane's rounding. */
-              float dist = ls.pdf > 0.0f ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
+              float dist = vrc_shadow_length(s, l, &ls, x);
               float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium);
               L += beta * (tr_a * sigma_s / pdf_a) * ph * ls.L * tr_l * (w / pmf);
             }
@@ -284,7 +284,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
       if (cos_i > 0.0f && vrc_max3(ls.L) > 0.0f) {
         float bsdf_pdf = cos_i * VRC_INV_PI;
         float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, bsdf_pdf) : 1.0f;
-        float dist = ls.pdf > 0.0f ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
+        float dist = vrc_shadow_length(s, l, &ls, x);
         float3 tr_l = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium);
         L += beta * albedo * (VRC_INV_PI * cos_i) * ls.L * tr_l * (w / pmf);
       }

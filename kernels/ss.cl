@@ -156,7 +156,8 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
                          profile);
       }
       float3 tau, dtau[3];
-      float short_by = area_light ? vrc_leave_tmin(&tris[l->triangle], wi) : 0.0f;
+      float short_by = area_light ? vrc_leave_tmin(&tris[l->triangle], wi)
+                                  : vrc_point_light_clearance(x, vrc_f3(l->position), r);
       if (!vrc_optical_depth(&s, x, wi, r, infinite, short_by, medium, &tau, dtau)) continue;
       vrc_ss_accumulate(&acc, f, tau, dtau, vrc_f3(l->intensity), 1.0f / (pdf * (float)n), wi, r, !infinite);
     }
@@ -180,7 +181,8 @@ VRC_FN int vrc_ss_lit(const vrc_scene* s, float3 p, const vrc_ss_choice* ch, int
   } else if (vrc_max3(vrc_point_light_intensity(l, -wi)) <= 0.0f) {
     return 0;
   }
-  float short_by = l->type == VRC_LIGHT_AREA ? vrc_leave_tmin(&s->tris[l->triangle], wi) : 0.0f;
+  float short_by = l->type == VRC_LIGHT_AREA ? vrc_leave_tmin(&s->tris[l->triangle], wi)
+                                              : vrc_point_light_clearance(p, vrc_f3(l->position), r);
   return vrc_optical_depth(s, p, wi, r, 0, short_by, medium, &tau, dtau);
 }
 

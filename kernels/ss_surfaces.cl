@@ -81,7 +81,7 @@ VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_tria
   float cos_i = dot(ns, ls.wi);
   if (cos_i <= 0.0f || vrc_max3(ls.L) <= 0.0f) return (float3)(0.0f);
   /* Area lights: stop short of the emitter's plane, as pt.cl does. */
-  float dist = ls.pdf > 0.0f ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
+  float dist = vrc_shadow_length(s, l, &ls, y);
   float3 tr = vrc_transmittance_from(s, y, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium);
   return albedo * (VRC_INV_PI * cos_i) * ls.L * tr * (1.0f / pmf);
 }

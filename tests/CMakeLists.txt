@@ -16,6 +16,17 @@ if(VRC_TEST_SOURCES)
                        PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}")
 endif()
 
+# The hard-case suite (ctest -L hard): its own binary, so that its cases carry the label.
+file(GLOB VRC_HARD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hard/*.cpp)
+if(VRC_HARD_SOURCES)
+  add_executable(vrc_hard_tests ${VRC_HARD_SOURCES})
+  target_include_directories(vrc_hard_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(vrc_hard_tests PRIVATE vrc_static GTest::gtest_main)
+  target_compile_options(vrc_hard_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  gtest_discover_tests(vrc_hard_tests DISCOVERY_TIMEOUT 120
+                       PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" LABELS hard)
+endif()
+
 if(TARGET vrc-render)
   # Each bad input exits 1 with one line on stderr; a good run writes EXR + PNG + stats.
   add_test(NAME cli.bad_inputs

@@ -39,6 +39,17 @@ VRC_FN float vrc_light_distance(float3 v, float3 x, float3 y) {
   return fmax(length(v), fmax(VRC_ULP * fmax(vrc_mag3(x), vrc_mag3(y)), 1e-18f));
 }
 
+/* How far short of a point-like light at y a shadow ray from x stops: VRC_POINT_LIGHT_CLEARANCE
+ * ulps of the two points' coordinates (2.4e-4 m at 1 m from the origin), at most half the way. A
+ * light on a surface (or within rounding of it) then lights both sides of that surface fully; were
+ * the ray to end exactly at y, the rounding of each ray's hit on the surface through y would decide
+ * whether it was blocked (an undefined 0.83 of Mitsuba's answer). The cost: an occluder closer to
+ * the light than the clearance does not shadow it (docs/robustness.md). */
+#define VRC_POINT_LIGHT_CLEARANCE 4096.0f
+VRC_FN float vrc_point_light_clearance(float3 x, float3 y, float r) {
+  return fmin(VRC_POINT_LIGHT_CLEARANCE * VRC_ULP * fmax(vrc_mag3(x), vrc_mag3(y)), 0.5f * r);
+}
+
 typedef struct {
   float3 wi;    /* unit direction from the shading point toward the light */
   float dist;   /* distance to the light sample (INFINITY: directional) */
@@ -92,6 +103,15 @@ VRC_FN float vrc_area_light_pdf(const vrc_scene* s, __global const vrc_triangle*
   float area2 = length(n);
   float cos_l = fabs(dot(n, d)) / area2;
   return s->lights[tri->light].pmf * t * t / (0.5f * area2 * cos_l);
+}
+
+/* Length of the shadow ray of light sample ls taken at x: short of an area light's own plane by that
+ * plane's rounding (vrc_leave_tmin), short of a point-like light by its clearance; infinite for a
+ * directional light. */
+VRC_FN float vrc_shadow_length(const vrc_scene* s, __global const vrc_light* l, const vrc_light_sample* ls, float3 x) {
+  if (l->type == VRC_LIGHT_DIRECTIONAL) return ls->dist;
+  if (l->type == VRC_LIGHT_AREA) return ls->dist - vrc_leave_tmin(&s->tris[l->triangle], ls->wi);
+  return ls->dist - vrc_point_light_clearance(x, vrc_f3(l->position), ls->dist);
 }
 
 #endif

@@ -328,22 +328,45 @@ Device::~Device() {
   if (device_ && spec_ == "interop") clReleaseDevice(device_);
 }
 
-void Device::wait(cl_event event, const char* what) {
-  const cl_int err = clWaitForEvents(1, &event);
-  if (err == CL_SUCCESS && !slow_event_release_) {
-    // Bounded, for runtimes that keep events longer: waiting is only for the reference it holds.
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-    for (;;) {
-      cl_uint refs = 0;
-      if (clGetEventInfo(event, CL_EVENT_REFERENCE_COUNT, sizeof refs, &refs, nullptr) != CL_SUCCESS || refs <= 1)
-        break;
-      if (std::chrono::steady_clock::now() > deadline) {
-        slow_event_release_ = true;
-        break;
-      }
-      std::this_thread::yield();
+namespace {
+
+// Set once a runtime kept a reference longer than wait_until_settled allows; then not waited for again.
+std::atomic<bool> slow_release{false};
+
+// Spins (yielding) until count() <= settled, for at most a second.
+template <class Count>
+void wait_until_settled(Count count, cl_uint settled) {
+  if (slow_release) return;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+  for (;;) {
+    cl_uint refs = 0;
+    if (!count(refs) || refs <= settled) return;
+    if (std::chrono::steady_clock::now() > deadline) {
+      slow_release = true;
+      return;
     }
+    std::this_thread::yield();
   }
+}
+
+}  // namespace
+
+unsigned long long Device::global_memory() const {
+  cl_ulong bytes = 0;
+  return clGetDeviceInfo(device_, CL_DEVICE_GLOBAL_MEM_SIZE, sizeof bytes, &bytes, nullptr) == CL_SUCCESS ? bytes : 0;
+}
+
+unsigned long long Device::max_allocation() const {
+  cl_ulong bytes = 0;
+  return clGetDeviceInfo(device_, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof bytes, &bytes, nullptr) == CL_SUCCESS ? bytes : 0;
+}
+
+void Device::wait(cl_event event, const char* what, cl_uint settled_refs) {
+  const cl_int err = clWaitForEvents(1, &event);
+  if (err == CL_SUCCESS)
+    wait_until_settled([&](cl_uint& refs) {
+      return clGetEventInfo(event, CL_EVENT_REFERENCE_COUNT, sizeof refs, &refs, nullptr) == CL_SUCCESS;
+    }, settled_refs);
   clReleaseEvent(event);
   check_cl(err, what);
 }
@@ -661,8 +684,18 @@ Buffer::Buffer(Device& device, size_t bytes, cl_mem_flags flags) {
   bytes_ = bytes;
 }
 
-Buffer::~Buffer() {
-  if (mem_) clReleaseMemObject(mem_);
+Buffer::~Buffer() { release(); }
+
+void Buffer::release() {
+  if (!mem_) return;
+  // A finished command may still hold the buffer (PoCL drops it on its worker thread, see
+  // Device::wait); releasing ours before that would leave the free, and the release of the
+  // buffer's last event with its queue reference, to that thread, after vrc returned.
+  wait_until_settled([&](cl_uint& refs) {
+    return clGetMemObjectInfo(mem_, CL_MEM_REFERENCE_COUNT, sizeof refs, &refs, nullptr) == CL_SUCCESS;
+  }, 1);
+  clReleaseMemObject(mem_);
+  mem_ = nullptr;
 }
 
 Buffer::Buffer(Buffer&& o) noexcept : mem_(o.mem_), bytes_(o.bytes_) {
@@ -672,7 +705,7 @@ Buffer::Buffer(Buffer&& o) noexcept : mem_(o.mem_), bytes_(o.bytes_) {
 
 Buffer& Buffer::operator=(Buffer&& o) noexcept {
   if (this != &o) {
-    if (mem_) clReleaseMemObject(mem_);
+    release();
     mem_ = o.mem_;
     bytes_ = o.bytes_;
     o.mem_ = nullptr;
@@ -690,7 +723,7 @@ void Buffer::write(Device& device, const void* data, size_t bytes, size_t offset
   cl_event done = nullptr;
   check_cl(clEnqueueWriteBuffer(device.queue(), mem_, CL_TRUE, offset, bytes, data, 0, nullptr, &done),
            "clEnqueueWriteBuffer");
-  device.wait(done, "clEnqueueWriteBuffer");
+  device.wait(done, "clEnqueueWriteBuffer", 2);
 }
 
 void Buffer::read(Device& device, void* data, size_t bytes, size_t offset) const {
@@ -702,7 +735,7 @@ void Buffer::read(Device& device, void* data, size_t bytes, size_t offset) const
   cl_event done = nullptr;
   check_cl(clEnqueueReadBuffer(device.queue(), mem_, CL_TRUE, offset, bytes, data, 0, nullptr, &done),
            "clEnqueueReadBuffer");
-  device.wait(done, "clEnqueueReadBuffer");
+  device.wait(done, "clEnqueueReadBuffer", 2);
 }
 
 void Buffer::fill_zero(Device& device) {
@@ -712,7 +745,7 @@ void Buffer::fill_zero(Device& device) {
   cl_event done = nullptr;
   check_cl(clEnqueueFillBuffer(device.queue(), mem_, &zero, sizeof(zero), 0, bytes_, 0, nullptr, &done),
            "clEnqueueFillBuffer");
-  device.wait(done, "clEnqueueFillBuffer");
+  device.wait(done, "clEnqueueFillBuffer", 2);
 }
 
 }  // namespace vrc

@@ -42,6 +42,9 @@ class Device {
   const std::string& platform() const { return platform_; }
   const std::string& type() const { return type_; }  // "cpu", "gpu" or "other"
   const std::string& spec() const { return spec_; }  // "P:D", or "interop"
+  // CL_DEVICE_GLOBAL_MEM_SIZE and CL_DEVICE_MAX_MEM_ALLOC_SIZE, bytes (0 if the query fails).
+  unsigned long long global_memory() const;
+  unsigned long long max_allocation() const;
 
   // The program built from kernels/<main_file> (its #include "..." lines expanded from the
   // embedded sources) with `options`. Built once per device, source hash and options; binaries are
@@ -65,11 +68,13 @@ class Device {
   // or "" when none can be determined.
   static std::string cache_dir();
 
-  // Waits for a command vrc enqueued and releases its event only after the runtime has released
-  // its own reference. PoCL wakes the waiting thread before its worker retires the command, and a
-  // command holds a reference to its queue: without this, vrc's last command could still hold the
-  // caller's queue (interop) after the vrc call returned. Every vrc command goes through here.
-  void wait(cl_event event, const char* what);
+  // Waits for a command vrc enqueued, then until the runtime has let go of it, and releases the
+  // event. PoCL wakes the waiting thread first and only then, on its worker thread, drops the
+  // command's references to its buffers and its own reference to the event, which holds the queue:
+  // without this wait, vrc's last command could still hold a caller's queue (interop) after the vrc
+  // call returned. `settled_refs`: the event's reference count once the runtime is done with it
+  // (1, ours, plus one for each buffer the command touched, as PoCL keeps a buffer's last event).
+  void wait(cl_event event, const char* what, cl_uint settled_refs);
 
  private:
   Device() = default;
@@ -80,8 +85,6 @@ class Device {
   std::mutex mutex_;
   std::map<std::string, cl_program> programs_;
   std::atomic<int> cache_loads_{0}, source_builds_{0};
-  // Set when a runtime kept its reference to an event for longer than wait() allows: not waited for again.
-  std::atomic<bool> slow_event_release_{false};
 };
 
 // A device buffer (RAII). Empty uploads allocate one element so kernels always get a valid pointer.
@@ -108,6 +111,7 @@ class Buffer {
   size_t bytes() const { return bytes_; }
 
  private:
+  void release();
   cl_mem mem_ = nullptr;
   size_t bytes_ = 0;
 };

@@ -77,7 +77,7 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
     cl_event launched = nullptr;
     check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &launched),
              "clEnqueueNDRangeKernel(vrc_pt)");
-    device_.wait(launched, "vrc_pt");
+    device_.wait(launched, "vrc_pt", 1 + 9);  // 9 buffers: info, 5 of the scene, accum, invalid, counters
     done += count;
     double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed < 0.5) batch = std::min(batch * 2, 64);

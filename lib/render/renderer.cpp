@@ -5,6 +5,7 @@
 #include "api/error.h"
 #include "api/quote.h"
 #include "device/device.h"
+#include "render/memory_budget.h"
 #include "render/path_tracer.h"
 #include "render/radiance_cache.h"
 #include "scene/device_scene.h"
@@ -111,10 +112,11 @@ void Renderer::render() {
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
   std::map<std::string, double> values;
   for (const auto& [name, o] : options_) values[name] = o.value;
+  check_memory_budget(*device_, integrator_name_, scene_->info().width, scene_->info().height, values);
   std::vector<float> rgb;
   RenderStats stats;
   integrator_->render(*scene_, values, progress_, rgb, stats);
-  check_finite_result(rgb, stats);
+  require_finite_render(integrator_name_, rgb, scene_->info().width, stats);
   rgb_.swap(rgb);
   width_ = scene_->info().width;
   height_ = scene_->info().height;
@@ -148,19 +150,18 @@ void Renderer::render() {
 }
 
 
-void Renderer::check_finite_result(const std::vector<float>& rgb, const RenderStats& stats) const {
-  // An integrator drops a non-finite sample rather than let it poison a pixel; a render with any
-  // is refused here, for every integrator, so that no image that lost light silently reaches the
-  // caller (the previous image stays).
+void require_finite_render(const std::string& integrator, const std::vector<float>& rgb, int width,
+                           const RenderStats& stats) {
+  // Integrators drop a non-finite sample rather than let it poison a pixel; a render with any is
+  // refused here (the previous image stays).
   if (stats.invalid_samples > 0)
     fail(VRC_ERROR_INVALID_OPERATION,
-         integrator_name_ + ": " + std::to_string(stats.invalid_samples) + " of " + std::to_string(stats.samples) +
+         integrator + ": " + std::to_string(stats.invalid_samples) + " of " + std::to_string(stats.samples) +
              " samples were not finite (float32 overflow or NaN); no image was produced");
-  const int width = scene_->info().width;
   for (size_t i = 0; i < rgb.size(); ++i)
     if (!std::isfinite(rgb[i]))
-      fail(VRC_ERROR_INVALID_OPERATION, integrator_name_ + ": pixel (" + std::to_string(i / 3 % size_t(width)) +
-                                            ", " + std::to_string(i / 3 / size_t(width)) +
+      fail(VRC_ERROR_INVALID_OPERATION, integrator + ": pixel (" + std::to_string(i / 3 % size_t(width)) + ", " +
+                                            std::to_string(i / 3 / size_t(width)) +
                                             ") is not finite (float32 overflow or NaN); no image was produced");
 }
 

@@ -22,6 +22,12 @@ struct RenderStats {
   std::map<std::string, std::vector<float>> images;        // auxiliary images (debug views), RGB
 };
 
+// Throws VRC_ERROR_INVALID_OPERATION, naming the integrator, when a render dropped non-finite
+// samples (stats.invalid_samples) or left a pixel of rgb (width pixels a row) non-finite: no image
+// that lost light silently reaches the caller. Renderer::render checks every integrator's result.
+void require_finite_render(const std::string& integrator, const std::vector<float>& rgb, int width,
+                           const RenderStats& stats);
+
 class Integrator {
  public:
   virtual ~Integrator() = default;
@@ -54,8 +60,7 @@ class Renderer {
 
  private:
   struct Option { bool is_int; double value, min, max; };
-  // Throws VRC_ERROR_INVALID_OPERATION when the integrator dropped samples or left a pixel non-finite.
-  void check_finite_result(const std::vector<float>& rgb, const RenderStats& stats) const;
+
   std::shared_ptr<Device> device_;
   std::string integrator_name_;
   std::unique_ptr<Integrator> integrator_;

@@ -26,21 +26,24 @@ class SceneKernel {
   ~SceneKernel() { clReleaseKernel(kernel_); }
   SceneKernel(const SceneKernel&) = delete;
   SceneKernel& operator=(const SceneKernel&) = delete;
-  void set(size_t size, const void* value) { check_cl(clSetKernelArg(kernel_, arg_++, size, value), "clSetKernelArg"); }
+  void set(size_t size, const void* value) {
+    check_cl(clSetKernelArg(kernel_, arg_++, size, value), "clSetKernelArg");
+    if (size == sizeof(cl_mem)) ++buffers_;  // at most the buffers (Device::wait's settled count)
+  }
   // One work item per point, in groups of kWorkGroupSize (see there), blocking.
   void run(size_t n) {
     size_t local = kWorkGroupSize, global = (n + local - 1) / local * local;
     cl_event done = nullptr;
     check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &done),
              "clEnqueueNDRangeKernel");
-    device_.wait(done, "clEnqueueNDRangeKernel");
+    device_.wait(done, "clEnqueueNDRangeKernel", 1 + buffers_);
   }
 
  private:
   Device& device_;
   cl_kernel kernel_ = nullptr;
   Buffer info_;
-  cl_uint arg_ = 0;
+  cl_uint arg_ = 0, buffers_ = 0;
 };
 
 // 3 floats per element to float4 (w = 0), the layout of the kernels' point and direction buffers.

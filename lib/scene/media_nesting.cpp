@@ -99,8 +99,10 @@ void check_media_nesting(const Scene& scene) {
       int a_in = 0, a_out = 0, b_in = 0, b_out = 0;
       classify(a, b, a_in, a_out);
       classify(b, a, b_in, b_out);
-      const bool straddles = (a_in > 0 && a_out > 0) || (b_in > 0 && b_out > 0);
-      if (straddles || edges_cross(a, b, overlap) || edges_cross(b, a, overlap))
+      // Nested: one lies wholly inside the other (the outer one's points may be inside the inner
+      // one where they share a face). Apart: neither has a point inside the other.
+      const bool nested = a_out == 0 || b_out == 0, apart = a_in == 0 && b_in == 0;
+      if ((!nested && !apart) || edges_cross(a, b, overlap) || edges_cross(b, a, overlap))
         fail(VRC_ERROR_INVALID_ARGUMENT,
              item_label("media", i, scene.media[i].name) + " and " + item_label("media", j, scene.media[j].name) +
                  " overlap partially: media may nest (one wholly inside the other) or be apart, but their "

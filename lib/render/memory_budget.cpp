@@ -1,0 +1,73 @@
+#include "render/memory_budget.h"
+
+#include <cstdio>
+#include <unistd.h>
+#include "api/error.h"
+#include "device/device.h"
+
+namespace vrc {
+namespace {
+
+// Bytes per pixel of the path tracer: the device accumulator (float4), its host copy (float4), the
+// image (RGB float) and the renderer's copy of it.
+constexpr double kPtDeviceBytesPerPixel = 16;
+constexpr double kPtHostBytesPerPixel = 16 + 12 + 12;
+// Bytes per march point of the radiance cache on the host: the point itself (48), its query, its
+// looked-up value and coverage.
+constexpr double kRcBytesPerMarchPoint = 48 + 16 + 12 + 8;
+
+double physical_memory() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? double(pages) * double(page) : 0.0;
+}
+
+std::string gigabytes(double bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g GB", bytes / 1e9);
+  return buf;
+}
+
+double option(const std::map<std::string, double>& options, const char* name, double fallback) {
+  auto it = options.find(name);
+  return it == options.end() ? fallback : it->second;
+}
+
+}  // namespace
+
+MemoryEstimate estimate_render_memory(const std::string& name, int width, int height,
+                                      const std::map<std::string, double>& options) {
+  const double pixels = double(width) * double(height);
+  MemoryEstimate e;
+  // Both integrators run the path tracer's launch (rc for its surface term).
+  e.device_bytes = e.largest_buffer = pixels * kPtDeviceBytesPerPixel;
+  e.host_bytes = pixels * kPtHostBytesPerPixel;
+  if (name == "rc") {
+    // At least march_points per camera ray through a medium, spp rays a pixel; gather rays add more.
+    const double points = pixels * option(options, "spp", 1) * option(options, "march_points", 1);
+    e.host_bytes += points * kRcBytesPerMarchPoint;
+  }
+  return e;
+}
+
+void check_memory_budget(const Device& device, const std::string& name, int width, int height,
+                         const std::map<std::string, double>& options) {
+  MemoryEstimate e = estimate_render_memory(name, width, height, options);
+  // A CPU device's buffers are host memory too.
+  if (device.type() == "cpu") e.host_bytes += e.device_bytes;
+  const std::string what = name + ": a " + std::to_string(width) + "x" + std::to_string(height) + " render needs ";
+  const std::string fix = "; render fewer pixels" + std::string(name == "rc" ? ", samples or march points" : " or samples");
+  const double host_limit = 0.5 * physical_memory();
+  if (host_limit > 0 && e.host_bytes > host_limit)
+    fail(VRC_ERROR_OUT_OF_MEMORY, what + "at least " + gigabytes(e.host_bytes) + " of host memory, more than half of the " +
+                                      gigabytes(2 * host_limit) + " this machine has" + fix);
+  const double device_limit = 0.75 * double(device.global_memory());
+  if (device_limit > 0 && e.device_bytes > device_limit)
+    fail(VRC_ERROR_OUT_OF_MEMORY, what + gigabytes(e.device_bytes) + " of device memory, more than 3/4 of the device's " +
+                                      gigabytes(double(device.global_memory())) + fix);
+  const double alloc_limit = double(device.max_allocation());
+  if (alloc_limit > 0 && e.largest_buffer > alloc_limit)
+    fail(VRC_ERROR_OUT_OF_MEMORY, what + "a device buffer of " + gigabytes(e.largest_buffer) +
+                                      ", more than the device's largest allocation of " + gigabytes(alloc_limit) + fix);
+}
+
+}  // namespace vrc
