@@ -88,6 +88,12 @@ if(VRC_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
+# libFuzzer harnesses of the scene loader and the OBJ reader (needs clang; scripts/fuzz.sh).
+option(VRC_FUZZ "Build the libFuzzer harnesses in tests/fuzz" OFF)
+if(VRC_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
+
 # Install: library, header, CMake package so that outside projects can find_package(vrc).
 include(CMakePackageConfigHelpers)
 install(TARGETS vrc EXPORT vrcTargets

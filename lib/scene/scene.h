@@ -76,6 +76,8 @@ Mesh make_box(const vec3& min_corner, const vec3& max_corner);
 Mesh make_sphere(const vec3& center, float radius, int segments = 48);
 // Triangulated OBJ ('v' and 'f' records, polygons fanned). Throws VRC_ERROR_IO / VRC_ERROR_PARSE.
 Mesh load_obj(const std::string& path);
+// The same from the file's text; `path` names it in messages and gives the mesh its name.
+Mesh parse_obj(const std::string& data, const std::string& path);
 
 // Adds the contents of a JSON scene (docs/scene-format.md) to `scene`. Relative paths resolve
 // against base_dir. Throws vrc::Error (VRC_ERROR_PARSE for malformed JSON or unknown keys,

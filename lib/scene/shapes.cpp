@@ -143,7 +143,10 @@ bool ignored_statement(std::string_view k) {
 }  // namespace
 
 Mesh load_obj(const std::string& path) {
-  const std::string data = scene_detail::read_text_file(path, "OBJ file", scene_detail::kMaxObjFileBytes);
+  return parse_obj(scene_detail::read_text_file(path, "OBJ file", scene_detail::kMaxObjFileBytes), path);
+}
+
+Mesh parse_obj(const std::string& data, const std::string& path) {
   Mesh mesh;
   mesh.name = std::filesystem::path(path).stem().string();
   const std::string where = "OBJ file " + squote(path);

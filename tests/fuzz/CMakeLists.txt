@@ -1,0 +1,14 @@
+# libFuzzer harnesses (-DVRC_FUZZ=ON with clang; scripts/fuzz.sh). Each links only the sources it
+# exercises, built with the fuzzer's coverage and ASan + UBSan.
+set(VRC_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+set(VRC_SCENE_SOURCES
+    ${PROJECT_SOURCE_DIR}/lib/scene/json_loader.cpp ${PROJECT_SOURCE_DIR}/lib/scene/scene.cpp
+    ${PROJECT_SOURCE_DIR}/lib/scene/shapes.cpp ${PROJECT_SOURCE_DIR}/lib/scene/input_file.cpp
+    ${PROJECT_SOURCE_DIR}/lib/scene/media_nesting.cpp ${PROJECT_SOURCE_DIR}/lib/geometry/point_in_mesh.cpp)
+foreach(harness scene_json obj)
+  add_executable(vrc_fuzz_${harness} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${harness}.cpp ${VRC_SCENE_SOURCES})
+  target_include_directories(vrc_fuzz_${harness} PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/lib)
+  target_compile_options(vrc_fuzz_${harness} PRIVATE ${VRC_FUZZ_FLAGS} -g -O1)
+  target_link_options(vrc_fuzz_${harness} PRIVATE ${VRC_FUZZ_FLAGS})
+  target_link_libraries(vrc_fuzz_${harness} PRIVATE nlohmann_json::nlohmann_json)
+endforeach()
