@@ -12,3 +12,10 @@ foreach(harness scene_json obj)
   target_link_options(vrc_fuzz_${harness} PRIVATE ${VRC_FUZZ_FLAGS})
   target_link_libraries(vrc_fuzz_${harness} PRIVATE nlohmann_json::nlohmann_json)
 endforeach()
+
+# C API call sequences: the whole library, built (with -DVRC_SANITIZE=fuzzer-no-link,address,undefined)
+# for coverage.
+add_executable(vrc_fuzz_c_api ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_c_api.cpp)
+target_compile_options(vrc_fuzz_c_api PRIVATE ${VRC_FUZZ_FLAGS} -g -O1)
+target_link_options(vrc_fuzz_c_api PRIVATE ${VRC_FUZZ_FLAGS})
+target_link_libraries(vrc_fuzz_c_api PRIVATE vrc_static)

@@ -146,7 +146,9 @@ TEST(HardCases, StrongForwardAndBackwardScattering) {
     ASSERT_EQ(rc.rgb.size(), pt.rgb.size());
     EXPECT_EQ(std::memcmp(rc.rgb.data(), pt.rgb.data(), rc.rgb.size() * sizeof(float)), 0) << "g " << c.g;
     ASSERT_GT(pt.mean(), 0.0);
-    if (c.converges) EXPECT_NEAR(render(s, "pt", 64, {}, 8).mean() / pt.mean(), 1.0, 0.1) << "g " << c.g;
+    if (c.converges) {
+      EXPECT_NEAR(render(s, "pt", 64, {}, 8).mean() / pt.mean(), 1.0, 0.1) << "g " << c.g;
+    }
   }
 }
 
