@@ -9,6 +9,7 @@ PACKAGES=(
   pocl-opencl-icd ocl-icd-opencl-dev opencl-headers clinfo
   libembree-dev libopenvdb-dev libboost-dev libboost-iostreams-dev libopenexr-dev libtbb-dev
   libgtest-dev nlohmann-json3-dev libcli11-dev libpng-dev
+  clang libclang-rt-14-dev  # libFuzzer, for scripts/fuzz.sh
 )
 
 missing=()

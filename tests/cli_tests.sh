@@ -152,6 +152,18 @@ run_good() {
   elif [[ ! -s "$dir/quiet.exr" || ! -s "$dir/quiet.png" ]]; then failed "--quiet" "images missing"
   else pass "--quiet prints nothing and writes the images"; fi
 
+  # Determinism (issue 14): the same seed on 1 and on 2 PoCL threads gives identical image bits.
+  local integ n same=1
+  for integ in pt rc; do
+    for n in 1 2; do
+      POCL_MAX_PTHREAD_COUNT=$n "$VRC" "$TINY" -o "$dir/det_${integ}_$n.exr" --integrator "$integ" --spp 2 --seed 5 -q \
+        >"$WORK/stdout" 2>"$WORK/stderr" </dev/null || same=0
+    done
+    cmp -s "$dir/det_${integ}_1.exr" "$dir/det_${integ}_2.exr" || same=0
+  done
+  if [[ $same -eq 1 ]]; then pass "1 and 2 PoCL threads give identical bits (pt, rc)"
+  else failed "determinism" "images differ between 1 and 2 PoCL threads (or a render failed)"; fi
+
   "$VRC" --list-devices >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
   rc=$?
   if [[ $rc -ne 0 ]]; then failed "--list-devices" "exit status $rc"
