@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer: builds in build-asan
 # (cmake -DVRC_SANITIZE=address,undefined) and runs ctest there. Two things are left out, each
-# for a reason outside vrc: PoCL's LLVM leak at exit (tests/sanitizers/lsan.supp) and the install
+# for a reason outside vrc: the leaks of PoCL's LLVM-based kernel compiler (tests/sanitizers/lsan.supp) and the install
 # test, whose consumer is a separate project built without ASan (it cannot load an ASan libvrc).
+# No ASan or UBSan report of vrc code is suppressed.
 #
 #   scripts/sanitize.sh [extra ctest arguments, e.g. -L hard]
 set -euo pipefail
