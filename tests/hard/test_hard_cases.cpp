@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <string>
@@ -76,11 +77,17 @@ Scene fog_stage(vec3 sigma_t, vec3 albedo, float g, std::vector<Light> lights) {
   return s;
 }
 
+// A ratio that should be 1 within `tolerance`; printed, so that a run shows how close each case is.
+void expect_ratio(double ratio, double tolerance, const std::string& what) {
+  std::printf("[ hard ] %s: %.5f (bound 1 +- %g)\n", what.c_str(), ratio, tolerance);
+  EXPECT_NEAR(ratio, 1.0, tolerance) << what;
+}
+
 // rc's image mean against pt's, converged at `pt_spp` (both unbiased for the whole image).
 void expect_rc_matches_pt(const Scene& s, double tolerance, int pt_spp = 64, int rc_spp = 4) {
   const double pt = render(s, "pt", pt_spp).mean(), rc = render(s, "rc", rc_spp).mean();
   ASSERT_GT(pt, 0.0);
-  EXPECT_NEAR(rc / pt, 1.0, tolerance) << "rc " << rc << ", pt " << pt;
+  expect_ratio(rc / pt, tolerance, ::testing::UnitTest::GetInstance()->current_test_info()->name() + std::string(": rc / pt"));
 }
 
 void expect_all_finite(const std::vector<float>& v, const char* what) {
@@ -108,7 +115,7 @@ TEST(HardCases, NearlyVacuumMediumIsTheSceneWithoutIt) {
     none.meshes.pop_back();
     const double with = render(thin, integrator, 16).mean(), without = render(none, integrator, 16).mean();
     ASSERT_GT(without, 0.0);
-    EXPECT_NEAR(with / without, 1.0, 0.01) << integrator;
+    expect_ratio(with / without, 0.01, std::string(integrator) + ": sigma_t 1e-6 / no medium");
   }
 }
 
@@ -120,7 +127,7 @@ TEST(HardCases, DenseHighAlbedoMediumIsDensityIndependent) {
     const double dense = render(fog_stage(vec3(1e4f), vec3(0.999f), 0.0f, {l}), integrator, 8).mean();
     const double less = render(fog_stage(vec3(1e3f), vec3(0.999f), 0.0f, {l}), integrator, 8).mean();
     ASSERT_GT(less, 0.0);
-    EXPECT_NEAR(dense / less, 1.0, 0.08) << integrator;
+    expect_ratio(dense / less, 0.08, std::string(integrator) + ": sigma_t 1e4 / 1e3 at albedo 0.999");
   }
 }
 
@@ -147,7 +154,7 @@ TEST(HardCases, StrongForwardAndBackwardScattering) {
     EXPECT_EQ(std::memcmp(rc.rgb.data(), pt.rgb.data(), rc.rgb.size() * sizeof(float)), 0) << "g " << c.g;
     ASSERT_GT(pt.mean(), 0.0);
     if (c.converges) {
-      EXPECT_NEAR(render(s, "pt", 64, {}, 8).mean() / pt.mean(), 1.0, 0.1) << "g " << c.g;
+      expect_ratio(render(s, "pt", 64, {}, 8).mean() / pt.mean(), 0.1, "g -0.99: pt seed 8 / seed 7");
     }
   }
 }
@@ -163,8 +170,8 @@ TEST(HardCases, CameraInsideAndOnTheBoundaryOfAMedium) {
       means.push_back(render(s, integrator, 16).mean());
     }
     ASSERT_GT(means[0], 0.0);
-    EXPECT_NEAR(means[1] / means[0], 1.0, 0.05) << integrator;
-    EXPECT_NEAR(means[2] / means[0], 1.0, 0.05) << integrator;
+    expect_ratio(means[1] / means[0], 0.05, std::string(integrator) + ": camera on the boundary / 1e-4 inside");
+    expect_ratio(means[2] / means[0], 0.05, std::string(integrator) + ": camera 1e-4 outside / inside");
   }
 }
 
@@ -176,8 +183,8 @@ TEST(HardCases, LightInsideOnTheBoundaryOfAndOutsideAMedium) {
       means.push_back(render(s, integrator, 16).mean());
     }
     ASSERT_GT(means[0], 0.0);
-    EXPECT_NEAR(means[1] / means[0], 1.0, 0.05) << integrator;
-    EXPECT_NEAR(means[2] / means[0], 1.0, 0.05) << integrator;
+    expect_ratio(means[1] / means[0], 0.05, std::string(integrator) + ": light on the boundary / 1e-4 inside");
+    expect_ratio(means[2] / means[0], 0.05, std::string(integrator) + ": light 1e-4 outside / inside");
   }
 }
 
@@ -200,7 +207,8 @@ TEST(HardCases, ScenesScaledTo1mmAnd10kmRenderTheSameImage) {
     const double base = render(scaled_stage(1), integrator, 16).mean();
     ASSERT_GT(base, 0.0);
     for (float k : {1e-3f, 1e4f})
-      EXPECT_NEAR(render(scaled_stage(k), integrator, 16).mean() / base, 1.0, 0.03) << integrator << " at " << k;
+      expect_ratio(render(scaled_stage(k), integrator, 16).mean() / base, 0.03,
+                   std::string(integrator) + ": scaled by " + std::to_string(k) + " / unscaled");
   }
 }
 
@@ -218,7 +226,7 @@ TEST(HardCases, DegenerateAndSliverTriangles) {
   for (const char* integrator : kIntegrators) {
     const double a = render(base, integrator, 16).mean(), b = render(odd, integrator, 16).mean();
     ASSERT_GT(a, 0.0);
-    EXPECT_NEAR(b / a, 1.0, 0.02) << integrator;
+    expect_ratio(b / a, 0.02, std::string(integrator) + ": with degenerate triangles / without");
   }
 }
 
@@ -231,7 +239,7 @@ TEST(HardCases, SpotWithA0Point01DegreeCone) {
   s.lights.push_back(spot_light(vec3(0, 1, 0), vec3(0, -1, 0), vec3(1), 0.01f, 0.0075f));
   for (const char* integrator : kIntegrators) {
     const Image img = render(s, integrator, 4);
-    EXPECT_NEAR(img.rgb[3 * (8 * 16 + 8)] / (0.5 / M_PI), 1.0, 0.02) << integrator;
+    expect_ratio(img.rgb[3 * (8 * 16 + 8)] / (0.5 / M_PI), 0.02, std::string(integrator) + ": 0.01 deg spot / closed form");
     EXPECT_EQ(img.rgb[0], 0.0f) << integrator << ": the corner is outside the cone";
   }
 }
@@ -271,7 +279,7 @@ TEST(HardCases, QueriesAtAndNearAPointLightAndASurface) {
   expect_all_finite(ms, "multiple scattering");
   expect_all_finite(ms_gradient, "its gradient");
   for (size_t i = 1; i < n; ++i)  // at the light itself r is clamped: finite is what is asked
-    EXPECT_NEAR(value[3 * i] / value64[3 * i], 1.0, 0.01) << "point " << i;
+    expect_ratio(value[3 * i] / value64[3 * i], 0.01, "single scattering at query " + std::to_string(i) + ", FP32 / FP64");
 }
 
 TEST(HardCases, OneMillionQueryPointsInOneBatch) {
