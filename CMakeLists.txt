@@ -11,6 +11,16 @@ endif()
 option(VRC_BUILD_TESTS "Build the test suite" ON)
 option(VRC_BUILD_EXAMPLES "Build vrc-render and the examples" ON)
 option(VRC_BUILD_BENCH "Build the benchmarks" ON)
+# Sanitizers for every target, e.g. -DVRC_SANITIZE=address,undefined (scripts/sanitize.sh). Undefined
+# behaviour is fatal, so a test that hits it fails.
+set(VRC_SANITIZE "" CACHE STRING "comma-separated -fsanitize= list for every target (empty: none)")
+if(VRC_SANITIZE)
+  add_compile_options(-fsanitize=${VRC_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${VRC_SANITIZE})
+  if(VRC_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
 
 include(GNUInstallDirs)
 find_package(OpenCL REQUIRED)
@@ -84,6 +94,12 @@ endif()
 
 if(VRC_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+
+# libFuzzer harnesses of the scene loader and the OBJ reader (needs clang; scripts/fuzz.sh).
+option(VRC_FUZZ "Build the libFuzzer harnesses in tests/fuzz" OFF)
+if(VRC_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Install: library, header, CMake package so that outside projects can find_package(vrc).

@@ -1,4 +1,4 @@
-// vrc-bench-radius-1d: the seed's Figure 1f as numbers (cache/radius_study.h). Writes the CSV
+// vrc-bench-radius-1d: the seed's Figure 1f as numbers (reference/radius_study.h). Writes the CSV
 // `x,optimal,metric1,metric2` and prints the setup (lights, saddles) and per-metric summaries as
 // '#'-lines on stdout, which bench/radius-1d reads to plot.
 //

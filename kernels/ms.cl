@@ -92,8 +92,8 @@ VRC_FN float3 vrc_ms_nee_medium(const vrc_scene* s, __global const vrc_light* l,
     clamped = len < r;
     wi = v / r;
     vrc_dual profile = area_light ? vrc_area_cosine_term(vrc_triangle_normal(tri), wi, r)
-                                  : vrc_emission_profile_term(l->type, vrc_f3(l->direction), wi, r, l->cos_cutoff,
-                                                              l->cos_beam, l->cutoff, l->inv_transition);
+                                  : vrc_emission_profile_term(l->type, vrc_f3(l->direction), wi, r, l->cutoff,
+                                                              l->beam, l->inv_transition);
     if (profile.v <= 0.0f) return (float3)(0.0f);
     f = vrc_dual_mul(vrc_dual_mul(vrc_phase_term(d, wi, r, g, isotropic, 0, 0.0f), vrc_inv_r2_term(wi, r)), profile);
     if (area_light) {
@@ -105,7 +105,8 @@ VRC_FN float3 vrc_ms_nee_medium(const vrc_scene* s, __global const vrc_light* l,
   }
   if (f.v <= 0.0f) return (float3)(0.0f);
   float3 tau, dtau[3];
-  float short_by = area_light ? vrc_leave_tmin(&s->tris[l->triangle], wi) : 0.0f;
+  float short_by = area_light ? vrc_leave_tmin(&s->tris[l->triangle], wi)
+                              : vrc_point_light_clearance(p, vrc_f3(l->position), r);
   if (!vrc_optical_depth(s, p, wi, r, infinite, short_by, medium, &tau, dtau)) return (float3)(0.0f);
   float3 tr_I = vrc_exp3(-tau) * vrc_f3(l->intensity) * scale;
   if (clamped) return f.v * tr_I;
@@ -125,7 +126,7 @@ VRC_FN float3 vrc_ms_nee_surface(const vrc_scene* s, __global const vrc_light* l
   if (cos_i <= 0.0f || vrc_max3(ls.L) <= 0.0f) return (float3)(0.0f);
   float bsdf_pdf = cos_i * VRC_INV_PI;
   float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, bsdf_pdf) : 1.0f;
-  float dist = ls.pdf > 0.0f ? ls.dist - vrc_leave_tmin(&s->tris[l->triangle], ls.wi) : ls.dist;
+  float dist = vrc_shadow_length(s, l, &ls, x);
   float3 tr_l = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium);
   return albedo * (VRC_INV_PI * cos_i) * ls.L * tr_l * (w / pmf);
 }

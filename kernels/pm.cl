@@ -82,11 +82,14 @@ VRC_FN bool vrc_pm_emit(const vrc_scene* s, vrc_rng* rng, float3* o, float3* d, 
     *d = vrc_sample_cosine_hemisphere(u1, u2, axis);
     pdf = fmax(dot(*d, axis), 0.0f) * VRC_INV_PI;
   } else {
-    float cos_max = l->type == VRC_LIGHT_SPOT ? fmax(l->cos_cutoff, -1.0f) : -1.0f;
-    float c = 1.0f - u1 * (1.0f - cos_max), sn = sqrt(fmax(0.0f, 1.0f - c * c)), phi = 2.0f * VRC_PI * u2;
+    /* The cone's 1 - cos(cutoff) as 2 sin^2(cutoff / 2): exact for cones far narrower than float32
+     * resolves cos(cutoff) (a whole sphere: 2). */
+    float sin_half = l->type == VRC_LIGHT_SPOT ? sin(0.5f * fmin(l->cutoff, VRC_PI)) : 1.0f;
+    float h = 2.0f * sin_half * sin_half, uh = u1 * h;
+    float c = 1.0f - uh, sn = sqrt(fmax(0.0f, uh * (2.0f - uh))), phi = 2.0f * VRC_PI * u2;
     float3 w = (float3)(sn * cos(phi), sn * sin(phi), c);
     *d = l->type == VRC_LIGHT_SPOT ? vrc_from_local(w, axis) : w;
-    pdf = 1.0f / (2.0f * VRC_PI * (1.0f - cos_max));
+    pdf = 1.0f / (2.0f * VRC_PI * h);
   }
   if (!(pdf > 0.0f)) return false;
   *o = vrc_f3(l->position);

@@ -31,7 +31,7 @@ VRC_FN_INLINE float vrc_ss_importance(const vrc_scene* s, __global const vrc_lig
     axis = n / (2.0f * area);
     position = vrc_f3(tri->v0) + (e1 + e2) * (1.0f / 3.0f);
   }
-  return vrc_light_importance(l->type, lum, position, axis, l->cos_cutoff, l->cos_beam, l->cutoff, l->inv_transition,
+  return vrc_light_importance(l->type, lum, position, axis, l->cutoff, l->beam, l->inv_transition,
                               area, x, sigma, s->info->ray_epsilon);
 }
 
@@ -149,15 +149,15 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
           __global const vrc_triangle* tri = &tris[l->triangle];
           profile = vrc_area_cosine_term(vrc_triangle_normal(tri), wi, r);
         } else {
-          profile = vrc_emission_profile_term(l->type, vrc_f3(l->direction), wi, r, l->cos_cutoff, l->cos_beam,
-                                              l->cutoff, l->inv_transition);
+          profile = vrc_emission_profile_term(l->type, vrc_f3(l->direction), wi, r, l->cutoff, l->beam, l->inv_transition);
         }
         if (profile.v <= 0.0f) continue;
         f = vrc_dual_mul(vrc_dual_mul(vrc_phase_term(q.omega, wi, r, q.g, q.isotropic, 0, q.eye_distance), vrc_inv_r2_term(wi, r)),
                          profile);
       }
       float3 tau, dtau[3];
-      float short_by = area_light ? vrc_leave_tmin(&tris[l->triangle], wi) : 0.0f;
+      float short_by = area_light ? vrc_leave_tmin(&tris[l->triangle], wi)
+                                  : vrc_point_light_clearance(x, vrc_f3(l->position), r);
       if (!vrc_optical_depth(&s, x, wi, r, infinite, short_by, medium, &tau, dtau)) continue;
       vrc_ss_accumulate(&acc, f, tau, dtau, vrc_f3(l->intensity), 1.0f / (pdf * (float)n), wi, r, !infinite);
     }
@@ -181,7 +181,8 @@ VRC_FN int vrc_ss_lit(const vrc_scene* s, float3 p, const vrc_ss_choice* ch, int
   } else if (vrc_max3(vrc_point_light_intensity(l, -wi)) <= 0.0f) {
     return 0;
   }
-  float short_by = l->type == VRC_LIGHT_AREA ? vrc_leave_tmin(&s->tris[l->triangle], wi) : 0.0f;
+  float short_by = l->type == VRC_LIGHT_AREA ? vrc_leave_tmin(&s->tris[l->triangle], wi)
+                                              : vrc_point_light_clearance(p, vrc_f3(l->position), r);
   return vrc_optical_depth(s, p, wi, r, 0, short_by, medium, &tau, dtau);
 }
 
@@ -199,8 +200,8 @@ VRC_FN float vrc_emission_support_distance(const vrc_scene* s, __global const vr
   if (l->type == VRC_LIGHT_COSINE) return fabs(dot(v, axis));
   float r = length(v);
   if (r <= 0.0f) return 0.0f;
-  float theta = acos(clamp(dot(v, axis) / r, -1.0f, 1.0f));
-  float beam = acos(clamp(l->cos_beam, -1.0f, 1.0f));
+  float theta = atan2(length(cross(axis, v)), dot(v, axis)); /* exact at small angles, unlike acos */
+  float beam = l->beam;
   /* Distance to a cone of half-angle a about the axis: r sin|theta - a| while |theta - a| < 90 deg. */
   float d_cut = fabs(theta - l->cutoff) < 1.5707963f ? r * sin(fabs(theta - l->cutoff)) : r;
   float d_beam = fabs(theta - beam) < 1.5707963f ? r * sin(fabs(theta - beam)) : r;

@@ -92,6 +92,24 @@ run_bad() {
   expect_fail "no scene given" "" -o "$out"
   expect_fail "output not .exr" "" "$TINY" -o "$WORK/out.tiff"
   expect_fail "output folder missing" "" "$TINY" -o "$WORK/no/such/folder/out.exr"
+  # Issue 14: debug views are checked before the render, so a bad one leaves no main image.
+  expect_fail "--debug-heatmap not .exr/.png" "debug-heatmap.*\\.exr or \\.png" \
+    "$TINY" -o "$out" --integrator rc --spp 1 --debug-heatmap "$WORK/heat.tiff"
+  expect_fail "--debug-records with pt" "debug-records needs --integrator rc" \
+    "$TINY" -o "$out" --debug-records "$WORK/records.png"
+  # Special files: refused by type, never read (a FIFO would block, /dev/zero never ends).
+  mkfifo "$WORK/fifo.json"
+  expect_fail "a FIFO as the scene file" "FIFO, not a regular file" "$WORK/fifo.json" -o "$out"
+  expect_fail "/dev/zero as an OBJ file" "OBJ file '/dev/zero'.*character device" \
+    "$(scene dev_zero "{$CAM, \"shapes\": [{\"type\": \"obj\", \"file\": \"/dev/zero\"}], $LIGHT}")" -o "$out"
+  # A NUL byte in a scene file is named as such, with its place.
+  printf '{"camera": {"width": 16,\0 "height": 16}}' >"$WORK/nul.json"
+  expect_fail "a NUL byte in the scene file" "line 1, column [0-9]+ \\(byte 25\\): a NUL byte" "$WORK/nul.json" -o "$out"
+  # Values that would overflow float32 paths are refused, not rendered black.
+  expect_fail "intensity 1e38" "intensity = 1e\\+38 is above 1e\\+20" \
+    "$(scene huge_intensity "{$CAM, \"shapes\": [$FLOOR], \"lights\": [{\"type\": \"point\", \"position\": [0, 1.2, 0], \"intensity\": 1e38}]}")" -o "$out"
+  # An option name is quoted with its control characters escaped: still one line.
+  expect_fail "option name with a newline" "unknown renderer option 'a\\\\nb'" "$TINY" -o "$out" --option "$(printf 'a\nb')=1"
 }
 
 hex4() { od -An -tx1 -N4 "$1" | tr -d ' \n'; }
@@ -133,6 +151,18 @@ run_good() {
   elif [[ -s "$WORK/stdout" ]]; then failed "--quiet" "printed on stdout"
   elif [[ ! -s "$dir/quiet.exr" || ! -s "$dir/quiet.png" ]]; then failed "--quiet" "images missing"
   else pass "--quiet prints nothing and writes the images"; fi
+
+  # Determinism (issue 14): the same seed on 1 and on 2 PoCL threads gives identical image bits.
+  local integ n same=1
+  for integ in pt rc; do
+    for n in 1 2; do
+      POCL_MAX_PTHREAD_COUNT=$n "$VRC" "$TINY" -o "$dir/det_${integ}_$n.exr" --integrator "$integ" --spp 2 --seed 5 -q \
+        >"$WORK/stdout" 2>"$WORK/stderr" </dev/null || same=0
+    done
+    cmp -s "$dir/det_${integ}_1.exr" "$dir/det_${integ}_2.exr" || same=0
+  done
+  if [[ $same -eq 1 ]]; then pass "1 and 2 PoCL threads give identical bits (pt, rc)"
+  else failed "determinism" "images differ between 1 and 2 PoCL threads (or a render failed)"; fi
 
   "$VRC" --list-devices >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
   rc=$?

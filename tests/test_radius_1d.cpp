@@ -1,6 +1,6 @@
 // The seed's Figure 1f as a test: along a line through two point lights of different power, the
 // valid radius of each metric (cache/radius.h) against the numerically optimal one
-// (cache/radius_study.h: sigma_t = 0.3, I = 10 at x = -2 and 3 at x = 2.5, x in [-5, 5.5],
+// (reference/radius_study.h: sigma_t = 0.3, I = 10 at x = -2 and 3 at x = 2.5, x in [-5, 5.5],
 // eps = 0.05 = the rc integrator's default tolerance, 32 light samples = its default).
 #include <gtest/gtest.h>
 

@@ -3,7 +3,9 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include "api/error.h"
+#include "api/quote.h"
 #include "device/device.h"
+#include "render/memory_budget.h"
 #include "render/path_tracer.h"
 #include "render/photon_map.h"
 #include "render/radiance_cache.h"
@@ -75,13 +77,13 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"rr_depth", {true, 5, 1, 1 << 20}},
     };
   } else {
-    fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator '" + integrator + "' (available: pt, rc, pm)");
+    fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator " + squote(integrator) + " (available: pt, rc, pm)");
   }
 }
 
 void Renderer::set_int(const std::string& name, int value) {
   auto it = options_.find(name);
-  require(it != options_.end(), "unknown renderer option '" + name + "' for integrator '" + integrator_name_ + "'");
+  require(it != options_.end(), "unknown renderer option " + squote(name) + " for integrator '" + integrator_name_ + "'");
   Option& o = it->second;
   require(o.is_int, "renderer option '" + name + "' is a float: use vrcSetRenderer1f");
   require(value >= o.min && value <= o.max, "renderer option '" + name + "' = " + std::to_string(value) +
@@ -92,7 +94,7 @@ void Renderer::set_int(const std::string& name, int value) {
 
 void Renderer::set_float(const std::string& name, float value) {
   auto it = options_.find(name);
-  require(it != options_.end(), "unknown renderer option '" + name + "' for integrator '" + integrator_name_ + "'");
+  require(it != options_.end(), "unknown renderer option " + squote(name) + " for integrator '" + integrator_name_ + "'");
   Option& o = it->second;
   require(!o.is_int, "renderer option '" + name + "' is an integer: use vrcSetRenderer1i");
   require(o.min <= o.max, "renderer option '" + name + "' is not settable");
@@ -103,19 +105,19 @@ void Renderer::set_float(const std::string& name, float value) {
 
 bool Renderer::is_int_option(const std::string& name) const {
   auto it = options_.find(name);
-  require(it != options_.end(), "unknown renderer option '" + name + "' for integrator '" + integrator_name_ + "'");
+  require(it != options_.end(), "unknown renderer option " + squote(name) + " for integrator '" + integrator_name_ + "'");
   return it->second.is_int;
 }
 
 int Renderer::get_int(const std::string& name) const {
   auto it = options_.find(name);
-  require(it != options_.end() && it->second.is_int, "unknown integer renderer option '" + name + "'");
+  require(it != options_.end() && it->second.is_int, "unknown integer renderer option " + squote(name));
   return int(it->second.value);
 }
 
 float Renderer::get_float(const std::string& name) const {
   auto it = options_.find(name);
-  require(it != options_.end() && !it->second.is_int, "unknown float renderer option '" + name + "'");
+  require(it != options_.end() && !it->second.is_int, "unknown float renderer option " + squote(name));
   return float(it->second.value);
 }
 
@@ -167,9 +169,11 @@ void Renderer::render() {
   // The integrator renders what the plan kept: its option values and the scene without dropped lights.
   std::map<std::string, double> run = values;
   for (const auto& [name, v] : planned_scene.plan.overrides) run[name] = v;
+  check_memory_budget(*device_, integrator_name_, scene_->info().width, scene_->info().height, run);
   std::vector<float> rgb;
   RenderStats stats;
   integrator_->render(*planned_scene.scene, run, progress_, rgb, stats);
+  require_finite_render(integrator_name_, rgb, scene_->info().width, stats);
   rgb_.swap(rgb);
   width_ = scene_->info().width;
   height_ = scene_->info().height;
@@ -203,6 +207,21 @@ void Renderer::render() {
   stats_json_ = j.dump();
 }
 
+
+void require_finite_render(const std::string& integrator, const std::vector<float>& rgb, int width,
+                           const RenderStats& stats) {
+  // Integrators drop a non-finite sample rather than let it poison a pixel; a render with any is
+  // refused here (the previous image stays).
+  if (stats.invalid_samples > 0)
+    fail(VRC_ERROR_INVALID_OPERATION,
+         integrator + ": " + std::to_string(stats.invalid_samples) + " of " + std::to_string(stats.samples) +
+             " samples were not finite (float32 overflow or NaN); no image was produced");
+  for (size_t i = 0; i < rgb.size(); ++i)
+    if (!std::isfinite(rgb[i]))
+      fail(VRC_ERROR_INVALID_OPERATION, integrator + ": pixel (" + std::to_string(i / 3 % size_t(width)) + ", " +
+                                            std::to_string(i / 3 / size_t(width)) +
+                                            ") is not finite (float32 overflow or NaN); no image was produced");
+}
 
 const std::vector<float>* Renderer::image(const std::string& name) const {
   auto it = images_.find(name);

@@ -23,6 +23,12 @@ struct RenderStats {
   std::map<std::string, std::vector<float>> images;        // auxiliary images (debug views), RGB
 };
 
+// Throws VRC_ERROR_INVALID_OPERATION, naming the integrator, when a render dropped non-finite
+// samples (stats.invalid_samples) or left a pixel of rgb (width pixels a row) non-finite: no image
+// that lost light silently reaches the caller. Renderer::render checks every integrator's result.
+void require_finite_render(const std::string& integrator, const std::vector<float>& rgb, int width,
+                           const RenderStats& stats);
+
 class Integrator {
  public:
   virtual ~Integrator() = default;
@@ -47,7 +53,9 @@ class Renderer {
   // The plan for the current scene and options (made by the planner if they changed since the last).
   const Plan& plan();
   void set_progress(ProgressFn f) { progress_ = std::move(f); }
-  void render();  // throws VRC_ERROR_CANCELLED if the progress function returned false
+  // Throws VRC_ERROR_CANCELLED if the progress function returned false, VRC_ERROR_INVALID_OPERATION
+  // if a sample or pixel was not finite (nothing is kept of that render).
+  void render();
   int width() const { return width_; }
   int height() const { return height_; }
   const std::vector<float>& framebuffer() const { return rgb_; }
@@ -58,6 +66,7 @@ class Renderer {
 
  private:
   struct Option { bool is_int; double value, min, max; };
+
   std::shared_ptr<Device> device_;
   std::string integrator_name_;
   std::unique_ptr<Integrator> integrator_;
