@@ -251,7 +251,7 @@ def rc_families(defaults, quick):
     spp0 = int(defaults["spp"])
     fam = {}
     fam["spp"] = [(str(s), {"spp": s}) for s in ((1, 2, 4) if quick else (1, 2, 4, 8))]
-    fam["record samples"] = [(f"x{f:g}", scaled_samples(f)) for f in ((0.25, 1) if quick else (0.25, 0.5, 1, 2, 4))]
+    fam["record samples"] = [(f"x{f:g}", scaled_samples(f)) for f in ((0.25, 1) if quick else (0.25, 0.5, 1, 2))]
     if not quick:
         fam["radius_scale"] = [(f"{defaults['radius_scale'] * f:g}", {"radius_scale": defaults["radius_scale"] * f})
                                for f in (0.5, 1, 2)]
@@ -263,7 +263,7 @@ def rc_families(defaults, quick):
         for metric in (2, 1):
             fam[f"tolerance, metric {metric}, ss_lights cached"] = [
                 (f"{tol:g}", {"direct_lights": 0, "metric": metric, "tolerance": tol})
-                for tol in ((0.02, 0.05, 0.1, 0.2) if metric == 2 else (0.05, 0.1))]
+                for tol in ((0.2, 0.05, 0.02) if metric == 2 else (0.05,))]
         fam["spp & record samples"] = [(f"{spp0 * f:g} spp, x{f:g}", dict(scaled_samples(f), spp=max(1, int(spp0 * f))))
                                        for f in (0.5, 1, 2, 4)]
     for k in fam:
@@ -449,17 +449,28 @@ def study_scene(vrc, scene_path, args, progress, pm_ok, k, n):
     d["default"] = True
     defaults = {k2: d_v for k2, d_v in vrc_last_stats(d).items()}
     rc_cap = args.rc_cap_factor * d["time_s"]
+    rc_budget, rc_spent, skipped = args.rc_budget_factor * d["time_s"], 0.0, []
     for fam, configs in rc_families(defaults, args.quick).items():
-        for lab, opts in configs:
+        for j, (lab, opts) in enumerate(configs):
+            opts = dict(opts)
             if not opts or opts == {"spp": int(defaults["spp"])}:
-                p = dict(d, family=fam, value=lab, default=True)
-                points.append(p)
+                points.append(dict(d, family=fam, value=lab, default=True))
+                continue
+            if rc_spent > rc_budget:
+                skipped.append(f"{fam} = {lab}")
                 continue
             progress(f"{tag} rc {fam} = {lab}")
             spp = opts.pop("spp", None)
             p = vrc_point("rc", fam, lab, "rc", spp=spp, options=opts)
-            if p is not None and p["time_s"] > rc_cap:
+            if p is None:
+                continue
+            rc_spent += p["time_s"]
+            if p["time_s"] > rc_cap:
+                skipped += [f"{fam} = {lab2}" for lab2, _ in configs[j + 1:]]
                 break
+    if skipped:
+        res["notes"].append(f"rc settings not run (over the time budget of {args.rc_budget_factor:g} x rc's default "
+                            f"time, or past {args.rc_cap_factor:g} x it in a knob's sweep): " + "; ".join(skipped))
     rc_pts = [p for p in points if p["method"] == "rc"]
     best_rc = min(p["relmse"] for p in rc_pts)
     stop = args.stop_factor * max(best_rc, 0.5 * ref["noise"])
@@ -836,7 +847,7 @@ def report(results, out, dpi=80):
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n")[0])
     ap.add_argument("scenes", nargs="*", help="scene JSON files (default: four test scenes and bench/scenes/*.json)")
-    ap.add_argument("--quick", action="store_true", help="tiny size, few points, fog_point only (CI)")
+    ap.add_argument("--quick", action="store_true", help="32 px, few points, fog_point and spot_sphere (CI)")
     ap.add_argument("--size", type=int, help="pixels across (default 96; --quick 32)")
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "accuracy"))
     ap.add_argument("--cache", default=None, help="reference cache (default: OUT/../accuracy-references)")
@@ -846,11 +857,13 @@ def parse_args(argv):
     ap.add_argument("--no-mitsuba", action="store_true")
     ap.add_argument("--no-pm", action="store_true")
     ap.add_argument("--pm-start", type=int, default=None, help="first photon count of the pm sweep (doubling)")
-    ap.add_argument("--cap-factor", type=float, default=4.0,
+    ap.add_argument("--cap-factor", type=float, default=2.0,
                     help="pt/pm/Mitsuba sweeps stop after a render longer than this x rc's default time")
     ap.add_argument("--min-cap-s", type=float, default=None)
     ap.add_argument("--max-point-s", type=float, default=None, help="and never go on past a render this long")
-    ap.add_argument("--rc-cap-factor", type=float, default=4.0, help="an rc knob's sweep stops past this x rc's default time")
+    ap.add_argument("--rc-cap-factor", type=float, default=3.0, help="an rc knob's sweep stops past this x rc's default time")
+    ap.add_argument("--rc-budget-factor", type=float, default=12.0,
+                    help="no further rc settings once the scene's rc renders took this x rc's default time")
     ap.add_argument("--stop-factor", type=float, default=0.5,
                     help="pt/pm/Mitsuba sweeps stop below this x rc's lowest relMSE")
     ap.add_argument("--dpi", type=int, default=80)
@@ -868,7 +881,7 @@ def parse_args(argv):
     if a.size is None:
         a.size = 32 if a.quick else 96
     if a.reference_spp is None:
-        a.reference_spp = 512 if a.quick else 2048
+        a.reference_spp = 4096 if a.quick else 2048
     if a.min_cap_s is None:
         a.min_cap_s = 0.5 if a.quick else 2.0
     if a.max_point_s is None:
@@ -898,7 +911,7 @@ def main(argv=None):
         return 0
     if not os.access(a.vrc_render, os.X_OK):
         die(f"{a.vrc_render} not found: build first (bash scripts/build.sh) or pass --vrc-render")
-    scenes = a.scenes or (DEFAULT_SCENES[:1] if a.quick else
+    scenes = a.scenes or (DEFAULT_SCENES[:2] if a.quick else
                           DEFAULT_SCENES + sorted(os.path.join(ROOT, "bench", "scenes", f)
                                                   for f in os.listdir(os.path.join(ROOT, "bench", "scenes"))
                                                   if f.endswith(".json")))

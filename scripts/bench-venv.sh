@@ -27,8 +27,16 @@ installed() { [[ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null || true)" == "
 apt_install() {
   [[ "${VRC_BENCH_NO_APT:-0}" != 1 ]] && command -v apt-get >/dev/null 2>&1 || return 1
   echo "bench-venv: apt-get install $*" >&2
-  { as_root apt-get update -qq && as_root env DEBIAN_FRONTEND=noninteractive \
-      apt-get install -y -qq --no-install-recommends "$@"; } >&2
+  local log
+  log="$(mktemp)"
+  if { as_root apt-get update -qq && as_root env DEBIAN_FRONTEND=noninteractive \
+         apt-get install -y -qq --no-install-recommends "$@"; } >"$log" 2>&1; then
+    rm -f "$log"
+  else
+    echo "bench-venv: apt-get install $* failed: $(tail -1 "$log")" >&2
+    rm -f "$log"
+    return 1
+  fi
 }
 
 # libllvm19 for Mitsuba's llvm variants (optional: scalar_rgb works without it).
