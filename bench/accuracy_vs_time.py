@@ -248,24 +248,21 @@ def rc_families(defaults, quick):
     defaults (`defaults`: the option values rc reports in its stats)."""
     def scaled_samples(f):
         return {k: max(1, int(round(defaults[k] * f))) for k in RECORD_SAMPLE_OPTIONS}
-    spp0 = int(defaults["spp"])
     fam = {}
     fam["spp"] = [(str(s), {"spp": s}) for s in ((1, 2, 4) if quick else (1, 2, 4, 8))]
     fam["record samples"] = [(f"x{f:g}", scaled_samples(f)) for f in ((0.25, 1) if quick else (0.25, 0.5, 1, 2))]
     if not quick:
-        fam["radius_scale"] = [(f"{defaults['radius_scale'] * f:g}", {"radius_scale": defaults["radius_scale"] * f})
-                               for f in (0.5, 1, 2)]
-        fam["surface_radius_scale"] = [(f"{defaults['surface_radius_scale'] * f:g}",
-                                        {"surface_radius_scale": defaults["surface_radius_scale"] * f})
-                                       for f in (0.5, 1, 2)]
         # tolerance and metric act on the cached single scattering from lights only, which rc
         # evaluates directly by default (direct_lights > 0): cache it (direct_lights = 0) to see them.
         for metric in (2, 1):
             fam[f"tolerance, metric {metric}, ss_lights cached"] = [
                 (f"{tol:g}", {"direct_lights": 0, "metric": metric, "tolerance": tol})
                 for tol in ((0.2, 0.05, 0.02) if metric == 2 else (0.05,))]
-        fam["spp & record samples"] = [(f"{spp0 * f:g} spp, x{f:g}", dict(scaled_samples(f), spp=max(1, int(spp0 * f))))
-                                       for f in (0.5, 1, 2, 4)]
+        fam["radius_scale"] = [(f"{defaults['radius_scale'] * f:g}", {"radius_scale": defaults["radius_scale"] * f})
+                               for f in (0.5, 1, 2)]
+        fam["surface_radius_scale"] = [(f"{defaults['surface_radius_scale'] * f:g}",
+                                        {"surface_radius_scale": defaults["surface_radius_scale"] * f})
+                                       for f in (0.5, 1, 2)]
     for k in fam:
         fam[k] = [(lab, {o: v for o, v in opts.items() if o == "spp" or v != defaults.get(o)}) for lab, opts in fam[k]]
     return fam
@@ -396,7 +393,7 @@ def mitsuba_worker(a):
 # the study
 # ------------------------------------------------------------------------------------------------
 
-def study_scene(vrc, scene_path, args, progress, pm_ok, k, n):
+def study_scene(vrc, scene_path, args, progress, pm_ok, k, n, previous=None):
     work = os.path.join(args.out, "scenes")
     scene, label, key, size = prepare_scene(scene_path, args.size, work)
     tag = f"[{k}/{n} {label}]"
@@ -441,50 +438,65 @@ def study_scene(vrc, scene_path, args, progress, pm_ok, k, n):
         except StudyError as e:
             raise StudyError(f"{label}: {e}")
 
-    # rc: its defaults, then each knob.
-    progress(f"{tag} rc defaults")
-    d = vrc_point("rc", "defaults", "defaults", "rc")
-    if d is None:
-        raise StudyError(f"{label}: rc fails at its defaults")
-    d["default"] = True
-    defaults = {k2: d_v for k2, d_v in vrc_last_stats(d).items()}
-    rc_cap = args.rc_cap_factor * d["time_s"]
-    rc_budget, rc_spent, skipped = args.rc_budget_factor * d["time_s"], 0.0, []
-    for fam, configs in rc_families(defaults, args.quick).items():
-        for j, (lab, opts) in enumerate(configs):
-            opts = dict(opts)
-            if not opts or opts == {"spp": int(defaults["spp"])}:
-                points.append(dict(d, family=fam, value=lab, default=True))
-                continue
-            if rc_spent > rc_budget:
-                skipped.append(f"{fam} = {lab}")
-                continue
-            progress(f"{tag} rc {fam} = {lab}")
-            spp = opts.pop("spp", None)
-            p = vrc_point("rc", fam, lab, "rc", spp=spp, options=opts)
-            if p is None:
-                continue
-            rc_spent += p["time_s"]
-            if p["time_s"] > rc_cap:
-                skipped += [f"{fam} = {lab2}" for lab2, _ in configs[j + 1:]]
-                break
-    if skipped:
-        res["notes"].append(f"rc settings not run (over the time budget of {args.rc_budget_factor:g} x rc's default "
-                            f"time, or past {args.rc_cap_factor:g} x it in a knob's sweep): " + "; ".join(skipped))
+    # rc: its defaults, then each knob (or, without rc in --methods, its points from the last run).
+    if "rc" not in args.methods:
+        kept = [p for p in (previous or {}).get("points", []) if p["method"] == "rc"]
+        d = next((p for p in kept if p.get("default")), None)
+        if d is None:
+            raise StudyError(f"{label}: --methods without rc needs rc's points in {args.out}/results.json")
+        points += kept
+        res["notes"] += [n_ for n_ in previous.get("notes", []) if n_.startswith("rc ")]
+    else:
+        progress(f"{tag} rc defaults")
+        d = vrc_point("rc", "defaults", "defaults", "rc")
+        if d is None:
+            raise StudyError(f"{label}: rc fails at its defaults")
+        d["default"] = True
+        defaults = {k2: d_v for k2, d_v in vrc_last_stats(d).items()}
+        rc_cap = args.rc_cap_factor * d["time_s"]
+        rc_budget, rc_spent, skipped = args.rc_budget_factor * d["time_s"], 0.0, []
+        for fam, configs in rc_families(defaults, args.quick).items():
+            for j, (lab, opts) in enumerate(configs):
+                opts = dict(opts)
+                if not opts or opts == {"spp": int(defaults["spp"])}:
+                    points.append(dict(d, family=fam, value=lab, default=True))
+                    continue
+                if rc_spent > rc_budget:
+                    skipped.append(f"{fam} = {lab}")
+                    continue
+                progress(f"{tag} rc {fam} = {lab}")
+                spp = opts.pop("spp", None)
+                p = vrc_point("rc", fam, lab, "rc", spp=spp, options=opts)
+                if p is None:
+                    continue
+                rc_spent += p["time_s"]
+                if p["time_s"] > rc_cap:
+                    skipped += [f"{fam} = {lab2}" for lab2, _ in configs[j + 1:]]
+                    break
+        if skipped:
+            res["notes"].append(f"rc settings not run (over the time budget of {args.rc_budget_factor:g} x rc's default "
+                                f"time, or past {args.rc_cap_factor:g} x it in a knob's sweep): " + "; ".join(skipped))
     rc_pts = [p for p in points if p["method"] == "rc"]
     best_rc = min(p["relmse"] for p in rc_pts)
     stop = args.stop_factor * max(best_rc, 0.5 * ref["noise"])
     cap = min(args.max_point_s, max(args.min_cap_s, args.cap_factor * d["time_s"]))
     res["sweep_stop"] = {"relmse": stop, "cap_s": cap}
 
-    sweep_unbiased(lambda s: vrc_point("pt", "spp", s, "pt", spp=s), doubling(1, args.reference_spp // 2),
-                   stop, cap, lambda s: progress(f"{tag} {s}"), "pt spp")
-    if pm_ok[0]:
+    for m in ("pt", "pm", "mitsuba"):
+        if m not in args.methods and previous:
+            points += [p for p in previous.get("points", []) if p["method"] == m]
+            for k2 in (("mitsuba", "mitsuba_check") if m == "mitsuba" else ()):
+                if k2 in previous:
+                    res[k2] = previous[k2]
+    if "pt" in args.methods:
+        sweep_unbiased(lambda s: vrc_point("pt", "spp", s, "pt", spp=s), doubling(1, args.reference_spp // 2),
+                       stop, cap, lambda s: progress(f"{tag} {s}"), "pt spp")
+    if "pm" in args.methods and pm_ok[0]:
         sweep_unbiased(lambda n_: vrc_point("pm", "photons", n_, "pm", options={"photons": n_}),
                        doubling(args.pm_start, 1 << 30), stop, cap, lambda s: progress(f"{tag} {s}"), "pm photons")
-    else:
+    elif "pm" in args.methods:
         res["notes"].append(f"pm not run: {pm_ok[1]}")
-    if not args.no_mitsuba:
+    if "mitsuba" in args.methods:
         ref_path = os.path.join(rdir, "reference.npy")
         np.save(ref_path, ref["img"])
         mp, info, notes = mitsuba_points(args, scene, ref, ref_path, stop, cap, rdir, progress, tag)
@@ -525,6 +537,8 @@ def vrc_last_stats(point):
 # ------------------------------------------------------------------------------------------------
 
 UNBIASED = {"pt", "mitsuba"}
+# Mitsuba's mean off the reference's by more than this: its curve levels off at that bias.
+MITSUBA_BIAS_FLAG = 0.02
 
 
 def curve(points, method):
@@ -583,6 +597,8 @@ def equal_error_rows(res, target_of):
         cols = {"scene": r["scene"], "target": target, "rc": (t_rc, ""), "what": what}
         for m in ("pt", "pm", "mitsuba"):
             cols[m] = time_at(curve(pts, m), target, m in UNBIASED)
+        mc = r.get("mitsuba_check", {}).get("mean_ratio_pt_reference_over_mitsuba") or []
+        cols["mitsuba_bias"] = max([abs(x - 1) for x in mc if x] or [0])
         rows.append(cols)
     return rows
 
@@ -596,13 +612,14 @@ def table_md(rows, have_pm, have_mts):
         cells = [c["scene"], f"{c['target']:.2g}", f"{t_rc:.3g}", fmt_t(*c["pt"])]
         if have_pm:
             cells.append(fmt_t(*c["pm"]))
+        biased = " (b)" if c["mitsuba_bias"] > MITSUBA_BIAS_FLAG else ""
         if have_mts:
-            cells.append(fmt_t(*c["mitsuba"]))
+            cells.append(fmt_t(*c["mitsuba"]) + biased)
         cells.append(fmt_ratio(*c["pt"], t_rc))
         if have_pm:
             cells.append(fmt_ratio(*c["pm"], t_rc))
         if have_mts:
-            cells.append(fmt_ratio(*c["mitsuba"], t_rc))
+            cells.append(fmt_ratio(*c["mitsuba"], t_rc) + biased)
         out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out)
 
@@ -787,14 +804,21 @@ def report(results, out, dpi=80):
          f"(its own relMSE subtracted), relMSE eps {RELMSE_EPS:g}. Times are seconds of rendering on "
          f"{results.get('device', '?')}; vrc: vrcRender's wall time (no device set-up, scene load or kernel build); "
          f"Mitsuba: wall time of mi.render minus drjit's JIT compile time, after an untimed warm-up render, "
-         f"scene load excluded. Study wall time: {results.get('wall_s', 0):.0f} s." + (" Quick mode." if results.get("quick") else ""),
+         f"scene load excluded. Study wall time: {results.get('wall_s', 0):.0f} s; load average "
+         f"{results.get('loadavg_start', [0])[0]:.1f} at the start, {results.get('loadavg_end', [0])[0]:.1f} at the end."
+         + (" Quick mode." if results.get("quick") else "")
+         + (f" The points of the sweeps not in this run's --methods are from the run of {results['kept_from']}."
+            if results.get("kept_from") else ""),
          ""]
     for n in results.get("notes", []):
         L.append(f"- {n}")
     L += ["", "## Time to rc's error at its defaults", "",
           "Each method's time to reach the relMSE of rc at its defaults, interpolated in log-log on its curve "
           "(rc: the measured point). Ratios > 1: rc is faster. (e): extrapolated along relMSE ∝ 1/time from the "
-          "method's nearest point (unbiased methods only); (≤): the method's fastest point was already below it.", "",
+          "method's nearest point (unbiased methods only); (≤): the method's fastest point was already below it; "
+          f"(b): Mitsuba's last render's mean differs from the reference's by more than {MITSUBA_BIAS_FLAG:.0%} "
+          "(the conversion does not match vrc's scene there; see Reference checks), so its curve levels off "
+          "at that bias and the ratio says little.", "",
           table_md(equal_error_rows(res, target_rc_default), have_pm, have_mts), "",
           "## Time to rc's lowest error", "",
           "The same at the lowest relMSE any rc setting reached (its setting in the last column of the next table).", "",
@@ -840,6 +864,7 @@ def report(results, out, dpi=80):
           "; [all scenes](all-scenes.png)."]
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write("\n".join(L) + "\n")
+    return table_md(equal_error_rows(res, target_rc_default), have_pm, have_mts)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -854,15 +879,17 @@ def parse_args(argv):
     ap.add_argument("--reference-spp", type=int, help="pt reference spp, two halves (default 2048; --quick 512)")
     ap.add_argument("--vrc-render", default=os.path.join(os.environ.get("VRC_BUILD_DIR", os.path.join(ROOT, "build")), "vrc-render"))
     ap.add_argument("--mitsuba-variant", default="auto", help="auto (llvm_ad_rgb, else scalar_rgb), or a variant")
-    ap.add_argument("--no-mitsuba", action="store_true")
-    ap.add_argument("--no-pm", action="store_true")
+    ap.add_argument("--methods", default="rc,pt,pm,mitsuba",
+                    help="which sweeps to run (comma-separated); the others' points are kept from OUT/results.json")
+    ap.add_argument("--no-mitsuba", action="store_true", help="the same as leaving mitsuba out of --methods")
+    ap.add_argument("--no-pm", action="store_true", help="the same as leaving pm out of --methods")
     ap.add_argument("--pm-start", type=int, default=None, help="first photon count of the pm sweep (doubling)")
     ap.add_argument("--cap-factor", type=float, default=2.0,
                     help="pt/pm/Mitsuba sweeps stop after a render longer than this x rc's default time")
     ap.add_argument("--min-cap-s", type=float, default=None)
     ap.add_argument("--max-point-s", type=float, default=None, help="and never go on past a render this long")
     ap.add_argument("--rc-cap-factor", type=float, default=3.0, help="an rc knob's sweep stops past this x rc's default time")
-    ap.add_argument("--rc-budget-factor", type=float, default=12.0,
+    ap.add_argument("--rc-budget-factor", type=float, default=18.0,
                     help="no further rc settings once the scene's rc renders took this x rc's default time")
     ap.add_argument("--stop-factor", type=float, default=0.5,
                     help="pt/pm/Mitsuba sweeps stop below this x rc's lowest relMSE")
@@ -890,6 +917,13 @@ def parse_args(argv):
         a.pm_start = 4096 if a.quick else 16384
     if a.cache is None:
         a.cache = os.path.join(os.path.dirname(os.path.abspath(a.out)), "accuracy-references")
+    a.methods = {m.strip() for m in a.methods.split(",") if m.strip()}
+    if a.no_mitsuba:
+        a.methods.discard("mitsuba")
+    if a.no_pm:
+        a.methods.discard("pm")
+    if not a.methods <= {"rc", "pt", "pm", "mitsuba"}:
+        ap.error(f"--methods: unknown {', '.join(sorted(a.methods - {'rc', 'pt', 'pm', 'mitsuba'}))} (rc, pt, pm, mitsuba)")
     if a.size < 4 or a.reference_spp < 4:
         ap.error("--size and --reference-spp must be at least 4")
     return a
@@ -906,7 +940,7 @@ def main(argv=None):
                 results = json.load(f)
         except (OSError, ValueError) as e:
             die(f"--report-only: cannot read {a.out}/results.json: {e}")
-        report(results, a.out, a.dpi)
+        print(report(results, a.out, a.dpi))
         print(os.path.join(a.out, "report.md"))
         return 0
     if not os.access(a.vrc_render, os.X_OK):
@@ -930,23 +964,38 @@ def main(argv=None):
         die(f"vrc-render cannot render: {msg}")
     with open(os.path.join(probe_dir, "probe-pt.stats.json")) as f:
         results["device"] = json.load(f).get("device", "?")
-    pm_ok = (False, "--no-pm") if a.no_pm else vrc.supports("pm", {"photons": 1000}, probe_dir)
-    if not pm_ok[0]:
+    pm_ok = (False, "not in --methods") if "pm" not in a.methods else vrc.supports("pm", {"photons": 1000}, probe_dir)
+    if "pm" in a.methods and not pm_ok[0]:
         msg = f"pm sweep skipped: this build does not render --integrator pm ({pm_ok[1]})"
         progress.note(msg)
         results["notes"].append(msg)
-    for i, s in enumerate(scenes):
+    previous = {}
+    if a.methods != {"rc", "pt", "pm", "mitsuba"}:
         try:
-            results["scenes"].append(study_scene(vrc, s, a, progress, pm_ok, i + 1, len(scenes)))
+            with open(os.path.join(a.out, "results.json")) as f:
+                old = json.load(f)
+            if old.get("size") == a.size and old.get("reference_spp") == a.reference_spp:
+                previous = {r["scene"]: r for r in old["scenes"]}
+                results["notes"] += [n_ for n_ in old.get("notes", []) if not n_.startswith("pm sweep skipped")]
+                results["kept_from"] = old.get("when")
+        except (OSError, ValueError, KeyError):
+            pass
+    results["loadavg_start"] = os.getloadavg()
+    for i, s in enumerate(scenes):
+        name = os.path.splitext(os.path.basename(s))[0]
+        try:
+            results["scenes"].append(study_scene(vrc, s, a, progress, pm_ok, i + 1, len(scenes), previous.get(name)))
         except StudyError as e:
             progress.note(str(e))
             results["notes"].append(f"{os.path.basename(s)} left out: {e}")
         results["wall_s"] = time.time() - t_start
+        results["loadavg_end"] = os.getloadavg()
         with open(os.path.join(a.out, "results.json"), "w") as f:
             json.dump(results, f, indent=1)
     progress("plots and tables")
-    report(results, a.out, a.dpi)
+    table = report(results, a.out, a.dpi)
     progress.note(f"done in {time.time() - t_start:.0f} s: {os.path.join(a.out, 'report.md')}")
+    print(f"Time to rc's relMSE at its defaults ({a.size} px across; ratios > 1: rc faster):\n{table}")
     print(os.path.join(a.out, "report.md"))
     return 0 if results["scenes"] else 1
 
