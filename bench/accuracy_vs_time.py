@@ -568,12 +568,14 @@ def time_at(env, target, unbiased):
             f = (math.log(target) - math.log(e0)) / (math.log(e1) - math.log(e0))
             return math.exp(math.log(t0) + f * (math.log(t1) - math.log(t0))), ""
     t1, e1 = env[-1]
-    return (t1 * e1 / target, "extrapolated") if unbiased else (None, "not reached")
+    return (t1 * e1 / target, "extrapolated") if unbiased else (t1, "not reached")
 
 
 def fmt_t(t, how):
     if t is None:
         return f"– ({how})" if how else "–"
+    if how == "not reached":
+        return f"> {t:.3g} (n)"
     s = f"{t:.3g}"
     return s + (" (e)" if how == "extrapolated" else " (≤)" if how.startswith("first") else "")
 
@@ -582,6 +584,8 @@ def fmt_ratio(t, how, t_rc):
     if t is None or not t_rc:
         return "–"
     r = t / t_rc
+    if how == "not reached":
+        return f"**> {r:.2g}×** (n)"
     mark = " (e)" if how == "extrapolated" else " (≤)" if how.startswith("first") else ""
     return f"**{r:.2g}×**{mark}"
 
@@ -658,15 +662,28 @@ def plot_scene(ax, r, metric="relmse", legend=True, small=False):
     for p in pts:
         if p["method"] == "rc" and p["family"] != "defaults" and p["family"] not in fams:
             fams.append(p["family"])
-    cmap = matplotlib.colormaps["autumn"]
-    for i, fam in enumerate(fams):
-        fp = sorted((p for p in pts if p["method"] == "rc" and p["family"] == fam and p.get(metric) and p[metric] > 0),
-                    key=lambda p: p["time_s"])
-        if not fp:
-            continue
-        col = cmap(i / max(1, len(fams) - 1) * 0.85)
-        ax.plot([p["time_s"] for p in fp], [p[metric] for p in fp], "-", marker=RC_STYLES[i % len(RC_STYLES)],
-                color=col, ms=ms_ - 1, lw=1.0, label=f"rc: {fam}")
+    if small:
+        rp = [p for p in pts if p["method"] == "rc" and p.get(metric) and p[metric] > 0]
+        ax.plot([p["time_s"] for p in rp], [p[metric] for p in rp], "o", color="tab:orange", ms=2.5, alpha=0.7,
+                label="rc: one knob changed")
+    else:
+        cmap = matplotlib.colormaps["autumn"]
+        for i, fam in enumerate(fams):
+            fp = sorted((p for p in pts if p["method"] == "rc" and p["family"] == fam and p.get(metric)
+                         and p[metric] > 0), key=lambda p: p["time_s"])
+            if not fp:
+                continue
+            col = cmap(i / max(1, len(fams) - 1) * 0.85)
+            ax.plot([p["time_s"] for p in fp], [p[metric] for p in fp], "-", marker=RC_STYLES[i % len(RC_STYLES)],
+                    color=col, ms=ms_ - 1, lw=1.0, label=f"rc: {fam}")
+    env = sorted((p["time_s"], p[metric]) for p in pts if p["method"] == "rc" and p.get(metric) and p[metric] > 0)
+    front = []
+    for t, e in env:
+        if not front or e < front[-1][1]:
+            front.append((t, e))
+    if len(front) > 1:
+        ax.plot([t for t, _ in front], [e for _, e in front], "-", color="tab:red", lw=3 if not small else 2,
+                alpha=0.45, label="rc: best setting at each time")
     d = next((p for p in pts if p["method"] == "rc" and p.get("default") and p.get(metric)), None)
     if d:
         ax.plot([d["time_s"]], [d[metric]], "*", color="k", ms=ms_ + 6, label="rc defaults", zorder=5)
@@ -705,18 +722,23 @@ def plots(res, out, dpi):
             ax = axs[i // cols][i % cols]
             plot_scene(ax, r, "relmse", legend=False, small=True)
             ax.tick_params(labelsize=6)
-        for j in range(n, rows * cols):
-            axs[j // cols][j % cols].axis("off")
         handles, labels = [], []
         for ax in axs.flat:
             for h_, l_ in zip(*ax.get_legend_handles_labels()):
                 if l_ not in labels:
                     handles.append(h_)
                     labels.append(l_)
-        fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=6.5, frameon=False)
-        fig.supxlabel("render time (s)", fontsize=8, y=0.005 + 0.1 / rows)
-        fig.supylabel("relMSE", fontsize=8)
-        fig.tight_layout(rect=(0, 0.13 / rows + 0.04, 1, 1))
+        for j in range(n, rows * cols):
+            axs[j // cols][j % cols].axis("off")
+        for ax in axs.flat:
+            ax.set_xlabel("render time (s)", fontsize=7)
+        axs[0][0].set_ylabel("relMSE", fontsize=7)
+        if n < rows * cols:
+            axs[-1][-1].legend(handles, labels, loc="center", fontsize=7, frameon=False)
+            fig.tight_layout()
+        else:
+            fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7, frameon=False)
+            fig.tight_layout(rect=(0, 0.12 / rows + 0.03, 1, 1))
         fig.savefig(os.path.join(out, "all-scenes.png"), dpi=dpi)
         plt.close(fig)
 
@@ -815,7 +837,7 @@ def report(results, out, dpi=80):
     L += ["", "## Time to rc's error at its defaults", "",
           "Each method's time to reach the relMSE of rc at its defaults, interpolated in log-log on its curve "
           "(rc: the measured point). Ratios > 1: rc is faster. (e): extrapolated along relMSE ∝ 1/time from the "
-          "method's nearest point (unbiased methods only); (≤): the method's fastest point was already below it; "
+          "method's nearest point (unbiased methods only); (n): not reached by the method's sweep (its slowest point's time is the lower bound); (≤): the method's fastest point was already below it; "
           f"(b): Mitsuba's last render's mean differs from the reference's by more than {MITSUBA_BIAS_FLAG:.0%} "
           "(the conversion does not match vrc's scene there; see Reference checks), so its curve levels off "
           "at that bias and the ratio says little.", "",
