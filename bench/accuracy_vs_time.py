@@ -601,6 +601,8 @@ def equal_error_rows(res, target_of):
         cols = {"scene": r["scene"], "target": target, "rc": (t_rc, ""), "what": what}
         for m in ("pt", "pm", "mitsuba"):
             cols[m] = time_at(curve(pts, m), target, m in UNBIASED)
+            if cols[m][1] == "not reached":  # the bound: the slowest render of the sweep
+                cols[m] = (max(p["time_s"] for p in pts if p["method"] == m), "not reached")
         mc = r.get("mitsuba_check", {}).get("mean_ratio_pt_reference_over_mitsuba") or []
         cols["mitsuba_bias"] = max([abs(x - 1) for x in mc if x] or [0])
         rows.append(cols)
