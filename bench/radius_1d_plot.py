@@ -2,7 +2,7 @@
 """Run through bench/radius-1d, which creates the Python environment (scripts/bench-venv.sh).
 
 The seed's Figure 1f: valid radius along a line through two point lights, numerically optimal vs
-the "first" and "second" metrics (lib/cache/radius_study.h). Writes radius_1d.csv
+the "first" and "second" metrics (lib/reference/radius_study.h). Writes radius_1d.csv
 (x,optimal,metric1,metric2) and radius_1d.png into the current directory.
 
     bench/radius-1d [vrc-bench-radius-1d options: --samples N --positions N --sigma-t S --eps E --fp64]

@@ -8,7 +8,7 @@ set(VRC_TEST_ENV "VRC_CACHE_DIR=${CMAKE_BINARY_DIR}/kernel-cache")
 file(GLOB VRC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(VRC_TEST_SOURCES)
   add_executable(vrc_tests ${VRC_TEST_SOURCES})
-  target_link_libraries(vrc_tests PRIVATE vrc_static GTest::gtest_main)
+  target_link_libraries(vrc_tests PRIVATE vrc_reference GTest::gtest_main)
   target_compile_definitions(vrc_tests PRIVATE VRC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                VRC_BINARY_DIR="${PROJECT_BINARY_DIR}")
   target_compile_options(vrc_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
@@ -23,6 +23,17 @@ if(TARGET vrc-render)
   add_test(NAME cli.good_run
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.sh $<TARGET_FILE:vrc-render> ${PROJECT_SOURCE_DIR} good)
   set_tests_properties(cli.bad_inputs cli.good_run PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
+  # --plan, --plan-json, --force (docs/plan.md).
+  add_test(NAME cli.plan COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_plan_tests.sh $<TARGET_FILE:vrc-render> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.plan PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
+endif()
+
+if(TARGET vrc-render)
+  # The Python bindings (bindings/python) against this build's libvrc: pytest and the example.
+  add_test(NAME python.bindings
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python_tests.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:vrc>
+                   $<TARGET_FILE:vrc-render>)
+  set_tests_properties(python.bindings PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
 endif()
 
 if(TARGET vrc-minimal-c)
