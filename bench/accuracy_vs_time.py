@@ -172,7 +172,8 @@ class Vrc:
         self.progress = progress
 
     def render(self, scene, integrator, out_exr, spp=None, seed=None, options=None):
-        """Renders; returns {time_s (vrcRender's wall time, from --stats), wall_s (the process), stats, img}."""
+        """Renders; returns {time_s (from --stats: the integrator's time_s plus the planner's plan.time_s),
+        plan_s, wall_s (the whole process), stats, img}."""
         stats_path = out_exr[:-4] + ".stats.json"
         cmd = [self.exe, scene, "--integrator", integrator, "-o", out_exr, "--stats", stats_path, "--quiet"]
         if spp is not None:
@@ -190,7 +191,10 @@ class Vrc:
             raise StudyError(f"vrc-render {integrator} failed ({run.returncode}): {last}")
         with open(stats_path) as f:
             stats = json.load(f)
-        return {"time_s": float(stats.get("time_s", wall)), "wall_s": wall, "stats": stats,
+        # The integrator's time plus the effects planner's (its pilot runs before it, in vrcRender).
+        plan = stats.get("plan") if isinstance(stats.get("plan"), dict) else {}
+        t = float(stats.get("time_s", wall)) + float(plan.get("time_s", 0.0))
+        return {"time_s": t, "plan_s": float(plan.get("time_s", 0.0)), "wall_s": wall, "stats": stats,
                 "img": read_exr(out_exr)}
 
     def supports(self, integrator, options, workdir):
@@ -418,7 +422,7 @@ def study_scene(vrc, scene_path, args, progress, pm_ok, k, n, previous=None):
             res["notes"].append(f"{method} {family} = {value}: {e}")
             return None
         p = {"method": method, "family": family, "value": str(value), "time_s": r["time_s"], "wall_s": r["wall_s"],
-             "exr": exr, "img": r["img"]}
+             "plan_s": r["plan_s"], "exr": exr, "img": r["img"]}
         st = r["stats"]
         if method == "rc":
             p["rc_time"] = st.get("time", {})
@@ -826,7 +830,7 @@ def report(results, out, dpi=80):
     L = [f"# accuracy vs time: {results.get('when', '')}", "",
          f"{len(res)} scenes at {results['size']} px across, reference `pt` {results['reference_spp']} spp in two halves "
          f"(its own relMSE subtracted), relMSE eps {RELMSE_EPS:g}. Times are seconds of rendering on "
-         f"{results.get('device', '?')}; vrc: vrcRender's wall time (no device set-up, scene load or kernel build); "
+         f"{results.get('device', '?')}; vrc: the integrator's time plus the effects planner's, from --stats (no device set-up, scene load or kernel build); "
          f"Mitsuba: wall time of mi.render minus drjit's JIT compile time, after an untimed warm-up render, "
          f"scene load excluded. Study wall time: {results.get('wall_s', 0):.0f} s; load average "
          f"{results.get('loadavg_start', [0])[0]:.1f} at the start, {results.get('loadavg_end', [0])[0]:.1f} at the end."
