@@ -132,7 +132,8 @@ VRC_API VRCError vrcQueryInScattering(VRCScene scene, const float* points, const
 
 /* ---- renderers -------------------------------------------------------------------------- */
 
-/* A renderer running integrator "pt" (reference volumetric path tracer) or "rc" (radiance cache).
+/* A renderer running integrator "pt" (reference volumetric path tracer), "rc" (radiance cache) or
+ * "pm" (volumetric photon mapping, the baseline).
  * NULL on failure. */
 VRC_API VRCRenderer vrcNewRenderer(VRCDevice device, const char* integrator);
 VRC_API void vrcRetainRenderer(VRCRenderer renderer);

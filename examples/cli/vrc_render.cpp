@@ -371,7 +371,7 @@ int main(int argc, char** argv) {
                kProgram};
   app.add_option("scene", args.scene, "scene file (JSON)");
   app.add_option("-o,--output", args.output, "output image (.exr); a PNG with the same name is written too");
-  app.add_option("--integrator", args.integrator, "integrator name")->capture_default_str();
+  app.add_option("--integrator", args.integrator, "integrator: pt, rc or pm")->capture_default_str();
   auto* spp = app.add_option("--spp", args.spp, "samples per pixel (>= 1)");
   auto* seed = app.add_option("--seed", args.seed, "random seed");
   app.add_option("--device", args.device, "OpenCL device: default, cpu, gpu or P:D (see --list-devices)");
