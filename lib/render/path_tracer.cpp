@@ -113,6 +113,18 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
 
 namespace vrc {
 
+std::map<std::string, double> surface_term_options(const std::map<std::string, double>& options, int max_depth,
+                                                   int surface_first, double cache_max_g) {
+  std::map<std::string, double> o = options;
+  o["spp"] = options.at("surface_spp") > 0 ? options.at("surface_spp") : 16 * options.at("spp");
+  o["max_scatter"] = -1;
+  o["max_depth"] = max_depth;
+  o["surface_first"] = surface_first;
+  o["direct_lights"] = options.at("direct_lights");
+  o["cache_max_g"] = cache_max_g;
+  return o;
+}
+
 void inscatter_reference_device(const DeviceScene& scene, const InScatterBatch& batch, int max_depth, bool surface_first,
                                 float* value) {
   run_inscatter_kernel(scene, "pt.cl", "vrc_pt_inscatter", batch, value, nullptr, nullptr,

@@ -18,6 +18,15 @@ class PathTracer : public Integrator {
   cl_kernel kernel_ = nullptr;
 };
 
+// The options of the surface term that rc and pm take from the path tracer: the paths whose first
+// interaction from the eye is at a surface (surface_first 1; 2: also the isotropic segments after
+// it only attenuate, for rc's gather), with at most max_depth interactions, the camera segments in
+// media with |g| <= cache_max_g only attenuating and taking single scattering from the lights by
+// `direct_lights` connections; `surface_spp` paths per pixel, 0: 16 x `spp` (its noise dominates
+// while a path costs far less than the lookups of a marched camera ray, docs/rc.md).
+std::map<std::string, double> surface_term_options(const std::map<std::string, double>& options, int max_depth,
+                                                   int surface_first, double cache_max_g);
+
 // Reference for the cached in-scattering components, by path tracing from each point (kernels/pt.cl,
 // vrc_pt_inscatter): E[L(x, wi)] with wi drawn from the phase function about the direction (uniform
 // without directions), emitters hit before the first interaction excluded (single scattering from

@@ -134,13 +134,7 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const std::map<std::s
   // at a surface, stopped after the direct light there; the camera segments before it only
   // attenuate and take single scattering from the lights by direct connections, in every medium
   // (photon estimates serve any phase function: none is path traced).
-  std::map<std::string, double> surface_options = options;
-  surface_options["spp"] = options.at("surface_spp") > 0 ? options.at("surface_spp") : 16 * options.at("spp");
-  surface_options["max_scatter"] = -1;
-  surface_options["max_depth"] = 1;
-  surface_options["surface_first"] = 1;
-  surface_options["direct_lights"] = options.at("direct_lights");
-  surface_options["cache_max_g"] = 2.0;
+  const std::map<std::string, double> surface_options = surface_term_options(options, 1, 1, 2.0);
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();

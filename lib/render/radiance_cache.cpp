@@ -114,22 +114,14 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   for (const vrc_medium& m : scene.media) surface_cache &= std::fabs(m.g) <= float(options.at("cache_max_g"));
   const int surface_depth = surface_cache ? 1 : int(options.at("surface_depth"));
   const int gather_rays = surface_depth >= 2 ? int(options.at("gather_rays")) : 0;
-  std::map<std::string, double> surface_options = options;
-  // Its noise (with the directly evaluated point lights) dominates rc's error while a path costs
-  // far less than the lookups of a marched camera ray (docs/rc.md, measured on fog_point at 128^2):
-  // by default it takes 16 paths per camera ray.
-  surface_options["spp"] = options.at("surface_spp") > 0 ? options.at("surface_spp") : 16 * options.at("spp");
-  surface_options["max_scatter"] = -1;
-  surface_options["max_depth"] = surface_depth;
-  surface_options["surface_first"] = gather_rays > 0 ? 2 : 1;
   // Single scattering from the lights along the camera (and gather) segments: a light connection
   // per sample costs less than a cache lookup, and a point light's 1/r^2 peak defeats
   // extrapolation. So the surface term's paths evaluate it directly (direct_lights connections per
   // segment: equiangular and distance sampling, kernels/pt.cl), and the ss_lights cache runs only
   // when direct_lights is 0.
   const bool direct_lights = options.at("direct_lights") != 0;
-  surface_options["direct_lights"] = options.at("direct_lights");
-  surface_options["cache_max_g"] = options.at("cache_max_g");
+  const std::map<std::string, double> surface_options =
+      surface_term_options(options, surface_depth, gather_rays > 0 ? 2 : 1, options.at("cache_max_g"));
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
