@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include "geometry/host_ray.h"
+#include "math/host_sampling.h"
 #include "scene/device_scene.h"
 #include "shared/rng.h"
 
@@ -21,7 +22,7 @@ vec3 around(const vec3& n, float cos_theta, float phi) {
 
 vec3 cosine_about(const vec3& n, vrc_rng& rng) {
   const float u1 = vrc_rng_float(&rng), u2 = vrc_rng_float(&rng);
-  return around(n, std::sqrt(1.0f - u1), 6.2831853f * u2);
+  return cosine_direction(u1, u2, n);
 }
 
 struct Start {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include "geometry/host_ray.h"
+#include "math/host_sampling.h"
 #include "scene/device_scene.h"
 #include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
 #include "shared/rng.h"
@@ -93,14 +94,6 @@ RayEnd march_ray(const DeviceScene& scene, vec3 o, const vec3& d, int medium, vr
     if (max_component(end.tr) < 1e-7f) return end;  // nothing behind this can be seen
   }
   return end;
-}
-
-// Cosine-weighted direction about n (the distribution of kernels/device/sampling.h).
-vec3 cosine_direction(float u1, float u2, const vec3& n) {
-  const vec3 a = std::fabs(n.x) > 0.9f ? vec3(0, 1, 0) : vec3(1, 0, 0);
-  const vec3 b1 = normalize(cross(a, n)), b2 = cross(n, b1);
-  const float r = std::sqrt(u1), phi = 6.2831853f * u2;
-  return b1 * (r * std::cos(phi)) + b2 * (r * std::sin(phi)) + n * std::sqrt(std::max(0.0f, 1.0f - u1));
 }
 
 }  // namespace
