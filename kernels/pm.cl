@@ -93,7 +93,7 @@ VRC_FN bool vrc_pm_emit(const vrc_scene* s, vrc_rng* rng, float3* o, float3* d, 
   }
   if (!(pdf > 0.0f)) return false;
   *o = vrc_f3(l->position);
-  *medium = vrc_locate_medium(s, *o);
+  *medium = l->medium;
   *power = vrc_point_light_intensity(l, *d) / (pdf * pmf);
   return vrc_max3(*power) > 0.0f;
 }

@@ -77,7 +77,7 @@ typedef struct {
   int triangle;         /* area: index into the triangle array */
   float cutoff;         /* spot, radians */
   float beam;           /* spot: beam_width, radians (compared as angles: see vrc_spot_profile) */
-  float pad_spot;
+  int medium;           /* point-like: the medium the light sits in (-1: vacuum), found with the media */
   float inv_transition; /* spot: 1 / (cutoff - beam_width), radians */
   float pmf;            /* probability of choosing this light */
   float cdf;            /* sum of pmf up to and including this light */

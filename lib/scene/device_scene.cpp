@@ -219,6 +219,10 @@ void DeviceScene::build_media() {
   }
   info_.medium_count = static_cast<int>(n);
   info_.camera_medium = innermost(scene_.camera.origin, -1);
+  // Photon paths start at a point-like light in its medium: found once here, not per photon.
+  for (vrc_light& l : lights) l.medium = l.type == VRC_LIGHT_AREA || l.type == VRC_LIGHT_DIRECTIONAL
+                                             ? -1
+                                             : innermost(vec3(l.position.s[0], l.position.s[1], l.position.s[2]), -1);
 }
 
 namespace {
