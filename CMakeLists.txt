@@ -29,6 +29,11 @@ find_package(OpenEXR REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(PNG REQUIRED)
+# OpenVDB reads .vdb files; NanoVDB (headers only) turns a grid into the flat buffer the kernels
+# read through CNanoVDB.h, which is embedded with the kernels.
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_INSTALL_FULL_LIBDIR}/cmake/OpenVDB /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED COMPONENTS openvdb)
+find_path(VRC_NANOVDB_INCLUDE_DIR nanovdb/CNanoVDB.h REQUIRED)
 
 # Kernels are embedded into the library: an installed libvrc needs no source tree.
 file(GLOB_RECURSE VRC_KERNEL_FILES CONFIGURE_DEPENDS
@@ -37,8 +42,10 @@ set(VRC_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)
 add_custom_command(
   OUTPUT ${VRC_EMBEDDED}
   COMMAND ${CMAKE_COMMAND} -DKERNEL_DIR=${CMAKE_CURRENT_SOURCE_DIR}/kernels -DOUTPUT=${VRC_EMBEDDED}
+          -DCNANOVDB=${VRC_NANOVDB_INCLUDE_DIR}/nanovdb/CNanoVDB.h
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake
   DEPENDS ${VRC_KERNEL_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake
+          ${VRC_NANOVDB_INCLUDE_DIR}/nanovdb/CNanoVDB.h
   COMMENT "Embedding OpenCL kernels")
 
 file(GLOB_RECURSE VRC_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.cpp)
@@ -54,7 +61,7 @@ target_include_directories(vrc_objects
 target_compile_definitions(vrc_objects PUBLIC CL_TARGET_OPENCL_VERSION=120
   PRIVATE VRC_BUILDING_LIBRARY VRC_VERSION_STRING="${PROJECT_VERSION}")
 target_compile_options(vrc_objects PRIVATE -Wall -Wextra -Wno-unused-parameter)
-set(VRC_DEPS OpenCL::OpenCL embree OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json PNG::PNG)
+set(VRC_DEPS OpenCL::OpenCL embree OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json PNG::PNG OpenVDB::openvdb)
 target_link_libraries(vrc_objects PUBLIC ${VRC_DEPS})
 set_target_properties(vrc_objects PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
@@ -79,6 +86,10 @@ if(VRC_BUILD_EXAMPLES)
   find_package(CLI11 REQUIRED)
   add_executable(vrc-render examples/cli/vrc_render.cpp)
   target_link_libraries(vrc-render PRIVATE vrc CLI11::CLI11 nlohmann_json::nlohmann_json)
+  # Procedural smoke (.vdb frames) for tests, benches and the reference script; links the static
+  # library for its grid writer.
+  add_executable(vrc-smoke examples/smoke/vrc_smoke.cpp)
+  target_link_libraries(vrc-smoke PRIVATE vrc_static CLI11::CLI11)
   add_executable(vrc-minimal-c examples/c/minimal.c)
   target_link_libraries(vrc-minimal-c PRIVATE vrc)
   set_target_properties(vrc-minimal-c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

@@ -120,14 +120,14 @@ VRC_FN float3 vrc_ms_nee_medium(const vrc_scene* s, __global const vrc_light* l,
  * ray leaves x itself past the rounding of tri's plane (vrc_leave_tmin). */
 VRC_FN float3 vrc_ms_nee_surface(const vrc_scene* s, __global const vrc_light* l, float pmf, float3 x,
                                  __global const vrc_triangle* tri, float3 ns, float3 albedo, int medium, float u1,
-                                 float u2) {
+                                 float u2, vrc_rng* rng) {
   vrc_light_sample ls = vrc_sample_light(s, l, x, u1, u2);
   float cos_i = dot(ns, ls.wi);
   if (cos_i <= 0.0f || vrc_max3(ls.L) <= 0.0f) return (float3)(0.0f);
   float bsdf_pdf = cos_i * VRC_INV_PI;
   float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, bsdf_pdf) : 1.0f;
   float dist = vrc_shadow_length(s, l, &ls, x);
-  float3 tr_l = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium);
+  float3 tr_l = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium, rng);
   return albedo * (VRC_INV_PI * cos_i) * ls.L * tr_l * (w / pmf);
 }
 
@@ -151,15 +151,15 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
 
     if (medium >= 0) {
       __global const vrc_medium* M = &s->media[medium];
-      float3 sigma_t = vrc_f3(M->sigma_t), sigma_s = vrc_f3(M->sigma_s);
       float g = M->g, tmax = hit.t;
       if (depth >= max_depth) {
-        beta *= vrc_medium_tr(s, medium, tmax);
+        beta *= vrc_tr_segment(s, medium, o, d, 0.0f, tmax, rng);
       } else {
-        vrc_free_flight f = vrc_sample_free_flight(s, medium, tmax, rng);
+        vrc_free_flight f = vrc_sample_free_flight(s, medium, o, d, tmax, rng);
         const bool scatter = f.scatter;
         const float ta = f.t, pdf_a = f.pdf;
         const float3 tr_a = f.tr;
+        const float3 sigma_s = scatter ? vrc_sigma_s_at(s, medium, o + ta * d) : (float3)(0.0f);
         if (light_count > 0) {
           float pmf;
           __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
@@ -182,9 +182,10 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
             if (scatter) wv[0] = tr_a * sigma_s / (pdf_a + vrc_equiangular_pdf(&e, ta));
             float tb = vrc_equiangular_sample(&e, u1);
             if (tb >= 0.0f && tb <= tmax) {
-              float3 tr_b = vrc_medium_tr(s, medium, tb);
+              float3 tr_b = vrc_tr_segment(s, medium, o, d, 0.0f, tb, rng);
               tt[m] = tb;
-              wv[m] = tr_b * sigma_s / (vrc_distance_pdf(sigma_t, tr_b) + vrc_equiangular_pdf(&e, tb));
+              wv[m] = tr_b * vrc_sigma_s_at(s, medium, o + tb * d) /
+                      (vrc_flight_pdf(s, medium, o, d, tb, tr_b) + vrc_equiangular_pdf(&e, tb));
               wg[m++] = (float3)(0.0f);
             }
           }
@@ -212,8 +213,8 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
           if (!vrc_russian_roulette_throughput(&beta, depth, VRC_MS_RR_DEPTH, rng)) break;
           continue;
         }
-        float p_pass = vrc_mean3(tr_a);
-        if (p_pass <= 0.0f) break;
+        float p_pass = f.p_pass;
+        if (p_pass <= 0.0f || vrc_max3(tr_a) <= 0.0f) break;
         beta *= tr_a / p_pass;
       }
     }
@@ -251,7 +252,7 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
       float pmf;
       __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
       float u1 = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
-      if (depth > 1) L += beta * vrc_ms_nee_surface(s, l, pmf, x, tri, ns, albedo, medium, u1, u2);
+      if (depth > 1) L += beta * vrc_ms_nee_surface(s, l, pmf, x, tri, ns, albedo, medium, u1, u2, rng);
     }
 
     float3 nd = vrc_sample_cosine_hemisphere(vrc_rng_float(rng), vrc_rng_float(rng), ns);
@@ -272,16 +273,14 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
  * gradient is the same). Outputs: value
  * float4 per point; gradient 3 float4 per point (d/dx d/dy d/dz of R, G, B); metric 2 float4 per
  * point: (sum_k |luminance grad_k| / n, 0, 0, 0), (0, 0, 0, 0). */
-__kernel void vrc_multiple_scatter(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
-                                   __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
-                                   __global const vrc_medium* media, __global const vrc_light* lights,
+__kernel void vrc_multiple_scatter(VRC_SCENE_PARAMS,
                                    __global const float4* points, __global const float4* directions,
                                    int has_directions, int count, int samples, uint seed, __global float4* out_value,
                                    __global float4* out_gradient, __global float4* out_metric, int max_depth,
                                    int equiangular) {
   int i = get_global_id(0);
   if (i >= count) return;
-  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
   float3 x = points[i].xyz;
   float3 value = (float3)(0.0f);
   float3 grad[3] = {(float3)(0.0f), (float3)(0.0f), (float3)(0.0f)};

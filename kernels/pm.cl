@@ -118,11 +118,11 @@ VRC_FN int vrc_pm_trace(const vrc_scene* s, int i, uint seed, float scale, int m
     if (medium >= 0) {
       __global const vrc_medium* M = &s->media[medium];
       if (depth >= max_depth) {
-        beta *= vrc_medium_tr(s, medium, hit.t); /* no interaction left to spend: the segment only attenuates */
+        beta *= vrc_tr_segment(s, medium, o, d, 0.0f, hit.t, &rng); /* no interaction left to spend: the segment only attenuates */
       } else {
-        vrc_free_flight f = vrc_sample_free_flight(s, medium, hit.t, &rng);
+        vrc_free_flight f = vrc_sample_free_flight(s, medium, o, d, hit.t, &rng);
         if (f.scatter) {
-          beta *= f.tr * vrc_f3(M->sigma_s) / f.pdf;
+          beta *= f.tr * vrc_sigma_s_at(s, medium, o + f.t * d) / f.pdf;
           o += f.t * d;
           if (depth > 0) {
             if (out) {
@@ -140,8 +140,8 @@ VRC_FN int vrc_pm_trace(const vrc_scene* s, int i, uint seed, float scale, int m
           if (!vrc_russian_roulette_throughput(&beta, depth, rr_depth, &rng)) break;
           continue;
         }
-        float p_pass = vrc_mean3(f.tr);
-        if (p_pass <= 0.0f) break;
+        float p_pass = f.p_pass;
+        if (p_pass <= 0.0f || vrc_max3(f.tr) <= 0.0f) break;
         beta *= f.tr / p_pass;
       }
     }
@@ -180,24 +180,20 @@ VRC_FN int vrc_pm_trace(const vrc_scene* s, int i, uint seed, float scale, int m
 }
 
 /* Pass 1: counts[k] = records of photon path first + k. */
-__kernel void vrc_pm_count(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
-                           __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
-                           __global const vrc_medium* media, __global const vrc_light* lights, int first, int count,
+__kernel void vrc_pm_count(VRC_SCENE_PARAMS, int first, int count,
                            uint seed, float scale, int max_depth, int rr_depth, __global int* counts) {
   int k = get_global_id(0);
   if (k >= count) return;
-  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
   counts[k] = vrc_pm_trace(&s, first + k, seed, scale, max_depth, rr_depth, 0);
 }
 
 /* Pass 2: path first + k writes its records from photons[offsets[k]] on. */
-__kernel void vrc_pm_store(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
-                           __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
-                           __global const vrc_medium* media, __global const vrc_light* lights, int first, int count,
+__kernel void vrc_pm_store(VRC_SCENE_PARAMS, int first, int count,
                            uint seed, float scale, int max_depth, int rr_depth, __global const int* offsets,
                            __global vrc_photon* photons) {
   int k = get_global_id(0);
   if (k >= count) return;
-  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
   vrc_pm_trace(&s, first + k, seed, scale, max_depth, rr_depth, photons + offsets[k]);
 }

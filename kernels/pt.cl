@@ -44,17 +44,18 @@ typedef struct {
 } vrc_path_limits;
 
 /* Contribution to the segment integral at distance t from point-like light l (before 1/pdf):
- * Tr(o -> x) sigma_s p(d, wi) I(-wi) / r^2 Tr(x -> light). */
+ * Tr(o -> x) sigma_s(x) p(d, wi) I(-wi) / r^2 Tr(x -> light). */
 VRC_FN float3 vrc_segment_light(const vrc_scene* s, float3 o, float3 d, float t, __global const vrc_light* l,
-                                int medium, float3 tr_t, float3 sigma_s, float g) {
+                                int medium, float3 tr_t, float g, vrc_rng* rng) {
   float3 x = o + t * d;
+  float3 sigma_s = vrc_sigma_s_at(s, medium, x);
   float3 y = vrc_f3(l->position);
   float3 v = y - x;
   float r = vrc_light_distance(v, x, y);
   float3 wi = v / r;
   float3 I = vrc_point_light_intensity(l, -wi);
   if (vrc_max3(I) <= 0.0f) return (float3)(0.0f);
-  float3 tr_light = vrc_transmittance(s, x, wi, r - vrc_point_light_clearance(x, y, r), medium);
+  float3 tr_light = vrc_transmittance(s, x, wi, r - vrc_point_light_clearance(x, y, r), medium, rng);
   return tr_t * sigma_s * vrc_hg_eval(dot(d, wi), g) * I / (r * r) * tr_light;
 }
 
@@ -62,21 +63,21 @@ VRC_FN float3 vrc_segment_light(const vrc_scene* s, float3 o, float3 d, float t,
  * 1/pmf: the distance-sampled point (at ta when `scatter`, with its transmittance tr_a and pdf_a)
  * and an equiangular point, combined by the balance heuristic. */
 VRC_FN float3 vrc_point_light_segment(const vrc_scene* s, float3 o, float3 d, float tmax, __global const vrc_light* l,
-                                      int medium, float3 sigma_t, float3 sigma_s, float g, int scatter, float ta,
-                                      float3 tr_a, float pdf_a, float ul) {
+                                      int medium, float g, int scatter, float ta, float3 tr_a, float pdf_a, float ul,
+                                      vrc_rng* rng) {
   float3 y = vrc_f3(l->position);
   /* h is clamped at the float32 resolution of the points (any h_min > 0 keeps the pdf exact). */
   vrc_equiangular e = vrc_equiangular_setup(o, d, y, tmax, fmax(VRC_ULP * fmax(vrc_mag3(o), vrc_mag3(y)), 1e-18f));
   float3 sum = (float3)(0.0f);
   if (scatter) {
-    float3 f = vrc_segment_light(s, o, d, ta, l, medium, tr_a, sigma_s, g);
+    float3 f = vrc_segment_light(s, o, d, ta, l, medium, tr_a, g, rng);
     sum += f / (pdf_a + vrc_equiangular_pdf(&e, ta));
   }
   float tb = vrc_equiangular_sample(&e, ul);
   if (tb >= 0.0f && tb <= tmax) {
-    float3 tr_b = vrc_medium_tr(s, medium, tb);
-    float3 f = vrc_segment_light(s, o, d, tb, l, medium, tr_b, sigma_s, g);
-    sum += f / (vrc_distance_pdf(sigma_t, tr_b) + vrc_equiangular_pdf(&e, tb));
+    float3 tr_b = vrc_tr_segment(s, medium, o, d, 0.0f, tb, rng);
+    float3 f = vrc_segment_light(s, o, d, tb, l, medium, tr_b, g, rng);
+    sum += f / (vrc_flight_pdf(s, medium, o, d, tb, tr_b) + vrc_equiangular_pdf(&e, tb));
   }
   return sum;
 }
@@ -106,8 +107,8 @@ VRC_FN float vrc_sample_segment(float3 sigma_t, float tmax, float u_channel, flo
  * lights, one from equiangular sampling about the triangle's centroid (balance heuristic), each
  * connected to a point sampled on the light (u1, u2). */
 VRC_FN float3 vrc_extended_light_segment(const vrc_scene* s, float3 o, float3 d, float tmax,
-                                         __global const vrc_light* l, int medium, float3 sigma_t, float3 sigma_s,
-                                         float g, float u_channel, float ut, float ue, float u1, float u2) {
+                                         __global const vrc_light* l, int medium, float3 sigma_t, float g,
+                                         float u_channel, float ut, float ue, float u1, float u2, vrc_rng* rng) {
   const int area = l->type == VRC_LIGHT_AREA;
   vrc_equiangular e;
   if (area) {
@@ -126,8 +127,9 @@ VRC_FN float3 vrc_extended_light_segment(const vrc_scene* s, float3 o, float3 d,
     if (vrc_max3(ls.L) <= 0.0f || !(pdf > 0.0f)) continue;
     /* The connection stops short of the light's own plane by its rounding (as pt's NEE does). */
     float dist = vrc_shadow_length(s, l, &ls, x);
-    float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium);
-    sum += vrc_medium_tr(s, medium, t) * sigma_s * vrc_hg_eval(dot(d, ls.wi), g) * ls.L * tr_l / pdf;
+    float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium, rng);
+    sum += vrc_tr_segment(s, medium, o, d, 0.0f, t, rng) * vrc_sigma_s_at(s, medium, x) * vrc_hg_eval(dot(d, ls.wi), g) *
+           ls.L * tr_l / pdf;
   }
   return sum;
 }
@@ -156,7 +158,6 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
 
     if (medium >= 0) {
       __global const vrc_medium* M = &s->media[medium];
-      float3 sigma_t = vrc_f3(M->sigma_t), sigma_s = vrc_f3(M->sigma_s);
       float g = M->g, tmax = hit.t;
       /* A scattering vertex here would be interaction depth + 1: with none left to spend (either
        * limit), the segment only attenuates. */
@@ -179,18 +180,20 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
             ul -= floor(ul);
             if (!vrc_light_is_point_like(l->type)) {
               float uc = vrc_rng_float(rng), ut = vrc_rng_float(rng), u1 = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
-              L += beta * vrc_extended_light_segment(s, o, d, tmax, l, medium, sigma_t, sigma_s, g, uc, ut, ul, u1, u2) /
+              L += beta *
+                   vrc_extended_light_segment(s, o, d, tmax, l, medium, vrc_segment_sigma_t(s, medium, o, d, tmax), g, uc,
+                                              ut, ul, u1, u2, rng) /
                    (pmf * (float)n);
               continue;
             }
-            vrc_free_flight f = vrc_sample_free_flight(s, medium, tmax, rng);
-            L += beta * vrc_point_light_segment(s, o, d, tmax, l, medium, sigma_t, sigma_s, g, f.scatter, f.t, f.tr,
-                                                f.pdf, ul) / (pmf * (float)n);
+            vrc_free_flight f = vrc_sample_free_flight(s, medium, o, d, tmax, rng);
+            L += beta * vrc_point_light_segment(s, o, d, tmax, l, medium, g, f.scatter, f.t, f.tr, f.pdf, ul, rng) /
+                 (pmf * (float)n);
           }
         }
-        beta *= vrc_medium_tr(s, medium, tmax);
+        beta *= vrc_tr_segment(s, medium, o, d, 0.0f, tmax, rng);
       } else {
-        vrc_free_flight f = vrc_sample_free_flight(s, medium, tmax, rng);
+        vrc_free_flight f = vrc_sample_free_flight(s, medium, o, d, tmax, rng);
         const bool scatter = f.scatter;
         const float ta = f.t, pdf_a = f.pdf;
         const float3 tr_a = f.tr;
@@ -200,8 +203,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
           __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
           float ul = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
           if (vrc_light_is_point_like(l->type)) {
-            L += beta * vrc_point_light_segment(s, o, d, tmax, l, medium, sigma_t, sigma_s, g, scatter, ta, tr_a,
-                                                pdf_a, ul) / pmf;
+            L += beta * vrc_point_light_segment(s, o, d, tmax, l, medium, g, scatter, ta, tr_a, pdf_a, ul, rng) / pmf;
           } else if (scatter) {
             float3 x = o + ta * d;
             vrc_light_sample ls = vrc_sample_light(s, l, x, ul, u2);
@@ -210,14 +212,14 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
               float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, ph) : 1.0f;
               /* An area light: stop short of its own plane's rounding. */
               float dist = vrc_shadow_length(s, l, &ls, x);
-              float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium);
-              L += beta * (tr_a * sigma_s / pdf_a) * ph * ls.L * tr_l * (w / pmf);
+              float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium, rng);
+              L += beta * (tr_a * vrc_sigma_s_at(s, medium, x) / pdf_a) * ph * ls.L * tr_l * (w / pmf);
             }
           }
         }
 
         if (scatter) {
-          beta *= tr_a * sigma_s / pdf_a;
+          beta *= tr_a * vrc_sigma_s_at(s, medium, o + ta * d) / pdf_a;
           o += ta * d;
           ++n_scatter;
           if (++depth == lim.max_depth && counters) atomic_inc(&counters[VRC_PT_COUNT_MAX_DEPTH]);
@@ -230,8 +232,8 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
           if (!vrc_russian_roulette_throughput(&beta, depth, lim.rr_depth, rng)) break;
           continue;
         }
-        float p_pass = vrc_mean3(tr_a);
-        if (p_pass <= 0.0f) break; /* the ray cannot get through: nothing to carry on */
+        float p_pass = f.p_pass;
+        if (p_pass <= 0.0f || vrc_max3(tr_a) <= 0.0f) break; /* the ray cannot get through: nothing to carry on */
         beta *= tr_a / p_pass;
       }
     }
@@ -279,7 +281,7 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
         float bsdf_pdf = cos_i * VRC_INV_PI;
         float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, bsdf_pdf) : 1.0f;
         float dist = vrc_shadow_length(s, l, &ls, x);
-        float3 tr_l = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium);
+        float3 tr_l = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium, rng);
         L += beta * albedo * (VRC_INV_PI * cos_i) * ls.L * tr_l * (w / pmf);
       }
     }
@@ -306,16 +308,14 @@ VRC_FN float3 vrc_camera_dir(__constant const vrc_scene_info* info, int px, int 
 
 /* Adds samples [sample_begin, sample_begin + sample_count) of every pixel to accum, one sample at a
  * time, so the sum is the same however the samples are split into launches. */
-__kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
-                     __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
-                     __global const vrc_medium* media, __global const vrc_light* lights, __global float4* accum,
+__kernel void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
                      __global int* invalid_samples, __global int* counters, uint seed, int sample_begin,
                      int sample_count,
                      int max_scatter, int max_depth, int rr_depth, int surface_first,
                      int direct_lights, float cache_max_g) {
   int pixel = get_global_id(0);
   if (pixel >= info->width * info->height) return;
-  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
   vrc_path_limits lim;
   lim.max_scatter = max_scatter;
   lim.max_depth = max_depth;
@@ -350,16 +350,14 @@ __kernel void vrc_pt(__constant const vrc_scene_info* info, __global const vrc_t
  * scattering from surfaces plus multiple scattering. The signature is that of every point-batch kernel
  * (lib/render/scene_kernel.h); it estimates no gradient, so out_gradient and out_metric are not
  * written. */
-__kernel void vrc_pt_inscatter(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
-                               __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
-                               __global const vrc_medium* media, __global const vrc_light* lights,
+__kernel void vrc_pt_inscatter(VRC_SCENE_PARAMS,
                                __global const float4* points, __global const float4* directions, int has_directions,
                                int count, int samples, uint seed, __global float4* out_value,
                                __global float4* out_gradient, __global float4* out_metric, int max_depth,
                                int surface_first) {
   int i = get_global_id(0);
   if (i >= count) return;
-  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
   float3 x = points[i].xyz;
   int medium = vrc_locate_medium(&s, x);
   float3 sum = (float3)(0.0f);
@@ -396,14 +394,12 @@ __kernel void vrc_pt_inscatter(__constant const vrc_scene_info* info, __global c
  * and stratified over the samples; each is path traced as by vrc_pt from x, past the rounding of x's
  * plane (vrc_leave_tmin), in the medium on that side (normals[i].w, -1: vacuum). Gradient and metric
  * are not estimated (the cache fits gradients to neighbouring records). */
-__kernel void vrc_surface_irradiance(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
-                                     __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
-                                     __global const vrc_medium* media, __global const vrc_light* lights,
+__kernel void vrc_surface_irradiance(VRC_SCENE_PARAMS,
                                      __global const float4* points, __global const float4* normals, int count,
                                      int samples, uint seed, __global float4* out_value) {
   int i = get_global_id(0);
   if (i >= count) return;
-  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
   float3 x = points[i].xyz, n = normalize(normals[i].xyz);
   __global const vrc_triangle* tri = &tris[(int)points[i].w];
   int medium = (int)normals[i].w;

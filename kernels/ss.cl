@@ -102,15 +102,13 @@ VRC_FN_INLINE float vrc_ss_total_importance(const vrc_scene* s, float3 x, float 
   return total;
 }
 
-__kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
-                                 __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
-                                 __global const vrc_medium* media, __global const vrc_light* lights,
+__kernel void vrc_single_scatter(VRC_SCENE_PARAMS,
                                  __global const float4* points, __global const float4* directions,
                                  int has_directions, int count, int samples, uint seed, __global float4* out_value,
                                  __global float4* out_gradient, __global float4* out_metric) {
   int i = get_global_id(0);
   if (i >= count) return;
-  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
 
   const vrc_ss_query q = vrc_ss_query_load(&s, points, directions, has_directions, i);
   const float3 x = q.x;
@@ -119,7 +117,7 @@ __kernel void vrc_single_scatter(__constant const vrc_scene_info* info, __global
   vrc_ss_accum acc = vrc_ss_accum_zero();
   /* Outside every medium nothing scatters: Ls is 0. */
   if (medium >= 0 && info->light_count > 0) {
-    float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
+    float sigma = vrc_mean3(vrc_sigma_t_at(&s, medium, x));
     float cached[VRC_SS_CACHED_LIGHTS];
     float* importance = info->light_count <= VRC_SS_CACHED_LIGHTS ? cached : 0;
     float total = vrc_ss_total_importance(&s, x, sigma, importance);
@@ -218,19 +216,17 @@ VRC_FN float vrc_emission_support_distance(const vrc_scene* s, __global const vr
  * is not the record's to serve — flags[i] = 1 then tells the cache to check that a query sees the
  * record's centre before using it. Before probing, R is cut to the distance to every light's
  * emission boundary (vrc_emission_support_distance). */
-__kernel void vrc_visibility_radius(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
-                                    __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
-                                    __global const vrc_medium* media, __global const vrc_light* lights,
+__kernel void vrc_visibility_radius(VRC_SCENE_PARAMS,
                                     __global const float4* points, __global float* radii, __global int* flags,
                                     int count, int samples, uint seed, int halvings) {
   int i = get_global_id(0);
   if (i >= count) return;
-  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
   float3 x = points[i].xyz;
   flags[i] = 0;
   int medium = vrc_locate_medium(&s, x);
   if (medium < 0 || info->light_count == 0) return;
-  float sigma = vrc_mean3(vrc_sigma_t(&s, medium));
+  float sigma = vrc_mean3(vrc_sigma_t_at(&s, medium, x));
   /* Where no light reaches x (outside every spot cone, behind one-sided emitters) the estimate had
    * no connections; probe connections to every light alike there, or a cone edge would go unseen. */
   float cached[VRC_SS_CACHED_LIGHTS];

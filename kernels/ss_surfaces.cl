@@ -70,7 +70,7 @@ VRC_FN int vrc_first_surface(const vrc_scene* s, float3 x, float3 wi, int medium
  * light sample: albedo / pi * cos_i * L_light * Tr / pmf, as the path tracer's next-event estimate
  * (kernels/pt.cl) without its MIS weight. `medium`: the medium on that side of y. */
 VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_triangle* tri, float3 y, float3 ns,
-                                     int medium, float u_light, float u1, float u2) {
+                                     int medium, float u_light, float u1, float u2, vrc_rng* rng) {
   float3 albedo = vrc_f3(s->materials[tri->material].albedo);
   if (vrc_max3(albedo) <= 0.0f) return (float3)(0.0f);
   float pmf;
@@ -82,19 +82,17 @@ VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_tria
   if (cos_i <= 0.0f || vrc_max3(ls.L) <= 0.0f) return (float3)(0.0f);
   /* Area lights: stop short of the emitter's plane, as pt.cl does. */
   float dist = vrc_shadow_length(s, l, &ls, y);
-  float3 tr = vrc_transmittance_from(s, y, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium);
+  float3 tr = vrc_transmittance_from(s, y, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium, rng);
   return albedo * (VRC_INV_PI * cos_i) * ls.L * tr * (1.0f / pmf);
 }
 
-__kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
-                                  __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
-                                  __global const vrc_medium* media, __global const vrc_light* lights,
+__kernel void vrc_surface_scatter(VRC_SCENE_PARAMS,
                                   __global const float4* points, __global const float4* directions,
                                   int has_directions, int count, int samples, uint seed, __global float4* out_value,
                                   __global float4* out_gradient, __global float4* out_metric) {
   int i = get_global_id(0);
   if (i >= count) return;
-  vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
+  vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
 
   const vrc_ss_query q = vrc_ss_query_load(&s, points, directions, has_directions, i);
   const float3 x = q.x;
@@ -131,7 +129,7 @@ __kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __globa
       float3 y = x + t * wi;
       float3 n = vrc_triangle_normal(tri);
       float3 ns = dot(n, wi) < 0.0f ? n : -n; /* the side facing x */
-      float3 Lr = vrc_reflected_radiance(&s, tri, y, ns, medium_y, u_light, v1, v2);
+      float3 Lr = vrc_reflected_radiance(&s, tri, y, ns, medium_y, u_light, v1, v2, &rng);
       if (vrc_max3(Lr) <= 0.0f) continue;
 
       float r = fmax(t, VRC_ULP * fmax(vrc_mag3(x), vrc_mag3(y)));

@@ -7,7 +7,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config git ca-certificates
   pocl-opencl-icd ocl-icd-opencl-dev opencl-headers clinfo
-  libembree-dev libopenvdb-dev libboost-dev libboost-iostreams-dev libopenexr-dev libtbb-dev
+  libembree-dev libopenvdb-dev libnanovdb-dev libboost-dev libboost-iostreams-dev libopenexr-dev libtbb-dev
   libgtest-dev nlohmann-json3-dev libcli11-dev libpng-dev
   python3 python3-numpy python3-pytest python3-pyopencl
   clang libclang-rt-14-dev  # libFuzzer, for scripts/fuzz.sh

@@ -14,11 +14,17 @@ typedef struct {
   __global const vrc_material* materials;
   __global const vrc_medium* media;
   __global const vrc_light* lights;
+  __global const uchar* grids; /* density grids and their majorants (vrc_medium.grid, .majorants) */
 } vrc_scene;
 
-VRC_FN vrc_scene vrc_scene_make(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
-                                __global const vrc_bvh_node* nodes, __global const vrc_material* materials,
-                                __global const vrc_medium* media, __global const vrc_light* lights) {
+/* The scene's arguments, first in every vrc kernel, in this order (lib/render/scene_kernel.h). */
+#define VRC_SCENE_PARAMS                                                                                 \
+  __constant const vrc_scene_info *info, __global const vrc_triangle *tris, __global const vrc_bvh_node *nodes, \
+      __global const vrc_material *materials, __global const vrc_medium *media, __global const vrc_light *lights, \
+      __global const uchar *grids
+#define VRC_SCENE_ARGS info, tris, nodes, materials, media, lights, grids
+
+VRC_FN vrc_scene vrc_scene_make(VRC_SCENE_PARAMS) {
   vrc_scene s;
   s.info = info;
   s.tris = tris;
@@ -26,6 +32,7 @@ VRC_FN vrc_scene vrc_scene_make(__constant const vrc_scene_info* info, __global 
   s.materials = materials;
   s.media = media;
   s.lights = lights;
+  s.grids = grids;
   return s;
 }
 

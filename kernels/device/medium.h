@@ -1,8 +1,9 @@
-/* Homogeneous media: transmittance, medium changes at boundaries, shadow rays through media.
- * Written per medium segment so heterogeneous grids (ratio tracking, majorants) slot in here. */
+/* Media: transmittance, free flights, medium changes at boundaries, shadow rays through media and
+ * the optical depth's gradient, per medium segment; a grid medium's estimators live in device/grid.h. */
 #ifndef VRC_DEVICE_MEDIUM_H
 #define VRC_DEVICE_MEDIUM_H
 #include "device/bvh.h"
+#include "device/grid.h"
 #include "shared/rng.h"
 
 #define VRC_MAX_CROSSINGS 64
@@ -19,21 +20,108 @@ VRC_FN float3 vrc_medium_tr(const vrc_scene* s, int m, float t) {
 /* Density of free-flight sampling at distance t, averaged over the three channel choices. */
 VRC_FN float vrc_distance_pdf(float3 sigma_t, float3 tr) { return vrc_mean3(sigma_t * tr); }
 
-/* A free flight over the medium segment [0, tmax] of a ray in medium m: one RGB channel chosen
- * uniformly, an exponential distance t in its extinction (chromatic media stay unbiased with the
- * density averaged over the channel choices). scatter: t falls inside the segment; tr: the
- * transmittance to t (scatter) or over the whole segment; pdf: the density of t, averaged over the
- * channels (vrc_distance_pdf; the walkers divide by mean(tr), the probability of passing, when the
- * flight passes). The one place free flights are drawn: a heterogeneous medium samples them by
- * tracking against its majorants here. */
+VRC_FN int vrc_is_grid(const vrc_scene* s, int m) { return m >= 0 && s->media[m].kind == VRC_MEDIUM_GRID; }
+
+/* sigma_t and sigma_s of medium m at x (vacuum: 0). */
+VRC_FN float3 vrc_sigma_t_at(const vrc_scene* s, int m, float3 x) {
+  if (m < 0) return (float3)(0.0f);
+  __global const vrc_medium* M = &s->media[m];
+  if (M->kind != VRC_MEDIUM_GRID) return vrc_f3(M->sigma_t);
+  vrc_grid_sampler gs = vrc_grid_sampler_make(s, M);
+  return vrc_f3(M->sigma_t) * vrc_grid_density(&gs, x, 0);
+}
+
+VRC_FN float3 vrc_sigma_s_at(const vrc_scene* s, int m, float3 x) {
+  if (m < 0) return (float3)(0.0f);
+  __global const vrc_medium* M = &s->media[m];
+  if (M->kind != VRC_MEDIUM_GRID) return vrc_f3(M->sigma_s);
+  vrc_grid_sampler gs = vrc_grid_sampler_make(s, M);
+  return vrc_f3(M->sigma_s) * vrc_grid_density(&gs, x, 0);
+}
+
+/* Transmittance of [t0, t1] along o + t d inside medium m: exact when homogeneous, ratio tracking
+ * (unbiased, random) in a grid. */
+VRC_FN float3 vrc_tr_segment(const vrc_scene* s, int m, float3 o, float3 d, float t0, float t1, vrc_rng* rng) {
+  if (m < 0) return (float3)(1.0f);
+  if (s->media[m].kind == VRC_MEDIUM_GRID) return vrc_grid_transmittance(s, &s->media[m], o, d, t0, t1, rng);
+  return vrc_medium_tr(s, m, t1 - t0);
+}
+
+/* The free-flight density at t along o + t d that the balance heuristics weigh with (homogeneous:
+ * exact, from the transmittance tr to t; grid: vrc_grid_distance_pdf, deterministic). */
+VRC_FN float vrc_flight_pdf(const vrc_scene* s, int m, float3 o, float3 d, float t, float3 tr) {
+  __global const vrc_medium* M = &s->media[m];
+  if (M->kind == VRC_MEDIUM_GRID) return vrc_grid_distance_pdf(s, M, o, d, t);
+  return vrc_distance_pdf(vrc_f3(M->sigma_t), tr);
+}
+
+/* The extinction of medium m averaged over [0, tmax] of o + t d (homogeneous: sigma_t; grid: an
+ * 8-point midpoint rule): the scale of the truncated-exponential distances of extended lights. */
+VRC_FN float3 vrc_segment_sigma_t(const vrc_scene* s, int m, float3 o, float3 d, float tmax) {
+  __global const vrc_medium* M = &s->media[m];
+  if (M->kind != VRC_MEDIUM_GRID) return vrc_f3(M->sigma_t);
+  vrc_grid_sampler gs = vrc_grid_sampler_make(s, M);
+  float sum = 0.0f;
+  for (int i = 0; i < 8; ++i) sum += vrc_grid_density(&gs, o + (((float)i + 0.5f) * tmax / 8.0f) * d, 0);
+  return vrc_f3(M->sigma_t) * (sum / 8.0f);
+}
+
+/* A free flight over the medium segment [0, tmax] of the ray o + t d in medium m. scatter: a
+ * collision at t inside the segment. The walkers weigh it as tr sigma_s(x) / pdf (scatter) or
+ * tr / p_pass (passed), and pdf is the density their balance heuristics use.
+ * Homogeneous: one RGB channel chosen uniformly, an exponential distance in its extinction (chromatic
+ * media stay unbiased with the density averaged over the channel choices); tr is the transmittance
+ * to t (or over the segment), pdf the channel-averaged density, p_pass = mean(tr).
+ * Grid: weighted delta tracking against the blocks' majorants mu. A tentative collision is real with
+ * probability mean(sigma_t(x)) / mu, and the weights that keep every channel unbiased are
+ * sigma_t / mean(sigma_t) (real) and (mu - sigma_t) / mean(mu - sigma_t) (null), each at most 3, all
+ * 1 when sigma_t is grey. tr then holds the null weights times pdf / mean(sigma_t(x)) (scatter), or
+ * the null weights with p_pass = 1 (passed), pdf being vrc_grid_distance_pdf. */
 typedef struct {
   float t;
   int scatter;
   float3 tr;
   float pdf;
+  float p_pass;
 } vrc_free_flight;
 
-VRC_FN vrc_free_flight vrc_sample_free_flight(const vrc_scene* s, int m, float tmax, vrc_rng* rng) {
+VRC_FN vrc_free_flight vrc_grid_free_flight(const vrc_scene* s, __global const vrc_medium* M, float3 o, float3 d,
+                                            float tmax, vrc_rng* rng) {
+  vrc_free_flight f;
+  f.t = INFINITY;
+  f.scatter = 0;
+  f.pdf = 0.0f;
+  f.p_pass = 1.0f;
+  float3 k = vrc_f3(M->sigma_t), W = (float3)(1.0f);
+  float kmax = vrc_max3(k);
+  vrc_grid_sampler gs = vrc_grid_sampler_make(s, M);
+  vrc_block_walk w;
+  vrc_block_walk_init(&w, s, M, o, d, 0.0f, tmax);
+  float ta, tb, maj;
+  while (kmax > 0.0f && vrc_block_walk_next(&w, &ta, &tb, &maj)) {
+    float mu = kmax * maj;
+    if (!(mu > 0.0f)) continue;
+    for (float t = ta;;) {
+      t -= log(1.0f - vrc_rng_float(rng)) / mu;
+      if (!(t < tb)) break;
+      float3 sig = k * vrc_grid_density(&gs, o + t * d, 0);
+      float mean = vrc_mean3(sig);
+      if (vrc_rng_float(rng) * mu < mean) {
+        f.t = t;
+        f.scatter = 1;
+        f.pdf = vrc_grid_distance_pdf(s, M, o, d, t);
+        f.tr = W * (f.pdf / mean);
+        return f;
+      }
+      W *= (mu - sig) / fmax(mu - mean, 1e-30f);
+    }
+  }
+  f.tr = W;
+  return f;
+}
+
+VRC_FN vrc_free_flight vrc_sample_free_flight(const vrc_scene* s, int m, float3 o, float3 d, float tmax, vrc_rng* rng) {
+  if (s->media[m].kind == VRC_MEDIUM_GRID) return vrc_grid_free_flight(s, &s->media[m], o, d, tmax, rng);
   float3 sigma_t = vrc_f3(s->media[m].sigma_t);
   int c = min((int)(vrc_rng_float(rng) * 3.0f), 2);
   float sc = vrc_channel(sigma_t, c);
@@ -42,6 +130,7 @@ VRC_FN vrc_free_flight vrc_sample_free_flight(const vrc_scene* s, int m, float t
   f.scatter = f.t < tmax;
   f.tr = vrc_medium_tr(s, m, f.scatter ? f.t : tmax);
   f.pdf = vrc_distance_pdf(sigma_t, f.tr);
+  f.p_pass = vrc_mean3(f.tr);
   return f;
 }
 
@@ -58,25 +147,26 @@ VRC_FN int vrc_medium_after(const vrc_scene* s, __global const vrc_triangle* tri
  * through more boundaries than it lists is searched boundary by boundary, each search resuming
  * from the crossing point past the rounding of that boundary's plane only (vrc_leave_tmin), ties
  * between boundaries and surfaces broken at the same scale (vrc_intersect_tie, relative). */
-VRC_FN float3 vrc_transmittance_from(const vrc_scene* s, float3 p, float3 d, float tmin, float dist, int medium) {
+VRC_FN float3 vrc_transmittance_from(const vrc_scene* s, float3 p, float3 d, float tmin, float dist, int medium,
+                                     vrc_rng* rng) {
   vrc_crossings c;
   if (!vrc_segment_clear(s, p, d, tmin, dist, &c)) return (float3)(0.0f);
   float3 tr = (float3)(1.0f);
   if (c.count >= 0) {
     float at = 0.0f;
     for (int j = 0; j < c.count; ++j) {
-      tr *= vrc_medium_tr(s, medium, c.t[j] - at);
+      tr *= vrc_tr_segment(s, medium, p, d, at, c.t[j], rng);
       medium = vrc_medium_after(s, &s->tris[c.tri[j]], d);
       at = c.t[j];
     }
-    return tr * vrc_medium_tr(s, medium, dist - at);
+    return tr * vrc_tr_segment(s, medium, p, d, at, dist, rng);
   }
   for (int i = 0; i < VRC_MAX_CROSSINGS; ++i) {
     vrc_hit hit = vrc_intersect_tie(s, p, d, tmin, dist, 1);
-    if (hit.tri < 0) return tr * vrc_medium_tr(s, medium, dist);
+    if (hit.tri < 0) return tr * vrc_tr_segment(s, medium, p, d, 0.0f, dist, rng);
     __global const vrc_triangle* tri = &s->tris[hit.tri];
     if (tri->medium < 0) return (float3)(0.0f);
-    tr *= vrc_medium_tr(s, medium, hit.t);
+    tr *= vrc_tr_segment(s, medium, p, d, 0.0f, hit.t, rng);
     medium = vrc_medium_after(s, tri, d);
     p = vrc_hit_point(tri, p, d, hit);
     dist -= hit.t;
@@ -87,8 +177,8 @@ VRC_FN float3 vrc_transmittance_from(const vrc_scene* s, float3 p, float3 d, flo
 
 /* The same from a point p off every surface (a medium point, or a point already offset from its
  * surface): nothing to skip. */
-VRC_FN float3 vrc_transmittance(const vrc_scene* s, float3 p, float3 d, float dist, int medium) {
-  return vrc_transmittance_from(s, p, d, 0.0f, dist, medium);
+VRC_FN float3 vrc_transmittance(const vrc_scene* s, float3 p, float3 d, float dist, int medium, vrc_rng* rng) {
+  return vrc_transmittance_from(s, p, d, 0.0f, dist, medium, rng);
 }
 
 /* sigma_t of medium m (vacuum: 0). */
@@ -135,9 +225,9 @@ VRC_FN float vrc_free_distance(const vrc_scene* s, float3 p, float3 d, float tma
 /* Adds boundary crossing `tri` at distance travelled along wi, from medium `from`, to tau's gradient
  * (see vrc_optical_depth); returns the medium after it. */
 VRC_FN int vrc_optical_depth_crossing(const vrc_scene* s, __global const vrc_triangle* tri, float3 wi,
-                                      float travelled, float dist, int infinite, int from, float3* dtau) {
+                                      float travelled, float dist, int infinite, int from, float3 at, float3* dtau) {
   int next = vrc_medium_after(s, tri, wi);
-  float3 jump = vrc_sigma_t(s, next) - vrc_sigma_t(s, from);
+  float3 jump = vrc_sigma_t_at(s, next, at) - vrc_sigma_t_at(s, from, at);
   float3 n = vrc_triangle_normal(tri);
   float cn = dot(n, wi);
   float3 n_along = cn > 0.0f ? n : -n;
@@ -149,6 +239,14 @@ VRC_FN int vrc_optical_depth_crossing(const vrc_scene* s, __global const vrc_tri
   return next;
 }
 
+/* The optical depth of [a, b] along x + t wi inside medium m; in a grid also the integral term of
+ * its gradient, weight 1 - t / r (r > 0) or 1 (r = 0), added to dtau. */
+VRC_FN float3 vrc_piece_optical_depth(const vrc_scene* s, int m, float3 x, float3 wi, float a, float b, float r,
+                                      float3* dtau) {
+  if (vrc_is_grid(s, m)) return vrc_grid_optical_depth(s, &s->media[m], x, wi, a, b, r, dtau);
+  return vrc_sigma_t(s, m) * (b - a);
+}
+
 VRC_FN bool vrc_optical_depth(const vrc_scene* s, float3 x, float3 wi, float dist, int infinite, float stop_short,
                               int medium, float3* tau, float3* dtau) {
   *tau = (float3)(0.0f);
@@ -156,15 +254,17 @@ VRC_FN bool vrc_optical_depth(const vrc_scene* s, float3 x, float3 wi, float dis
   vrc_crossings c;
   if (!vrc_segment_clear(s, x, wi, 0.0f, infinite ? INFINITY : dist - stop_short, &c)) return false;
   float travelled = 0.0f;
+  const float r = infinite ? 0.0f : dist;
   if (c.count >= 0) {
     for (int j = 0; j < c.count; ++j) {
-      *tau += vrc_sigma_t(s, medium) * (c.t[j] - travelled);
+      *tau += vrc_piece_optical_depth(s, medium, x, wi, travelled, c.t[j], r, dtau);
       travelled = c.t[j];
-      medium = vrc_optical_depth_crossing(s, &s->tris[c.tri[j]], wi, travelled, dist, infinite, medium, dtau);
+      medium = vrc_optical_depth_crossing(s, &s->tris[c.tri[j]], wi, travelled, dist, infinite, medium,
+                                          x + travelled * wi, dtau);
     }
     /* A directional connection still inside a medium has leaked out of its bounds: block it. */
     if (infinite) return medium < 0;
-    *tau += vrc_sigma_t(s, medium) * (dist - travelled);
+    *tau += vrc_piece_optical_depth(s, medium, x, wi, travelled, dist, r, dtau);
   } else {
     /* More crossings than one traversal lists: boundary by boundary. */
     float3 p = x;
@@ -172,17 +272,16 @@ VRC_FN bool vrc_optical_depth(const vrc_scene* s, float3 x, float3 wi, float dis
     for (int i = 0; i <= VRC_MAX_CROSSINGS; ++i) {
       float remaining = infinite ? INFINITY : dist - travelled - stop_short;
       vrc_hit hit = vrc_intersect(s, p, wi, tmin, remaining);
-      float3 sigma = vrc_sigma_t(s, medium);
       if (hit.tri < 0) {
         if (infinite) return medium < 0;
-        *tau += sigma * (dist - travelled);
+        *tau += vrc_piece_optical_depth(s, medium, x, wi, travelled, dist, r, dtau);
         break;
       }
       __global const vrc_triangle* tri = &s->tris[hit.tri];
       if (tri->medium < 0) return false;
-      *tau += sigma * hit.t;
+      *tau += vrc_piece_optical_depth(s, medium, x, wi, travelled, travelled + hit.t, r, dtau);
       travelled += hit.t;
-      medium = vrc_optical_depth_crossing(s, tri, wi, travelled, dist, infinite, medium, dtau);
+      medium = vrc_optical_depth_crossing(s, tri, wi, travelled, dist, infinite, medium, x + travelled * wi, dtau);
       p = vrc_hit_point(tri, p, wi, hit);
       tmin = vrc_leave_tmin(tri, wi);
       if (i == VRC_MAX_CROSSINGS) return false;

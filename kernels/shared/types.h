@@ -53,14 +53,25 @@ typedef struct {
 } vrc_material;
 
 #define VRC_MEDIUM_HOMOGENEOUS 0
+#define VRC_MEDIUM_GRID 1
 
+/* A medium. Homogeneous: constant coefficients. Grid: sigma_t(x) = sigma_t * density(x) and
+ * sigma_s(x) = sigma_s * density(x), density(x) trilinear in a NanoVDB float grid stored at byte
+ * `grid` of the scene's grid buffer, its majorants (lib/scene/density_grid.h) at byte `majorants`. */
 typedef struct {
-  vrc_float4 sigma_t; /* 1/m */
-  vrc_float4 sigma_s; /* 1/m */
+  vrc_float4 sigma_t; /* 1/m (grid: per unit density) */
+  vrc_float4 sigma_s; /* 1/m (grid: per unit density) */
+  vrc_float4 to_index[3]; /* grid: world -> index space, rows (a0, a1, a2, b) */
+  vrc_float4 block_origin; /* grid: index position of the majorant blocks' corner; w: 1 / block edge (voxels) */
+  int block_dims[4];       /* grid: blocks per axis; [3]: unused */
   float g;            /* Henyey-Greenstein asymmetry */
   int parent;         /* the medium this one sits in (-1: vacuum): where a ray goes when it exits */
   int kind;
-  int pad;
+  int grid;           /* grid: byte offset of the NanoVDB grid in the grid buffer */
+  int majorants;      /* grid: byte offset of the blocks' majorant densities (floats, x fastest) */
+  float background;   /* grid: the density where no voxel is stored */
+  float step;         /* grid: the deterministic quadratures' step, world units (half the smallest voxel edge) */
+  float density_max;  /* grid: the largest density anywhere */
 } vrc_medium;
 
 #define VRC_LIGHT_POINT 0

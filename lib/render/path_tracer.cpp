@@ -59,6 +59,7 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
   set(sizeof(cl_mem), scene.materials_buf.arg());
   set(sizeof(cl_mem), scene.media_buf.arg());
   set(sizeof(cl_mem), scene.lights_buf.arg());
+  set(sizeof(cl_mem), scene.grids_buf.arg());
   set(sizeof(cl_mem), accum.arg());
   set(sizeof(cl_mem), invalid.arg());
   set(sizeof(cl_mem), counters.arg());

@@ -11,7 +11,7 @@
 namespace vrc {
 
 // A kernel whose first arguments are the scene (info and buffers, in the order of every vrc kernel:
-// info, triangles, BVH nodes, materials, media, lights), then its own, set in order with set().
+// info, triangles, BVH nodes, materials, media, lights, grids: VRC_SCENE_PARAMS), then its own, set in order with set().
 class SceneKernel {
  public:
   // `options`: build options of the program (defines), "" for the plain build.
@@ -23,7 +23,7 @@ class SceneKernel {
     kernel_ = clCreateKernel(device_.program(file, options), name, &err);
     check_cl(err, name);
     for (const Buffer* b : {static_cast<const Buffer*>(&info_), &scene.triangles_buf, &scene.bvh_buf,
-                            &scene.materials_buf, &scene.media_buf, &scene.lights_buf})
+                            &scene.materials_buf, &scene.media_buf, &scene.lights_buf, &scene.grids_buf})
       set(sizeof(cl_mem), b->arg());
   }
   ~SceneKernel() { clReleaseKernel(kernel_); }

@@ -3,6 +3,7 @@
 #include <embree3/rtcore.h>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include "api/error.h"
 #include "geometry/device_bvh.h"
@@ -43,6 +44,7 @@ DeviceScene::DeviceScene(std::shared_ptr<Device> device, const Scene& scene) : d
     materials_buf = Buffer::upload(d, materials);
     media_buf = Buffer::upload(d, media);
     lights_buf = Buffer::upload(d, lights);
+    grids_buf = Buffer::upload(d, grids);
   } catch (...) {
     if (rtc_scene_) rtcReleaseScene(rtc_scene_);
     if (rtc_surfaces_) rtcReleaseScene(rtc_surfaces_);
@@ -180,8 +182,33 @@ void DeviceScene::build_lights() {
   info_.light_count = static_cast<int>(lights.size());
 }
 
+// Appends grid g to the grid buffer and points medium d at it.
+void DeviceScene::add_grid(vrc_medium& d, const DensityGrid& g) {
+  auto append = [&](const void* data, size_t bytes) {
+    const size_t at = (grids.size() + 31) / 32 * 32;  // NanoVDB's alignment
+    if (at + bytes > size_t(std::numeric_limits<int>::max()))
+      fail(VRC_ERROR_OUT_OF_MEMORY, g.label + ": the scene's density grids exceed 2 GiB");
+    grids.resize(at + bytes);
+    std::memcpy(grids.data() + at, data, bytes);
+    return int(at);
+  };
+  d.kind = VRC_MEDIUM_GRID;
+  d.grid = append(g.nanovdb.data(), g.nanovdb.size());
+  d.majorants = append(g.block_max.data(), g.block_max.size() * sizeof(float));
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) d.to_index[r].s[c] = g.world_to_index[size_t(4 * r + c)];
+  d.block_origin = f4(vec3(float(g.block_origin[0]), float(g.block_origin[1]), float(g.block_origin[2])),
+                      1.0f / float(g.block));
+  for (int a = 0; a < 3; ++a) d.block_dims[a] = g.block_dims[size_t(a)];
+  d.block_dims[3] = 0;
+  d.background = g.background;
+  d.step = 0.5f * g.min_voxel_world;
+  d.density_max = g.max_value;
+}
+
 void DeviceScene::build_media() {
   media.clear();
+  grids.clear();
   const size_t n = scene_.media.size();
   std::vector<double> volume(n);
   for (size_t i = 0; i < n; ++i) {
@@ -192,6 +219,8 @@ void DeviceScene::build_media() {
     d.g = m.g;
     d.kind = VRC_MEDIUM_HOMOGENEOUS;
     d.parent = -1;
+    d.grid = d.majorants = -1;
+    if (m.density) add_grid(d, *m.density);
     media.push_back(d);
     const Mesh& b = scene_.meshes[m.boundary];
     vec3 lo = b.positions[0], hi = b.positions[0];
@@ -217,6 +246,7 @@ void DeviceScene::build_media() {
     vec3 normal = normalize(cross(c1 - a, c2 - a));
     media[i].parent = innermost(centroid - normal * (10.0f * info_.ray_epsilon), int(i));
   }
+  if (grids.empty()) grids.resize(32);
   info_.medium_count = static_cast<int>(n);
   info_.camera_medium = innermost(scene_.camera.origin, -1);
   // Photon paths start at a point-like light in its medium: found once here, not per photon.

@@ -49,12 +49,16 @@ class DeviceScene {
   std::vector<vrc_material> materials;
   std::vector<vrc_medium> media;
   std::vector<vrc_light> lights;
+  // The media's density grids and majorants, 32-byte aligned (vrc_medium.grid, .majorants); a
+  // scene without grids holds one empty block (OpenCL has no empty buffers).
+  std::vector<uint8_t> grids;
 
-  Buffer triangles_buf, bvh_buf, materials_buf, media_buf, lights_buf;
+  Buffer triangles_buf, bvh_buf, materials_buf, media_buf, lights_buf, grids_buf;
 
  private:
   void build_triangles();
   void build_media();
+  void add_grid(vrc_medium& d, const DensityGrid& g);
   void build_lights();
   void build_bvh();
   void build_embree();

@@ -382,31 +382,87 @@ void load_shape(Scene& s, const json& value, const std::string& path, const std:
 
 // ---- media ------------------------------------------------------------------------------------
 
+// "density": {"file": "smoke.vdb", "grid": "density"} (grid: default the first float grid) and the
+// optional "transform": {"translate": [x, y, z], "scale": s or [sx, sy, sz]} applied after the grid's own.
+std::shared_ptr<const DensityGrid> load_density(const Fields& f, const std::string& label, const std::string& base_dir) {
+  f.need("density");
+  const Fields density(f.raw("density"), f.at("density"));
+  density.allow({"file", "grid"}, "density");
+  density.need("file");
+  std::string file, grid;
+  density.string("file", file);
+  density.string("grid", grid);
+  GridPlacement place;
+  if (f.has("transform")) {
+    const Fields t(f.raw("transform"), f.at("transform"));
+    t.allow({"translate", "scale"}, "transform");
+    t.vector3("translate", place.translate);
+    float uniform = 1.0f;
+    if (t.has("scale") && t.raw("scale").is_number()) {
+      t.number("scale", uniform);
+      place.scale = vec3(uniform);
+    } else {
+      t.vector3("scale", place.scale);
+    }
+    if (!(place.scale.x > 0.0f && place.scale.y > 0.0f && place.scale.z > 0.0f) ||
+        !std::isfinite(place.scale.x * place.scale.y * place.scale.z))
+      bad_value(label, "transform scale must be positive and finite");
+  }
+  return load_density_grid(resolve(file, base_dir).string(), grid, place);
+}
+
+// The boundary of a grid medium without a shape: the box of the grid's cells, in world space.
+Mesh grid_box(const DensityGrid& g) {
+  Mesh m = make_box(g.bound_lo, g.bound_hi);
+  const float* A = g.index_to_world.data();
+  for (vec3& p : m.positions)
+    p = vec3(A[0] * p.x + A[1] * p.y + A[2] * p.z + A[3], A[4] * p.x + A[5] * p.y + A[6] * p.z + A[7],
+             A[8] * p.x + A[9] * p.y + A[10] * p.z + A[11]);
+  // A mirroring transform turns the box inside out: keep its normals outward.
+  const float det = A[0] * (A[5] * A[10] - A[6] * A[9]) - A[1] * (A[4] * A[10] - A[6] * A[8]) +
+                    A[2] * (A[4] * A[9] - A[5] * A[8]);
+  if (det < 0.0f)
+    for (size_t t = 0; t < m.indices.size(); t += 3) std::swap(m.indices[t + 1], m.indices[t + 2]);
+  return m;
+}
+
 void load_medium(Scene& s, const json& value, const std::string& path, const std::string& base_dir) {
   const Fields f(value, path);
-  f.allow({"name", "type", "sigma_t", "albedo", "g", "shape"});
   Medium medium;
   f.string("name", medium.name);
   const std::string label = labelled(path, medium.name);
   std::string type = "homogeneous";
   f.string("type", type);
-  if (type != "homogeneous")
-    fail(VRC_ERROR_PARSE, f.at("type") + ": unknown medium type " + squote(type) + " (allowed: homogeneous)");
-  medium.kind = MediumKind::Homogeneous;
+  if (type == "homogeneous") {
+    f.allow({"name", "type", "sigma_t", "albedo", "g", "shape"}, "homogeneous medium");
+    medium.kind = MediumKind::Homogeneous;
+  } else if (type == "heterogeneous") {
+    f.allow({"name", "type", "sigma_t", "albedo", "g", "shape", "density", "transform"}, "heterogeneous medium");
+    medium.kind = MediumKind::Heterogeneous;
+  } else {
+    fail(VRC_ERROR_PARSE,
+         f.at("type") + ": unknown medium type " + squote(type) + " (allowed: homogeneous, heterogeneous)");
+  }
   f.colour("sigma_t", medium.sigma_t);
   f.colour("albedo", medium.albedo);
   f.number("g", medium.g);
+  if (medium.kind == MediumKind::Heterogeneous) medium.density = load_density(f, label, base_dir);
   scene_detail::check_medium(medium, label);
 
-  f.need("shape");
-  const Fields shape(f.raw("shape"), f.at("shape"));
-  const std::string shape_kind = shape_type(shape);
-  if (shape_kind == "rectangle")
-    bad_value(label, "a rectangle is not closed and cannot bound a medium (use box, sphere or obj)");
-  shape.allow(geometry_keys(shape_kind), shape_kind + " bounding a medium");
-  const std::string shape_label = label + " shape";
-  Mesh mesh = build_geometry(shape, shape_kind, shape_label, base_dir);
-  scene_detail::check_closed_boundary(mesh, shape_label);
+  Mesh mesh;
+  if (medium.density && !f.has("shape")) {
+    mesh = grid_box(*medium.density);
+  } else {
+    f.need("shape");
+    const Fields shape(f.raw("shape"), f.at("shape"));
+    const std::string shape_kind = shape_type(shape);
+    if (shape_kind == "rectangle")
+      bad_value(label, "a rectangle is not closed and cannot bound a medium (use box, sphere or obj)");
+    shape.allow(geometry_keys(shape_kind), shape_kind + " bounding a medium");
+    const std::string shape_label = label + " shape";
+    mesh = build_geometry(shape, shape_kind, shape_label, base_dir);
+    scene_detail::check_closed_boundary(mesh, shape_label);
+  }
 
   mesh.name = medium.name;
   mesh.material = -1;

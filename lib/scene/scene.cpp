@@ -177,8 +177,10 @@ void check_material(const Material& material, const std::string& label) {
 constexpr double kMeanFreePathUlps = 64;
 
 void check_medium(const Medium& medium, const std::string& label) {
-  require(medium.kind == MediumKind::Homogeneous,
+  require(medium.kind == MediumKind::Homogeneous || medium.kind == MediumKind::Heterogeneous,
           label + ": unknown medium kind " + std::to_string(static_cast<int>(medium.kind)));
+  require((medium.kind == MediumKind::Heterogeneous) == bool(medium.density),
+          label + (medium.density ? ": a homogeneous medium has no density grid" : ": a heterogeneous medium needs a density grid"));
   check_non_negative(medium.sigma_t, label, "sigma_t");
   check_unit_colour(medium.albedo, label, "albedo");
   require(std::isfinite(medium.g) && std::fabs(medium.g) < 1.0f,
@@ -290,7 +292,7 @@ void Scene::validate() const {
     for (const vec3& p : meshes[medium.boundary].positions)
       magnitude = std::max(magnitude, std::max(std::fabs(p.x), std::max(std::fabs(p.y), std::fabs(p.z))));
     const double resolution = kMeanFreePathUlps * std::ldexp(double(std::max(magnitude, 1e-30f)), -23);
-    const double sigma_max = max_component(medium.sigma_t);
+    const double sigma_max = max_component(medium.sigma_t) * (medium.density ? medium.density->max_value : 1.0f);
     require(sigma_max * resolution <= 1.0,
             label + ": sigma_t = " + fmt_colour(medium.sigma_t) + ": a mean free path of " + fmt(float(1.0 / sigma_max)) +
                 " m is below what float32 resolves at the medium's coordinates (" +

@@ -2,9 +2,11 @@
 // Plain data; Scene::validate() checks every invariant the renderers rely on.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 #include "math/vec3.h"
+#include "scene/density_grid.h"
 
 namespace vrc {
 
@@ -34,13 +36,14 @@ struct Mesh {
   size_t triangle_count() const { return indices.size() / 3; }
 };
 
-enum class MediumKind { Homogeneous };  // grids (OpenVDB) come later
+enum class MediumKind { Homogeneous, Heterogeneous };
 
 struct Medium {
   std::string name;
   MediumKind kind = MediumKind::Homogeneous;
-  vec3 sigma_t{1.0f};   // extinction, 1/m per channel
+  vec3 sigma_t{1.0f};   // extinction, 1/m per channel; heterogeneous: per unit of the grid's density
   vec3 albedo{0.8f};    // sigma_s / sigma_t per channel, in [0,1]
+  std::shared_ptr<const DensityGrid> density;  // heterogeneous: sigma_t(x) = sigma_t * density(x)
   float g = 0.0f;       // Henyey-Greenstein asymmetry, |g| < 1 (0: isotropic)
   int boundary = -1;    // index into Scene::meshes of the closed boundary mesh
 };

@@ -1,0 +1,271 @@
+#include "scene/density_grid.h"
+
+// OpenVDB's grid registry breaks when its templates are compiled with hidden visibility (libvrc's
+// default): initialize() crashes. Its headers keep default visibility.
+#pragma GCC visibility push(default)
+#include <openvdb/openvdb.h>
+#include <nanovdb/util/OpenToNanoVDB.h>
+#pragma GCC visibility pop
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <sys/stat.h>
+#include "api/error.h"
+#include "api/quote.h"
+
+namespace vrc {
+namespace {
+
+void init_openvdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+// Blocks of at most this many per axis: a 4096-voxel-wide grid gets 32-voxel blocks, a 256-voxel
+// one 8-voxel blocks (the NanoVDB leaf size), so the majorant grid stays small for any extent.
+constexpr int kMaxBlocksPerAxis = 128;
+
+void check_value(float v, const std::string& label) {
+  if (std::isnan(v)) fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the density grid holds NaN");
+  if (std::isinf(v)) fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the density grid holds an infinite value");
+  if (v < 0.0f) fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the density grid holds a negative value");
+}
+
+Affine affine_from(const openvdb::math::Mat4d& m, const GridPlacement& place) {
+  // OpenVDB maps row vectors: world = index * M (M's last row the translation).
+  Affine index_to_world{};
+  const double s[3] = {place.scale.x, place.scale.y, place.scale.z};
+  const double t[3] = {place.translate.x, place.translate.y, place.translate.z};
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) index_to_world[4 * r + c] = float(s[r] * m(c, r));
+    index_to_world[4 * r + 3] = float(s[r] * m(3, r) + t[r]);
+  }
+  return index_to_world;
+}
+
+Affine inverse(const Affine& a, const std::string& label) {
+  const double m[3][3] = {{a[0], a[1], a[2]}, {a[4], a[5], a[6]}, {a[8], a[9], a[10]}};
+  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  if (!(std::fabs(det) > 1e-30) || !std::isfinite(det))
+    fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the grid's transform is singular");
+  double inv[3][3];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      const int r1 = (c + 1) % 3, r2 = (c + 2) % 3, c1 = (r + 1) % 3, c2 = (r + 2) % 3;
+      inv[r][c] = (m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1]) / det;
+    }
+  Affine out{};
+  for (int r = 0; r < 3; ++r) {
+    double b = 0.0;
+    for (int c = 0; c < 3; ++c) {
+      out[4 * r + c] = float(inv[r][c]);
+      b -= inv[r][c] * a[4 * c + 3];
+    }
+    out[4 * r + 3] = float(b);
+  }
+  return out;
+}
+
+// Splats value v over every block whose samples can read the index box [lo, hi] (inclusive): a
+// sample at position p reads voxels floor(p) and floor(p) + 1, so voxel v feeds cells v - 1 and v.
+void splat(DensityGrid& g, const openvdb::Coord& lo, const openvdb::Coord& hi, float v) {
+  int b0[3], b1[3];
+  for (int a = 0; a < 3; ++a) {
+    const int l = std::max(lo[a] - 1 - g.block_origin[a], 0);
+    const int h = std::min(hi[a] - g.block_origin[a], g.block_dims[a] * g.block - 1);
+    if (l > h) return;
+    b0[a] = l / g.block;
+    b1[a] = h / g.block;
+  }
+  for (int z = b0[2]; z <= b1[2]; ++z)
+    for (int y = b0[1]; y <= b1[1]; ++y)
+      for (int x = b0[0]; x <= b1[0]; ++x) {
+        float& m = g.block_max[size_t(x) + size_t(g.block_dims[0]) * (size_t(y) + size_t(g.block_dims[1]) * z)];
+        m = std::max(m, v);
+      }
+}
+
+// Validates `grid` and builds the device layout. `dense_box`: the boundary for a caller's array
+// (index space), else the active voxels' cells.
+std::shared_ptr<const DensityGrid> build(openvdb::FloatGrid& grid, const std::string& label,
+                                         const GridPlacement& place, const openvdb::BBoxd* dense_box) {
+  auto g = std::make_shared<DensityGrid>();
+  g->label = label;
+  if (!grid.transform().isLinear())
+    fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the grid's transform is not affine (frustum or other "
+                                             "non-linear maps are not supported)");
+  g->background = grid.background();
+  check_value(g->background, label + " (background)");
+  g->active_voxels = size_t(grid.activeVoxelCount());
+  if (g->active_voxels == 0) fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the density grid has no active voxels");
+  for (auto it = grid.cbeginValueAll(); it; ++it) check_value(*it, label);
+
+  const openvdb::CoordBBox active = grid.evalActiveVoxelBoundingBox();
+  if (dense_box) {
+    g->bound_lo = vec3(float(dense_box->min().x()), float(dense_box->min().y()), float(dense_box->min().z()));
+    g->bound_hi = vec3(float(dense_box->max().x()), float(dense_box->max().y()), float(dense_box->max().z()));
+  } else {
+    g->bound_lo = vec3(active.min().x() - 0.5f, active.min().y() - 0.5f, active.min().z() - 0.5f);
+    g->bound_hi = vec3(active.max().x() + 0.5f, active.max().y() + 0.5f, active.max().z() + 0.5f);
+  }
+  g->index_to_world = affine_from(grid.transform().baseMap()->getAffineMap()->getMat4(), place);
+  g->world_to_index = inverse(g->index_to_world, label);
+  float min_edge = std::numeric_limits<float>::max();
+  for (int c = 0; c < 3; ++c) {
+    const float e = std::sqrt(g->index_to_world[c] * g->index_to_world[c] + g->index_to_world[4 + c] * g->index_to_world[4 + c] +
+                              g->index_to_world[8 + c] * g->index_to_world[8 + c]);
+    min_edge = std::min(min_edge, e);
+  }
+  g->min_voxel_world = min_edge;
+
+  // Every stored value (voxels of leaves, active or not, and tiles) can be read by a sample: the
+  // blocks cover the nodes' extent, one voxel wider, and hold the maximum of what each can read.
+  openvdb::CoordBBox extent = active;
+  grid.tree().evalLeafBoundingBox(extent);
+  extent.expand(active);
+  int widest = 0;
+  for (int a = 0; a < 3; ++a) widest = std::max(widest, extent.max()[a] - extent.min()[a] + 3);
+  g->block = 8 * std::max(1, (widest + 8 * kMaxBlocksPerAxis - 1) / (8 * kMaxBlocksPerAxis));
+  for (int a = 0; a < 3; ++a) {
+    g->block_origin[a] = extent.min()[a] - 1;
+    g->block_dims[a] = (extent.max()[a] + 2 - g->block_origin[a] + g->block - 1) / g->block;
+  }
+  g->block_max.assign(size_t(g->block_dims[0]) * g->block_dims[1] * g->block_dims[2], g->background);
+  float vmax = g->background;
+  for (auto it = grid.cbeginValueAll(); it; ++it) {
+    const float v = *it;
+    vmax = std::max(vmax, v);
+    if (v <= g->background) continue;
+    if (it.isVoxelValue()) {
+      splat(*g, it.getCoord(), it.getCoord(), v);
+    } else {
+      openvdb::CoordBBox box;
+      it.getBoundingBox(box);
+      splat(*g, box.min(), box.max(), v);
+    }
+  }
+  g->max_value = vmax;
+
+  auto handle = nanovdb::openToNanoVDB(grid);
+  g->nanovdb.assign(handle.data(), handle.data() + handle.size());
+  return g;
+}
+
+}  // namespace
+
+std::shared_ptr<const DensityGrid> load_density_grid(const std::string& path, const std::string& grid_name,
+                                                     const GridPlacement& placement) {
+  init_openvdb();
+  struct stat st {};
+  if (stat(path.c_str(), &st) != 0) fail(VRC_ERROR_IO, squote(path) + ": no such density file");
+  if (!S_ISREG(st.st_mode)) fail(VRC_ERROR_IO, squote(path) + ": not a regular file");
+  openvdb::GridBase::Ptr base;
+  std::string chosen = grid_name;
+  try {
+    openvdb::io::File file(path);
+    file.open(false);
+    if (chosen.empty()) {
+      openvdb::GridPtrVecPtr all = file.readAllGridMetadata();
+      for (const auto& m : *all)
+        if (m->isType<openvdb::FloatGrid>()) {
+          chosen = m->getName();
+          break;
+        }
+      if (chosen.empty()) {
+        file.close();
+        fail(VRC_ERROR_INVALID_ARGUMENT, squote(path) + ": holds no float grid (a density must be a float grid)");
+      }
+    }
+    if (!file.hasGrid(chosen)) {
+      file.close();
+      fail(VRC_ERROR_INVALID_ARGUMENT, squote(path) + ": has no grid named " + squote(chosen));
+    }
+    base = file.readGrid(chosen);
+    file.close();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    fail(VRC_ERROR_IO, squote(path) + ": cannot read the OpenVDB file (" + e.what() + ")");
+  }
+  const std::string label = squote(path) + ", grid " + squote(chosen);
+  auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+  if (!grid)
+    fail(VRC_ERROR_INVALID_ARGUMENT, label + ": is a " + base->valueType() + " grid; a density must be a float grid");
+  return build(*grid, label, placement, nullptr);
+}
+
+namespace {
+openvdb::FloatGrid::Ptr dense_to_grid(const float* values, int nx, int ny, int nz, const vec3& origin,
+                                      float voxel_size, const std::string& label) {
+  if (!values) fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the density array is null");
+  if (nx <= 0 || ny <= 0 || nz <= 0 || int64_t(nx) * ny * nz > (int64_t(1) << 31))
+    fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the density array's size must be positive, at most 2^31 voxels");
+  if (!(voxel_size > 0.0f) || !std::isfinite(voxel_size))
+    fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the voxel size must be positive and finite");
+  if (!std::isfinite(origin.x) || !std::isfinite(origin.y) || !std::isfinite(origin.z))
+    fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the grid origin must be finite");
+  init_openvdb();
+  auto grid = openvdb::FloatGrid::create(0.0f);
+  auto acc = grid->getAccessor();
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        const float v = values[size_t(x) + size_t(nx) * (size_t(y) + size_t(ny) * z)];
+        check_value(v, label);
+        if (v != 0.0f) acc.setValue(openvdb::Coord(x, y, z), v);
+      }
+  auto xf = openvdb::math::Transform::createLinearTransform(double(voxel_size));
+  xf->postTranslate(openvdb::Vec3d(origin.x + 0.5 * voxel_size, origin.y + 0.5 * voxel_size, origin.z + 0.5 * voxel_size));
+  grid->setTransform(xf);
+  return grid;
+}
+}  // namespace
+
+std::shared_ptr<const DensityGrid> density_grid_from_dense(const float* values, int nx, int ny, int nz,
+                                                           const vec3& origin, float voxel_size,
+                                                           const GridPlacement& placement, const std::string& label) {
+  auto grid = dense_to_grid(values, nx, ny, nz, origin, voxel_size, label);
+  const openvdb::BBoxd box(openvdb::Vec3d(-0.5, -0.5, -0.5), openvdb::Vec3d(nx - 0.5, ny - 0.5, nz - 0.5));
+  return build(*grid, label, placement, &box);
+}
+
+void write_dense_vdb(const std::string& path, const std::string& grid_name, const float* values, int nx, int ny,
+                     int nz, const vec3& origin, float voxel_size) {
+  auto grid = dense_to_grid(values, nx, ny, nz, origin, voxel_size, squote(path));
+  grid->setName(grid_name);
+  grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+  try {
+    openvdb::io::File file(path);
+    file.write({grid});
+    file.close();
+  } catch (const std::exception& e) {
+    fail(VRC_ERROR_IO, squote(path) + ": cannot write the OpenVDB file (" + e.what() + ")");
+  }
+}
+
+float sample_density(const DensityGrid& g, const vec3& x) {
+  const auto* grid = reinterpret_cast<const nanovdb::NanoGrid<float>*>(g.nanovdb.data());
+  auto acc = grid->getAccessor();
+  const float* A = g.world_to_index.data();
+  const float p[3] = {A[0] * x.x + A[1] * x.y + A[2] * x.z + A[3], A[4] * x.x + A[5] * x.y + A[6] * x.z + A[7],
+                      A[8] * x.x + A[9] * x.y + A[10] * x.z + A[11]};
+  int i0[3];
+  float w[3];
+  for (int a = 0; a < 3; ++a) {
+    const float f = std::floor(p[a]);
+    i0[a] = int(f);
+    w[a] = p[a] - f;
+  }
+  float v = 0.0f;
+  for (int c = 0; c < 8; ++c) {
+    const int dx = c & 1, dy = (c >> 1) & 1, dz = c >> 2;
+    const float wt = (dx ? w[0] : 1 - w[0]) * (dy ? w[1] : 1 - w[1]) * (dz ? w[2] : 1 - w[2]);
+    v += wt * acc.getValue(nanovdb::Coord(i0[0] + dx, i0[1] + dy, i0[2] + dz));
+  }
+  return v;
+}
+
+}  // namespace vrc
