@@ -225,18 +225,26 @@ def parse_vrc_scene(data, base_dir="."):
     media = []
     for i, m in enumerate(data.get("media", [])):
         where = f"media[{i}]"
-        _check_keys(m, {"name", "type", "sigma_t", "albedo", "g", "shape"}, where)
-        if m.get("type", "homogeneous") != "homogeneous":
-            raise SceneError(f"{where}: only 'homogeneous' media are supported")
-        if "shape" not in m:
-            raise SceneError(f"{where}: needs 'shape'")
+        _check_keys(m, {"name", "type", "sigma_t", "albedo", "g", "shape", "density", "transform"}, where)
+        kind = m.get("type", "homogeneous")
+        if kind not in ("homogeneous", "heterogeneous"):
+            raise SceneError(f"{where}: unknown medium type '{kind}'")
         med = {
             "name": m.get("name", ""),
+            "type": kind,
             "sigma_t": _colour(m.get("sigma_t", 1.0), where + ".sigma_t"),
             "albedo": _colour(m.get("albedo", 0.8), where + ".albedo"),
             "g": _number(m.get("g", 0.0), where + ".g"),
-            "shape": _parse_shape(m["shape"], where + ".shape", base_dir, False),
         }
+        if kind == "heterogeneous":
+            med["grid"] = load_density_grid(m, where, base_dir)
+            lo, hi = med["grid"]["lo"], med["grid"]["hi"]
+            default_shape = {"type": "box", "min": lo.tolist(), "max": hi.tolist()}
+            med["shape"] = _parse_shape(m.get("shape", default_shape), where + ".shape", base_dir, False)
+        else:
+            if "shape" not in m:
+                raise SceneError(f"{where}: needs 'shape'")
+            med["shape"] = _parse_shape(m["shape"], where + ".shape", base_dir, False)
         if med["shape"]["type"] == "rectangle":
             raise SceneError(f"{where}.shape: a medium needs a closed shape (box, sphere, obj)")
         if not -1 < med["g"] < 1:
@@ -276,6 +284,34 @@ def parse_vrc_scene(data, base_dir="."):
             L["irradiance"] = _colour(l.get("irradiance", 1.0), where + ".irradiance")
         lights.append(L)
     return {"camera": cam, "shapes": shapes, "media": media, "lights": lights}
+
+
+def load_density_grid(m, where, base_dir):
+    """The density grid of a heterogeneous vrc medium as a dense numpy array (z, y, x) over the
+    cells of its active voxels, with their world box after the medium's transform. The .vdb is
+    converted by vrc-smoke --to-vol (axis-aligned grids; env VRC_SMOKE or build/vrc-smoke)."""
+    import subprocess
+    import tempfile
+    dens = m.get("density")
+    if not isinstance(dens, dict) or "file" not in dens:
+        raise SceneError(f"{where}.density: needs 'file'")
+    path = dens["file"] if os.path.isabs(dens["file"]) else os.path.join(base_dir, dens["file"])
+    tool = os.environ.get("VRC_SMOKE") or os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build",
+                                                        "vrc-smoke")
+    with tempfile.TemporaryDirectory() as tmp:
+        vol = os.path.join(tmp, "grid.vol")
+        cmd = [tool, "--to-vol", path, "-o", vol] + (["--grid", dens["grid"]] if "grid" in dens else [])
+        subprocess.run(cmd, check=True)
+        raw = open(vol, "rb").read()
+    header = np.frombuffer(raw[4:24], dtype=np.int32)
+    nx, ny, nz = int(header[1]), int(header[2]), int(header[3])
+    box = np.frombuffer(raw[24:48], dtype=np.float32).astype(np.float64)
+    data = np.frombuffer(raw[48:], dtype=np.float32).reshape(nz, ny, nx).copy()
+    t = m.get("transform", {})
+    sc = t.get("scale", 1.0)
+    sc = np.array([sc, sc, sc] if isinstance(sc, (int, float)) else sc, dtype=np.float64)
+    tr = np.array(t.get("translate", [0, 0, 0]), dtype=np.float64)
+    return {"data": data, "lo": box[:3] * sc + tr, "hi": box[3:] * sc + tr}
 
 
 def load_vrc_scene(path):
@@ -503,6 +539,17 @@ def to_mitsuba_dict(scene, spp=64, max_depth=-1, rr_depth=5, two_sided=True, see
         # Mitsuba's RGB sigma_t is a reflectance-type spectrum that must lie in [0, 1], so a medium
         # denser than 1/m is written as sigma_t / scale with scale = its largest channel.
         scale = max(1.0, float(np.max(m["sigma_t"])))
+        if m["type"] == "heterogeneous":
+            # sigma_t(x) = sigma_t (RGB) * density(x): an RGB grid normalised to at most 1, times
+            # scale; voxel centres at the cell centres of the box, trilinear (Mitsuba's gridvolume).
+            g = m["grid"]
+            rgb = g["data"][..., None] * m["sigma_t"][None, None, None, :]
+            scale = max(float(rgb.max()), 1e-30)
+            box = T().translate(g["lo"].tolist()).scale((g["hi"] - g["lo"]).tolist())
+            d[mid[i]] = {"type": "heterogeneous", "albedo": _rgb(m["albedo"]), "scale": scale, "phase": phase,
+                         "sigma_t": {"type": "gridvolume", "grid": mi.VolumeGrid((rgb / scale).astype(np.float32)),
+                                     "to_world": box}}
+            continue
         d[mid[i]] = {"type": "homogeneous", "sigma_t": _rgb(m["sigma_t"] / scale), "albedo": _rgb(m["albedo"]),
                      "scale": scale, "phase": phase}
 

@@ -24,6 +24,64 @@ struct RayEnd {
   vec3 tr{1.0f};
 };
 
+// The density's integral D(s) = int_0^s density from o along d at the nodes s_i = i t / n, the
+// midpoint rule at half a voxel (density constant over each step, so D is piecewise linear).
+std::vector<float> grid_depth(const DensityGrid& g, const vec3& o, const vec3& d, float t) {
+  const int n = std::clamp(int(std::ceil(t / (0.5f * g.min_voxel_world))), 1, 1 << 16);
+  const float h = t / float(n);
+  std::vector<float> D(size_t(n) + 1, 0.0f);
+  for (int i = 0; i < n; ++i) D[size_t(i) + 1] = D[size_t(i)] + sample_density(g, o + d * ((float(i) + 0.5f) * h)) * h;
+  return D;
+}
+
+// The march points of a grid medium's interval [0, t], as march_ray does for a homogeneous one but
+// stratified in the optical depth sigma D(s) of the smallest extinction channel sigma (D: grid_depth).
+// A point at D(s) = target has pdf sigma rho(s) e^(-sigma D) / share, so its weight
+// Tr sigma_s / pdf = e^(-k D) k_s rho share / (sigma rho e^(-sigma D)) needs no division by the
+// density rho: scale * tr * k_s * share * e^(-(k - sigma) D) / (sigma n). Updates tr.
+void march_grid_segment(const DensityGrid& g, const vrc_medium& m, const vec3& o, const vec3& d, float t,
+                        float travelled, int medium, vrc_rng& rng, const vec3& scale, uint32_t pixel,
+                        int points_per_ray, vec3& tr, std::vector<MarchPoint>& out) {
+  const std::vector<float> D = grid_depth(g, o, d, t);
+  const float h = t / float(D.size() - 1), total = D.back();
+  const vec3 k = v3(m.sigma_t), ks = v3(m.sigma_s);
+  const float sigma = std::min(k.x, std::min(k.y, k.z));
+  if (max_component(ks) > 0.0f && total > 0.0f) {
+    const float tau = sigma * total;
+    const float share = tau > 1e-4f ? -std::expm1(-tau) : tau;
+    const float share_max = -std::expm1(-max_component(k) * total);
+    const int n = std::clamp(int(std::ceil(float(points_per_ray) * share_max * max_component(tr))), 1,
+                             std::max(points_per_ray, 1));
+    for (int j = 0; j < n; ++j) {
+      const float u = (float(j) + vrc_rng_float(&rng)) / float(n);
+      float s, Ds;
+      vec3 w;
+      if (tau > 1e-4f) {
+        Ds = std::min(-std::log1p(-u * share) / sigma, total);
+        const size_t i = std::min(size_t(std::upper_bound(D.begin(), D.end(), Ds) - D.begin()), D.size() - 1) - 1;
+        const float step = D[i + 1] - D[i];
+        s = (float(i) + (step > 0.0f ? (Ds - D[i]) / step : 0.5f)) * h;
+        w = exp_neg((k - vec3(sigma)) * Ds) * ks * (share / (sigma * float(n)));
+      } else {  // optically thin: uniform in distance, weight Tr sigma_s t / n
+        s = std::min(u * t, t);
+        const size_t i = std::min(size_t(s / h), D.size() - 2);
+        const float rho = (D[i + 1] - D[i]) / h;
+        Ds = D[i] + rho * (s - float(i) * h);
+        w = exp_neg(k * Ds) * ks * (rho * t / float(n));
+      }
+      MarchPoint mp;
+      mp.position = o + d * s;
+      mp.weight = scale * tr * w;
+      mp.direction = d;
+      mp.depth = travelled + s;
+      mp.medium = medium;
+      mp.pixel = pixel;
+      out.push_back(mp);
+    }
+  }
+  tr = tr * exp_neg(k * total);
+}
+
 // Follows o + t d through the medium boundaries it crosses, starting in `medium`, and places march
 // points in every medium `marched` accepts, with weight scale * Tr(o -> x) sigma_s / pdf. Stops at the
 // first surface or when the ray leaves.
@@ -45,7 +103,12 @@ RayEnd march_ray(const DeviceScene& scene, vec3 o, const vec3& d, int medium, vr
     float t = 0.0f;
     int tri = scene.closest_hit(o, d, tmin, t);
     if (tri < 0) return end;  // left the scene (and every medium with it)
-    if (medium >= 0) {
+    if (medium >= 0 && scene.media[medium].kind == VRC_MEDIUM_GRID) {
+      const vrc_medium& m = scene.media[medium];
+      if (marched(m)) march_grid_segment(*scene.scene().media[size_t(medium)].density, m, o, d, t, travelled, medium,
+                                         rng, scale, pixel, points_per_ray, end.tr, out);
+      else end.tr = end.tr * exp_neg(v3(m.sigma_t) * grid_depth(*scene.scene().media[size_t(medium)].density, o, d, t).back());
+    } else if (medium >= 0) {
       const vrc_medium& m = scene.media[medium];
       const vec3 sigma_t = v3(m.sigma_t), sigma_s = v3(m.sigma_s);
       const float sigma = std::min(sigma_t.x, std::min(sigma_t.y, sigma_t.z));

@@ -194,7 +194,10 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const std::map<std::s
         sum = sum + p.power * float(fp64::vrc_hg_eval(-double(dot(m.direction, p.direction)), double(med.g)));
       return true;
     });
-    const vec3 sigma_s = v3(med.sigma_s);
+    // sigma_s at the query (a grid medium's varies; the march weight carries the same factor).
+    const vec3 sigma_s = v3(med.sigma_s) * (med.kind == VRC_MEDIUM_GRID
+                                                 ? sample_density(*scene.scene().media[size_t(m.medium)].density, m.position)
+                                                 : 1.0f);
     for (int c = 0; c < 3; ++c) in_scattered[i][c] = sigma_s[c] > 0 ? float(sum[c] / (double(sigma_s[c]) * ball)) : 0.0f;
   });
   // Reflected radiance at a first surface point, divided by its albedo (the point's weight holds

@@ -265,7 +265,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     const int halvings = int(options.at("boundary_halvings"));
     RadiusRefiner refine = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
                                std::vector<uint8_t>& near_surface) {
-      if (halvings <= 0) return;
+      if (halvings <= 0) return cap_radii_in_grids(scene, at, wo.limits, radii);
       std::vector<float> points = wave_points(at);
       InScatterBatch b;
       b.points = points.data();
@@ -273,6 +273,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       b.samples = comp.samples;
       b.seed = wave_seed(uint32_t(component_index), launch - 1);  // the connections of the wave just evaluated
       shrink_radii_at_boundaries(scene, b, radii.data(), halvings, near_surface.data());
+      cap_radii_in_grids(scene, at, wo.limits, radii);
     };
     const float radius_scale = float(options.at("radius_scale"));
     RadiusRefiner world = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,

@@ -65,7 +65,9 @@ void surface_radii(const DeviceScene& scene, const std::vector<CacheQuery>& at, 
         const int entered = scene.medium_after(tri, d);
         if (entered >= 0) {
           const vrc_medium& m = scene.media[size_t(entered)];
-          const float sigma = std::max(m.sigma_t.s[0], std::max(m.sigma_t.s[1], m.sigma_t.s[2]));
+          // A grid medium's extinction at its densest (its thinnest mean free path).
+          const float sigma = std::max(m.sigma_t.s[0], std::max(m.sigma_t.s[1], m.sigma_t.s[2])) *
+                              (m.kind == VRC_MEDIUM_GRID ? m.density_max : 1.0f);
           t += sigma > 0.0f ? 1.0f / sigma : std::numeric_limits<float>::infinity();
         }
       }

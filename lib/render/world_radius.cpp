@@ -71,7 +71,7 @@ void world_radii(const DeviceScene& scene, const std::vector<CacheQuery>& at, fl
   near_surface.assign(at.size(), 0);
   tbb::parallel_for(size_t(0), at.size(), [&](size_t k) {
     const CacheQuery& q = at[k];
-    const float sigma = q.medium >= 0 ? max_component(v3(scene.media[size_t(q.medium)].sigma_t)) : 0.0f;
+    const float sigma = q.medium >= 0 ? local_sigma_t(scene, q.medium, q.position) : 0.0f;
     float mfp = sigma > 0.0f ? 1.0f / sigma : std::numeric_limits<float>::infinity();
     if (diffuse && q.medium >= 0) mfp = std::max(mfp, diffusion_length(scene.media[size_t(q.medium)]));
     const float d_light = distance_to_lights(scene, q.position);
@@ -81,6 +81,38 @@ void world_radii(const DeviceScene& scene, const std::vector<CacheQuery>& at, fl
     const float r = clamp_radius(scale * std::min(std::max(d_surface, mfp), d_light), limits, q.depth);
     radii[k] = r;
     near_surface[k] = d_surface < r ? 1 : 0;
+  });
+  cap_radii_in_grids(scene, at, limits, radii);
+}
+
+float local_sigma_t(const DeviceScene& scene, int medium, const vec3& x) {
+  const vrc_medium& m = scene.media[size_t(medium)];
+  const float k = max_component(v3(m.sigma_t));
+  if (m.kind != VRC_MEDIUM_GRID) return k;
+  return k * sample_density(*scene.scene().media[size_t(medium)].density, x);
+}
+
+float density_variation_length(const DensityGrid& g, const vec3& x) {
+  // Central differences at half a voxel: the trilinear density's gradient, cell by cell.
+  const float h = 0.5f * g.min_voxel_world;
+  vec3 grad;
+  for (int a = 0; a < 3; ++a) {
+    vec3 e(0.0f);
+    e[a] = h;
+    grad[a] = (sample_density(g, x + e) - sample_density(g, x - e)) / (2.0f * h);
+  }
+  const float slope = length(grad);
+  const float level = sample_density(g, x) + kDensityFloor * g.max_value;
+  return slope > 0.0f ? level / slope : std::numeric_limits<float>::infinity();
+}
+
+void cap_radii_in_grids(const DeviceScene& scene, const std::vector<CacheQuery>& at, const RadiusLimits& limits,
+                        std::vector<float>& radii) {
+  tbb::parallel_for(size_t(0), at.size(), [&](size_t k) {
+    const CacheQuery& q = at[k];
+    if (q.medium < 0 || scene.media[size_t(q.medium)].kind != VRC_MEDIUM_GRID) return;
+    const float l = density_variation_length(*scene.scene().media[size_t(q.medium)].density, q.position);
+    radii[k] = clamp_radius(std::min(radii[k], kDensityRadiusFraction * l), limits, q.depth);
   });
 }
 

@@ -18,6 +18,7 @@
 #include <vector>
 #include "cache/radius.h"
 #include "render/wave_scheduler.h"
+#include "scene/density_grid.h"
 #include "shared/types.h"
 
 namespace vrc {
@@ -37,5 +38,18 @@ float distance_to_lights(const DeviceScene& scene, const vec3& x);
 // 1 / sqrt(3 sigma_a sigma_t (1 - g)), the shortest over the channels (infinite without absorption):
 // the length over which multiply scattered light changes deep in a dense medium.
 float diffusion_length(const vrc_medium& m);
+
+// Grid media. The largest channel of sigma_t at x (homogeneous: the constant).
+float local_sigma_t(const DeviceScene& scene, int medium, const vec3& x);
+// The length over which the density changes by its own level, (rho + floor) / |grad rho| with a floor
+// of kDensityFloor times the grid's maximum (thin wisps do not pin records to the pixel limit).
+// Every component's light carries the transmittance of connections through the grid and sigma_s
+// of the walks' vertices, which vary on this scale: a record's radius is at most
+// kDensityRadiusFraction of it, so radii shrink where the density varies fast.
+constexpr float kDensityFloor = 0.1f;
+constexpr float kDensityRadiusFraction = 0.5f;
+float density_variation_length(const DensityGrid& g, const vec3& x);
+void cap_radii_in_grids(const DeviceScene& scene, const std::vector<CacheQuery>& at, const RadiusLimits& limits,
+                        std::vector<float>& radii);
 
 }  // namespace vrc
