@@ -55,6 +55,7 @@ typedef struct VRCRendererImpl* VRCRenderer;
 struct _cl_context;
 struct _cl_device_id;
 struct _cl_command_queue;
+struct _cl_mem;
 
 /* Called on every error, on the thread that raised it, before the call returns. */
 typedef void (*VRCErrorFunction)(void* user, VRCError code, const char* message);
@@ -105,6 +106,30 @@ VRC_API VRCError vrcSceneLoadString(VRCScene scene, const char* json, const char
 VRC_API VRCError vrcSceneAddMesh(VRCScene scene, const float* positions, size_t vertex_count,
                                  const uint32_t* indices, size_t triangle_count,
                                  const float albedo[3], const float emission[3]);
+/* Typed scene data, for a renderer that hands over its own scene instead of JSON. Each call appends
+ * one item, checked as the JSON loader checks it (docs/scene-format.md gives every range); on error
+ * nothing is added. Vectors are 3 floats; directions need not be normalized but must be non-zero.
+ * Lights count in the order they are added (JSON lights included): the N-th is "light:N" of
+ * vrcSetRendererForce. Area lights are emissive meshes (vrcSceneAddMesh). */
+/* Isotropic point light: intensity in W/sr (RGB). */
+VRC_API VRCError vrcSceneAddPointLight(VRCScene scene, const float position[3], const float intensity[3]);
+/* Point light of intensity I * max(0, cos theta) about direction. */
+VRC_API VRCError vrcSceneAddCosineLight(VRCScene scene, const float position[3], const float direction[3],
+                                        const float intensity[3]);
+/* Mitsuba 3 spot light: full intensity within beam_width degrees of direction, falling linearly in
+ * angle to 0 at cutoff_angle; cutoff_angle in (0, 90], beam_width in [0, cutoff_angle] (the JSON
+ * default is 3/4 of cutoff_angle). */
+VRC_API VRCError vrcSceneAddSpotLight(VRCScene scene, const float position[3], const float direction[3],
+                                      const float intensity[3], float cutoff_angle, float beam_width);
+/* Light from infinitely far travelling along direction, irradiance in W/m^2. */
+VRC_API VRCError vrcSceneAddDirectionalLight(VRCScene scene, const float direction[3], const float irradiance[3]);
+/* A homogeneous medium: extinction sigma_t (1/m, >= 0), single-scattering albedo in [0,1], HG g in
+ * (-1,1), inside a closed boundary mesh given as for vrcSceneAddMesh (outward-facing: triangles
+ * counter-clockwise seen from outside). The boundary is index-matched: light crosses it unchanged.
+ * Nesting with other media and the density bound are checked at commit. */
+VRC_API VRCError vrcSceneAddHomogeneousMedium(VRCScene scene, const float sigma_t[3], const float albedo[3], float g,
+                                              const float* positions, size_t vertex_count, const uint32_t* indices,
+                                              size_t triangle_count);
 /* Sets the perspective camera (horizontal field of view in degrees, resolution in pixels). */
 VRC_API VRCError vrcSceneSetCamera(VRCScene scene, const float origin[3], const float target[3],
                                    const float up[3], float fov_degrees, int width, int height);
@@ -129,6 +154,18 @@ VRC_API VRCError vrcCommitScene(VRCScene scene);
 VRC_API VRCError vrcQueryInScattering(VRCScene scene, const float* points, const float* directions, size_t count,
                                       unsigned int components, int samples, unsigned int seed, float* radiance,
                                       float* gradient);
+
+/* vrcQueryInScattering on OpenCL buffers of the scene's device's context, without a host round trip:
+ * points, directions (may be NULL) and the outputs radiance and gradient (may be NULL) in the same
+ * packed float layouts, read and written on the device by commands on the device's queue (the
+ * caller's, for vrcNewDeviceFromCL), ordered after what the caller enqueued there before. Returns
+ * once the results are in the buffers; same values, bit for bit, as vrcQueryInScattering. The
+ * buffers are checked (context, size, access, outputs not overlapping anything); their contents
+ * cannot be without reading them back: a point with a non-finite coordinate, or a zero or
+ * non-finite direction, gets NaN radiance and gradient. On error the outputs are unchanged. */
+VRC_API VRCError vrcQueryInScatteringCL(VRCScene scene, struct _cl_mem* points, struct _cl_mem* directions,
+                                        size_t count, unsigned int components, int samples, unsigned int seed,
+                                        struct _cl_mem* radiance, struct _cl_mem* gradient);
 
 /* ---- renderers -------------------------------------------------------------------------- */
 

@@ -1,5 +1,5 @@
-// The C API (include/vrc.h): argument checks, handles, reference counts and the per-thread error
-// state around the internal C++ classes. No exception ever leaves this file.
+// The C API (include/vrc.h): devices, scenes from files, renderers and images, and the handles'
+// lifetimes; the frame every entry point runs in is api/call.h. No exception ever leaves this file.
 #include <cctype>
 #include <cmath>
 #include <cstring>
@@ -8,14 +8,12 @@
 #include <string>
 #include <unordered_map>
 
+#include "api/call.h"
 #include "api/error.h"
 #include "api/handles.h"
 #include "api/quote.h"
 #include "io/image_io.h"
 #include "vrc.h"
-#include "render/multiple_scatter.h"
-#include "render/single_scatter.h"
-#include "render/surface_scatter.h"
 
 #ifndef VRC_VERSION_STRING
 #define VRC_STRINGIFY2(x) #x
@@ -25,185 +23,7 @@
 #endif
 
 namespace vrc::api {
-
-// ---- handle registry --------------------------------------------------------------------------
-
 namespace {
-struct Registry {
-  std::mutex mutex;
-  std::unordered_map<const void*, HandleKind> live;
-};
-Registry& registry() {
-  static Registry* r = new Registry();  // never destroyed: handles may be released from atexit code
-  return *r;
-}
-}  // namespace
-
-const char* handle_kind_name(HandleKind kind) {
-  switch (kind) {
-    case HandleKind::Device: return "VRCDevice";
-    case HandleKind::Scene: return "VRCScene";
-    case HandleKind::Renderer: return "VRCRenderer";
-    default: return "unknown";
-  }
-}
-
-void register_handle(const void* handle, HandleKind kind) {
-  std::lock_guard<std::mutex> lock(registry().mutex);
-  registry().live[handle] = kind;
-}
-
-void unregister_handle(const void* handle) {
-  std::lock_guard<std::mutex> lock(registry().mutex);
-  registry().live.erase(handle);
-}
-
-HandleKind lookup_handle(const void* handle) {
-  std::lock_guard<std::mutex> lock(registry().mutex);
-  auto it = registry().live.find(handle);
-  return it == registry().live.end() ? HandleKind::None : it->second;
-}
-
-namespace {
-
-// ---- per-thread error state -------------------------------------------------------------------
-
-struct ThreadError {
-  VRCError code = VRC_ERROR_NONE;
-  std::string message;   // of the pending (first unqueried) error
-  std::string returned;  // what the last vrcGetError handed out
-};
-thread_local ThreadError t_error;
-
-// The context of one API call: its name (prefixes messages) and, once known, the device whose
-// error function is told about a failure.
-struct Call {
-  const char* function;
-  VRCDeviceImpl* device = nullptr;
-};
-
-void report(const Call& call, VRCError code, const char* what) noexcept {
-  if (code == VRC_ERROR_NONE) code = VRC_ERROR_UNKNOWN;
-  std::string message;
-  try {
-    message = std::string(call.function) + ": " + what;
-  } catch (...) {
-    message.clear();
-  }
-  if (t_error.code == VRC_ERROR_NONE) {
-    t_error.code = code;
-    try {
-      t_error.message = message;
-    } catch (...) {
-      t_error.message.clear();
-    }
-  }
-  if (call.device) {
-    VRCErrorFunction f = nullptr;
-    void* user = nullptr;
-    {
-      std::lock_guard<std::mutex> lock(call.device->callback_mutex);
-      f = call.device->error_function;
-      user = call.device->error_user;
-    }
-    if (f) {
-      try {
-        f(user, code, message.empty() ? what : message.c_str());
-      } catch (...) {
-        // A C++ error function that throws must not unwind through the C boundary.
-      }
-    }
-  }
-}
-
-// Called inside a catch block: classifies the exception in flight and records it.
-VRCError handle_exception(const Call& call) noexcept {
-  try {
-    throw;
-  } catch (const vrc::Error& e) {
-    VRCError code = e.code == VRC_ERROR_NONE ? VRC_ERROR_UNKNOWN : e.code;
-    report(call, code, e.what());
-    return code;
-  } catch (const std::bad_alloc&) {
-    report(call, VRC_ERROR_OUT_OF_MEMORY, "out of memory");
-    return VRC_ERROR_OUT_OF_MEMORY;
-  } catch (const std::exception& e) {
-    report(call, VRC_ERROR_UNKNOWN, e.what());
-    return VRC_ERROR_UNKNOWN;
-  } catch (...) {
-    report(call, VRC_ERROR_UNKNOWN, "unknown exception");
-    return VRC_ERROR_UNKNOWN;
-  }
-}
-
-template <class F>
-VRCError guard_code(const char* function, F&& body) noexcept {
-  Call call{function};
-  try {
-    body(call);
-    return VRC_ERROR_NONE;
-  } catch (...) {
-    return handle_exception(call);
-  }
-}
-
-template <class R, class F>
-R guard_value(const char* function, R on_error, F&& body) noexcept {
-  Call call{function};
-  try {
-    return body(call);
-  } catch (...) {
-    handle_exception(call);
-    return on_error;
-  }
-}
-
-// ---- argument checks --------------------------------------------------------------------------
-
-void check_handle(const void* handle, HandleKind want, const char* arg) {
-  require(handle != nullptr, std::string(arg) + " is NULL");
-  HandleKind kind = lookup_handle(handle);
-  if (kind == HandleKind::None)
-    fail(VRC_ERROR_INVALID_ARGUMENT,
-         std::string(arg) + " is not a valid " + handle_kind_name(want) + " (released, or never created by vrc)");
-  if (kind != want)
-    fail(VRC_ERROR_INVALID_ARGUMENT,
-         std::string(arg) + " is a " + handle_kind_name(kind) + ", not a " + handle_kind_name(want));
-  require(static_cast<const HandleBase*>(handle)->magic == want,
-          std::string(arg) + " is not a valid " + handle_kind_name(want) + " (corrupted handle)");
-}
-
-VRCDeviceImpl* get_device(Call& call, VRCDevice d, const char* arg = "device") {
-  check_handle(d, HandleKind::Device, arg);
-  call.device = d;
-  return d;
-}
-
-VRCSceneImpl* get_scene(Call& call, VRCScene s, const char* arg = "scene") {
-  check_handle(s, HandleKind::Scene, arg);
-  call.device = s->device;
-  return s;
-}
-
-VRCRendererImpl* get_renderer(Call& call, VRCRenderer r, const char* arg = "renderer") {
-  check_handle(r, HandleKind::Renderer, arg);
-  call.device = r->device;
-  return r;
-}
-
-void require_pointer(const void* p, const char* arg) { require(p != nullptr, std::string(arg) + " is NULL"); }
-
-void require_string(const char* s, const char* arg) {
-  require_pointer(s, arg);
-  require(*s != '\0', std::string(arg) + " is empty");
-}
-
-vec3 read_vec3(const float* v, const char* arg) {
-  require_pointer(v, arg);
-  vec3 out(v[0], v[1], v[2]);
-  require(all_finite(out), std::string(arg) + " has a non-finite component");
-  return out;
-}
 
 // Locks a renderer for one call. A call on the renderer made from inside its own vrcRender (from
 // the progress function) is refused instead of deadlocking.
@@ -272,16 +92,7 @@ VRC_API const char* vrcGetVersion(void) { return VRC_VERSION_STRING; }
 VRC_API VRCError vrcGetError(VRCDevice device, const char** message) {
   // Errors are per thread; `device` is accepted for symmetry and not dereferenced.
   (void)device;
-  VRCError code = t_error.code;
-  try {
-    t_error.returned = t_error.message;
-  } catch (...) {
-    t_error.returned.clear();
-  }
-  t_error.code = VRC_ERROR_NONE;
-  t_error.message.clear();
-  if (message) *message = t_error.returned.c_str();
-  return code;
+  return take_error(message);
 }
 
 // ---- devices ----------------------------------------------------------------------------------
@@ -411,33 +222,13 @@ VRC_API VRCError vrcSceneAddMesh(VRCScene scene, const float* positions, size_t 
                                  const float emission[3]) {
   return guard_code(__func__, [&](Call& call) {
     VRCSceneImpl* s = get_scene(call, scene);
-    require_pointer(positions, "positions");
-    require(vertex_count > 0, "vertex_count is 0");
-    require(vertex_count <= std::numeric_limits<uint32_t>::max(),
-            "vertex_count " + std::to_string(vertex_count) + " exceeds what 32-bit indices address");
-    require_pointer(indices, "indices");
-    require(triangle_count > 0, "triangle_count is 0");
-    require(triangle_count <= std::numeric_limits<size_t>::max() / 3 / sizeof(uint32_t),
-            "triangle_count " + std::to_string(triangle_count) + " is too large");
+    Mesh mesh = read_mesh(positions, vertex_count, indices, triangle_count);
     Material material;
     material.albedo = read_vec3(albedo, "albedo");
     material.emission = read_vec3(emission, "emission");
     require(min_component(material.albedo) >= 0.0f && max_component(material.albedo) <= 1.0f,
             "albedo must lie in [0,1] per channel");
     require(min_component(material.emission) >= 0.0f, "emission must be >= 0 per channel");
-
-    Mesh mesh;
-    mesh.positions.resize(vertex_count);
-    for (size_t i = 0; i < vertex_count; ++i) {
-      vec3 p(positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]);
-      require(all_finite(p), "positions: vertex " + std::to_string(i) + " has a non-finite coordinate");
-      mesh.positions[i] = p;
-    }
-    mesh.indices.assign(indices, indices + 3 * triangle_count);
-    for (size_t i = 0; i < mesh.indices.size(); ++i)
-      require(mesh.indices[i] < vertex_count, "indices: triangle " + std::to_string(i / 3) + " refers to vertex " +
-                                                  std::to_string(mesh.indices[i]) + " of " +
-                                                  std::to_string(vertex_count));
 
     std::lock_guard<std::mutex> lock(s->mutex);
     mesh.name = "mesh " + std::to_string(s->scene.meshes.size());
@@ -448,67 +239,6 @@ VRC_API VRCError vrcSceneAddMesh(VRCScene scene, const float* positions, size_t 
     s->scene.materials.push_back(material);
     s->scene.meshes.push_back(std::move(mesh));
     s->dirty = true;
-  });
-}
-
-VRC_API VRCError vrcQueryInScattering(VRCScene scene, const float* points, const float* directions, size_t count,
-                                      unsigned int components, int samples, unsigned int seed, float* radiance,
-                                      float* gradient) {
-  return guard_code(__func__, [&](Call& call) {
-    VRCSceneImpl* s = get_scene(call, scene);
-    require_pointer(points, "points");
-    require_pointer(radiance, "radiance");
-    require(count > 0, "count is 0");
-    require(count <= (size_t(1) << 28), "count " + std::to_string(count) + " is too large for one batch");
-    require(samples >= 1 && samples <= (1 << 20), "samples must lie in [1, 2^20], got " + std::to_string(samples));
-    require(components != 0, "components is 0: ask for at least one component");
-    require((components & ~(VRC_COMPONENT_SS_LIGHTS | VRC_COMPONENT_SS_SURFACES | VRC_COMPONENT_MS)) == 0,
-            "components has unknown bits");
-    for (size_t i = 0; i < 3 * count; ++i) {
-      require(std::isfinite(points[i]), "points: point " + std::to_string(i / 3) + " has a non-finite coordinate");
-      if (directions)
-        require(std::isfinite(directions[i]), "directions: direction " + std::to_string(i / 3) + " is not finite");
-    }
-    if (directions)
-      for (size_t i = 0; i < count; ++i) {
-        const float* d = directions + 3 * i;
-        require(d[0] != 0.0f || d[1] != 0.0f || d[2] != 0.0f, "directions: direction " + std::to_string(i) + " is zero");
-      }
-    std::shared_ptr<const DeviceScene> committed;
-    {
-      std::lock_guard<std::mutex> lock(s->mutex);
-      require(s->committed != nullptr && !s->dirty, "scene is not committed (vrcCommitScene after the last edit)",
-              VRC_ERROR_INVALID_OPERATION);
-      committed = s->committed;
-    }
-    InScatterBatch batch;
-    batch.points = points;
-    batch.directions = directions;
-    batch.count = count;
-    batch.samples = samples;
-    batch.seed = seed;
-    // Into temporaries first: a failed query leaves the caller's buffers untouched. The components
-    // are summed; each draws its own random numbers (the seed mixed with its bit).
-    std::vector<float> value(3 * count, 0.0f), grad(9 * count, 0.0f), v(3 * count), g(9 * count);
-    using Evaluate = void (*)(const DeviceScene&, const InScatterBatch&, float*, float*);
-    const std::pair<unsigned int, Evaluate> parts[] = {
-        {VRC_COMPONENT_SS_LIGHTS,
-         [](const DeviceScene& sc, const InScatterBatch& b, float* val, float* gr) { single_scatter_device(sc, b, val, gr); }},
-        {VRC_COMPONENT_SS_SURFACES,
-         [](const DeviceScene& sc, const InScatterBatch& b, float* val, float* gr) { surface_scatter_device(sc, b, val, gr); }},
-        {VRC_COMPONENT_MS,
-         [](const DeviceScene& sc, const InScatterBatch& b, float* val, float* gr) { multiple_scatter_device(sc, b, val, gr); }},
-    };
-    for (const auto& [bit, evaluate] : parts) {
-      if (!(components & bit)) continue;
-      InScatterBatch b = batch;
-      if (bit != VRC_COMPONENT_SS_LIGHTS) b.seed = seed ^ (0x9E3779B9u * bit);
-      evaluate(*committed, b, v.data(), g.data());
-      for (size_t i = 0; i < value.size(); ++i) value[i] += v[i];
-      for (size_t i = 0; i < grad.size(); ++i) grad[i] += g[i];
-    }
-    std::copy(value.begin(), value.end(), radiance);
-    if (gradient) std::copy(grad.begin(), grad.end(), gradient);
   });
 }
 

@@ -8,27 +8,41 @@ void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char
   Device& device = scene.device();
   const size_t n = batch.count;
   if (n == 0) return;
-  std::vector<cl_float4> points = to_float4(batch.points, n);
-  std::vector<cl_float4> dirs = batch.directions ? to_float4(batch.directions, n) : std::vector<cl_float4>(1);
-  if (batch.directions && batch.eye_distances)
-    for (size_t i = 0; i < n; ++i) dirs[i].s[3] = batch.eye_distances[i];
-  Buffer points_buf = Buffer::upload(device, points), dirs_buf = Buffer::upload(device, dirs);
-  Buffer value_buf(device, n * sizeof(cl_float4)), grad_buf(device, 3 * n * sizeof(cl_float4)),
-      metric_buf(device, 2 * n * sizeof(cl_float4));
+  const InScatterDeviceIO* io = batch.device;
+  const bool has_dirs = io ? io->directions != nullptr : batch.directions != nullptr;
+  Buffer points_buf, dirs_buf, value_buf, grad_buf;
+  if (!io) {
+    std::vector<cl_float4> points = to_float4(batch.points, n);
+    std::vector<cl_float4> dirs = batch.directions ? to_float4(batch.directions, n) : std::vector<cl_float4>(1);
+    if (batch.directions && batch.eye_distances)
+      for (size_t i = 0; i < n; ++i) dirs[i].s[3] = batch.eye_distances[i];
+    points_buf = Buffer::upload(device, points);
+    dirs_buf = Buffer::upload(device, dirs);
+    value_buf = Buffer(device, n * sizeof(cl_float4));
+    grad_buf = Buffer(device, 3 * n * sizeof(cl_float4));
+  } else if (!has_dirs) {
+    dirs_buf = Buffer(device, sizeof(cl_float4));  // never read: has_directions is 0
+  }
+  const cl_mem points_mem = io ? io->points : points_buf.mem();
+  const cl_mem dirs_mem = io && has_dirs ? io->directions : dirs_buf.mem();
+  const cl_mem value_mem = io ? io->value : value_buf.mem();
+  const cl_mem grad_mem = io ? io->gradient : grad_buf.mem();
+  Buffer metric_buf(device, 2 * n * sizeof(cl_float4));
   SceneKernel k(scene, file, kernel, options);
-  const cl_int has_dirs = batch.directions ? 1 : 0, count = cl_int(n), samples = batch.samples;
+  const cl_int has_dirs_arg = has_dirs ? 1 : 0, count = cl_int(n), samples = batch.samples;
   const cl_uint seed = batch.seed;
-  k.set(sizeof(cl_mem), points_buf.arg());
-  k.set(sizeof(cl_mem), dirs_buf.arg());
-  k.set(sizeof(cl_int), &has_dirs);
+  k.set(sizeof(cl_mem), &points_mem);
+  k.set(sizeof(cl_mem), &dirs_mem);
+  k.set(sizeof(cl_int), &has_dirs_arg);
   k.set(sizeof(cl_int), &count);
   k.set(sizeof(cl_int), &samples);
   k.set(sizeof(cl_uint), &seed);
-  k.set(sizeof(cl_mem), value_buf.arg());
-  k.set(sizeof(cl_mem), grad_buf.arg());
+  k.set(sizeof(cl_mem), &value_mem);
+  k.set(sizeof(cl_mem), &grad_mem);
   k.set(sizeof(cl_mem), metric_buf.arg());
   for (const cl_int& e : extra) k.set(sizeof(cl_int), &e);
   k.run(n);
+  if (io) return;  // the results stay on the device
   std::vector<cl_float4> v(n), g(gradient ? 3 * n : 0), m(metric ? 2 * n : 0);
   value_buf.read(device, v.data(), n * sizeof(cl_float4));
   if (gradient) grad_buf.read(device, g.data(), 3 * n * sizeof(cl_float4));

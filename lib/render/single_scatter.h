@@ -5,9 +5,21 @@
 #include <cstdint>
 #include <vector>
 
+struct _cl_mem;
+
 namespace vrc {
 
 class DeviceScene;
+
+// A batch that lives on the device (vrcQueryInScatteringCL), in the kernels' layout: points and
+// directions one float4 each (w = 0), value one float4 per point, gradient three (R, G, B) per point.
+// The outputs stay there: nothing is read back.
+struct InScatterDeviceIO {
+  _cl_mem* points = nullptr;
+  _cl_mem* directions = nullptr;  // null: direction-free
+  _cl_mem* value = nullptr;
+  _cl_mem* gradient = nullptr;
+};
 
 struct InScatterBatch {
   const float* points = nullptr;      // 3 per point
@@ -18,6 +30,9 @@ struct InScatterBatch {
   size_t count = 0;
   int samples = 16;                   // light samples per point
   uint32_t seed = 0;
+  // Set: points, directions and eye_distances above are unused, and the value and gradient
+  // pointers of the calls below may be null (the results are in device->value and ->gradient).
+  const InScatterDeviceIO* device = nullptr;
 };
 
 // value: 3 per point (RGB); gradient: 9 per point, d/dx d/dy d/dz of R, then of G, then of B.

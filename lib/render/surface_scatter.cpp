@@ -10,7 +10,7 @@ namespace vrc {
 
 void surface_scatter_device(const DeviceScene& scene, const InScatterBatch& batch, float* value, float* gradient,
                             float* metric) {
-  require(batch.count == 0 || batch.points, "surface_scatter_device: points must not be null");
+  require(batch.count == 0 || batch.points || batch.device, "surface_scatter_device: points must not be null");
   require(batch.samples > 0, "surface_scatter_device: samples must be > 0");
   // Without a metric to return, the kernel skips the Hessians (device/ss_accumulate.h).
   run_inscatter_kernel(scene, "ss_surfaces.cl", "vrc_surface_scatter", batch, value, gradient, metric, {},
