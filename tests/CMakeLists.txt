@@ -52,6 +52,13 @@ if(TARGET vrc-minimal-c)
   set_tests_properties(example.minimal_c PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
 endif()
 
+if(TARGET vrc-host-renderer AND TARGET vrc-render)
+  add_test(NAME example.host_renderer
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/host_renderer_test.sh $<TARGET_FILE:vrc-render>
+                   $<TARGET_FILE:vrc-host-renderer> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(example.host_renderer PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
+endif()
+
 # cmake --install into a temporary prefix, then build examples/c/consumer against it and run it.
 add_test(NAME install.consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Proves the install: `cmake --install` the build into a fresh prefix, configure and build the
-# standalone examples/c/consumer project against it with find_package(vrc), run it, and run the
-# installed vrc-render (kernels are embedded, so no source tree is needed at run time).
+# standalone examples/c/consumer project against it with find_package(vrc), run it, run the
+# installed vrc-render (kernels are embedded, so no source tree is needed at run time), and compare
+# the consumer's host_renderer (typed scene calls, batched in-scatter query) with its image.
 #
 #   tests/install_test.sh BUILD_DIR SOURCE_DIR [C_COMPILER]
 set -euo pipefail
@@ -31,7 +32,7 @@ echo "== configure examples/c/consumer against the prefix"
 # Run from a copy outside the source tree, as a user project would be.
 mkdir -p "$WORK/src/consumer"
 cp "$SRC/examples/c/consumer/CMakeLists.txt" "$WORK/src/consumer/"
-cp "$SRC/examples/c/minimal.c" "$WORK/src/"
+cp "$SRC/examples/c/minimal.c" "$SRC/examples/c/host_renderer.c" "$WORK/src/"
 cmake -S "$WORK/src/consumer" -B "$WORK/consumer-build" -DCMAKE_PREFIX_PATH="$PREFIX" \
   -DCMAKE_BUILD_TYPE=Release "${CC_ARG[@]}" >"$WORK/configure.log" || { cat "$WORK/configure.log"; exit 1; }
 echo "== build"
@@ -45,6 +46,8 @@ echo "== run the installed vrc-render"
 if [[ -x "$PREFIX/bin/vrc-render" ]]; then
   "$PREFIX/bin/vrc-render" "$SRC/tests/scenes/cli_tiny.json" -o "$WORK/tiny.exr" --spp 1
   [[ -s "$WORK/tiny.exr" && -s "$WORK/tiny.png" ]] || { echo "installed vrc-render wrote no images" >&2; exit 1; }
+  echo "== the consumer's host_renderer against the installed vrc-render"
+  bash "$SRC/tests/host_renderer_test.sh" "$PREFIX/bin/vrc-render" "$WORK/consumer-build/host_renderer" "$SRC"
 else
   echo "vrc-render not installed (VRC_BUILD_EXAMPLES=OFF): skipped"
 fi
