@@ -52,6 +52,11 @@ if(TARGET vrc-minimal-c)
   set_tests_properties(example.minimal_c PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
 endif()
 
+if(TARGET vrc-query-cl)
+  add_test(NAME example.query_cl COMMAND vrc-query-cl)
+  set_tests_properties(example.query_cl PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
+endif()
+
 if(TARGET vrc-host-renderer AND TARGET vrc-render)
   add_test(NAME example.host_renderer
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/host_renderer_test.sh $<TARGET_FILE:vrc-render>

@@ -32,7 +32,7 @@ echo "== configure examples/c/consumer against the prefix"
 # Run from a copy outside the source tree, as a user project would be.
 mkdir -p "$WORK/src/consumer"
 cp "$SRC/examples/c/consumer/CMakeLists.txt" "$WORK/src/consumer/"
-cp "$SRC/examples/c/minimal.c" "$SRC/examples/c/host_renderer.c" "$WORK/src/"
+cp "$SRC/examples/c/minimal.c" "$SRC/examples/c/host_renderer.c" "$SRC/examples/c/query_cl.c" "$WORK/src/"
 cmake -S "$WORK/src/consumer" -B "$WORK/consumer-build" -DCMAKE_PREFIX_PATH="$PREFIX" \
   -DCMAKE_BUILD_TYPE=Release "${CC_ARG[@]}" >"$WORK/configure.log" || { cat "$WORK/configure.log"; exit 1; }
 echo "== build"
@@ -41,6 +41,8 @@ cmake --build "$WORK/consumer-build" >"$WORK/build.log" || { cat "$WORK/build.lo
 echo "== run the consumer"
 "$WORK/consumer-build/minimal" "$WORK/minimal.exr"
 [[ -s "$WORK/minimal.exr" ]] || { echo "minimal.exr not written" >&2; exit 1; }
+echo "== run query_cl (in-scatter query on the program's own OpenCL buffers)"
+"$WORK/consumer-build/query_cl"
 
 echo "== run the installed vrc-render"
 if [[ -x "$PREFIX/bin/vrc-render" ]]; then

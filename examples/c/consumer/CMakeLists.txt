@@ -17,3 +17,8 @@ target_link_libraries(minimal PRIVATE vrc::vrc)
 
 add_executable(host_renderer ${CMAKE_CURRENT_SOURCE_DIR}/../host_renderer.c)
 target_link_libraries(host_renderer PRIVATE vrc::vrc m)
+
+# query_cl: vrc on the program's own OpenCL context, queue and buffers.
+find_package(OpenCL REQUIRED)
+add_executable(query_cl ${CMAKE_CURRENT_SOURCE_DIR}/../query_cl.c)
+target_link_libraries(query_cl PRIVATE vrc::vrc OpenCL::OpenCL)
