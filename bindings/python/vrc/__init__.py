@@ -56,6 +56,21 @@ def _vec3(v, name):
     return arr
 
 
+def _vec3p(v, name):
+    """_vec3 and its pointer (the array must stay referenced while the pointer is used)."""
+    arr = _vec3(v, name)
+    return arr, arr.ctypes.data_as(_capi.c_float_p)
+
+
+def _mesh(positions, indices):
+    """(n, 3) float32 positions and (m, 3) uint32 indices, C-contiguous, with their pointers and counts."""
+    p, pp = _floats(positions, 3, "positions")
+    i = np.ascontiguousarray(indices, dtype=np.uint32)
+    if i.ndim == 0 or i.shape[-1] != 3:
+        raise ValueError("indices must have 3 values per row, got shape %s" % (i.shape,))
+    return (p, i), (pp, p.size // 3, i.ctypes.data_as(_capi.c_uint32_p), i.size // 3)
+
+
 def version():
     return lib.vrcGetVersion().decode()
 
@@ -96,6 +111,11 @@ class _Owned:
         if not self._h:
             raise VrcError(3, "%s was closed" % type(self).__name__)
         return self._h
+
+
+def _colour(c):
+    """A number means that value in all three channels, as in the JSON format."""
+    return (c, c, c) if np.ndim(c) == 0 else c
 
 
 class Device(_Owned):
@@ -152,14 +172,42 @@ class Scene(_Owned):
 
     def add_mesh(self, positions, indices, albedo=(0.5, 0.5, 0.5), emission=(0.0, 0.0, 0.0)):
         """positions: (n, 3) floats; indices: (m, 3) vertex indices, counter-clockwise from the front."""
-        p, pp = _floats(positions, 3, "positions")
-        i = np.ascontiguousarray(indices, dtype=np.uint32)
-        if i.ndim == 0 or i.shape[-1] != 3:
-            raise ValueError("indices must have 3 values per row, got shape %s" % (i.shape,))
-        a, e = _vec3(albedo, "albedo"), _vec3(emission, "emission")
-        _check(lib.vrcSceneAddMesh(self.handle, pp, p.size // 3, i.ctypes.data_as(_capi.c_uint32_p), i.size // 3,
-                                   a.ctypes.data_as(_capi.c_float_p), e.ctypes.data_as(_capi.c_float_p)),
+        _keep, mesh = _mesh(positions, indices)
+        (a, ap), (e, ep) = _vec3p(albedo, "albedo"), _vec3p(emission, "emission")
+        _check(lib.vrcSceneAddMesh(self.handle, *mesh, ap, ep), self.device.handle)
+        return self
+
+    # Typed scene data (docs/c-api.md): the same items and checks as the JSON format's.
+    def add_point_light(self, position, intensity=(1, 1, 1)):
+        (p, pp), (i, ip) = _vec3p(position, "position"), _vec3p(_colour(intensity), "intensity")
+        _check(lib.vrcSceneAddPointLight(self.handle, pp, ip), self.device.handle)
+        return self
+
+    def add_cosine_light(self, position, direction, intensity=(1, 1, 1)):
+        (p, pp), (d, dp) = _vec3p(position, "position"), _vec3p(direction, "direction")
+        i, ip = _vec3p(_colour(intensity), "intensity")
+        _check(lib.vrcSceneAddCosineLight(self.handle, pp, dp, ip), self.device.handle)
+        return self
+
+    def add_spot_light(self, position, direction, intensity=(1, 1, 1), cutoff_angle=20.0, beam_width=None):
+        """Mitsuba 3 spot; beam_width defaults to 3/4 of cutoff_angle (degrees), as in JSON."""
+        (p, pp), (d, dp) = _vec3p(position, "position"), _vec3p(direction, "direction")
+        i, ip = _vec3p(_colour(intensity), "intensity")
+        beam = 0.75 * cutoff_angle if beam_width is None else beam_width
+        _check(lib.vrcSceneAddSpotLight(self.handle, pp, dp, ip, float(cutoff_angle), float(beam)),
                self.device.handle)
+        return self
+
+    def add_directional_light(self, direction, irradiance=(1, 1, 1)):
+        (d, dp), (e, ep) = _vec3p(direction, "direction"), _vec3p(_colour(irradiance), "irradiance")
+        _check(lib.vrcSceneAddDirectionalLight(self.handle, dp, ep), self.device.handle)
+        return self
+
+    def add_homogeneous_medium(self, positions, indices, sigma_t=1.0, albedo=0.8, g=0.0):
+        """A medium inside the closed mesh (positions (n, 3), indices (m, 3), normals outward)."""
+        _keep, mesh = _mesh(positions, indices)
+        (s, sp), (a, ap) = _vec3p(_colour(sigma_t), "sigma_t"), _vec3p(_colour(albedo), "albedo")
+        _check(lib.vrcSceneAddHomogeneousMedium(self.handle, sp, ap, float(g), *mesh), self.device.handle)
         return self
 
     def set_camera(self, origin, target, up=(0, 1, 0), fov=45.0, width=64, height=64):
@@ -188,6 +236,40 @@ class Scene(_Owned):
         _check(lib.vrcQueryInScattering(self.handle, pp, dp, n, int(components), int(samples), int(seed) & 0xFFFFFFFF,
                                         radiance.ctypes.data_as(_capi.c_float_p),
                                         grad.ctypes.data_as(_capi.c_float_p) if gradient else None),
+               self.device.handle)
+        return (radiance, grad) if gradient else radiance
+
+    def in_scattering_cl(self, points, directions=None, components=COMPONENT_ALL, samples=64, seed=0,
+                         gradient=False):
+        """in_scattering on the device (vrcQueryInScatteringCL): points (and directions) are
+        pyopencl.array.Array (n, 3) float32 on the context of a Device.from_pyopencl; returns the
+        radiance (n, 3) (and gradient (n, 3, 3)) as new pyopencl arrays on that context and queue,
+        written there by vrc without going through host memory."""
+        import pyopencl.array as cla
+        queue = self.device._keep
+        if queue is None:
+            raise VrcError(2, "in_scattering_cl needs a Device.from_pyopencl (buffers on the caller's context)")
+
+        def device_vec3s(a, name):
+            if not isinstance(a, cla.Array) or a.dtype != np.float32 or a.ndim != 2 or a.shape[1] != 3 \
+                    or not a.flags.c_contiguous:
+                raise ValueError("%s must be a C-contiguous pyopencl.array.Array of shape (n, 3), float32" % name)
+            if a.offset:
+                raise ValueError("%s must start at its buffer's beginning (offset 0)" % name)
+            return a
+
+        p = device_vec3s(points, "points")
+        n = p.shape[0]
+        d = None
+        if directions is not None:
+            d = device_vec3s(directions, "directions")
+            if d.shape[0] != n:
+                raise ValueError("directions must have as many rows as points")
+        radiance = cla.empty(queue, (n, 3), np.float32)
+        grad = cla.empty(queue, (n, 3, 3), np.float32) if gradient else None
+        _check(lib.vrcQueryInScatteringCL(self.handle, p.base_data.int_ptr, d.base_data.int_ptr if d is not None else None,
+                                          n, int(components), int(samples), int(seed) & 0xFFFFFFFF,
+                                          radiance.base_data.int_ptr, grad.base_data.int_ptr if gradient else None),
                self.device.handle)
         return (radiance, grad) if gradient else radiance
 
