@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs the Python bindings' pytest suite (bindings/python/tests) and the Python example against this
 # build's libvrc, with the first python3 that has numpy and pytest (scripts/install-deps.sh installs
-# Debian's python3-numpy, python3-pytest and python3-pyopencl).
+# Debian's python3-numpy, python3-pytest, python3-pyopencl, python3-matplotlib and python3-distributed).
 #   tests/python_tests.sh SOURCE_DIR LIBVRC VRC_RENDER
 set -euo pipefail
 src="$1" lib="$2" render="$3"
@@ -20,3 +20,5 @@ export VRC_LIBRARY="$lib" VRC_RENDER="$render" PYTHONPATH="$src/bindings/python$
 out="$(mktemp -d)"; trap 'rm -rf "$out"' EXIT
 "$py" "$src/examples/python/render.py" "$src/tests/scenes/cli_tiny.json" "$out/tiny.png" rc 1
 test -s "$out/tiny.png"
+"$py" "$src/examples/python/error_vs_tolerance.py" "$src/tests/scenes/cli_tiny.json" "$out/error.png" 256
+test -s "$out/error.png"
