@@ -173,7 +173,7 @@ class Scene(_Owned):
     def add_mesh(self, positions, indices, albedo=(0.5, 0.5, 0.5), emission=(0.0, 0.0, 0.0)):
         """positions: (n, 3) floats; indices: (m, 3) vertex indices, counter-clockwise from the front."""
         _keep, mesh = _mesh(positions, indices)
-        (a, ap), (e, ep) = _vec3p(albedo, "albedo"), _vec3p(emission, "emission")
+        (a, ap), (e, ep) = _vec3p(_colour(albedo), "albedo"), _vec3p(_colour(emission), "emission")
         _check(lib.vrcSceneAddMesh(self.handle, *mesh, ap, ep), self.device.handle)
         return self
 
