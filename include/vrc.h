@@ -130,6 +130,23 @@ VRC_API VRCError vrcSceneAddDirectionalLight(VRCScene scene, const float directi
 VRC_API VRCError vrcSceneAddHomogeneousMedium(VRCScene scene, const float sigma_t[3], const float albedo[3], float g,
                                               const float* positions, size_t vertex_count, const uint32_t* indices,
                                               size_t triangle_count);
+/* A heterogeneous medium from the caller's dense density array: density[x + nx * (y + ny * z)] >= 0,
+ * voxel (x, y, z) centred at origin + voxel_size * (x + 1/2, y + 1/2, z + 1/2), sampled trilinearly
+ * between voxel centres (0 outside); sigma_t(p) = sigma_t * density(p), constant albedo and g. The
+ * array is copied (zeros are stored sparsely). Boundary: the mesh given as for
+ * vrcSceneAddHomogeneousMedium, or, with positions NULL and counts 0, the array's box
+ * [origin, origin + voxel_size * (nx, ny, nz)]. NaN, infinite or negative densities and an all-zero
+ * array are refused. */
+VRC_API VRCError vrcSceneAddGridMedium(VRCScene scene, const float* density, int nx, int ny, int nz,
+                                       const float origin[3], float voxel_size, const float sigma_t[3],
+                                       const float albedo[3], float g, const float* positions, size_t vertex_count,
+                                       const uint32_t* indices, size_t triangle_count);
+/* The same from float grid `grid` (NULL: the first float grid) of an OpenVDB file, placed by the
+ * file's own transform; its default boundary is the box of its active voxels' cells. */
+VRC_API VRCError vrcSceneAddGridMediumFile(VRCScene scene, const char* path, const char* grid,
+                                           const float sigma_t[3], const float albedo[3], float g,
+                                           const float* positions, size_t vertex_count, const uint32_t* indices,
+                                           size_t triangle_count);
 /* Sets the perspective camera (horizontal field of view in degrees, resolution in pixels). */
 VRC_API VRCError vrcSceneSetCamera(VRCScene scene, const float origin[3], const float target[3],
                                    const float up[3], float fov_degrees, int width, int height);

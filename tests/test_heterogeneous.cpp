@@ -18,6 +18,7 @@
 #include "scene/density_grid.h"
 #include "scene/device_scene.h"
 #include "scene_builders.h"
+#include "vrc.h"
 
 using namespace vrc;
 using namespace vrc::test;
@@ -368,4 +369,47 @@ TEST(GridMedium, CacheAgreesWithThePathTracerOnSmoke) {
   }
   EXPECT_NEAR(mr / mp, 1.0, 0.03);
   EXPECT_LT(rel_mse(rc, pt), 0.01);
+}
+
+TEST(GridMedium, CApiTakesDenseArraysAndOpenVdbFilesAlike) {
+  // The same density through vrcSceneAddGridMedium (array) and vrcSceneAddGridMediumFile (the
+  // array written as a .vdb): identical in-scattering; bad arrays are refused and change nothing.
+  const int n = 10;
+  std::vector<float> v = bump(n);
+  const fs::path file = temp_dir() / "capi.vdb";
+  const float origin[3] = {-1, -1, -1}, voxel = 0.2f;
+  write_dense_vdb(file.string(), "density", v.data(), n, n, n, vec3(-1.0f), voxel);
+  const float sigma_t[3] = {2, 2.5f, 3}, albedo[3] = {0.9f, 0.9f, 0.9f}, pos[3] = {0.3f, 2.0f, 0.1f}, I[3] = {5, 5, 5};
+  VRCDevice dev = vrcNewDevice(nullptr);
+  ASSERT_NE(dev, nullptr);
+  float result[2][3];
+  for (int k = 0; k < 2; ++k) {
+    VRCScene s = vrcNewScene(dev);
+    if (k == 0) {
+      std::vector<float> bad = v;
+      bad[5] = -1.0f;
+      EXPECT_EQ(vrcSceneAddGridMedium(s, bad.data(), n, n, n, origin, voxel, sigma_t, albedo, 0.2f, nullptr, 0, nullptr, 0),
+                VRC_ERROR_INVALID_ARGUMENT);
+      EXPECT_EQ(vrcSceneAddGridMedium(s, v.data(), n, n, 0, origin, voxel, sigma_t, albedo, 0.2f, nullptr, 0, nullptr, 0),
+                VRC_ERROR_INVALID_ARGUMENT);
+      ASSERT_EQ(vrcSceneAddGridMedium(s, v.data(), n, n, n, origin, voxel, sigma_t, albedo, 0.2f, nullptr, 0, nullptr, 0),
+                VRC_ERROR_NONE);
+    } else {
+      EXPECT_EQ(vrcSceneAddGridMediumFile(s, (file.string() + ".missing").c_str(), nullptr, sigma_t, albedo, 0.2f,
+                                          nullptr, 0, nullptr, 0),
+                VRC_ERROR_IO);
+      ASSERT_EQ(vrcSceneAddGridMediumFile(s, file.string().c_str(), "density", sigma_t, albedo, 0.2f, nullptr, 0,
+                                          nullptr, 0),
+                VRC_ERROR_NONE);
+    }
+    ASSERT_EQ(vrcSceneAddPointLight(s, pos, I), VRC_ERROR_NONE);
+    ASSERT_EQ(vrcCommitScene(s), VRC_ERROR_NONE);
+    const float x[3] = {0.1f, -0.2f, 0.3f}, d[3] = {0, 0, -1};
+    float grad[9];
+    ASSERT_EQ(vrcQueryInScattering(s, x, d, 1, 1u, 16, 7u, result[k], grad), VRC_ERROR_NONE);
+    vrcReleaseScene(s);
+  }
+  vrcReleaseDevice(dev);
+  EXPECT_GT(result[0][0], 0.0f);
+  for (int c = 0; c < 3; ++c) EXPECT_EQ(result[0][c], result[1][c]) << c;
 }

@@ -4,6 +4,8 @@
 // then the boundary mesh, into add_medium.
 #include <cmath>
 #include <mutex>
+#include <functional>
+#include <memory>
 #include <string>
 
 #include "api/call.h"
@@ -33,6 +35,33 @@ Light light_of(LightType type) {
   return light;
 }
 
+}  // namespace
+
+namespace {
+// A grid medium's boundary: the caller's mesh, or the grid's own box when none is given.
+Mesh grid_boundary(const DensityGrid& grid, const float* positions, size_t vertex_count, const uint32_t* indices,
+                   size_t triangle_count) {
+  if (!positions && vertex_count == 0 && !indices && triangle_count == 0) return grid_box(grid);
+  return read_mesh(positions, vertex_count, indices, triangle_count);
+}
+
+VRCError add_grid_call(const char* fn, VRCScene scene, const std::function<std::shared_ptr<const DensityGrid>()>& load,
+                       const float sigma_t[3], const float albedo[3], float g, const float* positions,
+                       size_t vertex_count, const uint32_t* indices, size_t triangle_count) {
+  return guard_code(fn, [&](Call& call) {
+    VRCSceneImpl* s = get_scene(call, scene);
+    Medium medium;
+    medium.kind = MediumKind::Heterogeneous;
+    medium.sigma_t = read_vec3(sigma_t, "sigma_t");
+    medium.albedo = read_vec3(albedo, "albedo");
+    medium.g = g;
+    medium.density = load();
+    Mesh boundary = grid_boundary(*medium.density, positions, vertex_count, indices, triangle_count);
+    std::lock_guard<std::mutex> lock(s->mutex);
+    add_medium(s->scene, medium, std::move(boundary));
+    s->dirty = true;
+  });
+}
 }  // namespace
 
 extern "C" {
@@ -95,6 +124,30 @@ VRC_API VRCError vrcSceneAddHomogeneousMedium(VRCScene scene, const float sigma_
     add_medium(s->scene, medium, std::move(boundary));
     s->dirty = true;
   });
+}
+
+
+VRC_API VRCError vrcSceneAddGridMedium(VRCScene scene, const float* density, int nx, int ny, int nz,
+                                       const float origin[3], float voxel_size, const float sigma_t[3],
+                                       const float albedo[3], float g, const float* positions, size_t vertex_count,
+                                       const uint32_t* indices, size_t triangle_count) {
+  return add_grid_call(
+      __func__, scene,
+      [&] { return density_grid_from_dense(density, nx, ny, nz, read_vec3(origin, "origin"), voxel_size, {}, "density array"); },
+      sigma_t, albedo, g, positions, vertex_count, indices, triangle_count);
+}
+
+VRC_API VRCError vrcSceneAddGridMediumFile(VRCScene scene, const char* path, const char* grid,
+                                           const float sigma_t[3], const float albedo[3], float g,
+                                           const float* positions, size_t vertex_count, const uint32_t* indices,
+                                           size_t triangle_count) {
+  return add_grid_call(
+      __func__, scene,
+      [&] {
+        require(path != nullptr, "path is NULL");
+        return load_density_grid(path, grid ? grid : "", {});
+      },
+      sigma_t, albedo, g, positions, vertex_count, indices, triangle_count);
 }
 
 }  // extern "C"

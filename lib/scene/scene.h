@@ -77,6 +77,8 @@ struct Scene {
 Mesh make_rectangle(const vec3& center, const vec3& half_u, const vec3& half_v);
 Mesh make_box(const vec3& min_corner, const vec3& max_corner);
 Mesh make_sphere(const vec3& center, float radius, int segments = 48);
+// The default boundary of a grid medium: the box of its cells (DensityGrid::bound_lo/hi), in world space.
+Mesh grid_box(const DensityGrid& g);
 // Triangulated OBJ ('v' and 'f' records, polygons fanned). Throws VRC_ERROR_IO / VRC_ERROR_PARSE.
 Mesh load_obj(const std::string& path);
 // The same from the file's text; `path` names it in messages and gives the mesh its name.

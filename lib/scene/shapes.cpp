@@ -256,4 +256,18 @@ Mesh parse_obj(const std::string& data, const std::string& path) {
   return mesh;
 }
 
+Mesh grid_box(const DensityGrid& g) {
+  Mesh m = make_box(g.bound_lo, g.bound_hi);
+  const float* A = g.index_to_world.data();
+  for (vec3& p : m.positions)
+    p = vec3(A[0] * p.x + A[1] * p.y + A[2] * p.z + A[3], A[4] * p.x + A[5] * p.y + A[6] * p.z + A[7],
+             A[8] * p.x + A[9] * p.y + A[10] * p.z + A[11]);
+  // A mirroring transform turns the box inside out: keep its normals outward.
+  const float det = A[0] * (A[5] * A[10] - A[6] * A[9]) - A[1] * (A[4] * A[10] - A[6] * A[8]) +
+                    A[2] * (A[4] * A[9] - A[5] * A[8]);
+  if (det < 0.0f)
+    for (size_t t = 0; t < m.indices.size(); t += 3) std::swap(m.indices[t + 1], m.indices[t + 2]);
+  return m;
+}
+
 }  // namespace vrc
