@@ -15,3 +15,8 @@ add_executable(vrc-bench-rc-vs-pt rc_vs_pt.cpp)
 target_link_libraries(vrc-bench-rc-vs-pt PRIVATE vrc_reference)
 target_compile_definitions(vrc-bench-rc-vs-pt PRIVATE VRC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(vrc-bench-rc-vs-pt PRIVATE -Wall -Wextra -Wno-unused-parameter)
+
+# Temporal stability of an animation: rc's and pt's frame-to-frame flicker at equal time per frame.
+add_executable(vrc-bench-temporal temporal_stability.cpp)
+target_link_libraries(vrc-bench-temporal PRIVATE vrc_static)
+target_compile_options(vrc-bench-temporal PRIVATE -Wall -Wextra -Wno-unused-parameter)

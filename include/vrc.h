@@ -100,6 +100,12 @@ VRC_API void vrcReleaseScene(VRCScene scene);
 VRC_API VRCError vrcSceneLoadFile(VRCScene scene, const char* path);
 /* The same from a string; base_dir (may be NULL: the working directory) resolves relative paths. */
 VRC_API VRCError vrcSceneLoadString(VRCScene scene, const char* json, const char* base_dir);
+/* Frame `frame` of an animated scene file (docs/scene-format.md, "animation"), replacing the whole
+ * content of `scene` (not adding to it as vrcSceneLoadFile does). Frames that share their grid files
+ * share the loaded grids. */
+VRC_API VRCError vrcSceneLoadFileFrame(VRCScene scene, const char* path, int frame);
+/* The number of frames of the scene last loaded (1 for a still scene). */
+VRC_API VRCError vrcGetSceneFrameCount(VRCScene scene, int* count);
 /* Adds a triangle mesh: positions (3 floats per vertex), indices (3 per triangle, counter-clockwise
  * seen from the front), diffuse albedo (RGB in [0,1]), emitted radiance (RGB >= 0; non-zero makes
  * the mesh a one-sided area light on its front side). */

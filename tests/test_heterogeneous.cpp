@@ -19,6 +19,7 @@
 #include "scene/device_scene.h"
 #include "scene_builders.h"
 #include "vrc.h"
+#include <nlohmann/json.hpp>
 
 using namespace vrc;
 using namespace vrc::test;
@@ -412,4 +413,78 @@ TEST(GridMedium, CApiTakesDenseArraysAndOpenVdbFilesAlike) {
   vrcReleaseDevice(dev);
   EXPECT_GT(result[0][0], 0.0f);
   for (int c = 0; c < 3; ++c) EXPECT_EQ(result[0][c], result[1][c]) << c;
+}
+
+TEST(GridAnimation, FramesLoadTheirOwnGridsAndTheCameraMoves) {
+  const fs::path dir = temp_dir() / "frames";
+  fs::create_directories(dir);
+  for (int f = 0; f < 3; ++f) {
+    std::vector<float> v = bump(8, 1.0f + f);
+    char name[32];
+    std::snprintf(name, sizeof name, "smoke_%02d.vdb", f);
+    write_dense_vdb((dir / name).string(), "density", v.data(), 8, 8, 8, vec3(-1.0f), 0.25f);
+  }
+  const std::string json = R"({
+    "camera": {"origin": [0, 0, 5], "target": [0, 0, 0], "width": 8, "height": 8},
+    "media": [{"type": "heterogeneous", "density": {"frames": "smoke_%02d.vdb"}, "sigma_t": 2}],
+    "lights": [{"type": "point", "position": [0, 3, 0], "intensity": 5}],
+    "animation": {"frames": 3, "camera": {"origin": [2, 0, 5]}}})";
+  Scene s0, s2;
+  load_scene_json(s0, json, dir.string(), 0);
+  load_scene_json(s2, json, dir.string(), 2);
+  EXPECT_EQ(s0.frame_count, 3);
+  EXPECT_GT(s2.media[0].density->max_value, 2.5f * s0.media[0].density->max_value);  // peaks 1 and 3
+  EXPECT_NEAR(s2.camera.origin.x, 2.0f, 1e-6f);
+  EXPECT_NEAR(s0.camera.origin.x, 0.0f, 1e-6f);
+  std::string msg;
+  Scene bad;
+  EXPECT_EQ(code_of([&] { load_scene_json(bad, json, dir.string(), 3); }, &msg), VRC_ERROR_INVALID_ARGUMENT);
+  std::string four = json;
+  four.replace(four.find("\"frames\": 3"), 11, "\"frames\": 4");
+  EXPECT_EQ(code_of([&] { load_scene_json(bad, four, dir.string(), 3); }, &msg), VRC_ERROR_IO);
+  EXPECT_NE(msg.find("smoke_03.vdb"), std::string::npos) << msg;
+  std::string no_conversion = json;
+  no_conversion.replace(no_conversion.find("smoke_%02d.vdb"), 14, "smoke.vdb");
+  EXPECT_EQ(code_of([&] { load_scene_json(bad, no_conversion, dir.string(), 0); }, &msg), VRC_ERROR_INVALID_ARGUMENT);
+}
+
+TEST(GridAnimation, RcKeepsItsRecordsWhileOnlyTheCameraMoves) {
+  // A fly-through of the static cloud: frame 1 reuses frame 0's records (the grid is loaded once),
+  // and its image agrees with a fresh render of frame 1; a changed medium starts afresh.
+  auto load = [](int f) {
+    Scene s;
+    load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/smoke_flythrough.json", f);
+    s.camera.width = s.camera.height = 24;
+    return s;
+  };
+  Scene f0 = load(0), f1 = load(1);
+  EXPECT_EQ(f0.media[0].density.get(), f1.media[0].density.get());
+  auto d0 = std::make_shared<DeviceScene>(shared_device(), f0), d1 = std::make_shared<DeviceScene>(shared_device(), f1);
+  EXPECT_EQ(d0->content_hash(), d1->content_hash());
+  auto reused = [](const Renderer& r) {
+    return nlohmann::json::parse(r.stats_json())["cache"]["reused_records"].get<double>();
+  };
+  Renderer kept(shared_device(), "rc");
+  kept.set_scene(d0);
+  kept.render();
+  EXPECT_EQ(reused(kept), 0.0);
+  kept.set_scene(d1);
+  kept.render();
+  EXPECT_GT(reused(kept), 0.0);
+  Renderer fresh(shared_device(), "rc");
+  fresh.set_scene(d1);
+  fresh.render();
+  double a = 0, b = 0;
+  for (size_t i = 0; i < fresh.framebuffer().size(); ++i) {
+    a += kept.framebuffer()[i];
+    b += fresh.framebuffer()[i];
+  }
+  EXPECT_NEAR(a / b, 1.0, 0.02);
+  // The medium changes (denser): nothing is reused.
+  Scene denser = f1;
+  Medium m = denser.media[0];
+  denser.media[0].sigma_t = m.sigma_t * 1.5f;
+  kept.set_scene(std::make_shared<DeviceScene>(shared_device(), denser));
+  kept.render();
+  EXPECT_EQ(reused(kept), 0.0);
 }

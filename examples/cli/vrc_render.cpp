@@ -170,7 +170,7 @@ class ProgressBar {
 };
 
 struct Args {
-  std::string scene, output, integrator = "pt", device, stats;
+  std::string scene, output, integrator = "pt", device, stats, frames;
   int spp = 0, seed = 0, max_scatter = 0, max_depth = 0;
   bool spp_set = false, seed_set = false, max_scatter_set = false, max_depth_set = false;
   bool list_devices = false, quiet = false, verbose = false;
@@ -197,6 +197,18 @@ int list_devices() {
   return 0;
 }
 
+// Frame f's file: the path's own %d conversion, or _%04d before its extension.
+std::string frame_path(const std::string& path, int frame) {
+  std::string pattern = path;
+  if (pattern.find('%') == std::string::npos) {
+    const size_t dot = pattern.rfind('.');
+    pattern.insert(dot == std::string::npos ? pattern.size() : dot, "_%04d");
+  }
+  std::vector<char> buf(pattern.size() + 32);
+  std::snprintf(buf.data(), buf.size(), pattern.c_str(), frame);
+  return buf.data();
+}
+
 int render(const Args& args, ProgressBar& progress) {
   if (args.scene.empty()) fail("a scene file is required (vrc-render SCENE.json -o OUT.exr)");
   const bool plan_only = args.output.empty() && (args.plan || !args.plan_json.empty());
@@ -213,7 +225,6 @@ int render(const Args& args, ProgressBar& progress) {
     forces.emplace_back(effect, value);
   }
   if (args.spp_set && args.spp < 1) fail("--spp must be at least 1, got " + std::to_string(args.spp));
-  const std::string png = plan_only ? std::string() : args.output.substr(0, args.output.size() - 4) + ".png";
   if (!plan_only) check_writable_folder(args.output);
   if (!args.stats.empty()) check_writable_folder(args.stats);
   // The debug views are checked before rendering, so a bad one fails before any image is written.
@@ -236,7 +247,21 @@ int render(const Args& args, ProgressBar& progress) {
 
   h.scene = vrcNewScene(h.device);
   if (!h.scene) fail_vrc(h.device, "creating the scene");
-  check(vrcSceneLoadFile(h.scene, args.scene.c_str()), h.device, "loading the scene");
+  check(vrcSceneLoadFileFrame(h.scene, args.scene.c_str(), 0), h.device, "loading the scene");
+  int frame_count = 1;
+  check(vrcGetSceneFrameCount(h.scene, &frame_count), h.device, "querying the frames");
+  int first = 0, last = frame_count - 1;
+  if (!args.frames.empty()) {
+    const size_t colon = args.frames.find(':');
+    char* end = nullptr;
+    first = int(std::strtol(args.frames.c_str(), &end, 10));
+    last = colon == std::string::npos ? first : int(std::strtol(args.frames.c_str() + colon + 1, &end, 10));
+    if (*end != '\0' || first < 0 || last < first || last >= frame_count)
+      fail("--frames '" + args.frames + "' must be F or F:L within the scene's " + std::to_string(frame_count) +
+           " frame(s) (0 to " + std::to_string(frame_count - 1) + ")");
+  }
+  const bool sequence = last > first || frame_count > 1;
+  if (first != 0) check(vrcSceneLoadFileFrame(h.scene, args.scene.c_str(), first), h.device, "loading the scene");
   check(vrcCommitScene(h.scene), h.device, "committing the scene");
 
   h.renderer = vrcNewRenderer(h.device, args.integrator.c_str());
@@ -306,6 +331,16 @@ int render(const Args& args, ProgressBar& progress) {
     if (plan_only) return 0;
   }
 
+  for (int frame = first; frame <= last; ++frame) {
+  if (frame != first) {
+    check(vrcSceneLoadFileFrame(h.scene, args.scene.c_str(), frame), h.device, "loading the frame");
+    check(vrcCommitScene(h.scene), h.device, "committing the frame");
+    check(vrcSetRendererScene(h.renderer, h.scene), h.device, "setting the frame");
+  }
+  // An animation writes one image per frame: OUT_0007.exr (or OUT's own %d pattern).
+  const std::string output = sequence ? frame_path(args.output, frame) : args.output;
+  const std::string png = output.substr(0, output.size() - 4) + ".png";
+  const std::string stats_path = sequence && !args.stats.empty() ? frame_path(args.stats, frame) : args.stats;
   const auto start = std::chrono::steady_clock::now();
   check(vrcRender(h.renderer), h.device, "rendering");
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -316,7 +351,7 @@ int render(const Args& args, ProgressBar& progress) {
   check(vrcGetRenderer1i(h.renderer, "spp", &spp), h.device, "querying spp");
   std::vector<float> rgb(size_t(3) * size_t(width) * size_t(height));
   check(vrcGetFramebuffer(h.renderer, rgb.data(), rgb.size()), h.device, "reading the image");
-  check(vrcWriteImage(args.output.c_str(), rgb.data(), width, height), h.device, "writing the image");
+  check(vrcWriteImage(output.c_str(), rgb.data(), width, height), h.device, "writing the image");
   check(vrcWriteImage(png.c_str(), rgb.data(), width, height), h.device, "writing the PNG");
   for (const auto& [view, path] : {std::pair<const char*, std::string>{"records", args.debug_records},
                                    std::pair<const char*, std::string>{"heatmap", args.debug_heatmap}}) {
@@ -338,27 +373,29 @@ int render(const Args& args, ProgressBar& progress) {
   stats.emplace("spp", spp);
   stats.emplace("time_s", wall_s);
   stats.emplace("device", device_name);
-  stats["output"] = args.output;
+  stats["output"] = output;
+  if (sequence) stats["frame"] = frame;
   const double time_s = stats["time_s"].is_number() ? stats["time_s"].get<double>() : wall_s;
   const double samples = double(width) * double(height) * double(spp);
   const double rate = stats.contains("samples_per_second") && stats["samples_per_second"].is_number()
                           ? stats["samples_per_second"].get<double>()
                           : (time_s > 0 ? samples / time_s : 0.0);
 
-  if (!args.stats.empty()) {
+  if (!stats_path.empty()) {
     errno = 0;
-    std::ofstream out(args.stats, std::ios::trunc);
-    if (!out) fail("cannot write '" + args.stats + "': " + (errno ? std::strerror(errno) : "cannot open file"));
+    std::ofstream out(stats_path, std::ios::trunc);
+    if (!out) fail("cannot write '" + stats_path + "': " + (errno ? std::strerror(errno) : "cannot open file"));
     out << stats.dump(2) << '\n';
     out.close();
-    if (!out) fail("cannot write '" + args.stats + "': write failed");
+    if (!out) fail("cannot write '" + stats_path + "': write failed");
   }
 
   if (!args.quiet) {
     char time_buf[32];
     std::snprintf(time_buf, sizeof time_buf, "%.3f", time_s);
     std::printf("rendered %dx%d, %d spp in %s s (%s samples/s) on %s -> %s\n", width, height, spp, time_buf,
-                si(rate).c_str(), device_name.c_str(), args.output.c_str());
+                si(rate).c_str(), device_name.c_str(), output.c_str());
+  }
   }
   return 0;
 }
@@ -371,6 +408,8 @@ int main(int argc, char** argv) {
                kProgram};
   app.add_option("scene", args.scene, "scene file (JSON)");
   app.add_option("-o,--output", args.output, "output image (.exr); a PNG with the same name is written too");
+  app.add_option("--frames", args.frames,
+                 "an animated scene's frames to render, F or F:L (default: all); each to OUT_%04d.exr or OUT's own %d");
   app.add_option("--integrator", args.integrator, "integrator: pt, rc or pm")->capture_default_str();
   auto* spp = app.add_option("--spp", args.spp, "samples per pixel (>= 1)");
   auto* seed = app.add_option("--seed", args.seed, "random seed");

@@ -204,6 +204,27 @@ VRC_API VRCError vrcSceneLoadFile(VRCScene scene, const char* path) {
   });
 }
 
+VRC_API VRCError vrcSceneLoadFileFrame(VRCScene scene, const char* path, int frame) {
+  return guard_code(__func__, [&](Call& call) {
+    VRCSceneImpl* s = get_scene(call, scene);
+    require_string(path, "path");
+    Scene updated;  // replaces the content: each frame is the whole scene
+    load_scene_file(updated, path, frame);
+    std::lock_guard<std::mutex> lock(s->mutex);
+    s->scene = std::move(updated);
+    s->dirty = true;
+  });
+}
+
+VRC_API VRCError vrcGetSceneFrameCount(VRCScene scene, int* count) {
+  return guard_code(__func__, [&](Call& call) {
+    VRCSceneImpl* s = get_scene(call, scene);
+    require_pointer(count, "count");
+    std::lock_guard<std::mutex> lock(s->mutex);
+    *count = s->scene.frame_count;
+  });
+}
+
 VRC_API VRCError vrcSceneLoadString(VRCScene scene, const char* json, const char* base_dir) {
   return guard_code(__func__, [&](Call& call) {
     VRCSceneImpl* s = get_scene(call, scene);

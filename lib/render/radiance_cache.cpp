@@ -1,6 +1,7 @@
 #include "render/radiance_cache.h"
 
 #include <algorithm>
+#include <cstring>
 #include <functional>
 #include <memory>
 #include <chrono>
@@ -203,6 +204,28 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   std::vector<vec3> ls(queries.size(), vec3(0.0f));
   std::vector<int> cov(queries.size(), 0);  // records blended per query, all caches
   std::vector<std::unique_ptr<RecordCache>> caches;
+  uint64_t key = scene.content_hash();
+  for (const auto& [name, value] : options) {
+    if (name == "seed") continue;  // a new seed adds new records' samples, the kept ones stay valid
+    for (char ch : name) key = (key ^ uint8_t(ch)) * 1099511628211ull;
+    uint64_t bits;
+    std::memcpy(&bits, &value, sizeof(bits));
+    key = (key ^ bits) * 1099511628211ull;
+  }
+  const bool reuse = options.at("reuse_cache") != 0 && !anisotropic && key == kept_key_;
+  if (!reuse) kept_.clear();
+  size_t reused_records = 0;
+  // The cache of the next component: the kept one in the same slot, or a new one.
+  auto next_cache = [&]() -> RecordCache& {
+    const size_t slot = caches.size();
+    if (reuse && slot < kept_.size() && kept_[slot]) {
+      reused_records += kept_[slot]->size();
+      caches.push_back(std::move(kept_[slot]));
+    } else {
+      caches.push_back(std::make_unique<RecordCache>(lo, hi));
+    }
+    return *caches.back();
+  };
   WaveStats total;
   int component_index = 0, waves = 0;
   // A fresh random stream per cache and wave, the same every run.
@@ -280,8 +303,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
                               std::vector<uint8_t>& near_surface) {
       world_radii(scene, at, radius_scale, with_ms, wo.limits, radii, near_surface);
     };
-    caches.push_back(std::make_unique<RecordCache>(lo, hi));
-    RecordCache& cache = *caches.back();
+    RecordCache& cache = next_cache();
     WaveStats ws;
     std::vector<vec3> values = fill_and_lookup(cache, queries, wo, evaluate,
                                                comp.probe_boundaries ? refine : world, &occlusion, ws, &cov);
@@ -319,9 +341,9 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     RadiusRefiner radii = [&](const std::vector<CacheQuery>& at, std::vector<float>& r, std::vector<uint8_t>&) {
       surface_radii(scene, at, radius_scale, wo.limits, r);
     };
-    caches.push_back(std::make_unique<RecordCache>(lo, hi));
+    RecordCache& cache = next_cache();
     WaveStats ws;
-    indirect_at_surface = fill_and_lookup(*caches.back(), sq, wo, evaluate, radii, nullptr, ws);
+    indirect_at_surface = fill_and_lookup(cache, sq, wo, evaluate, radii, nullptr, ws);
     account("surfaces", *caches.back(), ws);
   }
 
@@ -360,6 +382,14 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   stats.extra["cache.waves"] = waves;
   stats.extra["cache.queries"] = double(queries.size());
   stats.extra["cache.heatmap_max"] = heat_max;
+  stats.extra["cache.reused_records"] = double(reused_records);
+  if (!anisotropic && options.at("reuse_cache") != 0) {
+    kept_ = std::move(caches);
+    kept_key_ = key;
+  } else {
+    kept_.clear();
+    kept_key_ = 0;
+  }
   stats.extra["time.kernels"] = total.kernel_s;
   stats.extra["time.insert"] = total.insert_s;
   stats.extra["time.lookup"] = total.lookup_s;

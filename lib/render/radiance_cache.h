@@ -4,6 +4,10 @@
 // tracer restricted to that path space (max_scatter 0, max_depth 1). Its path space is exactly that
 // of `pt` with max_depth = 1 (ARCHITECTURE.md, docs/rc.md).
 #pragma once
+#include <cstdint>
+#include <memory>
+#include <vector>
+#include "cache/record_cache.h"
 #include "render/path_tracer.h"
 #include "render/renderer.h"
 
@@ -18,6 +22,12 @@ class RadianceCacheIntegrator : public Integrator {
  private:
   Device& device_;
   PathTracer surface_;
+  // The caches of the last render, kept for the next when it renders the same content
+  // (DeviceScene::content_hash) with the same options and direction-free records (isotropic
+  // media): a camera fly-through of a static cloud reuses its records and adds only those its new
+  // views need. Anything else that changes (a new frame of the medium, a light) starts afresh.
+  uint64_t kept_key_ = 0;
+  std::vector<std::unique_ptr<RecordCache>> kept_;
 };
 
 }  // namespace vrc

@@ -61,6 +61,7 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"rr_depth", {true, 5, 1, 1 << 20}},
         {"planner", {true, 1, 0, 1}},
         {"plan_tolerance", {false, 0.01, 1e-6, 1}},
+        {"reuse_cache", {true, 1, 0, 1}},  // keep the records for a next render of the same content (a camera move)
     };
   } else if (integrator == "pm") {
     integrator_ = std::make_unique<PhotonMapIntegrator>(*device_);

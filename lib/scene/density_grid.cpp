@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <cstdio>
 #include <mutex>
 #include <sys/stat.h>
 #include "api/error.h"
@@ -195,6 +197,30 @@ std::shared_ptr<const DensityGrid> load_density_grid(const std::string& path, co
   if (!grid)
     fail(VRC_ERROR_INVALID_ARGUMENT, label + ": is a " + base->valueType() + " grid; a density must be a float grid");
   return build(*grid, label, placement, nullptr);
+}
+
+std::shared_ptr<const DensityGrid> load_density_grid_shared(const std::string& path, const std::string& grid_name,
+                                                            const GridPlacement& placement) {
+  static std::mutex mutex;
+  static std::map<std::string, std::weak_ptr<const DensityGrid>> loaded;
+  struct stat st {};
+  std::string key;
+  if (stat(path.c_str(), &st) == 0) {
+    char stamp[96];
+    std::snprintf(stamp, sizeof(stamp), "|%lld.%09ld|%lld|%a,%a,%a|%a,%a,%a|", (long long)st.st_mtim.tv_sec,
+                  (long)st.st_mtim.tv_nsec, (long long)st.st_size, placement.scale.x, placement.scale.y,
+                  placement.scale.z, placement.translate.x, placement.translate.y, placement.translate.z);
+    key = path + stamp + grid_name;
+    std::lock_guard<std::mutex> lock(mutex);
+    if (auto g = loaded[key].lock()) return g;
+  }
+  auto g = load_density_grid(path, grid_name, placement);
+  if (!key.empty()) {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (auto it = loaded.begin(); it != loaded.end();) it = it->second.expired() ? loaded.erase(it) : std::next(it);
+    loaded[key] = g;
+  }
+  return g;
 }
 
 namespace {

@@ -53,6 +53,13 @@ struct GridPlacement {
 std::shared_ptr<const DensityGrid> load_density_grid(const std::string& path, const std::string& grid_name,
                                                      const GridPlacement& placement);
 
+// load_density_grid, sharing the grid already loaded from the same file (path, modification time,
+// grid name and placement) while any scene still holds it: an animation whose frames name the
+// same file loads it once, and its frames' scenes hold the same grid (the renderer keeps its
+// caches across such frames).
+std::shared_ptr<const DensityGrid> load_density_grid_shared(const std::string& path, const std::string& grid_name,
+                                                            const GridPlacement& placement);
+
 // A dense array from a caller: values[x + nx * (y + ny * z)], voxel (x, y, z) centred at
 // origin + voxel_size * (x + 1/2, y + 1/2, z + 1/2), so the array fills the box
 // [origin, origin + voxel_size * (nx, ny, nz)], which is its default boundary. Zeros stay sparse.

@@ -45,6 +45,18 @@ DeviceScene::DeviceScene(std::shared_ptr<Device> device, const Scene& scene) : d
     media_buf = Buffer::upload(d, media);
     lights_buf = Buffer::upload(d, lights);
     grids_buf = Buffer::upload(d, grids);
+    // FNV-1a over the uploaded content (not the camera fields of info_).
+    uint64_t h = 1469598103934665603ull;
+    auto mix = [&](const void* data, size_t bytes) {
+      const auto* p = static_cast<const uint8_t*>(data);
+      for (size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 1099511628211ull;
+    };
+    mix(triangles.data(), triangles.size() * sizeof(vrc_triangle));
+    mix(materials.data(), materials.size() * sizeof(vrc_material));
+    mix(media.data(), media.size() * sizeof(vrc_medium));
+    mix(lights.data(), lights.size() * sizeof(vrc_light));
+    mix(grids.data(), grids.size());
+    content_hash_ = h;
   } catch (...) {
     if (rtc_scene_) rtcReleaseScene(rtc_scene_);
     if (rtc_surfaces_) rtcReleaseScene(rtc_surfaces_);

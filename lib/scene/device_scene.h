@@ -25,6 +25,9 @@ class DeviceScene {
   const Scene& scene() const { return scene_; }
   Device& device() const { return *device_; }
   const vrc_scene_info& info() const { return info_; }
+  // A hash of everything the light transport depends on except the camera: triangles, materials,
+  // media and their grids, lights. Two frames with equal hashes differ at most in the camera.
+  uint64_t content_hash() const { return content_hash_; }
   RTCScene embree_scene() const { return rtc_scene_; }        // every triangle; primID indexes `triangles`
   RTCScene embree_surfaces() const { return rtc_surfaces_; }  // surfaces only (no medium boundaries)
   // The medium a ray travelling along d is in after crossing medium boundary `boundary` (the host
@@ -65,6 +68,7 @@ class DeviceScene {
   std::shared_ptr<Device> device_;
   Scene scene_;
   vrc_scene_info info_{};
+  uint64_t content_hash_ = 0;
   RTCDevice rtc_device_ = nullptr;
   RTCScene rtc_scene_ = nullptr;
   RTCScene rtc_surfaces_ = nullptr;

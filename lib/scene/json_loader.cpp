@@ -384,14 +384,36 @@ void load_shape(Scene& s, const json& value, const std::string& path, const std:
 
 // "density": {"file": "smoke.vdb", "grid": "density"} (grid: default the first float grid) and the
 // optional "transform": {"translate": [x, y, z], "scale": s or [sx, sy, sz]} applied after the grid's own.
-std::shared_ptr<const DensityGrid> load_density(const Fields& f, const std::string& label, const std::string& base_dir) {
+// "frames": "smoke_%04d.vdb" instead of "file": frame f of an animation reads the file the pattern
+// names for f (one printf integer conversion).
+std::string frame_file(const std::string& pattern, int frame, const std::string& where) {
+  size_t conversions = 0;
+  for (size_t i = 0; i + 1 < pattern.size(); ++i)
+    if (pattern[i] == '%') {
+      if (pattern[i + 1] == '%') { ++i; continue; }
+      ++conversions;
+      size_t j = i + 1;
+      while (j < pattern.size() && (std::isdigit(static_cast<unsigned char>(pattern[j])) || pattern[j] == '0')) ++j;
+      if (j >= pattern.size() || pattern[j] != 'd')
+        bad_value(where, "frames = " + squote(pattern) + " must hold one %d conversion (e.g. smoke_%04d.vdb)");
+    }
+  if (conversions != 1) bad_value(where, "frames = " + squote(pattern) + " must hold one %d conversion (e.g. smoke_%04d.vdb)");
+  std::vector<char> buf(pattern.size() + 32);
+  std::snprintf(buf.data(), buf.size(), pattern.c_str(), frame);
+  return buf.data();
+}
+
+std::shared_ptr<const DensityGrid> load_density(const Fields& f, const std::string& label, const std::string& base_dir,
+                                                int frame) {
   f.need("density");
   const Fields density(f.raw("density"), f.at("density"));
-  density.allow({"file", "grid"}, "density");
-  density.need("file");
-  std::string file, grid;
+  density.allow({"file", "frames", "grid"}, "density");
+  std::string file, frames, grid;
   density.string("file", file);
+  density.string("frames", frames);
   density.string("grid", grid);
+  if (file.empty() == frames.empty()) bad_value(label, "density needs one of 'file' and 'frames'");
+  if (!frames.empty()) file = frame_file(frames, frame, label);
   GridPlacement place;
   if (f.has("transform")) {
     const Fields t(f.raw("transform"), f.at("transform"));
@@ -408,10 +430,10 @@ std::shared_ptr<const DensityGrid> load_density(const Fields& f, const std::stri
         !std::isfinite(place.scale.x * place.scale.y * place.scale.z))
       bad_value(label, "transform scale must be positive and finite");
   }
-  return load_density_grid(resolve(file, base_dir).string(), grid, place);
+  return load_density_grid_shared(resolve(file, base_dir).string(), grid, place);
 }
 
-void load_medium(Scene& s, const json& value, const std::string& path, const std::string& base_dir) {
+void load_medium(Scene& s, const json& value, const std::string& path, const std::string& base_dir, int frame) {
   const Fields f(value, path);
   Medium medium;
   f.string("name", medium.name);
@@ -431,7 +453,7 @@ void load_medium(Scene& s, const json& value, const std::string& path, const std
   f.colour("sigma_t", medium.sigma_t);
   f.colour("albedo", medium.albedo);
   f.number("g", medium.g);
-  if (medium.kind == MediumKind::Heterogeneous) medium.density = load_density(f, label, base_dir);
+  if (medium.kind == MediumKind::Heterogeneous) medium.density = load_density(f, label, base_dir, frame);
   scene_detail::check_medium(medium, label);
 
   Mesh mesh;
@@ -550,20 +572,47 @@ void load_camera(Scene& s, const json& value) {
 
 }  // namespace
 
-void load_scene_json(Scene& scene, const std::string& json_text, const std::string& base_dir) {
+// "animation": {"frames": N, "camera": {"origin": [...], "target": [...]}}: N frames (>= 1); the
+// camera's origin and target at the last frame, reached linearly from the scene's camera.
+void load_animation(Scene& s, const json& value, int frame) {
+  const Fields f(value, "animation");
+  f.allow({"frames", "camera"});
+  double n = 1;
+  f.integer("frames", n);
+  if (!(n >= 1 && n <= 1e6)) bad_value("animation", "frames = " + fmt_number(n) + " must be in [1, 1000000]");
+  s.frame_count = int(n);
+  if (frame < 0 || frame >= s.frame_count)
+    bad_value("animation", "frame " + std::to_string(frame) + " is outside [0, " + std::to_string(s.frame_count) + ")");
+  if (!f.has("camera")) return;
+  const Fields c(f.raw("camera"), f.at("camera"));
+  c.allow({"origin", "target"}, "animation camera");
+  vec3 origin = s.camera.origin, target = s.camera.target;
+  c.vector3("origin", origin);
+  c.vector3("target", target);
+  const float u = s.frame_count > 1 ? float(frame) / float(s.frame_count - 1) : 0.0f;
+  s.camera.origin = s.camera.origin + (origin - s.camera.origin) * u;
+  s.camera.target = s.camera.target + (target - s.camera.target) * u;
+  scene_detail::check_camera(s.camera);
+}
+
+void load_scene_json(Scene& scene, const std::string& json_text, const std::string& base_dir, int frame) {
   const json root = parse_strict(json_text);
   const Fields top(root, "");
-  top.allow({"camera", "shapes", "media", "lights"});
+  top.allow({"camera", "shapes", "media", "lights", "animation"});
 
   Scene s = scene;  // built here, assigned (no-throw move) only when everything succeeded
   if (top.has("camera")) load_camera(s, top.raw("camera"));
+  s.frame_count = 1;
+  s.frame = frame;
+  if (top.has("animation")) load_animation(s, top.raw("animation"), frame);
+  else if (frame != 0) bad_value("scene", "frame " + std::to_string(frame) + " asked of a scene without an animation");
   if (top.has("shapes")) {
     const json& shapes = top.array("shapes");
     for (size_t i = 0; i < shapes.size(); ++i) load_shape(s, shapes[i], element_path("shapes", i), base_dir);
   }
   if (top.has("media")) {
     const json& media = top.array("media");
-    for (size_t i = 0; i < media.size(); ++i) load_medium(s, media[i], element_path("media", i), base_dir);
+    for (size_t i = 0; i < media.size(); ++i) load_medium(s, media[i], element_path("media", i), base_dir, frame);
   }
   if (top.has("lights")) {
     const json& lights = top.array("lights");
@@ -572,11 +621,11 @@ void load_scene_json(Scene& scene, const std::string& json_text, const std::stri
   scene = std::move(s);
 }
 
-void load_scene_file(Scene& scene, const std::string& path) {
+void load_scene_file(Scene& scene, const std::string& path, int frame) {
   const std::string text = scene_detail::read_text_file(path, "scene file", scene_detail::kMaxSceneFileBytes);
   const std::string base_dir = std::filesystem::path(path).parent_path().string();
   try {
-    load_scene_json(scene, text, base_dir);
+    load_scene_json(scene, text, base_dir, frame);
   } catch (const Error& e) {
     fail(e.code, "scene file " + squote(path) + ": " + e.what());
   }

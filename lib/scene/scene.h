@@ -66,6 +66,9 @@ struct Scene {
   std::vector<Mesh> meshes;
   std::vector<Medium> media;
   std::vector<Light> lights;
+  // An animation's frames (JSON "animation"); this Scene holds frame `frame` of them.
+  int frame_count = 1;
+  int frame = 0;
 
   // Throws vrc::Error (VRC_ERROR_INVALID_ARGUMENT) with a readable message on the first problem:
   // NaN/negative coefficients, |g| >= 1, degenerate (zero-area) emissive triangles, out-of-range
@@ -88,7 +91,9 @@ Mesh parse_obj(const std::string& data, const std::string& path);
 // against base_dir. Throws vrc::Error (VRC_ERROR_PARSE for malformed JSON or unknown keys,
 // VRC_ERROR_INVALID_ARGUMENT for bad values, VRC_ERROR_IO for missing files); on throw, `scene`
 // is unchanged.
-void load_scene_json(Scene& scene, const std::string& json_text, const std::string& base_dir);
-void load_scene_file(Scene& scene, const std::string& path);
+// `frame`: which frame of an animated scene (its "animation" block, media with density "frames")
+// to load, in [0, frame_count); 0 for a still scene.
+void load_scene_json(Scene& scene, const std::string& json_text, const std::string& base_dir, int frame = 0);
+void load_scene_file(Scene& scene, const std::string& path, int frame = 0);
 
 }  // namespace vrc
