@@ -134,12 +134,17 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     Effect e;
     e.name = "transmittance";
     e.enabled = media;
-    e.method = media ? "closed-form" : "none";
-    e.estimate = 0.0;  // heterogeneous media: none exist yet
+    size_t grids = 0;
+    for (const vrc_medium& m : scene.media) grids += m.kind == VRC_MEDIUM_GRID ? 1 : 0;
+    e.method = !media ? "none" : grids ? "tracking (grid media) and closed form" : "closed-form";
+    e.estimate = 0.0;
     e.numbers["media"] = double(scene.media.size());
-    e.numbers["heterogeneous_media"] = 0.0;
-    e.reason = media ? "homogeneous media only: Tr = exp(-sigma_t d) (tracking comes with grid media)"
-                     : "no media: rays do no medium work";
+    e.numbers["heterogeneous_media"] = double(grids);
+    e.reason = !media ? "no media: rays do no medium work"
+               : grids ? std::to_string(grids) + " grid medium(s): ratio tracking for shadow rays and delta tracking "
+                         "for free flights against block majorants (pt, walks); a midpoint quadrature of the optical "
+                         "depth and its gradient for cached connections (rc); homogeneous media in closed form"
+                       : "homogeneous media only: Tr = exp(-sigma_t d)";
     plan.effects.push_back(e);
   }
 
