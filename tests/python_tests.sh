@@ -22,3 +22,5 @@ out="$(mktemp -d)"; trap 'rm -rf "$out"' EXIT
 test -s "$out/tiny.png"
 "$py" "$src/examples/python/error_vs_tolerance.py" "$src/tests/scenes/cli_tiny.json" "$out/error.png" 256
 test -s "$out/error.png"
+"$py" "$src/examples/python/smoke_frames.py" "$out/smoke" 3 16 rc 1
+test -s "$out/smoke/smoke_0002.png"

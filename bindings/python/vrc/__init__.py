@@ -210,6 +210,41 @@ class Scene(_Owned):
         _check(lib.vrcSceneAddHomogeneousMedium(self.handle, sp, ap, float(g), *mesh), self.device.handle)
         return self
 
+    def add_grid_medium(self, density, origin=(0, 0, 0), voxel_size=1.0, sigma_t=1.0, albedo=0.8, g=0.0,
+                        positions=None, indices=None):
+        """A heterogeneous medium from a numpy density array of shape (nz, ny, nx) (x fastest), voxel
+        (x, y, z) centred at origin + voxel_size * (x + 1/2, y + 1/2, z + 1/2); sigma_t per unit density.
+        Boundary: the closed mesh (positions, indices), or by default the array's box."""
+        d = np.ascontiguousarray(density, dtype=np.float32)
+        if d.ndim != 3:
+            raise ValueError("density must be a 3D array (nz, ny, nx), got shape %s" % (d.shape,))
+        nz, ny, nx = d.shape
+        (o, op), (s, sp), (a, ap) = (_vec3p(origin, "origin"), _vec3p(_colour(sigma_t), "sigma_t"),
+                                     _vec3p(_colour(albedo), "albedo"))
+        _keep, mesh = _mesh(positions, indices) if positions is not None else (None, (None, 0, None, 0))
+        _check(lib.vrcSceneAddGridMedium(self.handle, d.ctypes.data_as(_capi.c_float_p), nx, ny, nz, op,
+                                         float(voxel_size), sp, ap, float(g), *mesh), self.device.handle)
+        return self
+
+    def add_grid_medium_file(self, path, grid=None, sigma_t=1.0, albedo=0.8, g=0.0, positions=None, indices=None):
+        """A heterogeneous medium from an OpenVDB file's float grid (default: the first)."""
+        (s, sp), (a, ap) = _vec3p(_colour(sigma_t), "sigma_t"), _vec3p(_colour(albedo), "albedo")
+        _keep, mesh = _mesh(positions, indices) if positions is not None else (None, (None, 0, None, 0))
+        _check(lib.vrcSceneAddGridMediumFile(self.handle, str(path).encode(), grid.encode() if grid else None, sp, ap,
+                                             float(g), *mesh), self.device.handle)
+        return self
+
+    def load_frame(self, path, frame):
+        """Frame `frame` of an animated scene file, replacing the scene's content."""
+        _check(lib.vrcSceneLoadFileFrame(self.handle, str(path).encode(), int(frame)), self.device.handle)
+        return self
+
+    @property
+    def frame_count(self):
+        n = ctypes.c_int(0)
+        _check(lib.vrcGetSceneFrameCount(self.handle, ctypes.byref(n)), self.device.handle)
+        return n.value
+
     def set_camera(self, origin, target, up=(0, 1, 0), fov=45.0, width=64, height=64):
         o, t, u = _vec3(origin, "origin"), _vec3(target, "target"), _vec3(up, "up")
         _check(lib.vrcSceneSetCamera(self.handle, o.ctypes.data_as(_capi.c_float_p), t.ctypes.data_as(_capi.c_float_p),
