@@ -196,17 +196,23 @@ VRC_FN float3 vrc_grid_transmittance(const vrc_scene* s, __global const vrc_medi
   return T;
 }
 
+/* The mean density over [0, t] of o + t d by an 8-point midpoint rule: the cheap deterministic
+ * estimate behind the walkers' MIS density and the extended lights' distance scale. */
+VRC_FN float vrc_grid_mean_density(const vrc_scene* s, __global const vrc_medium* M, float3 o, float3 d, float t) {
+  vrc_grid_sampler gs = vrc_grid_sampler_make(s, M);
+  float sum = 0.0f;
+  for (int i = 0; i < 8; ++i) sum += vrc_grid_density(&gs, o + (((float)i + 0.5f) * t / 8.0f) * d, 0);
+  return sum / 8.0f;
+}
+
 /* The density of the free-flight distance at t that the walkers' balance heuristics use for a grid
- * medium: mean over channels of sigma_t(t) exp(-tau(t)), tau from an 8-point midpoint rule. Any
+ * medium: mean over channels of sigma_t(t) exp(-tau(t)), tau from vrc_grid_mean_density. Any
  * deterministic function of the ray gives weights that sum to one (unbiased); this one is close to
  * the delta-tracking density, so the weights are close to the balance heuristic's. */
 VRC_FN float vrc_grid_distance_pdf(const vrc_scene* s, __global const vrc_medium* M, float3 o, float3 d, float t) {
   vrc_grid_sampler gs = vrc_grid_sampler_make(s, M);
   float3 k = vrc_f3(M->sigma_t);
-  float sum = 0.0f;
-  const int n = 8;
-  for (int i = 0; i < n; ++i) sum += vrc_grid_density(&gs, o + (((float)i + 0.5f) * t / (float)n) * d, 0);
-  float3 tau = k * (sum * t / (float)n);
+  float3 tau = k * (vrc_grid_mean_density(s, M, o, d, t) * t);
   float3 sig = k * vrc_grid_density(&gs, o + t * d, 0);
   return vrc_mean3(sig * exp(-tau));
 }

@@ -55,15 +55,12 @@ VRC_FN float vrc_flight_pdf(const vrc_scene* s, int m, float3 o, float3 d, float
   return vrc_distance_pdf(vrc_f3(M->sigma_t), tr);
 }
 
-/* The extinction of medium m averaged over [0, tmax] of o + t d (homogeneous: sigma_t; grid: an
- * 8-point midpoint rule): the scale of the truncated-exponential distances of extended lights. */
+/* The extinction of medium m averaged over [0, tmax] of o + t d (homogeneous: sigma_t; grid:
+ * vrc_grid_mean_density): the scale of the truncated-exponential distances of extended lights. */
 VRC_FN float3 vrc_segment_sigma_t(const vrc_scene* s, int m, float3 o, float3 d, float tmax) {
   __global const vrc_medium* M = &s->media[m];
   if (M->kind != VRC_MEDIUM_GRID) return vrc_f3(M->sigma_t);
-  vrc_grid_sampler gs = vrc_grid_sampler_make(s, M);
-  float sum = 0.0f;
-  for (int i = 0; i < 8; ++i) sum += vrc_grid_density(&gs, o + (((float)i + 0.5f) * tmax / 8.0f) * d, 0);
-  return vrc_f3(M->sigma_t) * (sum / 8.0f);
+  return vrc_f3(M->sigma_t) * vrc_grid_mean_density(s, M, o, d, tmax);
 }
 
 /* A free flight over the medium segment [0, tmax] of the ray o + t d in medium m. scatter: a
