@@ -678,7 +678,9 @@ Buffer::Buffer(Device& device, size_t bytes, cl_mem_flags flags) {
   cl_int err = CL_SUCCESS;
   // A zero-byte request still gets a small allocation so kernels always receive a valid pointer.
   mem_ = clCreateBuffer(device.context(), flags, std::max<size_t>(bytes, 16), nullptr, &err);
-  if (err == CL_MEM_OBJECT_ALLOCATION_FAILURE || err == CL_OUT_OF_RESOURCES)
+  // Above the device's largest allocation (CL_INVALID_BUFFER_SIZE) is out of memory too.
+  if (err == CL_MEM_OBJECT_ALLOCATION_FAILURE || err == CL_OUT_OF_RESOURCES || err == CL_OUT_OF_HOST_MEMORY ||
+      err == CL_INVALID_BUFFER_SIZE)
     fail(VRC_ERROR_OUT_OF_MEMORY, "clCreateBuffer (" + std::to_string(bytes) + " bytes): " + cl_error_name(err));
   check_cl(err, "clCreateBuffer");
   bytes_ = bytes;
