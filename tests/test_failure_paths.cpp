@@ -17,6 +17,20 @@ using namespace vrc::test;
 
 namespace {
 
+// Under AddressSanitizer freed memory stays resident in its quarantine, so resident memory says
+// nothing there; LeakSanitizer checks those builds for leaks at exit instead (scripts/sanitize.sh).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kSlackMiB = 1e9;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr double kSlackMiB = 1e9;
+#else
+constexpr double kSlackMiB = 0.0;
+#endif
+#else
+constexpr double kSlackMiB = 0.0;
+#endif
+
 double resident_mib() {
   long pages = 0, resident = 0;
   FILE* f = std::fopen("/proc/self/statm", "r");
@@ -76,7 +90,7 @@ TEST(FailurePaths, AKernelThatDoesNotBuildIsAnErrorAndTheDeviceStaysUsable) {
     if (i == 9) warm = resident_mib();
   }
   std::printf("[ failures ] 30 failed builds: resident %+.2f MiB\n", resident_mib() - warm);
-  EXPECT_LT(resident_mib() - warm, 16.0) << "30 failed builds";
+  EXPECT_LT(resident_mib() - warm, 16.0 + kSlackMiB) << "30 failed builds";
   EXPECT_EQ(render(scene, "pt"), before);
 }
 
@@ -92,7 +106,7 @@ TEST(FailurePaths, AnAllocationTheDeviceRefusesIsOutOfMemoryAndNothingLeaks) {
     if (i == 19) warm = resident_mib();
   }
   std::printf("[ failures ] 180 refused allocations: resident %+.2f MiB\n", resident_mib() - warm);
-  EXPECT_LT(resident_mib() - warm, 4.0) << "180 refused allocations";
+  EXPECT_LT(resident_mib() - warm, 4.0 + kSlackMiB) << "180 refused allocations";
   EXPECT_EQ(render(scene, "rc"), before);
 }
 
@@ -114,7 +128,7 @@ TEST(FailurePaths, ACancelledRenderLeavesTheRendererUsableAndLeaksNothing) {
       if (i == 9) warm = resident_mib();
     }
     std::printf("[ failures ] %s, 20 cancelled renders: resident %+.2f MiB\n", integrator, resident_mib() - warm);
-    EXPECT_LT(resident_mib() - warm, 16.0) << integrator << ": 20 cancelled renders";
+    EXPECT_LT(resident_mib() - warm, 16.0 + kSlackMiB) << integrator << ": 20 cancelled renders";
     r.set_progress(nullptr);
     r.render();
     EXPECT_EQ(r.framebuffer(), fresh) << integrator << ": a render after the cancellations";
