@@ -44,7 +44,13 @@
  * not absolutely integrable over the vertex density (the expectation exists as a principal value):
  * the gradient is heavy-tailed wherever walks pass near point-like lights, whatever the value
  * technique. The metric output holds the sum over samples of |luminance gradient of the sample| / n and
- * zeros for the Hessian: no second-order estimate is made for multiple scattering. */
+ * zeros for the Hessian: no second-order estimate is made for multiple scattering.
+ *
+ * sh_order > 0 (the radiance cache's spherical-harmonic records in anisotropic media): the first
+ * direction is uniform over the sphere, so a walk's value is L_in(wi) / pdf with no phase function
+ * at x (the lookup applies it); it and its gradient are projected onto the basis up to that order
+ * (device/sh_accumulate.h lays the outputs out). The translated path keeps wi fixed: Y_k(wi) is a
+ * constant of the gradient. */
 #include "shared/types.h"
 #include "shared/rng.h"
 #include "shared/stratify.h"
@@ -55,6 +61,7 @@
 #include "device/medium.h"
 #include "device/lights.h"
 #include "device/path.h"
+#include "device/sh_accumulate.h"
 
 #define VRC_MS_RR_DEPTH 5
 /* Mixed into the seed so the walks are independent of the single-scattering samples of a point. */
@@ -278,7 +285,7 @@ __kernel void vrc_multiple_scatter(__constant const vrc_scene_info* info, __glob
                                    __global const float4* points, __global const float4* directions,
                                    int has_directions, int count, int samples, uint seed, __global float4* out_value,
                                    __global float4* out_gradient, __global float4* out_metric, int max_depth,
-                                   int equiangular) {
+                                   int equiangular, int sh_order) {
   int i = get_global_id(0);
   if (i >= count) return;
   vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
@@ -288,6 +295,11 @@ __kernel void vrc_multiple_scatter(__constant const vrc_scene_info* info, __glob
   float grad_abs = 0.0f;
   const float3 lum = (float3)(0.2126f, 0.7152f, 0.0722f);
   int medium = vrc_locate_medium(&s, x);
+  /* Spherical harmonics hold the incident radiance of every direction: no query direction. */
+  if (sh_order > 0) {
+    has_directions = 0;
+    vrc_sh_out_zero(sh_order, i, out_value, out_gradient);
+  }
   /* Outside every medium nothing scatters, and without lights nothing shines: Lm is 0. */
   if (medium >= 0 && info->light_count > 0 && samples > 0) {
     /* Without directions the quantity is direction-free: the first direction is uniform. */
@@ -304,6 +316,12 @@ __kernel void vrc_multiple_scatter(__constant const vrc_scene_info* info, __glob
       float3 v = vrc_ms_walk(&s, x, wi, medium, &rng, max_depth, equiangular, gk);
       /* Never let one bad sample poison a record: drop it (value and gradient together). */
       if (!vrc_finite3(v) || !vrc_finite3(gk[0]) || !vrc_finite3(gk[1]) || !vrc_finite3(gk[2])) continue;
+      if (sh_order > 0) {
+        /* Uniform first direction: the walk's value is L_in(wi) times pdf 1/4pi's reciprocal over 4pi. */
+        const float w = 4.0f * VRC_PI * inv_n;
+        float3 gw[3] = {gk[0] * w, gk[1] * w, gk[2] * w};
+        vrc_sh_accumulate(sh_order, i, wi, v * w, gw, 0.0f, out_value, out_gradient);
+      }
       value += v * inv_n;
       grad[0] += gk[0] * inv_n;
       grad[1] += gk[1] * inv_n;
@@ -311,10 +329,12 @@ __kernel void vrc_multiple_scatter(__constant const vrc_scene_info* info, __glob
       grad_abs += length(lum.x * gk[0] + lum.y * gk[1] + lum.z * gk[2]) * inv_n;
     }
   }
-  out_value[i] = (float4)(value, 0.0f);
-  out_gradient[3 * i + 0] = (float4)(grad[0], 0.0f);
-  out_gradient[3 * i + 1] = (float4)(grad[1], 0.0f);
-  out_gradient[3 * i + 2] = (float4)(grad[2], 0.0f);
+  if (sh_order <= 0) {
+    out_value[i] = (float4)(value, 0.0f);
+    out_gradient[3 * i + 0] = (float4)(grad[0], 0.0f);
+    out_gradient[3 * i + 1] = (float4)(grad[1], 0.0f);
+    out_gradient[3 * i + 2] = (float4)(grad[2], 0.0f);
+  }
   out_metric[2 * i] = (float4)(grad_abs, 0.0f, 0.0f, 0.0f);
   out_metric[2 * i + 1] = (float4)(0.0f);
 }

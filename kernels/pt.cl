@@ -28,7 +28,8 @@ typedef struct {
   int rr_depth;      /* Russian roulette from this many interactions on */
   /* 1: the first interaction must be at a surface (media before it only attenuate); 2: also the
    * segments after that first surface only attenuate in isotropic media (the radiance cache gathers
-   * their in-scattering, lib/render/camera_pass.h). */
+   * their in-scattering, lib/render/camera_pass.h); 3: in every medium with |g| <= cache_max_g
+   * (the cache's spherical-harmonic records serve the gather rays there too). */
   int surface_first;
   int skip_direct_emission; /* 1: emitters hit before the first interaction do not count */
   /* > 0: the segments that surface_first makes only attenuate still collect single scattering from
@@ -162,7 +163,8 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
        * limit), the segment only attenuates. */
       bool limited = (lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) || depth >= lim.max_depth;
       bool filtered = (lim.surface_first >= 1 && depth == 0 && fabs(g) <= lim.cache_max_g) ||
-                      (lim.surface_first >= 2 && depth == 1 && vrc_hg_is_isotropic(g));
+                      (lim.surface_first >= 2 && depth == 1 &&
+                       (vrc_hg_is_isotropic(g) || (lim.surface_first >= 3 && fabs(g) <= lim.cache_max_g)));
       if (limited || filtered) {
         if (lim.direct_lights > 0 && !limited && light_count > 0) {
           /* A segment the surface filter excluded still takes its single scattering from the lights,

@@ -26,7 +26,13 @@
  * the factors of shared/light_terms.h and the optical-depth gradient of vrc_optical_depth, divided by
  * pdf_area (a constant: unbiased for the gradient of the expectation). What this leaves out are the
  * silhouette terms: where, seen from x, one surface occludes another (or a surface ends against the
- * empty background) with a different radiance behind its outline, moving x moves the outline. */
+ * empty background) with a different radiance behind its outline, moving x moves the outline.
+ *
+ * sh_order > 0 (anisotropic media, the radiance cache's spherical-harmonic records): the incident
+ * radiance L_in(wi) = L_r Tr cos_y / r^2 / pdf_area (no phase function: the lookup applies it) is
+ * projected onto the basis up to that order, directions uniform over the sphere (the query's own
+ * direction does not enter), outputs as device/sh_accumulate.h lays them out. In the area domain wi
+ * turns with x, and so does each Y_k(wi): its gradient enters the coefficients' gradients. */
 #include "shared/types.h"
 #include "shared/rng.h"
 #include "shared/stratify.h"
@@ -38,6 +44,7 @@
 #include "device/lights.h"
 #include "device/ss_accumulate.h"
 #include "device/ss_query.h"
+#include "device/sh_accumulate.h"
 
 /* The random streams of this kernel are those of ss.cl for the same (point, sample, seed) with this
  * tag in the seed's upper 32 bits, so that the two components' errors are independent. */
@@ -91,12 +98,14 @@ __kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __globa
                                   __global const vrc_medium* media, __global const vrc_light* lights,
                                   __global const float4* points, __global const float4* directions,
                                   int has_directions, int count, int samples, uint seed, __global float4* out_value,
-                                  __global float4* out_gradient, __global float4* out_metric) {
+                                  __global float4* out_gradient, __global float4* out_metric, int sh_order) {
   int i = get_global_id(0);
   if (i >= count) return;
   vrc_scene s = vrc_scene_make(info, tris, nodes, materials, media, lights);
 
-  const vrc_ss_query q = vrc_ss_query_load(&s, points, directions, has_directions, i);
+  /* Spherical harmonics hold the incident radiance of every direction: no query direction. */
+  const vrc_ss_query q = vrc_ss_query_load(&s, points, directions, sh_order > 0 ? 0 : has_directions, i);
+  if (sh_order > 0) vrc_sh_out_zero(sh_order, i, out_value, out_gradient);
   const float3 x = q.x;
   const int medium = q.medium;
   vrc_ss_accum acc = vrc_ss_accum_zero();
@@ -145,8 +154,16 @@ __kernel void vrc_surface_scatter(__constant const vrc_scene_info* info, __globa
       /* y is the first surface along wi: the connection stops just short of it (a block would be
        * rounding at a crossing; visibility is held, the sample is dropped). */
       if (!vrc_optical_depth(&s, x, wi, r, 0, vrc_leave_tmin(tri, wi), medium, &tau, dtau)) continue;
-      vrc_ss_accumulate(&acc, f, tau, dtau, Lr, 1.0f / (pdf_area * (float)samples), wi, r, 1);
+      const float weight = 1.0f / (pdf_area * (float)samples);
+      if (!vrc_ss_accumulate(&acc, f, tau, dtau, Lr, weight, wi, r, 1) || sh_order <= 0) continue;
+      /* f holds the isotropic phase 1/4pi: times 4pi, the sample is L_in(wi) over its pdf. */
+      float3 v, gs[3];
+      vrc_ss_sample(f, tau, dtau, Lr, 4.0f * VRC_PI * weight, &v, gs);
+      vrc_sh_accumulate(sh_order, i, wi, v, gs, 1.0f / r, out_value, out_gradient);
     }
   }
-  vrc_ss_accum_store(&acc, i, out_value, out_gradient, out_metric);
+  if (sh_order > 0)
+    vrc_ss_accum_store_metric(&acc, i, out_metric);
+  else
+    vrc_ss_accum_store(&acc, i, out_value, out_gradient, out_metric);
 }

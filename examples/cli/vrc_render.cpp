@@ -393,6 +393,10 @@ int main(int argc, char** argv) {
     float_opts.emplace_back(app.add_option(float_flags[i].flag, float_values[i], float_flags[i].help), float_flags[i].name);
   int samples = 0;
   auto* samples_opt = app.add_option("--record-samples", samples, "rc: light samples per cache record");
+  int sh_order = 0;
+  auto* sh_order_opt = app.add_option(
+      "--sh-order", sh_order,
+      "rc: spherical-harmonic order of records in anisotropic media, 1-8 (0: chosen from g and the tolerance)");
   app.add_option("--metric", args.metric, "rc: valid-radius metric, first or second");
   int photons = 0;
   auto* photons_opt = app.add_option("--photons", photons, "pm: photon paths emitted");
@@ -425,6 +429,7 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < float_opts.size(); ++i)
       if (float_opts[i].first->count() > 0) args.float_options[float_opts[i].second] = float_values[i];
     if (samples_opt->count() > 0) args.int_options["record_samples"] = samples;
+    if (sh_order_opt->count() > 0) args.int_options["sh_order"] = sh_order;
     if (photons_opt->count() > 0) args.int_options["photons"] = photons;
     if (args.list_devices) return list_devices();
 

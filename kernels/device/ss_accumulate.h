@@ -34,14 +34,25 @@ VRC_FN_INLINE vrc_ss_accum vrc_ss_accum_zero(void) {
  * along wi (a light point or a surface point), so tau's Hessian is approximated by that of one
  * homogeneous segment; 0 for directional connections (fixed direction, no such term). Returns false,
  * adding nothing, when the sample's value or gradient is not finite (the per-sample NaN guard). */
+/* One sample's value v = f e^-tau L w and gradient g[c] (the top of this file); false when one of
+ * them is not finite. */
+VRC_FN_INLINE bool vrc_ss_sample(vrc_dual f, float3 tau, const float3* dtau, float3 radiance, float weight, float3* v,
+                                 float3* g) {
+  float3 tr_I = vrc_exp3(-tau) * radiance * weight;
+  *v = f.v * tr_I;
+  g[0] = (f.g - f.v * dtau[0]) * tr_I.x;
+  g[1] = (f.g - f.v * dtau[1]) * tr_I.y;
+  g[2] = (f.g - f.v * dtau[2]) * tr_I.z;
+  return vrc_finite3(*v) && vrc_finite3(g[0]) && vrc_finite3(g[1]) && vrc_finite3(g[2]);
+}
+
 VRC_FN_INLINE bool vrc_ss_accumulate(vrc_ss_accum* a, vrc_dual f, float3 tau, const float3* dtau, float3 radiance,
                               float weight, float3 wi, float r, int segment) {
   const float3 lum = (float3)(0.2126f, 0.7152f, 0.0722f);
   float3 tr_I = vrc_exp3(-tau) * radiance * weight;
-  float3 v = f.v * tr_I;
-  float3 g0 = (f.g - f.v * dtau[0]) * tr_I.x, g1 = (f.g - f.v * dtau[1]) * tr_I.y,
-         g2 = (f.g - f.v * dtau[2]) * tr_I.z;
-  if (!vrc_finite3(v) || !vrc_finite3(g0) || !vrc_finite3(g1) || !vrc_finite3(g2)) return false;
+  float3 v, gs[3];
+  if (!vrc_ss_sample(f, tau, dtau, radiance, weight, &v, gs)) return false;
+  float3 g0 = gs[0], g1 = gs[1], g2 = gs[2];
   a->value += v;
   a->grad[0] += g0;
   a->grad[1] += g1;
@@ -63,16 +74,20 @@ VRC_FN_INLINE bool vrc_ss_accumulate(vrc_ss_accum* a, vrc_dual f, float3 tau, co
   return true;
 }
 
-/* Writes point i's results: value (float4 per point), gradient (3 float4: one per channel),
- * metric (2 float4: grad_abs, Hxx, Hyy, Hzz | Hxy, Hxz, Hyz, 0). */
+/* Writes point i's metric (2 float4: grad_abs, Hxx, Hyy, Hzz | Hxy, Hxz, Hyz, 0). */
+VRC_FN_INLINE void vrc_ss_accum_store_metric(const vrc_ss_accum* a, int i, __global float4* out_metric) {
+  out_metric[2 * i] = (float4)(a->grad_abs, a->hess.xx, a->hess.yy, a->hess.zz);
+  out_metric[2 * i + 1] = (float4)(a->hess.xy, a->hess.xz, a->hess.yz, 0.0f);
+}
+
+/* Writes point i's results: value (float4 per point), gradient (3 float4: one per channel), metric. */
 VRC_FN_INLINE void vrc_ss_accum_store(const vrc_ss_accum* a, int i, __global float4* out_value, __global float4* out_gradient,
                                __global float4* out_metric) {
   out_value[i] = (float4)(a->value, 0.0f);
   out_gradient[3 * i + 0] = (float4)(a->grad[0], 0.0f);
   out_gradient[3 * i + 1] = (float4)(a->grad[1], 0.0f);
   out_gradient[3 * i + 2] = (float4)(a->grad[2], 0.0f);
-  out_metric[2 * i] = (float4)(a->grad_abs, a->hess.xx, a->hess.yy, a->hess.zz);
-  out_metric[2 * i + 1] = (float4)(a->hess.xy, a->hess.xz, a->hess.yz, 0.0f);
+  vrc_ss_accum_store_metric(a, i, out_metric);
 }
 
 #endif

@@ -2,6 +2,7 @@
 #pragma once
 #include <array>
 #include <cmath>
+#include <vector>
 #include "math/vec3.h"
 
 namespace vrc {
@@ -20,7 +21,16 @@ struct CacheRecord {
   // a surface facing the same way (within ~18 deg) and within 5 % of R of its plane, so a floor
   // record does not serve a box top above it or a wall meeting it.
   vec3 normal{0.0f};
+  // Spherical-harmonic records (anisotropic media, docs/rc.md): the incident radiance's
+  // coefficients, sh[3 k + c] for basis function k (kernels/shared/sh.h) and channel c, and their
+  // gradients, sh_gradient[3 k + c]; value then holds the direction average (the l = 0 term). Empty
+  // for RGB records, which pay nothing for them.
+  std::vector<float> sh;
+  std::vector<vec3> sh_gradient;
 };
+
+// Y_00 = 1 / sqrt(4 pi): a spherical-harmonic record's direction average is c_00 Y_00.
+constexpr float kShY00 = 0.282094792f;
 
 // The record's surface normal, or null for a record in a medium.
 inline const vec3* surface_normal(const CacheRecord& r) { return dot(r.normal, r.normal) > 0.0f ? &r.normal : nullptr; }
@@ -52,6 +62,12 @@ class SegmentOcclusion {
 // outliers (relMSE 0.16); the value alone, blended within radii independent of the samples, is
 // unbiased (measured -0.2 %). These components vary slowly, so little is lost.
 vec3 extrapolate(const CacheRecord& r, const vec3& x);
+
+// A spherical-harmonic record's radiance at x toward the direction whose convolved basis is
+// `basis` (its first `count` coefficients: basis[k] = HG band weight of k times Y_k(w),
+// cache/sh_convolution.h): the coefficients and gradients contracted with it, then extrapolated as
+// `extrapolate` does an RGB record; at least 0, never NaN (a truncated series can go negative).
+vec3 extrapolate_sh(const CacheRecord& r, const vec3& x, const float* basis, int count);
 
 // The blending weight of a record at distance d: (1 - (d/R)^2)^2, smooth and 0 at R, so a blend of
 // records is continuous in space wherever at least one covers.

@@ -18,16 +18,18 @@ class RecordCache {
   // near_surface, not hidden from x by a surface when `occlusion` is given); returns how many
   // records it blended, 0 (value untouched) when none covers.
   // On a surface, `normal` (unit, facing the query's side) selects the surface records that serve
-  // it (serves_surface); null for points in media.
+  // it (serves_surface); null for points in media. Spherical-harmonic records are read toward the
+  // direction whose convolved basis (its first sh_count coefficients) is sh_basis
+  // (cache/sh_convolution.h); without one they give their direction average.
   int lookup(const vec3& x, int medium, vec3& value, const SegmentOcclusion* occlusion = nullptr,
-             const vec3* normal = nullptr) const;
+             const vec3* normal = nullptr, const float* sh_basis = nullptr, int sh_count = 0) const;
   // Whether some record of `medium` covers x (as lookup would count it), stopping at the first.
   bool covers(const vec3& x, int medium, const SegmentOcclusion* occlusion = nullptr,
               const vec3* normal = nullptr) const;
   // The smallest radius among records near x (whose centre is within a few radii), or `fallback`.
   float nearby_radius(const vec3& x, int medium, float fallback) const;
   // Gives every record the gradient of the weighted least-squares plane (value and gradient, per
-  // channel) through the records of its medium within reach * R of it, weighted by blend_weight,
+  // channel: RGB, or every spherical-harmonic coefficient of every channel) through the records of its medium within reach * R of it, weighted by blend_weight,
   // and lets it extrapolate (constant = false). For records whose own gradient is too noisy to use
   // (docs/rc.md): the fit reads the neighbours' independent estimates, so a record's error hardly
   // moves its gradient. With too few neighbours to fit (fewer than 6 or a degenerate layout), the

@@ -34,16 +34,20 @@ inline double length(vrc_real3 a) { return std::sqrt(dot(a, a)); }
 inline vrc_real3 normalize(vrc_real3 a) { return a / length(a); }
 using std::acos;
 using std::atan2;
+using std::cos;
 using std::exp;
 using std::fabs;
 using std::fmax;
 using std::fmin;
+using std::pow;
 using std::sqrt;
 
 // The shared headers' include guards are still open here (rng, stratify, types were included above
-// outside the namespace; these two are only ever included inside it on the host).
+// outside the namespace; these are only ever included inside it on the host).
 #include "shared/phase.h"
 #include "shared/light_terms.h"
+#include "shared/sh.h"
+#include "shared/sh_phase.h"
 
 inline vrc_real3 from_cl(const cl_float4& v) { return {v.s[0], v.s[1], v.s[2]}; }
 

@@ -106,9 +106,12 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
              up = v3(info.cam_up);
   const float max_g = opt.max_g;
   auto cached_media = [max_g](const vrc_medium& m) { return std::fabs(m.g) <= max_g; };
-  // Only isotropic media are gathered: the caches hold the radiance scattered toward the eye, which
-  // equals the radiance scattered along a gather ray only where the phase function is constant.
-  auto isotropic = [](const vrc_medium& m) { return fp64::vrc_hg_is_isotropic(m.g) != 0; };
+  // Which media gather rays read: RGB records hold the radiance scattered toward the eye, which
+  // equals the radiance scattered along a gather ray only where the phase function is constant;
+  // spherical-harmonic records (gather_anisotropic) serve any direction in every cached medium.
+  auto gathered = [&](const vrc_medium& m) {
+    return fp64::vrc_hg_is_isotropic(m.g) != 0 || (opt.gather_anisotropic && cached_media(m));
+  };
   std::vector<std::vector<MarchPoint>> per_pixel(size_t(width) * height);
   std::vector<std::vector<SurfacePoint>> surfaces_per_pixel(surfaces ? per_pixel.size() : 0);
 
@@ -146,7 +149,7 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
           // outside a fog box is lit by what the fog scatters onto it).
           // From the surface point itself, past its plane's rounding (as the kernels' rays leave it).
           march_ray(scene, end.position, wi, end.medium, rng, scale, uint32_t(pixel), opt.gather_points_per_ray,
-                    isotropic, out, leave_tmin(tri, wi));
+                    gathered, out, leave_tmin(tri, wi));
           // Distance from the camera, for the screen-space radius limits of records placed here.
           for (size_t i = first; i < out.size(); ++i) out[i].depth = length(out[i].position - origin);
         }

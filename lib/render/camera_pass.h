@@ -3,11 +3,12 @@
 // radiance is needed, each with its quadrature weight Tr(eye -> x) sigma_s(x) dt.
 //
 // Surface gather: where a camera ray ends on a diffuse surface, `gather_rays` cosine-distributed
-// rays leave it and march the isotropic media they cross the same way, with weight
+// rays leave it and march the isotropic media they cross the same way (with spherical-harmonic
+// records, every cached medium: gather_anisotropic), with weight
 // Tr(eye -> s) albedo(s) Tr(s -> x) sigma_s(x) dt / gather_rays (the cosine/pi of the BRDF cancels
 // the pdf). Their points read the same caches: the light the media scatter onto the surfaces the
 // camera sees. The path-traced surface term leaves exactly these segments out (kernels/pt.cl,
-// surface_first = 2), so the two add up to the whole surface term.
+// surface_first = 2, or 3 with gather_anisotropic), so the two add up to the whole surface term.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -35,6 +36,9 @@ struct CameraPassOptions {
   int gather_rays = 0;              // per camera ray ending on a surface (0: no gather)
   int gather_points_per_ray = 4;    // the same along gather rays
   float max_g = 2.0f;               // no march points in media with |g| above this (path traced)
+  // Gather rays also march the cached anisotropic media (their records are spherical harmonics,
+  // readable toward any direction); otherwise isotropic media only.
+  bool gather_anisotropic = false;
   // Only pixels whose row and column are multiples of this get rays (the planner's pilot, lib/plan).
   int pixel_stride = 1;
 };

@@ -20,7 +20,8 @@ class PathTracer : public Integrator {
 
 // The options of the surface term that rc and pm take from the path tracer: the paths whose first
 // interaction from the eye is at a surface (surface_first 1; 2: also the isotropic segments after
-// it only attenuate, for rc's gather), with at most max_depth interactions, the camera segments in
+// it only attenuate, for rc's gather; 3: the segments in every cached medium, for a gather that
+// reads spherical-harmonic records), with at most max_depth interactions, the camera segments in
 // media with |g| <= cache_max_g only attenuating and taking single scattering from the lights by
 // `direct_lights` connections; `surface_spp` paths per pixel, 0: 16 x `spp` (its noise dominates
 // while a path costs far less than the lookups of a marched camera ray, docs/rc.md).

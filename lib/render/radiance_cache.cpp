@@ -7,6 +7,7 @@
 #include <cmath>
 #include "api/error.h"
 #include "cache/record_cache.h"
+#include "cache/sh_convolution.h"
 #include "geometry/surface_occlusion.h"
 #include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
 #include "render/camera_pass.h"
@@ -114,6 +115,22 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   for (const vrc_medium& m : scene.media) surface_cache &= std::fabs(m.g) <= float(options.at("cache_max_g"));
   const int surface_depth = surface_cache ? 1 : int(options.at("surface_depth"));
   const int gather_rays = surface_depth >= 2 ? int(options.at("gather_rays")) : 0;
+  // Records in cached anisotropic media hold the incident radiance in spherical harmonics
+  // (cache/sh_convolution.h), read toward each query's own direction: camera and gather rays alike.
+  // Scenes whose cached media are all isotropic keep RGB records.
+  const float cache_max_g = float(options.at("cache_max_g"));
+  float sh_max_g = 0.0f;
+  std::vector<float> medium_g;
+  for (const vrc_medium& m : scene.media) {
+    medium_g.push_back(m.g);
+    if (!fp64::vrc_hg_is_isotropic(m.g) && std::fabs(m.g) <= cache_max_g) sh_max_g = std::max(sh_max_g, std::fabs(m.g));
+  }
+  const int sh_option = int(options.at("sh_order"));
+  const int sh_order = sh_max_g <= 0.0f || sh_option < 0 ? 0
+                       : sh_option > 0                   ? sh_option
+                                                         : default_sh_order(sh_max_g, float(options.at("tolerance")));
+  std::unique_ptr<ShConvolution> sh;
+  if (sh_order > 0) sh = std::make_unique<ShConvolution>(sh_order, medium_g);
   // Single scattering from the lights along the camera (and gather) segments: a light connection
   // per sample costs less than a cache lookup, and a point light's 1/r^2 peak defeats
   // extrapolation. So the surface term's paths evaluate it directly (direct_lights connections per
@@ -121,7 +138,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // when direct_lights is 0.
   const bool direct_lights = options.at("direct_lights") != 0;
   const std::map<std::string, double> surface_options =
-      surface_term_options(options, surface_depth, gather_rays > 0 ? 2 : 1, options.at("cache_max_g"));
+      surface_term_options(options, surface_depth, gather_rays > 0 ? (sh ? 3 : 2) : 1, options.at("cache_max_g"));
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
@@ -138,6 +155,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   cp.gather_points_per_ray = int(options.at("gather_march_points"));
   cp.max_g = float(options.at("cache_max_g"));
   cp.gather_rays = gather_rays;
+  cp.gather_anisotropic = sh != nullptr;
   std::vector<SurfacePoint> surface_points;
   std::vector<MarchPoint> march = camera_pass(scene, cp, surface_cache ? &surface_points : nullptr);
   std::vector<CacheQuery> queries(march.size());
@@ -174,12 +192,12 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
            multiple_scatter_device(sc, b, v, g, m);
            return;
          }
-         const size_t n = b.count;
-         std::vector<float> v2(3 * n), g2(9 * n), m2(kMetricFloats * n);
+         const size_t n = b.count, K = size_t(b.sh_order + 1) * size_t(b.sh_order + 1);
+         std::vector<float> v2(3 * K * n), g2(9 * K * n), m2(kMetricFloats * n);
          b.samples = samples_ms;
          multiple_scatter_device(sc, b, v2.data(), g2.data(), m2.data());
-         for (size_t i = 0; i < 3 * n; ++i) v[i] += v2[i];
-         for (size_t i = 0; i < 9 * n; ++i) g[i] += g2[i];
+         for (size_t i = 0; i < v2.size(); ++i) v[i] += v2[i];
+         for (size_t i = 0; i < g2.size(); ++i) g[i] += g2[i];
          if (m)
            for (size_t i = 0; i < kMetricFloats * n; ++i) m[i] += m2[i];
        }});
@@ -239,22 +257,28 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     wo.metric = comp.metric;
     wo.limits = limits;
     if (comp.metric == RadiusMetric::Fixed) world_space(wo);  // the noisy components
+    // The noisy components' kernels project onto spherical harmonics; ss_lights (ss.cl, only with
+    // direct_lights = 0) keeps the radiance toward the camera ray.
+    if (comp.metric == RadiusMetric::Fixed) wo.sh = sh.get();
+    const bool toward_camera = anisotropic && !wo.sh;
+    const size_t K = wo.sh ? size_t(wo.sh->coefficients()) : 1;
     int launch = 0;
     RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
                                    std::vector<float>& gradient, std::vector<float>& metric_out) {
-      std::vector<float> points = wave_points(at), dirs(anisotropic ? 3 * at.size() : 0),
-          depths(anisotropic ? at.size() : 0);
+      std::vector<float> points = wave_points(at), dirs(toward_camera ? 3 * at.size() : 0),
+          depths(toward_camera ? at.size() : 0);
       for (size_t i = 0; i < dirs.size(); ++i) dirs[i] = at[i / 3].direction[i % 3];
       for (size_t i = 0; i < depths.size(); ++i) depths[i] = at[i].depth;
-      value.resize(3 * at.size());
-      gradient.resize(9 * at.size());
+      value.resize(3 * K * at.size());
+      gradient.resize(9 * K * at.size());
       metric_out.resize(kMetricFloats * at.size());
       InScatterBatch b;
       b.points = points.data();
-      b.directions = anisotropic ? dirs.data() : nullptr;
+      b.directions = toward_camera ? dirs.data() : nullptr;
       // Camera rays from one eye: the direction at a point is a function of the point, and the
       // records' gradients follow it (records serve neighbours seen along other directions).
-      b.eye_distances = anisotropic ? depths.data() : nullptr;
+      b.eye_distances = toward_camera ? depths.data() : nullptr;
+      b.sh_order = wo.sh ? wo.sh->order() : 0;
       b.count = at.size();
       b.samples = comp.samples;
       b.seed = wave_seed(uint32_t(component_index), launch);
@@ -286,6 +310,9 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
                                                comp.probe_boundaries ? refine : world, &occlusion, ws, &cov);
     for (size_t i = 0; i < values.size(); ++i) ls[i] += values[i];
     account(comp.name, cache, ws);
+    // What a record of this cache holds: its fixed part, and the coefficients and their gradients.
+    stats.extra[std::string("cache.bytes_per_record.") + comp.name] =
+        double(sizeof(CacheRecord) + K * (wo.sh ? 3 * (sizeof(float) + sizeof(vec3)) : 0));
   }
 
   // The surface cache: records on the surfaces the camera rays end on.
@@ -357,6 +384,10 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
   stats.invalid_samples = surface_stats.invalid_samples;
   stats.extra["cache.waves"] = waves;
+  stats.extra["cache.sh_order"] = sh_order;  // 0: RGB records (no cached anisotropic medium, or sh_order -1)
+  if (sh)
+    for (size_t m = 0; m < scene.media.size(); ++m)
+      stats.extra["cache.sh_window." + std::to_string(m)] = sh->window_strength(int(m));
   stats.extra["cache.queries"] = double(queries.size());
   stats.extra["cache.heatmap_max"] = heat_max;
   stats.extra["time.kernels"] = total.kernel_s;

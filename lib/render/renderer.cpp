@@ -44,6 +44,9 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
         {"gather_march_points", {true, 4, 1, 4096}},  // the same per gather ray
         {"direct_lights", {true, 2, 0, 64}},        // single scattering from lights: direct, connections per segment
         {"cache_max_g", {false, 0.9, 0, 1}},        // media with |g| above this are path traced, not cached
+        // Records in anisotropic media: spherical harmonics of this order (1-8; 0: chosen from g and
+        // the tolerance, cache/sh_convolution.h; -1: the radiance toward the camera ray, as before SH).
+        {"sh_order", {true, 0, -1, 8}},
         {"surface_cache", {true, 1, 0, 1}},         // indirect light at the first surfaces from surface records
         {"surface_radius_scale", {false, 0.1, 1e-3, 100}},  // their radii (render/surface_irradiance.h)
         {"record_samples_irradiance", {true, 512, 1, 1 << 16}},  // paths per surface record

@@ -8,12 +8,14 @@ void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char
   Device& device = scene.device();
   const size_t n = batch.count;
   if (n == 0) return;
+  // Values per point: 1, or the spherical-harmonic coefficients (InScatterBatch::sh_order).
+  const size_t K = size_t(batch.sh_order + 1) * size_t(batch.sh_order + 1), nk = n * K;
   std::vector<cl_float4> points = to_float4(batch.points, n);
   std::vector<cl_float4> dirs = batch.directions ? to_float4(batch.directions, n) : std::vector<cl_float4>(1);
   if (batch.directions && batch.eye_distances)
     for (size_t i = 0; i < n; ++i) dirs[i].s[3] = batch.eye_distances[i];
   Buffer points_buf = Buffer::upload(device, points), dirs_buf = Buffer::upload(device, dirs);
-  Buffer value_buf(device, n * sizeof(cl_float4)), grad_buf(device, 3 * n * sizeof(cl_float4)),
+  Buffer value_buf(device, nk * sizeof(cl_float4)), grad_buf(device, 3 * nk * sizeof(cl_float4)),
       metric_buf(device, 2 * n * sizeof(cl_float4));
   SceneKernel k(scene, file, kernel, options);
   const cl_int has_dirs = batch.directions ? 1 : 0, count = cl_int(n), samples = batch.samples;
@@ -29,11 +31,11 @@ void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char
   k.set(sizeof(cl_mem), metric_buf.arg());
   for (const cl_int& e : extra) k.set(sizeof(cl_int), &e);
   k.run(n);
-  std::vector<cl_float4> v(n), g(gradient ? 3 * n : 0), m(metric ? 2 * n : 0);
-  value_buf.read(device, v.data(), n * sizeof(cl_float4));
-  if (gradient) grad_buf.read(device, g.data(), 3 * n * sizeof(cl_float4));
+  std::vector<cl_float4> v(nk), g(gradient ? 3 * nk : 0), m(metric ? 2 * n : 0);
+  value_buf.read(device, v.data(), nk * sizeof(cl_float4));
+  if (gradient) grad_buf.read(device, g.data(), 3 * nk * sizeof(cl_float4));
   if (metric) metric_buf.read(device, m.data(), 2 * n * sizeof(cl_float4));
-  for (size_t i = 0; i < n; ++i)
+  for (size_t i = 0; i < nk; ++i)
     for (int c = 0; c < 3; ++c) {
       value[3 * i + c] = v[i].s[c];
       if (gradient)

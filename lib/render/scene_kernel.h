@@ -58,7 +58,8 @@ inline std::vector<cl_float4> to_float4(const float* xyz, size_t n) {
 
 // Runs a point-batch kernel of the common signature — scene arguments, points, directions (w: eye
 // distance), has_directions, count, samples, seed, value, gradient, metric, then `extra` ints — and
-// reads its outputs back in the layouts of single_scatter_device (gradient and metric may be null).
+// reads its outputs back in the layouts of single_scatter_device (gradient and metric may be null),
+// with batch.sh_order > 0 for every spherical-harmonic coefficient of every point.
 // `options`: the program's build options (kernels that skip work nobody reads when told so by a define).
 void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char* kernel, const InScatterBatch& batch,
                           float* value, float* gradient, float* metric, std::initializer_list<cl_int> extra = {},

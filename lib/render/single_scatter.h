@@ -18,6 +18,10 @@ struct InScatterBatch {
   size_t count = 0;
   int samples = 16;                   // light samples per point
   uint32_t seed = 0;
+  // > 0 (ms.cl and ss_surfaces.cl only): the incident radiance projected onto spherical harmonics up
+  // to this order (directions ignored), K = (order + 1)^2 coefficients per point: value 3 K and
+  // gradient 9 K per point, coefficient by coefficient in the layouts below.
+  int sh_order = 0;
 };
 
 // value: 3 per point (RGB); gradient: 9 per point, d/dx d/dy d/dz of R, then of G, then of B.

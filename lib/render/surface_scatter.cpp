@@ -13,7 +13,9 @@ void surface_scatter_device(const DeviceScene& scene, const InScatterBatch& batc
   require(batch.count == 0 || batch.points, "surface_scatter_device: points must not be null");
   require(batch.samples > 0, "surface_scatter_device: samples must be > 0");
   // Without a metric to return, the kernel skips the Hessians (device/ss_accumulate.h).
-  run_inscatter_kernel(scene, "ss_surfaces.cl", "vrc_surface_scatter", batch, value, gradient, metric, {},
+  require(batch.sh_order >= 0 && batch.sh_order <= 8, "surface_scatter_device: sh_order must be in [0, 8]");
+  run_inscatter_kernel(scene, "ss_surfaces.cl", "vrc_surface_scatter", batch, value, gradient, metric,
+                       {cl_int(batch.sh_order)},
                        metric ? "" : "-DVRC_SS_NO_METRIC");
 }
 

@@ -48,6 +48,13 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
   const bool refit = opt.fit_reach > 0.0f;
   // A query on a surface carries its normal in `direction` (WaveOptions::on_surfaces).
   auto normal_of = [&](const CacheQuery& q) { return opt.on_surfaces ? &q.direction : nullptr; };
+  // A query's lookup: spherical-harmonic records are read toward its direction.
+  auto look_up = [&](const CacheQuery& q, vec3& value) {
+    if (!opt.sh) return cache.lookup(q.position, q.medium, value, occlusion, normal_of(q));
+    float basis[ShConvolution::kMaxCoefficients];
+    opt.sh->basis(q.medium, q.direction, basis);
+    return cache.lookup(q.position, q.medium, value, occlusion, normal_of(q), basis, opt.sh->used(q.medium));
+  };
   vec3 lo(1e30f), hi(-1e30f);
   for (const CacheQuery& q : queries) {
     lo = min(lo, q.position);
@@ -79,7 +86,7 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
           hit[k] = cache.covers(q.position, q.medium, occlusion, normal_of(q)) ? 1 : 0;
           continue;
         }
-        int n = cache.lookup(q.position, q.medium, result[pending[k]], occlusion, normal_of(q));
+        int n = look_up(q, result[pending[k]]);
         hit[k] = n > 0 ? 1 : 0;
         if (coverage) (*coverage)[pending[k]] += n;  // each query is a hit once: no race
       }
@@ -153,6 +160,7 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
 
     // 4. Radii from the metric, shrunk at boundaries, then insertion.
     const float lum[3] = {0.2126f, 0.7152f, 0.0722f};
+    const size_t K = opt.sh ? size_t(opt.sh->coefficients()) : 1;
     std::vector<CacheRecord> records(wave.size());
     std::vector<float> radii(wave.size());
     std::vector<uint8_t> near_surface(wave.size(), 0);
@@ -161,9 +169,21 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
       r.position = wave[k].position;
       r.medium = wave[k].medium;
       RadiusInput in;
+      auto gradient_of = [&](size_t j, int c) {
+        const float* g = &gradient[9 * j + 3 * c];
+        return vec3(g[0], g[1], g[2]);
+      };
+      if (opt.sh) {
+        r.sh.assign(value.begin() + 3 * K * k, value.begin() + 3 * K * (k + 1));
+        r.sh_gradient.resize(3 * K);
+        for (size_t j = 0; j < K; ++j)
+          for (int c = 0; c < 3; ++c) r.sh_gradient[3 * j + c] = gradient_of(K * k + j, c);
+      }
       for (int c = 0; c < 3; ++c) {
-        r.value[c] = value[3 * k + c];
-        r.gradient[c] = vec3(gradient[9 * k + 3 * c], gradient[9 * k + 3 * c + 1], gradient[9 * k + 3 * c + 2]);
+        // A spherical-harmonic record's value is its direction average (kShY00 c_00).
+        const float scale = opt.sh ? kShY00 : 1.0f;
+        r.value[c] = scale * value[3 * K * k + c];
+        r.gradient[c] = gradient_of(K * k, c) * scale;
         in.L += lum[c] * r.value[c];
         in.gradient += r.gradient[c] * lum[c];
       }
@@ -204,7 +224,7 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
     t0 = Clock::now();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, queries.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t k = r.begin(); k != r.end(); ++k) {
-        int n = cache.lookup(queries[k].position, queries[k].medium, result[k], occlusion, normal_of(queries[k]));
+        int n = look_up(queries[k], result[k]);
         if (coverage) (*coverage)[k] += n;
       }
     });

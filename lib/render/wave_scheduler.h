@@ -6,6 +6,7 @@
 #include <vector>
 #include "cache/record_cache.h"
 #include "cache/radius.h"
+#include "cache/sh_convolution.h"
 
 namespace vrc {
 
@@ -30,6 +31,9 @@ struct WaveOptions {
   // The queries lie on surfaces and CacheQuery::direction is their unit normal: records get it
   // (CacheRecord::normal) and serve only queries on surfaces facing the same way.
   bool on_surfaces = false;
+  // Spherical-harmonic records (null: RGB): the evaluator returns sh->coefficients() coefficients
+  // per record (value: 3 each, gradient: 9 each), and each query reads them toward its direction.
+  const ShConvolution* sh = nullptr;
 };
 
 struct WaveStats {
@@ -37,7 +41,9 @@ struct WaveStats {
   double lookup_s = 0, kernel_s = 0, insert_s = 0;
 };
 
-// Evaluates records at the given queries: for each, value (3), gradient (9) and metric inputs.
+// Evaluates records at the given queries: for each, value (3), gradient (9) and metric inputs; for
+// spherical-harmonic records value (3 K) and gradient (9 K) for the K coefficients in order, the
+// channels of one coefficient together (WaveOptions::sh).
 using RecordEvaluator = std::function<void(const std::vector<CacheQuery>& at, std::vector<float>& value,
                                            std::vector<float>& gradient, std::vector<float>& metric)>;
 

@@ -1,0 +1,41 @@
+/* Point outputs of the kernels that project the incident radiance onto spherical harmonics
+ * (ms.cl, ss_surfaces.cl with sh_order > 0; the basis is shared/sh.h). Layout for point i and
+ * coefficient k of K = vrc_sh_count(order): out_value[i K + k] = (c_k of R, G, B, 0),
+ * out_gradient[3 (i K + k) + c] = (d/dx, d/dy, d/dz of c_k of channel c, 0): with K = 1 the layout
+ * of the RGB kernels. Each work item owns its point's slice, so the sums accumulate in place. */
+#ifndef VRC_DEVICE_SH_ACCUMULATE_H
+#define VRC_DEVICE_SH_ACCUMULATE_H
+#include "device/math.h"
+#include "shared/sh.h"
+
+VRC_FN void vrc_sh_out_zero(int order, int i, __global float4* out_value, __global float4* out_gradient) {
+  const int K = vrc_sh_count(order);
+  for (int k = 0; k < K; ++k) {
+    out_value[i * K + k] = (float4)(0.0f);
+    for (int c = 0; c < 3; ++c) out_gradient[3 * (i * K + k) + c] = (float4)(0.0f);
+  }
+}
+
+/* Adds one sample: radiance v (RGB, already over its pdf and the sample count) arriving from the
+ * unit direction wi, with its gradient g[c] per channel. inv_r = 0: wi is held fixed as x moves
+ * (translated paths, ms.cl); inv_r = 1 / r: wi points at a fixed point at distance r, so it turns
+ * with x (grad wi = -(I - wi wi^T) / r) and each Y_k(wi) with it (ss_surfaces.cl). */
+VRC_FN void vrc_sh_accumulate(int order, int i, float3 wi, float3 v, const float3* g, float inv_r,
+                              __global float4* out_value, __global float4* out_gradient) {
+  const int K = vrc_sh_count(order);
+  float Y[VRC_SH_MAX_COEFFS], dY[3 * VRC_SH_MAX_COEFFS];
+  vrc_sh_eval_with_gradient(order, wi.x, wi.y, wi.z, Y, inv_r > 0.0f ? dY : 0);
+  for (int k = 0; k < K; ++k) {
+    out_value[i * K + k] += (float4)(v * Y[k], 0.0f);
+    float3 dYx = (float3)(0.0f);
+    if (inv_r > 0.0f) {
+      float3 d = (float3)(dY[3 * k], dY[3 * k + 1], dY[3 * k + 2]);
+      dYx = -(d - wi * dot(wi, d)) * inv_r;
+    }
+    out_gradient[3 * (i * K + k) + 0] += (float4)(g[0] * Y[k] + v.x * dYx, 0.0f);
+    out_gradient[3 * (i * K + k) + 1] += (float4)(g[1] * Y[k] + v.y * dYx, 0.0f);
+    out_gradient[3 * (i * K + k) + 2] += (float4)(g[2] * Y[k] + v.z * dYx, 0.0f);
+  }
+}
+
+#endif

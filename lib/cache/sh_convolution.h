@@ -1,0 +1,35 @@
+// What a query reads from spherical-harmonic records: for its medium's asymmetry g, the basis
+// convolved with Henyey-Greenstein toward its direction (kernels/shared/sh_phase.h), so that a
+// record's radiance toward w is sum_k basis[k] c_k (cache/record.h, extrapolate_sh).
+#pragma once
+#include <vector>
+#include "math/vec3.h"
+
+namespace vrc {
+
+class ShConvolution {
+ public:
+  static constexpr int kMaxOrder = 8, kMaxCoefficients = 81;  // kernels/shared/sh.h
+  // order 1..8; g per medium. Media with isotropic phase read band 0 alone.
+  ShConvolution(int order, const std::vector<float>& medium_g);
+  int order() const { return order_; }
+  int coefficients() const { return (order_ + 1) * (order_ + 1); }
+  // How many coefficients a query in `medium` reads (1 in an isotropic medium: the others weigh 0).
+  int used(int medium) const;
+  // basis[k] = band weight of k (g^l times the window) times Y_k(w), for k < used(medium); w is the
+  // query's travel direction (unit).
+  void basis(int medium, const vec3& w, float* basis) const;
+  // The window strength chosen for a medium (sh_phase.h), for the stats.
+  float window_strength(int medium) const { return strength_[medium]; }
+
+ private:
+  int order_;
+  std::vector<float> strength_;
+  std::vector<std::vector<float>> band_;  // per medium, per l
+};
+
+// The order the renderer picks when none is given: the smallest L with |g|^(L+1) <= tolerance for
+// the most anisotropic cached medium (HG's bands above L weigh at most that), within [1, 8].
+int default_sh_order(float max_abs_g, float tolerance);
+
+}  // namespace vrc
