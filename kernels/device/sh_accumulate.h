@@ -2,7 +2,9 @@
  * (ms.cl, ss_surfaces.cl with sh_order > 0; the basis is shared/sh.h). Layout for point i and
  * coefficient k of K = vrc_sh_count(order): out_value[i K + k] = (c_k of R, G, B, 0),
  * out_gradient[3 (i K + k) + c] = (d/dx, d/dy, d/dz of c_k of channel c, 0): with K = 1 the layout
- * of the RGB kernels. Each work item owns its point's slice, so the sums accumulate in place. */
+ * of the RGB kernels. Each work item owns its point's slice, so the sums accumulate in place.
+ * Built with -DVRC_SH_NO_GRADIENT (the caller reads no gradient: the radiance cache fits its
+ * records' gradients to their neighbours) the gradients are neither formed nor stored. */
 #ifndef VRC_DEVICE_SH_ACCUMULATE_H
 #define VRC_DEVICE_SH_ACCUMULATE_H
 #include "device/math.h"
@@ -24,9 +26,14 @@ VRC_FN void vrc_sh_accumulate(int order, int i, float3 wi, float3 v, const float
                               __global float4* out_value, __global float4* out_gradient) {
   const int K = vrc_sh_count(order);
   float Y[VRC_SH_MAX_COEFFS], dY[3 * VRC_SH_MAX_COEFFS];
+#ifdef VRC_SH_NO_GRADIENT
+  vrc_sh_eval(order, wi.x, wi.y, wi.z, Y);
+#else
   vrc_sh_eval_with_gradient(order, wi.x, wi.y, wi.z, Y, inv_r > 0.0f ? dY : 0);
+#endif
   for (int k = 0; k < K; ++k) {
     out_value[i * K + k] += (float4)(v * Y[k], 0.0f);
+#ifndef VRC_SH_NO_GRADIENT
     float3 dYx = (float3)(0.0f);
     if (inv_r > 0.0f) {
       float3 d = (float3)(dY[3 * k], dY[3 * k + 1], dY[3 * k + 2]);
@@ -35,6 +42,7 @@ VRC_FN void vrc_sh_accumulate(int order, int i, float3 wi, float3 v, const float
     out_gradient[3 * (i * K + k) + 0] += (float4)(g[0] * Y[k] + v.x * dYx, 0.0f);
     out_gradient[3 * (i * K + k) + 1] += (float4)(g[1] * Y[k] + v.y * dYx, 0.0f);
     out_gradient[3 * (i * K + k) + 2] += (float4)(g[2] * Y[k] + v.z * dYx, 0.0f);
+#endif
   }
 }
 

@@ -23,13 +23,6 @@
 VRC_FN int vrc_sh_count(int order) { return (order + 1) * (order + 1); }
 VRC_FN int vrc_sh_index(int l, int m) { return l * (l + 1) + m; }
 
-/* N_lm = sqrt((2l + 1) / 4pi * (l - m)! / (l + m)!), the ratio as a product (no 16! in float). */
-VRC_FN vrc_real vrc_sh_norm(int l, int m) {
-  vrc_real ratio = 1;
-  for (int j = l - m + 1; j <= l + m; ++j) ratio /= (vrc_real)j;
-  return sqrt((vrc_real)(2 * l + 1) * (vrc_real)VRC_INV_4PI * ratio);
-}
-
 /* Y_k at the unit direction (x, y, z) for k < vrc_sh_count(order) into Y; with dY non-null also the
  * Cartesian partial derivatives of the polynomial form, dY[3 k + a] = dY_k / dx_a (its tangential
  * part is the derivative on the sphere: project with I - w w^T). */
@@ -55,8 +48,11 @@ VRC_FN void vrc_sh_eval_with_gradient(int order, vrc_real x, vrc_real y, vrc_rea
       Q[l][m] = ((vrc_real)(2 * l - 1) * z * Q[l - 1][m] - (vrc_real)(l + m - 1) * Q[l - 2][m]) / (vrc_real)(l - m);
   }
   for (int l = 0; l <= order; ++l) {
+    /* N_lm from N_l,m-1: the factorial ratio gains 1 / ((l + m)(l - m + 1)). */
+    vrc_real norm = sqrt((vrc_real)(2 * l + 1) * (vrc_real)VRC_INV_4PI);
     for (int m = 0; m <= l; ++m) {
-      vrc_real n = vrc_sh_norm(l, m) * (m > 0 ? (vrc_real)1.41421356237309504880 : (vrc_real)1);
+      if (m > 0) norm /= sqrt((vrc_real)((l + m) * (l - m + 1)));
+      vrc_real n = norm * (m > 0 ? (vrc_real)1.41421356237309504880 : (vrc_real)1);
       vrc_real q = Q[l][m], dq = m + 1 <= l ? Q[l][m + 1] : (vrc_real)0;
       int kp = vrc_sh_index(l, m), kn = vrc_sh_index(l, -m);
       Y[kp] = n * q * C[m];

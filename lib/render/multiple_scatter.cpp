@@ -15,7 +15,8 @@ void multiple_scatter_device(const DeviceScene& scene, const InScatterBatch& bat
   require(batch.sh_order >= 0 && batch.sh_order <= 8, "multiple_scatter_device: sh_order must be in [0, 8]");
   // Eye distances (w) are not used by ms.cl: the direction is held fixed.
   run_inscatter_kernel(scene, "ms.cl", "vrc_multiple_scatter", batch, value, gradient, metric,
-                       {cl_int(max_depth), cl_int(equiangular ? 1 : 0), cl_int(batch.sh_order)});
+                       {cl_int(max_depth), cl_int(equiangular ? 1 : 0), cl_int(batch.sh_order)},
+                       sh_build_options(batch, gradient));
 }
 
 }  // namespace vrc

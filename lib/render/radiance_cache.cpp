@@ -183,6 +183,9 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       {with_surfaces && with_ms ? "indirect" : with_ms ? "ms" : "ss_surfaces", with_surfaces || with_ms, 0.0f,
        with_ms ? samples_ms : samples_surfaces, RadiusMetric::Fixed, false,
        [=](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
+         // Spherical-harmonic records get their gradients from their neighbours (fit_gradients)
+         // and no kernel gradient at all: at order L it would be 3 (L + 1)^2 vectors per sample.
+         if (b.sh_order > 0) g = nullptr;
          if (with_surfaces) {
            b.samples = samples_surfaces;
            surface_scatter_device(sc, b, v, g, m);
@@ -193,9 +196,9 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
            return;
          }
          const size_t n = b.count, K = size_t(b.sh_order + 1) * size_t(b.sh_order + 1);
-         std::vector<float> v2(3 * K * n), g2(9 * K * n), m2(kMetricFloats * n);
+         std::vector<float> v2(3 * K * n), g2(g ? 9 * K * n : 0), m2(kMetricFloats * n);
          b.samples = samples_ms;
-         multiple_scatter_device(sc, b, v2.data(), g2.data(), m2.data());
+         multiple_scatter_device(sc, b, v2.data(), g ? g2.data() : nullptr, m2.data());
          for (size_t i = 0; i < v2.size(); ++i) v[i] += v2[i];
          for (size_t i = 0; i < g2.size(); ++i) g[i] += g2[i];
          if (m)

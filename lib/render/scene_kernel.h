@@ -49,6 +49,12 @@ class SceneKernel {
   cl_uint arg_ = 0, buffers_ = 0;
 };
 
+// The build options of a spherical-harmonic projection (batch.sh_order > 0) whose caller reads no
+// gradient: the kernel then forms none (device/sh_accumulate.h).
+inline std::string sh_build_options(const InScatterBatch& batch, const float* gradient) {
+  return batch.sh_order > 0 && !gradient ? "-DVRC_SH_NO_GRADIENT" : "";
+}
+
 // 3 floats per element to float4 (w = 0), the layout of the kernels' point and direction buffers.
 inline std::vector<cl_float4> to_float4(const float* xyz, size_t n) {
   std::vector<cl_float4> out(n);

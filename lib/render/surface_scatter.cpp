@@ -16,7 +16,7 @@ void surface_scatter_device(const DeviceScene& scene, const InScatterBatch& batc
   require(batch.sh_order >= 0 && batch.sh_order <= 8, "surface_scatter_device: sh_order must be in [0, 8]");
   run_inscatter_kernel(scene, "ss_surfaces.cl", "vrc_surface_scatter", batch, value, gradient, metric,
                        {cl_int(batch.sh_order)},
-                       metric ? "" : "-DVRC_SS_NO_METRIC");
+                       std::string(metric ? "" : "-DVRC_SS_NO_METRIC ") + sh_build_options(batch, gradient));
 }
 
 }  // namespace vrc
