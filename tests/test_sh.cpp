@@ -10,6 +10,7 @@
 #include <vector>
 #include "cache/sh_convolution.h"
 #include "math/fp64.h"
+#include "scene_builders.h"
 
 using namespace vrc;
 using fp64::vrc_real3;
@@ -21,34 +22,11 @@ namespace {
 constexpr int kMax = VRC_SH_MAX_ORDER, kCount = VRC_SH_MAX_COEFFS;
 constexpr double kPi = 3.14159265358979323846;
 
-// Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n).
-void gauss_legendre(int n, std::vector<double>& x, std::vector<double>& w) {
-  x.resize(n);
-  w.resize(n);
-  for (int i = 0; i < n; ++i) {
-    double z = std::cos(kPi * (i + 0.75) / (n + 0.5)), dp = 0;
-    for (int it = 0; it < 100; ++it) {
-      double p0 = 1, p1 = z;
-      for (int l = 2; l <= n; ++l) {
-        double p2 = ((2 * l - 1) * z * p1 - (l - 1) * p0) / l;
-        p0 = p1;
-        p1 = p2;
-      }
-      dp = n * (z * p1 - p0) / (z * z - 1);
-      double dz = p1 / dp;
-      z -= dz;
-      if (std::fabs(dz) < 1e-15) break;
-    }
-    x[i] = z;
-    w[i] = 2 / ((1 - z * z) * dp * dp);
-  }
-}
-
 // Calls visit(w, weight) at the nodes of a quadrature over the unit sphere: Gauss-Legendre in z,
 // the trapezoid rule in phi (exact for polynomials of degree < 2 nz in z and < nphi in phi).
 void sphere_nodes(int nz, int nphi, const std::function<void(const vrc_real3&, double)>& visit) {
-  std::vector<double> z, w;
-  gauss_legendre(nz, z, w);
+  const test::GaussLegendre gl(nz);
+  const std::vector<double>&z = gl.x, &w = gl.w;
   for (int i = 0; i < nz; ++i) {
     const double s = std::sqrt(std::max(0.0, 1 - z[i] * z[i]));
     for (int j = 0; j < nphi; ++j) {
