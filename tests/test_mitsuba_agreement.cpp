@@ -80,7 +80,8 @@ INSTANTIATE_TEST_SUITE_P(Scenes, MitsubaAgreement,
                          ::testing::Values(Case{"fog_point", 256}, Case{"spot_sphere", 512}, Case{"cornell_aniso", 256},
                                            Case{"camera_in_fog", 256}, Case{"spot_fog_floor", 256},
                                            Case{"dense_block", 128}, Case{"many_lights_fog", 128},
-                                           Case{"cornell_box_g07", 128}, Case{"area_outside", 256}),
+                                           Case{"cornell_box_g07", 128}, Case{"area_outside", 256},
+                                           Case{"backscatter_fog", 256}, Case{"spot_forward_fog", 256}),
                          [](const ::testing::TestParamInfo<Case>& info) { return std::string(info.param.scene); });
 
 }  // namespace

@@ -68,7 +68,8 @@ TEST_P(RcMitsubaAgreement, CompleteRadianceCacheMatchesMitsubaVolpath) {
 
 INSTANTIATE_TEST_SUITE_P(Scenes, RcMitsubaAgreement, ::testing::Values("fog_point", "spot_sphere", "camera_in_fog", "cornell_aniso",
                                                                              "spot_fog_floor", "dense_block", "many_lights_fog",
-                                                                             "cornell_box_g07", "area_outside"),
+                                                                             "cornell_box_g07", "area_outside", "backscatter_fog",
+                                                                             "spot_forward_fog"),
                          [](const ::testing::TestParamInfo<const char*>& info) { return std::string(info.param); });
 
 }  // namespace

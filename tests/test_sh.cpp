@@ -213,8 +213,8 @@ TEST(SphericalHarmonics, WindowKeepsTheTruncatedKernelNearlyNonNegative) {
     for (double g : {-0.9, -0.5, 0.3, 0.5, 0.7, 0.9}) {
       const double s = fp64::vrc_sh_window_strength(L, g);
       const double before = fp64::vrc_sh_hg_ringing(L, g, 0.0), after = fp64::vrc_sh_hg_ringing(L, g, s);
-      // 1 % where the Hann family reaches it; where it does not (g = 0.9 at orders 4-5), its best.
-      EXPECT_LE(after, 0.03) << "L " << L << " g " << g << " s " << s;
+      // 1 % where the Hann family reaches it; where it does not (g = 0.9 at order 4), its best.
+      EXPECT_LE(after, 0.015) << "L " << L << " g " << g << " s " << s;
       EXPECT_LE(after, before + 1e-12);
       for (int l = 0; l <= L; ++l)
         EXPECT_LE(std::fabs(fp64::vrc_sh_hg_band(l, L, g, s)), std::pow(std::fabs(g), l) + 1e-15);
