@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include "device/device.h"
 #include "io/image_io.h"
@@ -22,6 +23,14 @@ using namespace vrc;
 namespace {
 
 class RcMitsubaAgreement : public ::testing::TestWithParam<const char*> {};
+
+// Options a scene needs beyond the defaults. spot_forward_fog (a spot seen through g = 0.8 fog):
+// multiple scattering is a third of its image, and its records' noise at 256 walks each moved the
+// image mean by +-4 % between seeds (at 1024: +-1 %, relMSE 0.0105 -> 0.008).
+std::map<std::string, int> scene_options(const std::string& name) {
+  if (name == "spot_forward_fog") return {{"record_samples_ms", 1024}};
+  return {};
+}
 
 TEST_P(RcMitsubaAgreement, CompleteRadianceCacheMatchesMitsubaVolpath) {
   const std::string root = VRC_SOURCE_DIR, name = GetParam();
@@ -42,6 +51,7 @@ TEST_P(RcMitsubaAgreement, CompleteRadianceCacheMatchesMitsubaVolpath) {
     Renderer r(device, "rc");
     r.set_int("spp", 8);
     r.set_int("seed", 77 + k);
+    for (const auto& [option, value] : scene_options(name)) r.set_int(option, value);
     r.set_scene(scene);
     r.render();
     half[k] = r.framebuffer();
