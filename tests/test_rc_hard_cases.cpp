@@ -12,46 +12,16 @@
 #include "render/renderer.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
+#include "render_image.h"
 #include "scene_builders.h"
 
 using namespace vrc;
 
 namespace {
 
-std::shared_ptr<DeviceScene> scene_from(const std::string& json, int size) {
-  Scene s;
-  load_scene_json(s, json, ".");
-  s.camera.width = s.camera.height = size;
-  return std::make_shared<DeviceScene>(test::shared_device(), s);
-}
-
-struct Image {
-  std::vector<float> rgb;
-  nlohmann::json stats;
-  int size;
-  // Mean luminance-free average of rows [r0, r1) and columns [c0, c1).
-  double mean(int r0 = 0, int r1 = -1, int c0 = 0, int c1 = -1) const {
-    if (r1 < 0) r1 = size;
-    if (c1 < 0) c1 = size;
-    double sum = 0;
-    for (int r = r0; r < r1; ++r)
-      for (int c = c0; c < c1; ++c)
-        for (int k = 0; k < 3; ++k) sum += rgb[3 * (size_t(r) * size + c) + k];
-    return sum / (3.0 * (r1 - r0) * (c1 - c0));
-  }
-};
-
-Image render(const std::shared_ptr<DeviceScene>& scene, const std::string& integrator,
-             const std::map<std::string, double>& options) {
-  Renderer r(test::shared_device(), integrator);
-  for (const auto& [k, v] : options) {
-    if (r.is_int_option(k)) r.set_int(k, int(v));
-    else r.set_float(k, float(v));
-  }
-  r.set_scene(scene);
-  r.render();
-  return {r.framebuffer(), nlohmann::json::parse(r.stats_json()), scene->info().width};
-}
+using test::Image;
+using test::render;
+using test::scene_from;
 
 // A spot light shines into a fog box standing on a larger floor; a sphere in the beam. The floor
 // around the box is lit by the spot only through the fog.

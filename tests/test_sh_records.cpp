@@ -20,6 +20,7 @@
 #include "render/surface_scatter.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
+#include "render_image.h"
 #include "scene_builders.h"
 
 using namespace vrc;
@@ -92,6 +93,34 @@ struct SeedStats {
   }
 };
 
+// For seeds 1..seeds: every coefficient's gradient G (9 per coefficient of each point) and G minus
+// its central difference with step h on each axis, with the same random numbers (D).
+void gradient_and_differences(const DeviceScene& ds, Kernel kernel, const std::vector<float>& pts, int order,
+                              int samples, int seeds, float h, bool equiangular,
+                              std::vector<std::vector<double>>& G, std::vector<std::vector<double>>& D) {
+  const size_t K = size_t(order + 1) * (order + 1), np = pts.size() / 3;
+  for (int sd = 1; sd <= seeds; ++sd) {
+    const Outputs o = run(ds, kernel, pts, nullptr, order, samples, uint32_t(sd), true, equiangular);
+    std::vector<double> g(o.g.begin(), o.g.end()), d(o.g.size());
+    for (int a = 0; a < 3; ++a) {
+      std::vector<float> pp = pts, pm = pts;
+      for (size_t i = 0; i < np; ++i) {
+        pp[3 * i + a] += h;
+        pm[3 * i + a] -= h;
+      }
+      const Outputs op = run(ds, kernel, pp, nullptr, order, samples, uint32_t(sd), false, equiangular),
+                    om = run(ds, kernel, pm, nullptr, order, samples, uint32_t(sd), false, equiangular);
+      for (size_t j = 0; j < np * K; ++j)
+        for (int c = 0; c < 3; ++c) {
+          const size_t at = 9 * j + 3 * c + a;
+          d[at] = g[at] - (double(op.v[3 * j + c]) - om.v[3 * j + c]) / (2 * h);
+        }
+    }
+    G.push_back(g);
+    D.push_back(d);
+  }
+}
+
 }  // namespace
 
 TEST(ShRecords, BandZeroIsTheDirectionFreeEstimateAndNoCameraEnters) {
@@ -163,30 +192,11 @@ TEST(ShRecords, MultipleScatteringCoefficientGradientsAreTheirFiniteDifferences)
   s.lights.push_back(point_light(vec3(0.1f, 0.2f, -0.1f), vec3(5)));
   DeviceScene ds(shared_device(), s);
   const std::vector<float> pts = {1, 0, 0, -0.5f, 1.0f, 0.8f};
-  const int order = 3, K = 16, np = 2, seeds = 6, n = 2048;
+  const int order = 3, seeds = 6, n = 2048;
   const float h = 1e-3f;
   std::vector<std::vector<double>> G, D;
-  for (int sd = 1; sd <= seeds; ++sd) {
-    // Plain NEE for the value: the estimator the gradient differentiates sample by sample.
-    const Outputs o = run(ds, Kernel::MultipleScatter, pts, nullptr, order, n, uint32_t(sd), true, false);
-    std::vector<double> g(o.g.begin(), o.g.end()), d(o.g.size());
-    for (int a = 0; a < 3; ++a) {
-      std::vector<float> pp = pts, pm = pts;
-      for (int i = 0; i < np; ++i) {
-        pp[3 * i + a] += h;
-        pm[3 * i + a] -= h;
-      }
-      const Outputs op = run(ds, Kernel::MultipleScatter, pp, nullptr, order, n, uint32_t(sd), false, false),
-                    om = run(ds, Kernel::MultipleScatter, pm, nullptr, order, n, uint32_t(sd), false, false);
-      for (int j = 0; j < np * K; ++j)
-        for (int c = 0; c < 3; ++c) {
-          const size_t at = 9 * size_t(j) + 3 * c + a;
-          d[at] = g[at] - (double(op.v[3 * j + c]) - om.v[3 * j + c]) / (2 * h);
-        }
-    }
-    G.push_back(g);
-    D.push_back(d);
-  }
+  // Plain NEE for the value: the estimator the gradient differentiates sample by sample.
+  gradient_and_differences(ds, Kernel::MultipleScatter, pts, order, n, seeds, h, false, G, D);
   SeedStats sg(G), sd(D);
   double largest = 0;
   for (double m : sg.mean) largest = std::max(largest, std::fabs(m));
@@ -213,29 +223,10 @@ TEST(ShRecords, SurfaceScatteringCoefficientGradientsMatchFiniteDifferences) {
   s.lights.push_back(point_light(vec3(0.1f, 1.9f, -0.05f), vec3(12.0f)));
   DeviceScene ds(shared_device(), s);
   const std::vector<float> pts = {0.2f, -1.2f, -0.3f, -0.8f, -0.9f, 0.5f};
-  const int order = 2, K = 9, np = 2, seeds = 12, n = 32768;
+  const int order = 2, K = 9, seeds = 12, n = 32768;
   const float h = 0.05f;
   std::vector<std::vector<double>> G, D;
-  for (int sd = 1; sd <= seeds; ++sd) {
-    const Outputs o = run(ds, Kernel::SurfaceScatter, pts, nullptr, order, n, uint32_t(sd));
-    std::vector<double> g(o.g.begin(), o.g.end()), d(o.g.size());
-    for (int a = 0; a < 3; ++a) {
-      std::vector<float> pp = pts, pm = pts;
-      for (int i = 0; i < np; ++i) {
-        pp[3 * i + a] += h;
-        pm[3 * i + a] -= h;
-      }
-      const Outputs op = run(ds, Kernel::SurfaceScatter, pp, nullptr, order, n, uint32_t(sd), false),
-                    om = run(ds, Kernel::SurfaceScatter, pm, nullptr, order, n, uint32_t(sd), false);
-      for (int j = 0; j < np * K; ++j)
-        for (int c = 0; c < 3; ++c) {
-          const size_t at = 9 * size_t(j) + 3 * c + a;
-          d[at] = g[at] - (double(op.v[3 * j + c]) - om.v[3 * j + c]) / (2 * h);
-        }
-    }
-    G.push_back(g);
-    D.push_back(d);
-  }
+  gradient_and_differences(ds, Kernel::SurfaceScatter, pts, order, n, seeds, h, true, G, D);
   SeedStats sg(G), sd(D);
   double largest = 0;
   for (double m : sg.mean) largest = std::max(largest, std::fabs(m));
@@ -360,35 +351,6 @@ TEST(ShRecords, FittedGradientsOfCoefficientsReproduceALinearField) {
 
 namespace {
 
-std::shared_ptr<DeviceScene> scene_from(const std::string& json, int size) {
-  Scene s;
-  load_scene_json(s, json, ".");
-  s.camera.width = s.camera.height = size;
-  return std::make_shared<DeviceScene>(shared_device(), s);
-}
-
-struct Render {
-  std::vector<float> rgb;
-  nlohmann::json stats;
-  double mean() const {
-    double sum = 0;
-    for (float v : rgb) sum += v;
-    return sum / double(rgb.size());
-  }
-};
-
-Render render(const std::shared_ptr<DeviceScene>& scene, const std::string& integrator,
-              const std::map<std::string, double>& options) {
-  Renderer r(shared_device(), integrator);
-  for (const auto& [k, v] : options) {
-    if (r.is_int_option(k)) r.set_int(k, int(v));
-    else r.set_float(k, float(v));
-  }
-  r.set_scene(scene);
-  r.render();
-  return {r.framebuffer(), nlohmann::json::parse(r.stats_json())};
-}
-
 // A spot light shines into a forward-scattering fog box standing on a larger floor: the floor
 // around the box is lit by the spot only through the fog.
 std::string fog_box_on_floor(float g) {
@@ -410,7 +372,7 @@ std::string fog_box_on_floor(float g) {
 
 TEST(ShRecords, RcChoosesTheOrderAndIsotropicMediaKeepRgbRecords) {
   auto aniso = scene_from(fog_box_on_floor(0.5f), 16), iso = scene_from(fog_box_on_floor(0.0f), 16);
-  const Render a = render(aniso, "rc", {{"spp", 1}}), b = render(aniso, "rc", {{"spp", 1}, {"sh_order", 3}}),
+  const Image a = render(aniso, "rc", {{"spp", 1}}), b = render(aniso, "rc", {{"spp", 1}, {"sh_order", 3}}),
                c = render(iso, "rc", {{"spp", 1}}), d = render(aniso, "rc", {{"spp", 1}, {"sh_order", -1}});
   EXPECT_EQ(a.stats["cache"]["sh_order"].get<int>(), default_sh_order(0.5f, 0.05f));
   EXPECT_EQ(b.stats["cache"]["sh_order"].get<int>(), 3);
@@ -427,16 +389,9 @@ TEST(ShRecords, GatherRaysReadSphericalHarmonicRecordsInAnisotropicFog) {
   // leaves exactly those segments out: surface_first 3). Before SH records that light was path
   // traced; now both the whole image and the floor around the box must match pt.
   auto scene = scene_from(fog_box_on_floor(0.6f), 32);
-  const Render pt = render(scene, "pt", {{"spp", 2048}, {"seed", 3}});
-  const Render rc = render(scene, "rc", {{"spp", 8}, {"seed", 3}, {"surface_cache", 0}, {"sh_order", 4}});
+  const Image pt = render(scene, "pt", {{"spp", 2048}, {"seed", 3}});
+  const Image rc = render(scene, "rc", {{"spp", 8}, {"seed", 3}, {"surface_cache", 0}, {"sh_order", 4}});
   EXPECT_GT(rc.stats["cache"]["queries"].get<double>(), 0.0);
   EXPECT_NEAR(rc.mean() / pt.mean(), 1.0, 0.02);
-  auto rows = [](const Render& r, int r0, int r1) {
-    double sum = 0;
-    for (int y = r0; y < r1; ++y)
-      for (int x = 0; x < 32; ++x)
-        for (int c = 0; c < 3; ++c) sum += r.rgb[3 * (size_t(y) * 32 + x) + c];
-    return sum;
-  };
-  EXPECT_NEAR(rows(rc, 26, 32) / rows(pt, 26, 32), 1.0, 0.05) << "the floor in front of the box";
+  EXPECT_NEAR(rc.mean(26, 32) / pt.mean(26, 32), 1.0, 0.05) << "the floor in front of the box";
 }
