@@ -5,9 +5,21 @@
 #include <cstdint>
 #include <vector>
 
+struct _cl_mem;
+
 namespace vrc {
 
 class DeviceScene;
+
+// A batch that lives on the device (vrcQueryInScatteringCL), in the kernels' layout: points and
+// directions one float4 each (w = 0), value one float4 per point, gradient three (R, G, B) per point.
+// The outputs stay there: nothing is read back.
+struct InScatterDeviceIO {
+  _cl_mem* points = nullptr;
+  _cl_mem* directions = nullptr;  // null: direction-free
+  _cl_mem* value = nullptr;
+  _cl_mem* gradient = nullptr;
+};
 
 struct InScatterBatch {
   const float* points = nullptr;      // 3 per point
@@ -22,6 +34,9 @@ struct InScatterBatch {
   // to this order (directions ignored), K = (order + 1)^2 coefficients per point: value 3 K and
   // gradient 9 K per point, coefficient by coefficient in the layouts below.
   int sh_order = 0;
+  // Set: points, directions and eye_distances above are unused, and the value and gradient
+  // pointers of the calls below may be null (the results are in device->value and ->gradient).
+  const InScatterDeviceIO* device = nullptr;
 };
 
 // value: 3 per point (RGB); gradient: 9 per point, d/dx d/dy d/dz of R, then of G, then of B.

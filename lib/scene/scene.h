@@ -2,9 +2,11 @@
 // Plain data; Scene::validate() checks every invariant the renderers rely on.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 #include "math/vec3.h"
+#include "scene/density_grid.h"
 
 namespace vrc {
 
@@ -34,13 +36,14 @@ struct Mesh {
   size_t triangle_count() const { return indices.size() / 3; }
 };
 
-enum class MediumKind { Homogeneous };  // grids (OpenVDB) come later
+enum class MediumKind { Homogeneous, Heterogeneous };
 
 struct Medium {
   std::string name;
   MediumKind kind = MediumKind::Homogeneous;
-  vec3 sigma_t{1.0f};   // extinction, 1/m per channel
+  vec3 sigma_t{1.0f};   // extinction, 1/m per channel; heterogeneous: per unit of the grid's density
   vec3 albedo{0.8f};    // sigma_s / sigma_t per channel, in [0,1]
+  std::shared_ptr<const DensityGrid> density;  // heterogeneous: sigma_t(x) = sigma_t * density(x)
   float g = 0.0f;       // Henyey-Greenstein asymmetry, |g| < 1 (0: isotropic)
   int boundary = -1;    // index into Scene::meshes of the closed boundary mesh
 };
@@ -74,6 +77,8 @@ struct Scene {
 Mesh make_rectangle(const vec3& center, const vec3& half_u, const vec3& half_v);
 Mesh make_box(const vec3& min_corner, const vec3& max_corner);
 Mesh make_sphere(const vec3& center, float radius, int segments = 48);
+// The default boundary of a grid medium: the box of its cells (DensityGrid::bound_lo/hi), in world space.
+Mesh grid_box(const DensityGrid& g);
 // Triangulated OBJ ('v' and 'f' records, polygons fanned). Throws VRC_ERROR_IO / VRC_ERROR_PARSE.
 Mesh load_obj(const std::string& path);
 // The same from the file's text; `path` names it in messages and gives the mesh its name.
