@@ -47,8 +47,9 @@
  * zeros for the Hessian: no second-order estimate is made for multiple scattering.
  *
  * sh_order > 0 (the radiance cache's spherical-harmonic records in anisotropic media): the first
- * direction is uniform over the sphere, so a walk's value is L_in(wi) / pdf with no phase function
- * at x (the lookup applies it); it and its gradient are projected onto the basis up to that order
+ * direction comes from vrc_sh_sample_direction (uniform, and with a direction HG about it, the two
+ * combined), so a walk's value over that pdf is L_in(wi) / pdf with no phase function at x (the
+ * lookup applies it); it and its gradient are projected onto the basis up to that order
  * (device/sh_accumulate.h lays the outputs out). The translated path keeps wi fixed: Y_k(wi) is a
  * constant of the gradient. */
 #include "shared/types.h"
@@ -294,11 +295,7 @@ __kernel void vrc_multiple_scatter(VRC_SCENE_PARAMS,
   float grad_abs = 0.0f;
   const float3 lum = (float3)(0.2126f, 0.7152f, 0.0722f);
   int medium = vrc_locate_medium(&s, x);
-  /* Spherical harmonics hold the incident radiance of every direction: no query direction. */
-  if (sh_order > 0) {
-    has_directions = 0;
-    vrc_sh_out_zero(sh_order, i, out_value, out_gradient);
-  }
+  if (sh_order > 0) vrc_sh_out_zero(sh_order, i, out_value, out_gradient);
   /* Outside every medium nothing scatters, and without lights nothing shines: Lm is 0. */
   if (medium >= 0 && info->light_count > 0 && samples > 0) {
     /* Without directions the quantity is direction-free: the first direction is uniform. */
@@ -310,14 +307,19 @@ __kernel void vrc_multiple_scatter(VRC_SCENE_PARAMS,
     for (int k = 0; k < samples; ++k) {
       vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)salted);
       float u1 = vrc_stratified(k, samples, key, 0, &rng), u2 = vrc_stratified(k, samples, key, 1, &rng);
-      float3 wi = vrc_sample_hg(u1, u2, omega, g0);
+      /* SH: the incident radiance of every direction, the query's direction favoured
+       * (vrc_sh_sample_direction); otherwise phase sampling toward omega. */
+      float pdf_sh = 0.0f;
+      float3 wi = sh_order > 0 ? vrc_sh_sample_direction(k, samples, u1, u2, omega, g0, has_directions, &pdf_sh)
+                               : vrc_sample_hg(u1, u2, omega, g0);
       float3 gk[3];
       float3 v = vrc_ms_walk(&s, x, wi, medium, &rng, max_depth, equiangular, gk);
       /* Never let one bad sample poison a record: drop it (value and gradient together). */
       if (!vrc_finite3(v) || !vrc_finite3(gk[0]) || !vrc_finite3(gk[1]) || !vrc_finite3(gk[2])) continue;
       if (sh_order > 0) {
-        /* Uniform first direction: the walk's value is L_in(wi) times pdf 1/4pi's reciprocal over 4pi. */
-        const float w = 4.0f * VRC_PI * inv_n;
+        /* The walk leaves out the phase function at x: its value is L_in(wi), over the pdf. */
+        if (!(pdf_sh > 0.0f)) continue;
+        const float w = inv_n / pdf_sh;
         float3 gw[3] = {gk[0] * w, gk[1] * w, gk[2] * w};
         vrc_sh_accumulate(sh_order, i, wi, v * w, gw, 0.0f, out_value, out_gradient);
       }

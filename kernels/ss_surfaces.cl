@@ -30,8 +30,9 @@
  *
  * sh_order > 0 (anisotropic media, the radiance cache's spherical-harmonic records): the incident
  * radiance L_in(wi) = L_r Tr cos_y / r^2 / pdf_area (no phase function: the lookup applies it) is
- * projected onto the basis up to that order, directions uniform over the sphere (the query's own
- * direction does not enter), outputs as device/sh_accumulate.h lays them out. In the area domain wi
+ * projected onto the basis up to that order, directions from vrc_sh_sample_direction (uniform, and
+ * with a direction also HG about it: the query's direction only guides the sampling), outputs as
+ * device/sh_accumulate.h lays them out. In the area domain wi
  * turns with x, and so does each Y_k(wi): its gradient enters the coefficients' gradients. */
 #include "shared/types.h"
 #include "shared/rng.h"
@@ -101,9 +102,14 @@ __kernel void vrc_surface_scatter(VRC_SCENE_PARAMS,
   if (i >= count) return;
   vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
 
-  /* Spherical harmonics hold the incident radiance of every direction: no query direction. */
-  const vrc_ss_query q = vrc_ss_query_load(&s, points, directions, sh_order > 0 ? 0 : has_directions, i);
-  if (sh_order > 0) vrc_sh_out_zero(sh_order, i, out_value, out_gradient);
+  vrc_ss_query q = vrc_ss_query_load(&s, points, directions, has_directions, i);
+  /* Spherical harmonics hold the incident radiance of every direction: the phase function is left
+   * to the lookup (here the constant 1/4pi, undone below), the direction only guides the sampling. */
+  if (sh_order > 0) {
+    q.isotropic = 1;
+    q.eye_distance = 0.0f;
+    vrc_sh_out_zero(sh_order, i, out_value, out_gradient);
+  }
   const float3 x = q.x;
   const int medium = q.medium;
   vrc_ss_accum acc = vrc_ss_accum_zero();
@@ -120,7 +126,9 @@ __kernel void vrc_surface_scatter(VRC_SCENE_PARAMS,
       /* The direction and its solid-angle density. */
       float3 wi;
       float pdf_omega;
-      if (q.isotropic) {
+      if (sh_order > 0) {
+        wi = vrc_sh_sample_direction(k, samples, u1, u2, q.omega, q.g, has_directions && q.medium >= 0, &pdf_omega);
+      } else if (q.isotropic) {
         float c = 1.0f - 2.0f * u1, sn = sqrt(fmax(0.0f, 1.0f - c * c)), phi = 2.0f * VRC_PI * u2;
         wi = (float3)(sn * cos(phi), sn * sin(phi), c);
         pdf_omega = VRC_INV_4PI;

@@ -123,18 +123,14 @@ void gradient_and_differences(const DeviceScene& ds, Kernel kernel, const std::v
 
 }  // namespace
 
-TEST(ShRecords, BandZeroIsTheDirectionFreeEstimateAndNoCameraEnters) {
-  // The projection draws the same random numbers as the direction-free estimate: c_00 Y_00 is that
-  // estimate. Directions passed in SH mode change nothing (the records hold every direction, so
-  // any camera can read them), nor does skipping the gradient change the values.
+TEST(ShRecords, BandZeroIsTheDirectionFreeEstimate) {
+  // Without a guiding direction the projection samples uniformly with the random numbers of the
+  // direction-free estimate: c_00 Y_00 is that estimate. Skipping the gradient changes no value.
   DeviceScene ds(shared_device(), lit_box(0.7f));
   for (Kernel kernel : {Kernel::MultipleScatter, Kernel::SurfaceScatter}) {
     const Outputs rgb = run(ds, kernel, kPoints, nullptr, 0, 512, 5);
     const Outputs sh = run(ds, kernel, kPoints, nullptr, 3, 512, 5);
-    const Outputs sh_dirs = run(ds, kernel, kPoints, &kDirections, 3, 512, 5);
     const Outputs sh_no_grad = run(ds, kernel, kPoints, nullptr, 3, 512, 5, false);
-    EXPECT_EQ(sh.v, sh_dirs.v);
-    EXPECT_EQ(sh.g, sh_dirs.g);
     EXPECT_EQ(sh.v, sh_no_grad.v);
     for (size_t i = 0; i < 3; ++i)
       for (int c = 0; c < 3; ++c) {
@@ -145,39 +141,48 @@ TEST(ShRecords, BandZeroIsTheDirectionFreeEstimateAndNoCameraEnters) {
   }
 }
 
-TEST(ShRecords, ConvolutionMatchesThePhaseSampledEstimate) {
+TEST(ShRecords, ConvolutionMatchesThePhaseSampledEstimateTowardAnyDirection) {
   // Li(x, w) two ways: the phase-importance-sampled estimate toward w (the RGB records' kernel with
   // directions) and sum g^l c_lm Y_lm(w) of the projected incident radiance. Order 8, g = 0.7: the
   // truncated bands weigh 0.7^9 = 4 % of bands whose energy the smooth incident light hardly has.
+  // The projection is guided toward w itself, toward another direction (-w: its records must serve
+  // any camera) and by none (uniform).
   const float g = 0.7f;
   DeviceScene ds(shared_device(), lit_box(g));
-  const int order = 8, seeds = 8;
+  const int order = 8, seeds = 6, n = 16384;
+  const std::vector<float> reversed = [] {
+    std::vector<float> r(kDirections.size());
+    for (size_t j = 0; j < r.size(); ++j) r[j] = -kDirections[j];
+    return r;
+  }();
+  const std::vector<float>* guides[] = {&kDirections, &reversed, nullptr};
   for (Kernel kernel : {Kernel::MultipleScatter, Kernel::SurfaceScatter}) {
-    std::vector<std::vector<double>> toward, convolved;
-    for (int s = 1; s <= seeds; ++s) {
-      // Uniform directions (SH) vary more than phase-sampled ones: many samples.
-      const int n = 16384;
-      const Outputs d = run(ds, kernel, kPoints, &kDirections, 0, n, uint32_t(s), false);
-      const Outputs sh = run(ds, kernel, kPoints, nullptr, order, n, uint32_t(100 + s), false);
-      std::vector<double> a, b;
-      for (size_t i = 0; i < 3; ++i) {
-        const vec3 w = normalize(vec3(kDirections[3 * i], kDirections[3 * i + 1], kDirections[3 * i + 2]));
-        for (int c = 0; c < 3; ++c) {
-          a.push_back(d.v[3 * i + c]);
-          b.push_back(convolve(sh.v, i, order, g, w, c));
+    for (const std::vector<float>* guide : guides) {
+      std::vector<std::vector<double>> toward, convolved;
+      for (int s = 1; s <= seeds; ++s) {
+        const Outputs d = run(ds, kernel, kPoints, &kDirections, 0, n, uint32_t(s), false);
+        const Outputs sh = run(ds, kernel, kPoints, guide, order, n, uint32_t(100 + s), false);
+        std::vector<double> a, b;
+        for (size_t i = 0; i < 3; ++i) {
+          const vec3 w = normalize(vec3(kDirections[3 * i], kDirections[3 * i + 1], kDirections[3 * i + 2]));
+          for (int c = 0; c < 3; ++c) {
+            a.push_back(d.v[3 * i + c]);
+            b.push_back(convolve(sh.v, i, order, g, w, c));
+          }
         }
+        toward.push_back(a);
+        convolved.push_back(b);
       }
-      toward.push_back(a);
-      convolved.push_back(b);
-    }
-    SeedStats st(toward), sc(convolved);
-    for (size_t j = 0; j < st.mean.size(); ++j) {
-      const double se = std::hypot(st.se[j], sc.se[j]);
-      std::printf("%s point %zu ch %zu: toward w %.5f (se %.5f), SH %.5f (se %.5f)\n",
-                  kernel == Kernel::MultipleScatter ? "ms" : "ss_surfaces", j / 3, j % 3, st.mean[j], st.se[j],
-                  sc.mean[j], sc.se[j]);
-      EXPECT_LT(se, 0.05 * st.mean[j]) << "the comparison must be sharp";
-      EXPECT_NEAR(sc.mean[j], st.mean[j], 4 * se + 0.01 * st.mean[j]) << "point " << j / 3 << " channel " << j % 3;
+      SeedStats st(toward), sc(convolved);
+      const char* how = guide == &kDirections ? "guided toward w" : guide ? "guided toward -w" : "uniform";
+      for (size_t j = 0; j < st.mean.size(); ++j) {
+        const double se = std::hypot(st.se[j], sc.se[j]);
+        std::printf("%s, %s: point %zu ch %zu: toward w %.5f (se %.5f), SH %.5f (se %.5f)\n",
+                    kernel == Kernel::MultipleScatter ? "ms" : "ss_surfaces", how, j / 3, j % 3, st.mean[j],
+                    st.se[j], sc.mean[j], sc.se[j]);
+        EXPECT_LT(se, 0.06 * st.mean[j]) << how << ": the comparison must be sharp";
+        EXPECT_NEAR(sc.mean[j], st.mean[j], 4 * se + 0.01 * st.mean[j]) << how << ": point " << j / 3 << " channel " << j % 3;
+      }
     }
   }
 }

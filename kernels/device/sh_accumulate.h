@@ -8,7 +8,31 @@
 #ifndef VRC_DEVICE_SH_ACCUMULATE_H
 #define VRC_DEVICE_SH_ACCUMULATE_H
 #include "device/math.h"
+#include "device/sampling.h"
+#include "shared/phase.h"
 #include "shared/sh.h"
+
+/* Direction k of n for a projection at a point whose record was asked for toward omega (travel
+ * direction; has_omega 0: none) in a medium of asymmetry g: the odd samples from HG about omega, the
+ * even ones uniform over the sphere, u1, u2 stratified over all n. *pdf is the balance heuristic's
+ * combined density (n_uniform / 4pi + n_hg p(omega . wi)) / n, so sum f / pdf / n is an unbiased
+ * projection for every direction (the records stay valid for any camera), while the convolution
+ * toward omega, which the query that placed the record reads, gets at most twice the variance of
+ * phase sampling instead of the 4pi integral of p^2 (5.7x at g = 0.7) of uniform directions alone. */
+VRC_FN float3 vrc_sh_sample_direction(int k, int n, float u1, float u2, float3 omega, float g, int has_omega,
+                                      float* pdf) {
+  const int n_hg = has_omega ? n / 2 : 0;
+  const float f_hg = (float)n_hg / (float)n, f_uniform = 1.0f - f_hg;
+  float3 wi;
+  if (n_hg > 0 && (k & 1)) {
+    wi = vrc_sample_hg(u1, u2, omega, g);
+  } else {
+    float c = 1.0f - 2.0f * u1, sn = sqrt(fmax(0.0f, 1.0f - c * c)), phi = 2.0f * VRC_PI * u2;
+    wi = (float3)(sn * cos(phi), sn * sin(phi), c);
+  }
+  *pdf = f_uniform * VRC_INV_4PI + (n_hg > 0 ? f_hg * vrc_hg_eval(dot(omega, wi), g) : 0.0f);
+  return wi;
+}
 
 VRC_FN void vrc_sh_out_zero(int order, int i, __global float4* out_value, __global float4* out_gradient) {
   const int K = vrc_sh_count(order);

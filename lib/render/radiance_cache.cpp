@@ -263,12 +263,15 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     // The noisy components' kernels project onto spherical harmonics; ss_lights (ss.cl, only with
     // direct_lights = 0) keeps the radiance toward the camera ray.
     if (comp.metric == RadiusMetric::Fixed) wo.sh = sh.get();
+    // RGB records hold the radiance toward the query's direction (which turns with the point along
+    // camera rays: eye distances); SH records hold every direction, the query's only guides their
+    // sampling (device/sh_accumulate.h).
     const bool toward_camera = anisotropic && !wo.sh;
     const size_t K = wo.sh ? size_t(wo.sh->coefficients()) : 1;
     int launch = 0;
     RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
                                    std::vector<float>& gradient, std::vector<float>& metric_out) {
-      std::vector<float> points = wave_points(at), dirs(toward_camera ? 3 * at.size() : 0),
+      std::vector<float> points = wave_points(at), dirs(anisotropic ? 3 * at.size() : 0),
           depths(toward_camera ? at.size() : 0);
       for (size_t i = 0; i < dirs.size(); ++i) dirs[i] = at[i / 3].direction[i % 3];
       for (size_t i = 0; i < depths.size(); ++i) depths[i] = at[i].depth;
@@ -277,7 +280,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       metric_out.resize(kMetricFloats * at.size());
       InScatterBatch b;
       b.points = points.data();
-      b.directions = toward_camera ? dirs.data() : nullptr;
+      b.directions = anisotropic ? dirs.data() : nullptr;
       // Camera rays from one eye: the direction at a point is a function of the point, and the
       // records' gradients follow it (records serve neighbours seen along other directions).
       b.eye_distances = toward_camera ? depths.data() : nullptr;
