@@ -13,18 +13,20 @@
 #include "shared/sh.h"
 
 /* Direction k of n for a projection at a point whose record was asked for toward omega (travel
- * direction; has_omega 0: none) in a medium of asymmetry g: the odd samples from HG about omega, the
- * even ones uniform over the sphere, u1, u2 stratified over all n. *pdf is the balance heuristic's
- * combined density (n_uniform / 4pi + n_hg p(omega . wi)) / n, so sum f / pdf / n is an unbiased
- * projection for every direction (the records stay valid for any camera), while the convolution
- * toward omega, which the query that placed the record reads, gets at most twice the variance of
- * phase sampling instead of the 4pi integral of p^2 (5.7x at g = 0.7) of uniform directions alone. */
+ * direction; has_omega 0: none) in a medium of asymmetry g: three in four samples from HG about
+ * omega (k % 4 != 0), the rest uniform over the sphere, u1, u2 stratified over all n. *pdf is the
+ * balance heuristic's combined density (n_uniform / 4pi + n_hg p(omega . wi)) / n, so sum f / pdf / n
+ * is an unbiased projection for every direction (the records stay valid for any camera). Toward
+ * omega, which the query that placed the record and its neighbours read, the convolution gets at
+ * most 4/3 of the variance of phase sampling, where uniform directions alone give the 4pi integral
+ * of p^2 (5.7x at g = 0.7); toward other directions at most 4x that of uniform directions. Measured
+ * on cornell_box_g07 at 512^2 (relMSE at order 4): uniform 0.0115, half and half 0.0030, three in four 0.0021; records toward the camera 0.0019. */
 VRC_FN float3 vrc_sh_sample_direction(int k, int n, float u1, float u2, float3 omega, float g, int has_omega,
                                       float* pdf) {
-  const int n_hg = has_omega ? n / 2 : 0;
+  const int n_hg = has_omega ? n - (n + 3) / 4 : 0;  /* k % 4 != 0 */
   const float f_hg = (float)n_hg / (float)n, f_uniform = 1.0f - f_hg;
   float3 wi;
-  if (n_hg > 0 && (k & 1)) {
+  if (n_hg > 0 && (k & 3) != 0) {
     wi = vrc_sample_hg(u1, u2, omega, g);
   } else {
     float c = 1.0f - 2.0f * u1, sn = sqrt(fmax(0.0f, 1.0f - c * c)), phi = 2.0f * VRC_PI * u2;

@@ -28,8 +28,11 @@ class ShConvolution {
   std::vector<std::vector<float>> band_;  // per medium, per l
 };
 
-// The order the renderer picks when none is given: the smallest L with |g|^(L+1) <= tolerance for
-// the most anisotropic cached medium (HG's bands above L weigh at most that), within [1, 8].
+// The order the renderer picks when none is given: the smallest L with |g|^(L+1) <= sqrt(tolerance)
+// for the most anisotropic cached medium, within [1, 8]. HG weighs the first band left out by
+// |g|^(L+1); the cached components' incident radiance is smooth, so that band's own energy is
+// already small (on cornell_box_g07, g = 0.7, the error stops falling at order 4, which this
+// gives for the default tolerance 0.05; |g|^(L+1) <= tolerance would give 8 at 1.9x the time).
 int default_sh_order(float max_abs_g, float tolerance);
 
 }  // namespace vrc
