@@ -69,7 +69,8 @@ def main():
                         "--scenes-dir", os.path.join(a.work, "scenes"), "--out-dir", a.work, name], check=True)
     ref = load_exr(ref_path)
     with open(os.path.join(a.work, f"{name}_reference.json")) as f:
-        var_ref = json.load(f)["relmse_reference"]
+        made = json.load(f)
+    var_ref, ref_spp = made["relmse_reference"], made["spp"]
     big = os.path.join(a.work, f"{name}_{a.width}.json")
     scene_at(a.scene, a.width, big)
     rows = []
@@ -94,7 +95,7 @@ def main():
                      img.mean() / ref.mean()))
         print(f"sh_order {label}: relMSE {e:.3g}, {st['time_s']:.1f} s", file=sys.stderr)
     print(f"{name}, {a.width} px across box-filtered to {a.compare}, rc {a.spp} spp, reference Mitsuba 3 "
-          f"{a.ref_spp} spp (noise {var_ref:.2g} subtracted)\n")
+          f"{ref_spp} spp (noise {var_ref:.2g} subtracted)\n")
     print("| sh_order | relMSE | FLIP | time s | kernels s | lookup s | bytes/record | records | mean/ref |")
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
