@@ -36,7 +36,7 @@ void ShConvolution::basis(int medium, const vec3& w, float* out) const {
 
 int default_sh_order(float max_abs_g, float tolerance) {
   const double bound = std::sqrt(double(tolerance));
-  int order = 1;
+  int order = kMinDefaultShOrder;
   while (order < ShConvolution::kMaxOrder && std::pow(double(max_abs_g), order + 1) > bound) ++order;
   return order;
 }
