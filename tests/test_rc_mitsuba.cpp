@@ -25,10 +25,11 @@ namespace {
 class RcMitsubaAgreement : public ::testing::TestWithParam<const char*> {};
 
 // Options a scene needs beyond the defaults. spot_forward_fog (a spot seen through g = 0.8 fog):
-// multiple scattering is a third of its image, and its records' noise at 256 walks each moved the
-// image mean by +-4 % between seeds (at 1024: +-1 %, relMSE 0.0105 -> 0.008).
+// multiple scattering is a third of its image, held by a few hundred records, whose noise at 256
+// walks each moved the image mean by +-4 % between seeds (SH order 8: 1024 walks, mean +1.7 %,
+// relMSE 0.0071; 2048 walks, +1.0 %, 0.0055).
 std::map<std::string, int> scene_options(const std::string& name) {
-  if (name == "spot_forward_fog") return {{"record_samples_ms", 1024}};
+  if (name == "spot_forward_fog") return {{"record_samples_ms", 2048}};
   return {};
 }
 

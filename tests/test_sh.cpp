@@ -239,9 +239,10 @@ TEST(SphericalHarmonics, ConvolvedBasisAndDefaultOrder) {
   for (int l = 0; l <= 3; ++l)
     for (int m = -l; m <= l; ++m)
       EXPECT_NEAR(b[vrc_sh_index(l, m)], fp64::vrc_sh_hg_band(l, 3, 0.6, s) * Y[vrc_sh_index(l, m)], 1e-6);
-  // |g|^(L+1) <= sqrt(tolerance), at least 3.
-  EXPECT_EQ(default_sh_order(0.7f, 0.05f), 4);
-  EXPECT_EQ(default_sh_order(0.8f, 0.05f), 6);
+  // |g|^(L+1) <= tolerance^(2/3), at least 3.
+  EXPECT_EQ(default_sh_order(0.7f, 0.05f), 5);
+  EXPECT_EQ(default_sh_order(0.8f, 0.05f), 8);
+  EXPECT_EQ(default_sh_order(0.6f, 0.05f), 3);
   EXPECT_EQ(default_sh_order(0.5f, 0.05f), 3);
   EXPECT_EQ(default_sh_order(0.3f, 0.05f), 3);
   EXPECT_EQ(default_sh_order(-0.5f, 0.05f), 3);

@@ -35,7 +35,7 @@ void ShConvolution::basis(int medium, const vec3& w, float* out) const {
 }
 
 int default_sh_order(float max_abs_g, float tolerance) {
-  const double bound = std::sqrt(double(tolerance));
+  const double bound = std::pow(double(tolerance), 2.0 / 3.0);
   int order = kMinDefaultShOrder;
   while (order < ShConvolution::kMaxOrder && std::pow(double(max_abs_g), order + 1) > bound) ++order;
   return order;

@@ -28,13 +28,16 @@ class ShConvolution {
   std::vector<std::vector<float>> band_;  // per medium, per l
 };
 
-// The order the renderer picks when none is given: the smallest L with |g|^(L+1) <= sqrt(tolerance)
-// for the most anisotropic cached medium, within [3, 8]. HG weighs the first band left out by
-// |g|^(L+1); the cached components' incident radiance is smooth, so that band's own energy is
-// already small (on cornell_box_g07, g = 0.7, the error stops falling at order 4, which this
-// gives for the default tolerance 0.05; |g|^(L+1) <= tolerance would give 8 at 1.9x the time).
-// Below 3 the truncation showed even at |g| = 0.5 (backscatter_fog, g = -0.5, 64^2: relMSE
-// 0.00054 at order 2, 0.00037 at 3, 0.00035 at 4), and order 3 costs little more than 1.
+// The order the renderer picks when none is given: the smallest L with
+// |g|^(L+1) <= tolerance^(2/3) for the most anisotropic cached medium, within [3, 8]. HG weighs
+// the first band left out by |g|^(L+1); the cached components' incident radiance is smooth, so
+// that band's own energy is already small, and the bound can be looser than the tolerance
+// (|g|^(L+1) <= tolerance would give 8 at g = 0.7, where the error stops falling at order 4:
+// cornell_box_g07 at 512^2). Measured at the default tolerance 0.05 (bound 0.136): g = 0.7 gets 5;
+// g = 0.8 gets 8, which spot_forward_fog needs (rc/Mitsuba relMSE 0.0120 at order 6, 0.0071 at 8);
+// a bound of sqrt(tolerance) gave it 6. Below 3 the truncation showed even at |g| = 0.5
+// (backscatter_fog, g = -0.5, 64^2: relMSE 0.00054 at order 2, 0.00037 at 3, 0.00035 at 4), and
+// order 3 costs little more than 1.
 constexpr int kMinDefaultShOrder = 3;
 int default_sh_order(float max_abs_g, float tolerance);
 
