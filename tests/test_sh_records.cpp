@@ -400,3 +400,46 @@ TEST(ShRecords, GatherRaysReadSphericalHarmonicRecordsInAnisotropicFog) {
   EXPECT_NEAR(rc.mean() / pt.mean(), 1.0, 0.02);
   EXPECT_NEAR(rc.mean(26, 32) / pt.mean(26, 32), 1.0, 0.05) << "the floor in front of the box";
 }
+
+TEST(ShRecords, AMovedCameraReusesTheSphericalHarmonicRecords) {
+  // SH records hold every direction: after the camera moves (same content), rc reads the kept
+  // records toward the new rays and agrees with a fresh render; camera-direction records
+  // (sh_order -1) are never kept.
+  auto at = [](vec3 origin) {
+    Scene s;
+    load_scene_json(s, fog_box_on_floor(0.6f), ".");
+    s.camera.width = s.camera.height = 24;
+    s.camera.origin = origin;
+    return std::make_shared<DeviceScene>(shared_device(), s);
+  };
+  auto a = at(vec3(0, 2.5f, 6)), b = at(vec3(1.5f, 2.0f, 5.5f));
+  ASSERT_EQ(a->content_hash(), b->content_hash());
+  auto reused = [](const Renderer& r) {
+    return nlohmann::json::parse(r.stats_json())["cache"]["reused_records"].get<double>();
+  };
+  for (int order : {4, -1}) {
+    Renderer kept(shared_device(), "rc");
+    kept.set_int("sh_order", order);
+    kept.set_int("spp", 4);
+    kept.set_scene(a);
+    kept.render();
+    kept.set_scene(b);
+    kept.render();
+    if (order < 0) {
+      EXPECT_EQ(reused(kept), 0.0);
+      continue;
+    }
+    EXPECT_GT(reused(kept), 0.0);
+    Renderer fresh(shared_device(), "rc");
+    fresh.set_int("sh_order", order);
+    fresh.set_int("spp", 4);
+    fresh.set_scene(b);
+    fresh.render();
+    double sa = 0, sb = 0;
+    for (size_t i = 0; i < fresh.framebuffer().size(); ++i) {
+      sa += kept.framebuffer()[i];
+      sb += fresh.framebuffer()[i];
+    }
+    EXPECT_NEAR(sa / sb, 1.0, 0.03);
+  }
+}
