@@ -26,7 +26,14 @@
  * the factors of shared/light_terms.h and the optical-depth gradient of vrc_optical_depth, divided by
  * pdf_area (a constant: unbiased for the gradient of the expectation). What this leaves out are the
  * silhouette terms: where, seen from x, one surface occludes another (or a surface ends against the
- * empty background) with a different radiance behind its outline, moving x moves the outline. */
+ * empty background) with a different radiance behind its outline, moving x moves the outline.
+ *
+ * sh_order > 0 (anisotropic media, the radiance cache's spherical-harmonic records): the incident
+ * radiance L_in(wi) = L_r Tr cos_y / r^2 / pdf_area (no phase function: the lookup applies it) is
+ * projected onto the basis up to that order, directions from vrc_sh_sample_direction (uniform, and
+ * with a direction also HG about it: the query's direction only guides the sampling), outputs as
+ * device/sh_accumulate.h lays them out. In the area domain wi
+ * turns with x, and so does each Y_k(wi): its gradient enters the coefficients' gradients. */
 #include "shared/types.h"
 #include "shared/rng.h"
 #include "shared/stratify.h"
@@ -38,6 +45,7 @@
 #include "device/lights.h"
 #include "device/ss_accumulate.h"
 #include "device/ss_query.h"
+#include "device/sh_accumulate.h"
 
 /* The random streams of this kernel are those of ss.cl for the same (point, sample, seed) with this
  * tag in the seed's upper 32 bits, so that the two components' errors are independent. */
@@ -89,12 +97,19 @@ VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_tria
 __kernel void vrc_surface_scatter(VRC_SCENE_PARAMS,
                                   __global const float4* points, __global const float4* directions,
                                   int has_directions, int count, int samples, uint seed, __global float4* out_value,
-                                  __global float4* out_gradient, __global float4* out_metric) {
+                                  __global float4* out_gradient, __global float4* out_metric, int sh_order) {
   int i = get_global_id(0);
   if (i >= count) return;
   vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
 
-  const vrc_ss_query q = vrc_ss_query_load(&s, points, directions, has_directions, i);
+  vrc_ss_query q = vrc_ss_query_load(&s, points, directions, has_directions, i);
+  /* Spherical harmonics hold the incident radiance of every direction: the phase function is left
+   * to the lookup (here the constant 1/4pi, undone below), the direction only guides the sampling. */
+  if (sh_order > 0) {
+    q.isotropic = 1;
+    q.eye_distance = 0.0f;
+    vrc_sh_out_zero(sh_order, i, out_value, out_gradient);
+  }
   const float3 x = q.x;
   const int medium = q.medium;
   vrc_ss_accum acc = vrc_ss_accum_zero();
@@ -111,7 +126,9 @@ __kernel void vrc_surface_scatter(VRC_SCENE_PARAMS,
       /* The direction and its solid-angle density. */
       float3 wi;
       float pdf_omega;
-      if (q.isotropic) {
+      if (sh_order > 0) {
+        wi = vrc_sh_sample_direction(k, samples, u1, u2, q.omega, q.g, has_directions && q.medium >= 0, &pdf_omega);
+      } else if (q.isotropic) {
         float c = 1.0f - 2.0f * u1, sn = sqrt(fmax(0.0f, 1.0f - c * c)), phi = 2.0f * VRC_PI * u2;
         wi = (float3)(sn * cos(phi), sn * sin(phi), c);
         pdf_omega = VRC_INV_4PI;
@@ -143,8 +160,16 @@ __kernel void vrc_surface_scatter(VRC_SCENE_PARAMS,
       /* y is the first surface along wi: the connection stops just short of it (a block would be
        * rounding at a crossing; visibility is held, the sample is dropped). */
       if (!vrc_optical_depth(&s, x, wi, r, 0, vrc_leave_tmin(tri, wi), medium, &tau, dtau)) continue;
-      vrc_ss_accumulate(&acc, f, tau, dtau, Lr, 1.0f / (pdf_area * (float)samples), wi, r, 1);
+      const float weight = 1.0f / (pdf_area * (float)samples);
+      if (!vrc_ss_accumulate(&acc, f, tau, dtau, Lr, weight, wi, r, 1) || sh_order <= 0) continue;
+      /* f holds the isotropic phase 1/4pi: times 4pi, the sample is L_in(wi) over its pdf. */
+      float3 v, gs[3];
+      vrc_ss_sample(f, tau, dtau, Lr, 4.0f * VRC_PI * weight, &v, gs);
+      vrc_sh_accumulate(sh_order, i, wi, v, gs, 1.0f / r, out_value, out_gradient);
     }
   }
-  vrc_ss_accum_store(&acc, i, out_value, out_gradient, out_metric);
+  if (sh_order > 0)
+    vrc_ss_accum_store_metric(&acc, i, out_metric);
+  else
+    vrc_ss_accum_store(&acc, i, out_value, out_gradient, out_metric);
 }

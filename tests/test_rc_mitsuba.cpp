@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include "device/device.h"
 #include "io/image_io.h"
@@ -22,6 +23,15 @@ using namespace vrc;
 namespace {
 
 class RcMitsubaAgreement : public ::testing::TestWithParam<const char*> {};
+
+// Options a scene needs beyond the defaults. spot_forward_fog (a spot seen through g = 0.8 fog):
+// multiple scattering is a third of its image, held by a few hundred records, whose noise at 256
+// walks each moved the image mean by +-4 % between seeds (SH order 8: 1024 walks, mean +1.7 %,
+// relMSE 0.0071; 2048 walks, +1.0 %, 0.0055).
+std::map<std::string, int> scene_options(const std::string& name) {
+  if (name == "spot_forward_fog") return {{"record_samples_ms", 2048}};
+  return {};
+}
 
 TEST_P(RcMitsubaAgreement, CompleteRadianceCacheMatchesMitsubaVolpath) {
   const std::string root = VRC_SOURCE_DIR, name = GetParam();
@@ -42,6 +52,7 @@ TEST_P(RcMitsubaAgreement, CompleteRadianceCacheMatchesMitsubaVolpath) {
     Renderer r(device, "rc");
     r.set_int("spp", 8);
     r.set_int("seed", 77 + k);
+    for (const auto& [option, value] : scene_options(name)) r.set_int(option, value);
     r.set_scene(scene);
     r.render();
     half[k] = r.framebuffer();
@@ -69,7 +80,7 @@ TEST_P(RcMitsubaAgreement, CompleteRadianceCacheMatchesMitsubaVolpath) {
 INSTANTIATE_TEST_SUITE_P(Scenes, RcMitsubaAgreement, ::testing::Values("fog_point", "spot_sphere", "camera_in_fog", "cornell_aniso",
                                                                              "spot_fog_floor", "dense_block", "many_lights_fog",
                                                                              "cornell_box_g07", "area_outside", "smoke_point",
-                                                                             "smoke_box_area"),
+                                                                             "smoke_box_area", "backscatter_fog", "spot_forward_fog"),
                          [](const ::testing::TestParamInfo<const char*>& info) { return std::string(info.param); });
 
 }  // namespace

@@ -8,6 +8,9 @@ void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char
   Device& device = scene.device();
   const size_t n = batch.count;
   if (n == 0) return;
+  // Values per point: 1, or the spherical-harmonic coefficients (InScatterBatch::sh_order); the
+  // caller's device buffers (batch.device) are sized for them.
+  const size_t K = size_t(batch.sh_order + 1) * size_t(batch.sh_order + 1), nk = n * K;
   const InScatterDeviceIO* io = batch.device;
   const bool has_dirs = io ? io->directions != nullptr : batch.directions != nullptr;
   Buffer points_buf, dirs_buf, value_buf, grad_buf;
@@ -18,8 +21,8 @@ void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char
       for (size_t i = 0; i < n; ++i) dirs[i].s[3] = batch.eye_distances[i];
     points_buf = Buffer::upload(device, points);
     dirs_buf = Buffer::upload(device, dirs);
-    value_buf = Buffer(device, n * sizeof(cl_float4));
-    grad_buf = Buffer(device, 3 * n * sizeof(cl_float4));
+    value_buf = Buffer(device, nk * sizeof(cl_float4));
+    grad_buf = Buffer(device, 3 * nk * sizeof(cl_float4));
   } else if (!has_dirs) {
     dirs_buf = Buffer(device, sizeof(cl_float4));  // never read: has_directions is 0
   }
@@ -43,11 +46,11 @@ void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char
   for (const cl_int& e : extra) k.set(sizeof(cl_int), &e);
   k.run(n);
   if (io) return;  // the results stay on the device
-  std::vector<cl_float4> v(n), g(gradient ? 3 * n : 0), m(metric ? 2 * n : 0);
-  value_buf.read(device, v.data(), n * sizeof(cl_float4));
-  if (gradient) grad_buf.read(device, g.data(), 3 * n * sizeof(cl_float4));
+  std::vector<cl_float4> v(nk), g(gradient ? 3 * nk : 0), m(metric ? 2 * n : 0);
+  value_buf.read(device, v.data(), nk * sizeof(cl_float4));
+  if (gradient) grad_buf.read(device, g.data(), 3 * nk * sizeof(cl_float4));
   if (metric) metric_buf.read(device, m.data(), 2 * n * sizeof(cl_float4));
-  for (size_t i = 0; i < n; ++i)
+  for (size_t i = 0; i < nk; ++i)
     for (int c = 0; c < 3; ++c) {
       value[3 * i + c] = v[i].s[c];
       if (gradient)

@@ -49,6 +49,12 @@ class SceneKernel {
   cl_uint arg_ = 0, buffers_ = 0;
 };
 
+// The build options of a spherical-harmonic projection (batch.sh_order > 0) whose caller reads no
+// gradient: the kernel then forms none (device/sh_accumulate.h).
+inline std::string sh_build_options(const InScatterBatch& batch, const float* gradient) {
+  return batch.sh_order > 0 && !gradient ? "-DVRC_SH_NO_GRADIENT" : "";
+}
+
 // 3 floats per element to float4 (w = 0), the layout of the kernels' point and direction buffers.
 inline std::vector<cl_float4> to_float4(const float* xyz, size_t n) {
   std::vector<cl_float4> out(n);
@@ -58,7 +64,8 @@ inline std::vector<cl_float4> to_float4(const float* xyz, size_t n) {
 
 // Runs a point-batch kernel of the common signature — scene arguments, points, directions (w: eye
 // distance), has_directions, count, samples, seed, value, gradient, metric, then `extra` ints — and
-// reads its outputs back in the layouts of single_scatter_device (gradient and metric may be null).
+// reads its outputs back in the layouts of single_scatter_device (gradient and metric may be null),
+// with batch.sh_order > 0 for every spherical-harmonic coefficient of every point.
 // `options`: the program's build options (kernels that skip work nobody reads when told so by a define).
 void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char* kernel, const InScatterBatch& batch,
                           float* value, float* gradient, float* metric, std::initializer_list<cl_int> extra = {},

@@ -30,6 +30,10 @@ struct InScatterBatch {
   size_t count = 0;
   int samples = 16;                   // light samples per point
   uint32_t seed = 0;
+  // > 0 (ms.cl and ss_surfaces.cl only): the incident radiance projected onto spherical harmonics up
+  // to this order (directions ignored), K = (order + 1)^2 coefficients per point: value 3 K and
+  // gradient 9 K per point, coefficient by coefficient in the layouts below.
+  int sh_order = 0;
   // Set: points, directions and eye_distances above are unused, and the value and gradient
   // pointers of the calls below may be null (the results are in device->value and ->gradient).
   const InScatterDeviceIO* device = nullptr;
