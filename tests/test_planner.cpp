@@ -2,6 +2,7 @@
 // (tests/scenes/plan_*.json): what it skips changes the image by less than the tolerance when
 // forced on, what it keeps changes it by more when forced off; the C API's plan query and forces.
 #include <gtest/gtest.h>
+#include "cache/sh_convolution.h"
 
 #include <cmath>
 #include <map>
@@ -120,15 +121,20 @@ TEST(Planner, IsotropicMediaGetRgbRecords) {
   EXPECT_EQ(sh["method"], "rgb");
   EXPECT_EQ(sh["estimate"].get<double>(), 0.0);
   EXPECT_NE(sh["reason"].get<std::string>().find("g = 0"), std::string::npos) << sh.dump();
-  // Anisotropic: still RGB (no SH records yet), and the plan says so.
+  // Anisotropic: SH records of the order the renderer uses, and the plan says so; sh_order = -1
+  // keeps camera-direction RGB records.
   Scene s = load("plan_thin_point", 32)->scene();
   s.media[0].g = 0.5f;
   Renderer r(test::shared_device(), "rc");
   r.set_scene(std::make_shared<DeviceScene>(test::shared_device(), s));
   const nlohmann::json plan = nlohmann::json::parse(r.plan().json());
-  EXPECT_EQ(effect(plan, "sh")["method"], "rgb");
+  EXPECT_TRUE(effect(plan, "sh")["enabled"].get<bool>());
+  EXPECT_EQ(effect(plan, "sh")["method"], "sh order " + std::to_string(rc_sh_order(0.5f, 0, 0.05f)));
   EXPECT_NEAR(effect(plan, "sh")["estimate"].get<double>(), 0.5, 1e-6);
-  EXPECT_NE(effect(plan, "sh")["reason"].get<std::string>().find("not implemented"), std::string::npos);
+  r.set_int("sh_order", -1);
+  const nlohmann::json rgb = nlohmann::json::parse(r.plan().json());
+  EXPECT_EQ(effect(rgb, "sh")["method"], "rgb");
+  EXPECT_NE(effect(rgb, "sh")["reason"].get<std::string>().find("sh_order = -1"), std::string::npos);
 }
 
 TEST(Planner, NoMediaNoCaches) {

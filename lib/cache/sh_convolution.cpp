@@ -41,4 +41,16 @@ int default_sh_order(float max_abs_g, float tolerance) {
   return order;
 }
 
+float max_cached_anisotropy(const std::vector<float>& g, float cache_max_g) {
+  float best = 0.0f;
+  for (float gi : g)
+    if (!fp64::vrc_hg_is_isotropic(gi) && std::fabs(gi) <= cache_max_g) best = std::max(best, std::fabs(gi));
+  return best;
+}
+
+int rc_sh_order(float max_cached_anisotropy, int sh_option, float tolerance) {
+  if (max_cached_anisotropy <= 0.0f || sh_option < 0) return 0;
+  return sh_option > 0 ? sh_option : default_sh_order(max_cached_anisotropy, tolerance);
+}
+
 }  // namespace vrc

@@ -41,4 +41,12 @@ class ShConvolution {
 constexpr int kMinDefaultShOrder = 3;
 int default_sh_order(float max_abs_g, float tolerance);
 
+// The largest |g| among the media rc caches (|g| <= cache_max_g) that are not isotropic: what SH
+// records must resolve (0: every cached medium is isotropic).
+float max_cached_anisotropy(const std::vector<float>& g, float cache_max_g);
+// rc's record order: 0 (RGB records) without an anisotropic cached medium or with sh_order = -1,
+// else sh_order when given (> 0), else default_sh_order. The renderer and the planner's report
+// both take it from here.
+int rc_sh_order(float max_cached_anisotropy, int sh_option, float tolerance);
+
 }  // namespace vrc

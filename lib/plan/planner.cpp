@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include "api/error.h"
+#include "cache/sh_convolution.h"
 #include "plan/light_reach.h"
 #include "plan/pilot.h"
 #include "scene/device_scene.h"
@@ -366,18 +367,25 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     plan.overrides["surface_cache"] = surface_cached ? 1 : 0;
     if (surface_cached && int(options.at("surface_depth")) < 2) plan.overrides["surface_depth"] = 1024;
   }
-  {  // records: SH or RGB
+  {  // records: SH or RGB, the order the renderer will use (cache/sh_convolution.h)
+    std::vector<float> medium_g;
+    for (const vrc_medium& m : scene.media) medium_g.push_back(m.g);
+    const float anisotropy = max_cached_anisotropy(medium_g, cache_max_g);
+    const int order = rc_sh_order(anisotropy, int(option("sh_order", 0)), float(option("tolerance", 0.05)));
     Effect e;
     e.name = "sh";
-    e.enabled = false;
-    e.method = "rgb";
+    e.enabled = order > 0;
+    e.method = order > 0 ? "sh order " + std::to_string(order) : "rgb";
     e.estimate = max_cached_g;
     e.numbers["max_abs_g"] = max_g;
     e.numbers["cache_max_g"] = cache_max_g;
+    e.numbers["sh_order"] = order;
     e.reason = !media ? "no media: no medium records"
-               : max_cached_g == 0.0 ? "g = 0: isotropic, direction-free RGB records"
-                                     : "SH records not implemented: media with |g| <= cache_max_g cached as RGB for the "
-                                       "camera direction";
+               : anisotropy <= 0.0f ? "g = 0: isotropic, direction-free RGB records"
+               : order > 0 ? "anisotropic cached media (|g| up to " + num(anisotropy) +
+                                 "): spherical-harmonic records of order " + std::to_string(order) +
+                                 ", read toward each query's direction"
+                           : "sh_order = -1: RGB records for the camera direction in anisotropic media";
     if (path_traced_medium) e.reason += "; |g| > cache_max_g path traced";
     plan.effects.push_back(e);
   }

@@ -120,16 +120,10 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // (cache/sh_convolution.h), read toward each query's own direction: camera and gather rays alike.
   // Scenes whose cached media are all isotropic keep RGB records.
   const float cache_max_g = float(options.at("cache_max_g"));
-  float sh_max_g = 0.0f;
   std::vector<float> medium_g;
-  for (const vrc_medium& m : scene.media) {
-    medium_g.push_back(m.g);
-    if (!fp64::vrc_hg_is_isotropic(m.g) && std::fabs(m.g) <= cache_max_g) sh_max_g = std::max(sh_max_g, std::fabs(m.g));
-  }
-  const int sh_option = int(options.at("sh_order"));
-  const int sh_order = sh_max_g <= 0.0f || sh_option < 0 ? 0
-                       : sh_option > 0                   ? sh_option
-                                                         : default_sh_order(sh_max_g, float(options.at("tolerance")));
+  for (const vrc_medium& m : scene.media) medium_g.push_back(m.g);
+  const int sh_order = rc_sh_order(max_cached_anisotropy(medium_g, cache_max_g), int(options.at("sh_order")),
+                                   float(options.at("tolerance")));
   std::unique_ptr<ShConvolution> sh;
   if (sh_order > 0) sh = std::make_unique<ShConvolution>(sh_order, medium_g);
   // Single scattering from the lights along the camera (and gather) segments: a light connection
