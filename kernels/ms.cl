@@ -167,7 +167,7 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
         const bool scatter = f.scatter;
         const float ta = f.t, pdf_a = f.pdf;
         const float3 tr_a = f.tr;
-        const float3 sigma_s = scatter ? vrc_sigma_s_at(s, medium, o + ta * d) : (float3)(0.0f);
+        const float3 sigma_s = f.sigma_s;
         if (light_count > 0) {
           float pmf;
           __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];

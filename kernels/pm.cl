@@ -122,7 +122,7 @@ VRC_FN int vrc_pm_trace(const vrc_scene* s, int i, uint seed, float scale, int m
       } else {
         vrc_free_flight f = vrc_sample_free_flight(s, medium, o, d, hit.t, &rng);
         if (f.scatter) {
-          beta *= f.tr * vrc_sigma_s_at(s, medium, o + f.t * d) / f.pdf;
+          beta *= f.tr * f.sigma_s / f.pdf;
           o += f.t * d;
           if (depth > 0) {
             if (out) {

@@ -215,13 +215,13 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
               /* An area light: stop short of its own plane's rounding. */
               float dist = vrc_shadow_length(s, l, &ls, x);
               float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium, rng);
-              L += beta * (tr_a * vrc_sigma_s_at(s, medium, x) / pdf_a) * ph * ls.L * tr_l * (w / pmf);
+              L += beta * (tr_a * f.sigma_s / pdf_a) * ph * ls.L * tr_l * (w / pmf);
             }
           }
         }
 
         if (scatter) {
-          beta *= tr_a * vrc_sigma_s_at(s, medium, o + ta * d) / pdf_a;
+          beta *= tr_a * f.sigma_s / pdf_a;
           o += ta * d;
           ++n_scatter;
           if (++depth == lim.max_depth && counters) atomic_inc(&counters[VRC_PT_COUNT_MAX_DEPTH]);

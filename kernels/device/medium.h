@@ -73,13 +73,15 @@ VRC_FN float3 vrc_segment_sigma_t(const vrc_scene* s, int m, float3 o, float3 d,
  * probability mean(sigma_t(x)) / mu, and the weights that keep every channel unbiased are
  * sigma_t / mean(sigma_t) (real) and (mu - sigma_t) / mean(mu - sigma_t) (null), each at most 3, all
  * 1 when sigma_t is grey. tr then holds the null weights times pdf / mean(sigma_t(x)) (scatter), or
- * the null weights with p_pass = 1 (passed), pdf being vrc_grid_distance_pdf. */
+ * the null weights with p_pass = 1 (passed), pdf being vrc_grid_distance_pdf. sigma_s: sigma_s at the
+ * collision (scatter only), from the density the tracking already read there. */
 typedef struct {
   float t;
   int scatter;
   float3 tr;
   float pdf;
   float p_pass;
+  float3 sigma_s;
 } vrc_free_flight;
 
 VRC_FN vrc_free_flight vrc_grid_free_flight(const vrc_scene* s, __global const vrc_medium* M, float3 o, float3 d,
@@ -89,6 +91,7 @@ VRC_FN vrc_free_flight vrc_grid_free_flight(const vrc_scene* s, __global const v
   f.scatter = 0;
   f.pdf = 0.0f;
   f.p_pass = 1.0f;
+  f.sigma_s = (float3)(0.0f);
   float3 k = vrc_f3(M->sigma_t), W = (float3)(1.0f);
   float kmax = vrc_max3(k);
   vrc_grid_sampler gs = vrc_grid_sampler_make(s, M);
@@ -101,11 +104,13 @@ VRC_FN vrc_free_flight vrc_grid_free_flight(const vrc_scene* s, __global const v
     for (float t = ta;;) {
       t -= log(1.0f - vrc_rng_float(rng)) / mu;
       if (!(t < tb)) break;
-      float3 sig = k * vrc_grid_density(&gs, o + t * d, 0);
+      float dens = vrc_grid_density(&gs, o + t * d, 0);
+      float3 sig = k * dens;
       float mean = vrc_mean3(sig);
       if (vrc_rng_float(rng) * mu < mean) {
         f.t = t;
         f.scatter = 1;
+        f.sigma_s = vrc_f3(M->sigma_s) * dens;
         f.pdf = vrc_grid_distance_pdf(s, M, o, d, t);
         f.tr = W * (f.pdf / mean);
         return f;
@@ -128,6 +133,7 @@ VRC_FN vrc_free_flight vrc_sample_free_flight(const vrc_scene* s, int m, float3 
   f.tr = vrc_medium_tr(s, m, f.scatter ? f.t : tmax);
   f.pdf = vrc_distance_pdf(sigma_t, f.tr);
   f.p_pass = vrc_mean3(f.tr);
+  f.sigma_s = vrc_f3(s->media[m].sigma_s);
   return f;
 }
 
