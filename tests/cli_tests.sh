@@ -152,17 +152,19 @@ run_good() {
   elif [[ ! -s "$dir/quiet.exr" || ! -s "$dir/quiet.png" ]]; then failed "--quiet" "images missing"
   else pass "--quiet prints nothing and writes the images"; fi
 
-  # Determinism (issue 14): the same seed on 1 and on 2 PoCL threads gives identical image bits.
-  local integ n same=1
-  for integ in pt rc; do
-    for n in 1 2; do
-      POCL_MAX_PTHREAD_COUNT=$n "$VRC" "$TINY" -o "$dir/det_${integ}_$n.exr" --integrator "$integ" --spp 2 --seed 5 -q \
-        >"$WORK/stdout" 2>"$WORK/stderr" </dev/null || same=0
-    done
+  # Determinism (issue 14): the same seed on one core (one PoCL thread, and TBB sees one CPU: the
+  # host's camera pass and waves run on one thread) and on every core with 2 PoCL threads gives
+  # identical image bits, for each integrator.
+  local integ same=1
+  for integ in pt rc pm; do
+    taskset -c 0 env POCL_MAX_PTHREAD_COUNT=1 "$VRC" "$TINY" -o "$dir/det_${integ}_1.exr" --integrator "$integ" \
+      --spp 2 --seed 5 -q >"$WORK/stdout" 2>"$WORK/stderr" </dev/null || same=0
+    POCL_MAX_PTHREAD_COUNT=2 "$VRC" "$TINY" -o "$dir/det_${integ}_2.exr" --integrator "$integ" \
+      --spp 2 --seed 5 -q >"$WORK/stdout" 2>"$WORK/stderr" </dev/null || same=0
     cmp -s "$dir/det_${integ}_1.exr" "$dir/det_${integ}_2.exr" || same=0
   done
-  if [[ $same -eq 1 ]]; then pass "1 and 2 PoCL threads give identical bits (pt, rc)"
-  else failed "determinism" "images differ between 1 and 2 PoCL threads (or a render failed)"; fi
+  if [[ $same -eq 1 ]]; then pass "1 thread on 1 core and 2 threads give identical bits (pt, rc, pm)"
+  else failed "determinism" "images differ between 1 thread on 1 core and 2 threads (or a render failed)"; fi
 
   "$VRC" --list-devices >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
   rc=$?

@@ -1,8 +1,9 @@
 // Failure paths (docs/robustness.md): a kernel that does not build, an allocation the device
 // refuses and a cancelled render each end in an error code, leave the device, scene and renderer
-// usable, and leak nothing: resident memory stays flat over many failures (after a warm-up).
+// usable, and leak nothing: the live heap stays flat over many failures (after a warm-up).
 #include <gtest/gtest.h>
 
+#include <malloc.h>
 #include <unistd.h>
 #include <cstdio>
 #include <string>
@@ -40,6 +41,28 @@ double resident_mib() {
   return double(resident) * double(sysconf(_SC_PAGESIZE)) / (1 << 20);
 }
 
+// Bytes the host heap holds for live allocations (PoCL's CPU buffers included): what a leak grows.
+// Resident memory also counts the freed pages glibc keeps for reuse, and how many it keeps after a
+// pm render (whose photon arrays are tens of MiB) depends on which thread freed what: over 20
+// cancelled pm renders it went from -3 to +17 MiB between runs with the live heap flat.
+double heap_mib() {
+  const struct mallinfo2 m = mallinfo2();
+  return double(m.uordblks + m.hblkhd) / (1 << 20);
+}
+
+// Memory at a warm-up point; grown() checks what came after it. The live heap is the leak check;
+// resident memory only catches what bypasses malloc (a driver's own mappings), with room for the
+// allocator's retained pages.
+struct Footprint {
+  double heap = heap_mib(), resident = resident_mib();
+  void expect_flat_since(const std::string& what, double heap_slack_mib) const {
+    const double dheap = heap_mib() - heap, dresident = resident_mib() - resident;
+    std::printf("[ failures ] %s: live heap %+.3f MiB, resident %+.2f MiB\n", what.c_str(), dheap, dresident);
+    EXPECT_LT(dheap, heap_slack_mib + kSlackMiB) << what << ": the live heap grew";
+    EXPECT_LT(dresident, 64.0 + kSlackMiB) << what << ": resident memory grew";
+  }
+};
+
 VRCError code_of(const std::function<void()>& f) {
   try {
     f();
@@ -74,7 +97,7 @@ TEST(FailurePaths, AKernelThatDoesNotBuildIsAnErrorAndTheDeviceStaysUsable) {
   Device& d = *shared_device();
   auto scene = fog_scene();
   const std::vector<float> before = render(scene, "pt");
-  double warm = 0.0;
+  Footprint warm;
   for (int i = 0; i < 40; ++i) {
     // A different source each time: no cache can answer it.
     const std::string source = "__kernel void broken_" + std::to_string(i) + "(__global float* x) { x[0] = ; }";
@@ -87,10 +110,9 @@ TEST(FailurePaths, AKernelThatDoesNotBuildIsAnErrorAndTheDeviceStaysUsable) {
       EXPECT_NE(e.code, VRC_ERROR_NONE);
     }
     EXPECT_NE(message.find("broken kernel"), std::string::npos) << message;
-    if (i == 9) warm = resident_mib();
+    if (i == 9) warm = Footprint();
   }
-  std::printf("[ failures ] 30 failed builds: resident %+.2f MiB\n", resident_mib() - warm);
-  EXPECT_LT(resident_mib() - warm, 16.0 + kSlackMiB) << "30 failed builds";
+  warm.expect_flat_since("30 failed builds", 1.0);
   EXPECT_EQ(render(scene, "pt"), before);
 }
 
@@ -100,13 +122,12 @@ TEST(FailurePaths, AnAllocationTheDeviceRefusesIsOutOfMemoryAndNothingLeaks) {
   ASSERT_GT(largest, 0ull);
   auto scene = fog_scene();
   const std::vector<float> before = render(scene, "rc");
-  double warm = 0.0;
+  Footprint warm;
   for (int i = 0; i < 200; ++i) {
     EXPECT_EQ(code_of([&] { Buffer b(d, size_t(largest) * 2 + 4096); }), VRC_ERROR_OUT_OF_MEMORY);
-    if (i == 19) warm = resident_mib();
+    if (i == 19) warm = Footprint();
   }
-  std::printf("[ failures ] 180 refused allocations: resident %+.2f MiB\n", resident_mib() - warm);
-  EXPECT_LT(resident_mib() - warm, 4.0 + kSlackMiB) << "180 refused allocations";
+  warm.expect_flat_since("180 refused allocations", 0.25);
   EXPECT_EQ(render(scene, "rc"), before);
 }
 
@@ -117,7 +138,7 @@ TEST(FailurePaths, ACancelledRenderLeavesTheRendererUsableAndLeaksNothing) {
     Renderer r(shared_device(), integrator);
     r.set_int("spp", 2);
     r.set_scene(scene);
-    double warm = 0.0;
+    Footprint warm;
     for (int i = 0; i < 30; ++i) {
       // Cancelled at the first progress report, or later: every stage's exit is taken.
       int calls = 0;
@@ -125,10 +146,9 @@ TEST(FailurePaths, ACancelledRenderLeavesTheRendererUsableAndLeaksNothing) {
       r.set_progress([&](double) { return calls++ < stop_at; });
       const VRCError code = code_of([&] { r.render(); });
       EXPECT_TRUE(code == VRC_ERROR_CANCELLED || code == VRC_ERROR_NONE) << integrator << " " << code;
-      if (i == 9) warm = resident_mib();
+      if (i == 9) warm = Footprint();
     }
-    std::printf("[ failures ] %s, 20 cancelled renders: resident %+.2f MiB\n", integrator, resident_mib() - warm);
-    EXPECT_LT(resident_mib() - warm, 16.0 + kSlackMiB) << integrator << ": 20 cancelled renders";
+    warm.expect_flat_since(std::string(integrator) + ", 20 cancelled renders", 1.0);
     r.set_progress(nullptr);
     r.render();
     EXPECT_EQ(r.framebuffer(), fresh) << integrator << ": a render after the cancellations";
