@@ -19,6 +19,10 @@ if(VRC_SANITIZE)
   add_link_options(-fsanitize=${VRC_SANITIZE})
   if(VRC_SANITIZE MATCHES "undefined")
     add_compile_options(-fno-sanitize-recover=undefined)
+    if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+      # Third-party header code only (the file says which, and why).
+      add_compile_options(-fsanitize-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/tests/sanitizers/ubsan_ignore.txt)
+    endif()
   endif()
 endif()
 
@@ -98,6 +102,10 @@ if(VRC_BUILD_EXAMPLES)
   add_executable(vrc-query-cl examples/c/query_cl.c)
   target_link_libraries(vrc-query-cl PRIVATE vrc OpenCL::OpenCL)
   set_target_properties(vrc-host-renderer vrc-query-cl PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+  if(VRC_SANITIZE)
+    # libvrc's UBSan checks (vptr) need the C++ part of the sanitizer runtime, which only a C++ link adds.
+    set_target_properties(vrc-minimal-c vrc-host-renderer vrc-query-cl PROPERTIES LINKER_LANGUAGE CXX)
+  endif()
   # The installed vrc-render finds the installed libvrc beside it, wherever the prefix is.
   set_target_properties(vrc-render PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
   install(TARGETS vrc-render RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

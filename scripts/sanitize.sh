@@ -1,20 +1,31 @@
 #!/usr/bin/env bash
-# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer: builds in build-asan
-# (cmake -DVRC_SANITIZE=address,undefined) and runs ctest there. Two things are left out, each
-# for a reason outside vrc: the leaks of PoCL's LLVM-based kernel compiler (tests/sanitizers/lsan.supp) and the install
-# test, whose consumer is a separate project built without ASan (it cannot load an ASan libvrc).
-# No ASan or UBSan report of vrc code is suppressed.
+# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer. One clang build,
+# build-asan, serves this script and scripts/fuzz.sh: the libFuzzer harness of the C API needs the
+# library built with the fuzzer's coverage, so every target is built with
+# -fsanitize=fuzzer-no-link,address,undefined (the coverage hooks cost the tests little: without a
+# fuzzer linked they are ASan's empty defaults). One thing is left out, for a reason outside vrc:
+# the install test, whose consumer is a separate project built without ASan (it cannot load an
+# ASan libvrc). The leaks of PoCL's LLVM-based kernel compiler are suppressed
+# (tests/sanitizers/lsan.supp); no ASan, LSan or UBSan report of vrc code is.
 #
-#   scripts/sanitize.sh [extra ctest arguments, e.g. -L hard]
+#   scripts/sanitize.sh [extra ctest arguments, e.g. -L hard]      SANITIZE_BUILD_ONLY=1: build only
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 JOBS=${JOBS:-2}
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVRC_SANITIZE=address,undefined \
-      -DVRC_BUILD_BENCH=OFF >/dev/null
+start=$(date +%s)
+# -O1 and line tables only: half the compile time of -O2 -g, and every report still names its lines.
+cmake -S . -B build-asan -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" \
+      -DVRC_SANITIZE=fuzzer-no-link,address,undefined -DVRC_FUZZ=ON -DVRC_BUILD_BENCH=OFF >/dev/null
 cmake --build build-asan -j"$JOBS"
+echo "sanitize.sh: build-asan built in $(( $(date +%s) - start )) s"
+[[ -n "${SANITIZE_BUILD_ONLY:-}" ]] && exit 0
 export ASAN_OPTIONS="detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export LSAN_OPTIONS="suppressions=$PWD/tests/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+# The Python tests load the ASan libvrc into a Python that is not: its runtime has to come first.
+export VRC_ASAN_RUNTIME="$(clang -print-file-name=libclang_rt.asan-x86_64.so)"
 cd build-asan
 start=$(date +%s)
 ctest -j"$JOBS" --output-on-failure -E '^install\.consumer$' "$@"

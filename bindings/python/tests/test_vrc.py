@@ -132,6 +132,9 @@ def rss_kib():
     return 0
 
 
+@pytest.mark.skipif("asan" in os.environ.get("LD_PRELOAD", ""),
+                    reason="under ASan (scripts/sanitize.sh) freed memory stays resident in its quarantine; "
+                           "LeakSanitizer checks the C++ tests of the same calls")
 def test_no_leak_over_1000_cycles(device):
     description = json.load(open(SCENE))
 
