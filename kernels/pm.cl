@@ -93,7 +93,13 @@ VRC_FN bool vrc_pm_emit(const vrc_scene* s, vrc_rng* rng, float3* o, float3* d, 
   }
   if (!(pdf > 0.0f)) return false;
   *o = vrc_f3(l->position);
-  *medium = l->medium;
+  if (l->medium == VRC_LIGHT_ON_BOUNDARY) {
+    /* The side of the boundary this direction leaves into, found past the crossing at t ~ 0. */
+    *tmin = 10.0f * s->info->ray_epsilon;
+    *medium = vrc_locate_medium(s, *o + *d * *tmin);
+  } else {
+    *medium = l->medium;
+  }
   *power = vrc_point_light_intensity(l, *d) / (pdf * pmf);
   return vrc_max3(*power) > 0.0f;
 }

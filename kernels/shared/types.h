@@ -79,6 +79,7 @@ typedef struct {
 #define VRC_LIGHT_SPOT 2
 #define VRC_LIGHT_DIRECTIONAL 3
 #define VRC_LIGHT_AREA 4
+#define VRC_LIGHT_ON_BOUNDARY (-2) /* vrc_light.medium of a point-like light on a medium boundary */
 
 typedef struct {
   vrc_float4 position;  /* point-like lights */
@@ -88,7 +89,8 @@ typedef struct {
   int triangle;         /* area: index into the triangle array */
   float cutoff;         /* spot, radians */
   float beam;           /* spot: beam_width, radians (compared as angles: see vrc_spot_profile) */
-  int medium;           /* point-like: the medium the light sits in (-1: vacuum), found with the media */
+  int medium;           /* point-like: the medium the light sits in (-1: vacuum), found with the media;
+                           VRC_LIGHT_ON_BOUNDARY: on a medium boundary, in one medium or another by direction */
   float inv_transition; /* spot: 1 / (cutoff - beam_width), radians */
   float pmf;            /* probability of choosing this light */
   float cdf;            /* sum of pmf up to and including this light */

@@ -261,10 +261,24 @@ void DeviceScene::build_media() {
   if (grids.empty()) grids.resize(32);
   info_.medium_count = static_cast<int>(n);
   info_.camera_medium = innermost(scene_.camera.origin, -1);
-  // Photon paths start at a point-like light in its medium: found once here, not per photon.
-  for (vrc_light& l : lights) l.medium = l.type == VRC_LIGHT_AREA || l.type == VRC_LIGHT_DIRECTIONAL
-                                             ? -1
-                                             : innermost(vec3(l.position.s[0], l.position.s[1], l.position.s[2]), -1);
+  // Photon paths start at a point-like light in its medium: found once here, not per photon. A light
+  // on a boundary (within a few ray epsilons) is in one medium for some directions and in another
+  // for the rest, and a first ray from it can miss the crossing at t ~ 0: its photons find their
+  // medium per direction (pm.cl).
+  for (vrc_light& l : lights) {
+    if (l.type == VRC_LIGHT_AREA || l.type == VRC_LIGHT_DIRECTIONAL) {
+      l.medium = -1;
+      continue;
+    }
+    const vec3 p(l.position.s[0], l.position.s[1], l.position.s[2]);
+    l.medium = innermost(p, -1);
+    const float e = 10.0f * info_.ray_epsilon;
+    for (const vec3& step : {vec3(e, 0, 0), vec3(-e, 0, 0), vec3(0, e, 0), vec3(0, -e, 0), vec3(0, 0, e), vec3(0, 0, -e)})
+      if (innermost(p + step, -1) != l.medium) {
+        l.medium = VRC_LIGHT_ON_BOUNDARY;
+        break;
+      }
+  }
 }
 
 namespace {

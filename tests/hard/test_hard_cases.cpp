@@ -1,5 +1,5 @@
 // The hard-case suite (ctest -L hard, issue 14): numerically extreme scenes, each rendered by every
-// integrator at 16x16 and checked for non-finite values (images, dropped samples, kernel outputs)
+// integrator (pt, rc, pm) at 16x16 and checked for non-finite values (images, dropped samples, kernel outputs)
 // and against a reference: a closed form, the FP64 host estimator, an invariance (scale, density,
 // an equivalent scene) or a converged pt. Small by design: the whole suite stays far under a
 // minute on 2 cores. docs/robustness.md lists the cases.
@@ -25,7 +25,7 @@ using namespace vrc::test;
 
 namespace {
 
-const char* const kIntegrators[] = {"pt", "rc"};
+const char* const kIntegrators[] = {"pt", "rc", "pm"};
 
 struct Image {
   std::vector<float> rgb;
@@ -122,12 +122,17 @@ TEST(HardCases, NearlyVacuumMediumIsTheSceneWithoutIt) {
 
 TEST(HardCases, DenseHighAlbedoMediumIsDensityIndependent) {
   // sigma_t = 1e4 at albedo 0.999: transmittance underflows within a millimetre and walks take
-  // thousands of steps. Optically semi-infinite: it looks as it does at 1e3 (same albedo).
+  // thousands of steps. Optically semi-infinite: it looks as it does at 1e3 (same albedo). pm's
+  // image is finite but not density independent: its photons fill a skin one mean free path deep
+  // and its radii are set from the map's mean density over the whole medium, so each estimate
+  // averages the skin with the dark interior (0.175 / 0.117 / 0.084 against pt's 0.226 / 0.218 /
+  // 0.217 at sigma_t 1e2 / 1e3 / 1e4; docs/robustness.md, "Not guaranteed").
   for (const char* integrator : kIntegrators) {
     const Light l = point_light(vec3(0, 2.5f, 1.5f), vec3(8));
     const double dense = render(fog_stage(vec3(1e4f), vec3(0.999f), 0.0f, {l}), integrator, 8).mean();
     const double less = render(fog_stage(vec3(1e3f), vec3(0.999f), 0.0f, {l}), integrator, 8).mean();
     ASSERT_GT(less, 0.0);
+    if (std::string(integrator) == "pm") continue;  // finite (render() checked it), not density independent
     expect_ratio(dense / less, 0.08, std::string(integrator) + ": sigma_t 1e4 / 1e3 at albedo 0.999");
   }
 }
@@ -313,4 +318,16 @@ TEST(HardCases, TheSameSeedGivesTheSameBits) {
     EXPECT_NE(std::memcmp(a.rgb.data(), c.rgb.data(), a.rgb.size() * sizeof(float)), 0)
         << integrator << ": another seed draws other samples";
   }
+}
+
+TEST(HardCases, SphericalHarmonicsOfOrderEightAtG0Point95) {
+  // The SH records' extreme: order 8 (81 coefficients per channel) in fog with g = 0.95, cached
+  // (cache_max_g raised above it) rather than path traced. Band energies of the HG kernel fall as
+  // g^l, so the truncation and the window carry most of the work here: finite, and within 10 % of pt.
+  const Scene s = fog_stage(vec3(0.6f), vec3(0.9f), 0.95f, {point_light(vec3(0.4f, 1.2f, -0.6f), vec3(4))});
+  const Image rc = render(s, "rc", 4, {{"sh_order", 8}, {"cache_max_g", 0.99}});
+  EXPECT_EQ(rc.stats["sh_order"], 8);
+  const double pt = render(s, "pt", 256).mean();
+  ASSERT_GT(pt, 0.0);
+  expect_ratio(rc.mean() / pt, 0.1, "sh order 8, g 0.95: rc / pt");
 }
