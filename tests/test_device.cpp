@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "api/error.h"
+#include "core/error.h"
 #include "device/device.h"
 
 using namespace vrc;

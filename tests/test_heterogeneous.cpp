@@ -10,7 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include "api/error.h"
+#include "core/error.h"
 #include "device/device.h"
 #include "reference/image_metrics.h"
 #include "render/renderer.h"

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "api/error.h"
+#include "core/error.h"
 #include "io/image_io.h"
 #include "vrc.h"
 

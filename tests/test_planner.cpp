@@ -8,7 +8,7 @@
 #include <map>
 #include <string>
 #include <nlohmann/json.hpp>
-#include "api/error.h"
+#include "core/error.h"
 #include "plan/plan.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"

@@ -10,7 +10,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <random>
-#include "api/error.h"
+#include "core/error.h"
 #include "device/device.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"

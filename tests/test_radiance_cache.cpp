@@ -6,7 +6,7 @@
 #include <tbb/global_control.h>
 #include <cmath>
 #include <random>
-#include "api/error.h"
+#include "core/error.h"
 #include "cache/record_cache.h"
 #include "cache/radius.h"
 #include "device/device.h"

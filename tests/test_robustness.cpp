@@ -12,7 +12,7 @@
 #include <fstream>
 #include <string>
 #include <nlohmann/json.hpp>
-#include "api/error.h"
+#include "core/error.h"
 #include "device/device.h"
 #include "render/memory_budget.h"
 #include "render/renderer.h"

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 #include <unistd.h>
-#include "api/error.h"
+#include "core/error.h"
 #include "scene/checks.h"
 #include "scene/scene.h"
 

@@ -9,9 +9,9 @@
 #include <unordered_map>
 
 #include "api/call.h"
-#include "api/error.h"
+#include "core/error.h"
 #include "api/handles.h"
-#include "api/quote.h"
+#include "core/quote.h"
 #include "io/image_io.h"
 #include "vrc.h"
 

@@ -3,7 +3,7 @@
 // error function; the checks below throw vrc::Error for bad arguments before anything changes.
 #pragma once
 #include <string>
-#include "api/error.h"
+#include "core/error.h"
 #include "api/handles.h"
 #include "math/vec3.h"
 #include "scene/scene.h"

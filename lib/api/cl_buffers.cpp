@@ -1,7 +1,7 @@
 #include "api/cl_buffers.h"
 
 #include <string>
-#include "api/error.h"
+#include "core/error.h"
 
 namespace vrc::api {
 namespace {

@@ -1,19 +1,4 @@
-// Internal error type: everything below lib/api throws vrc::Error; lib/api turns it into a code + message.
+// The error type lives in the core layer (core/error.h); this name stays for code above the API layer
+// that still includes it (tests/test_failure_paths.cpp).
 #pragma once
-#include <stdexcept>
-#include <string>
-#include "vrc.h"
-
-namespace vrc {
-
-struct Error : std::runtime_error {
-  VRCError code;
-  Error(VRCError c, const std::string& message) : std::runtime_error(message), code(c) {}
-};
-
-[[noreturn]] inline void fail(VRCError code, const std::string& message) { throw Error(code, message); }
-inline void require(bool ok, const std::string& message, VRCError code = VRC_ERROR_INVALID_ARGUMENT) {
-  if (!ok) fail(code, message);
-}
-
-}  // namespace vrc
+#include "core/error.h"

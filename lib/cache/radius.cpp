@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include "api/error.h"
+#include "core/error.h"
 
 namespace vrc {
 

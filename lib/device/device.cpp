@@ -1,7 +1,7 @@
 // OpenCL device layer: device selection, include expansion of the embedded kernel sources,
 // program builds with an in-memory and an on-disk binary cache, and RAII buffers.
 #include "device/device.h"
-#include "api/quote.h"
+#include "core/quote.h"
 
 #include <chrono>
 #include <thread>
@@ -19,7 +19,7 @@
 #include <sstream>
 #include <unordered_map>
 
-#include "api/error.h"
+#include "core/error.h"
 #include "device/embedded_kernels.h"
 
 namespace vrc {

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
-#include "api/error.h"
+#include "core/error.h"
 
 namespace vrc {
 namespace {

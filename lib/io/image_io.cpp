@@ -17,8 +17,8 @@
 #include <exception>
 #include <fstream>
 
-#include "api/error.h"
-#include "api/quote.h"
+#include "core/error.h"
+#include "core/quote.h"
 
 namespace vrc {
 namespace {

@@ -4,7 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include "api/error.h"
+#include "core/error.h"
 #include "cache/sh_convolution.h"
 #include "plan/light_reach.h"
 #include "plan/pilot.h"

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include "api/error.h"
+#include "core/error.h"
 #include "cache/radius.h"
 #include "device/device.h"
 #include "reference/single_scatter_fp64.h"

@@ -4,7 +4,7 @@
 
 #include <cstdio>
 #include <unistd.h>
-#include "api/error.h"
+#include "core/error.h"
 #include "device/device.h"
 
 namespace vrc {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include "api/error.h"
+#include "core/error.h"
 #include "device/device.h"
 #include "render/scene_kernel.h"
 #include "scene/device_scene.h"

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
-#include "api/error.h"
+#include "core/error.h"
 #include "cache/ball_grid.h"
 #include "render/camera_pass.h"
 #include "render/scene_kernel.h"

@@ -6,7 +6,7 @@
 #include <memory>
 #include <chrono>
 #include <cmath>
-#include "api/error.h"
+#include "core/error.h"
 #include "cache/record_cache.h"
 #include "cache/sh_convolution.h"
 #include "geometry/surface_occlusion.h"

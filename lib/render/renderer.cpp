@@ -2,8 +2,8 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
-#include "api/error.h"
-#include "api/quote.h"
+#include "core/error.h"
+#include "core/quote.h"
 #include "device/device.h"
 #include "render/memory_budget.h"
 #include "render/path_tracer.h"

@@ -3,7 +3,7 @@
 #include <initializer_list>
 #include <string>
 #include <vector>
-#include "api/error.h"
+#include "core/error.h"
 #include "device/device.h"
 #include "render/single_scatter.h"
 #include "scene/device_scene.h"

@@ -1,6 +1,6 @@
 #include "render/single_scatter.h"
 
-#include "api/error.h"
+#include "core/error.h"
 #include "device/device.h"
 #include "render/scene_kernel.h"
 #include "scene/device_scene.h"

@@ -1,7 +1,7 @@
 #include "render/surface_scatter.h"
 
 #include <vector>
-#include "api/error.h"
+#include "core/error.h"
 #include "device/device.h"
 #include "render/scene_kernel.h"
 #include "scene/device_scene.h"

@@ -5,12 +5,12 @@
 #pragma once
 #include <cstddef>
 #include <string>
-#include "api/quote.h"
+#include "core/quote.h"
 #include "scene/scene.h"
 
 namespace vrc::scene_detail {
 
-// 'text' in single quotes, control characters escaped, long text shortened (api/quote.h).
+// 'text' in single quotes, control characters escaped, long text shortened (core/quote.h).
 using vrc::squote;
 // Shortest text that reads back as the same float ("1", "0.5", "inf", "nan").
 std::string fmt(float v);

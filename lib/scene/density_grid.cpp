@@ -13,8 +13,8 @@
 #include <cstdio>
 #include <mutex>
 #include <sys/stat.h>
-#include "api/error.h"
-#include "api/quote.h"
+#include "core/error.h"
+#include "core/quote.h"
 
 namespace vrc {
 namespace {

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include "api/error.h"
+#include "core/error.h"
 #include "geometry/device_bvh.h"
 #include "geometry/host_ray.h"
 #include "geometry/point_in_mesh.h"

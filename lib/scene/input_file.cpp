@@ -8,7 +8,7 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include "api/error.h"
+#include "core/error.h"
 #include "scene/checks.h"
 
 namespace vrc::scene_detail {

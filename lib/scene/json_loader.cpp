@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 #include <nlohmann/json.hpp>
-#include "api/error.h"
+#include "core/error.h"
 #include "scene/checks.h"
 #include "scene/scene.h"
 

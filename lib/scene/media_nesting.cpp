@@ -3,7 +3,7 @@
 // belong to whichever medium the walk entered last. Checked when a scene is validated.
 #include <algorithm>
 #include <string>
-#include "api/error.h"
+#include "core/error.h"
 #include "geometry/point_in_mesh.h"
 #include "scene/checks.h"
 

@@ -6,7 +6,7 @@
 #include <cstring>
 #include <limits>
 #include <unordered_map>
-#include "api/error.h"
+#include "core/error.h"
 #include "scene/checks.h"
 #include "scene/scene.h"
 

@@ -1,7 +1,7 @@
 #include "scene/scene_edit.h"
 
 #include <string>
-#include "api/error.h"
+#include "core/error.h"
 #include "scene/checks.h"
 
 namespace vrc {

@@ -7,7 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <string_view>
-#include "api/error.h"
+#include "core/error.h"
 #include "scene/checks.h"
 #include "scene/scene.h"
 

@@ -3,7 +3,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
-#include "api/error.h"
+#include "core/error.h"
 #include "scene/checks.h"
 #include "scene/scene.h"
 
