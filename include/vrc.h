@@ -200,7 +200,21 @@ VRC_API void vrcRetainRenderer(VRCRenderer renderer);
 VRC_API void vrcReleaseRenderer(VRCRenderer renderer);
 /* The committed scene to render (retained). */
 VRC_API VRCError vrcSetRendererScene(VRCRenderer renderer, VRCScene scene);
-/* Integer and float options by name ("spp", "seed", "max_scatter", "max_depth", ...). */
+/* The type of a renderer option: set and read with vrcSetRenderer1i/1f and vrcGetRenderer1i/1f. */
+typedef enum VRCOptionType { VRC_OPTION_INT = 0, VRC_OPTION_FLOAT = 1 } VRCOptionType;
+/* One renderer option of an integrator, as its table holds it (the strings are static). */
+typedef struct VRCOptionInfo {
+  const char* name;
+  VRCOptionType type;
+  double default_value, min_value, max_value; /* the range accepted, inclusive */
+  const char* description;                    /* one line; docs/c-api.md says more */
+} VRCOptionInfo;
+/* The number of renderer options of integrator "pt", "rc" or "pm"; -1 on error. Needs no device. */
+VRC_API int vrcGetIntegratorOptionCount(const char* integrator);
+/* Option `index` (0 to the count - 1) of an integrator: its name, type, default, range and meaning. */
+VRC_API VRCError vrcGetIntegratorOption(const char* integrator, int index, VRCOptionInfo* info);
+/* Integer and float options by name ("spp", "seed", "max_scatter", "max_depth", ...; every one is
+ * listed by vrcGetIntegratorOption). */
 VRC_API VRCError vrcSetRenderer1i(VRCRenderer renderer, const char* name, int value);
 VRC_API VRCError vrcSetRenderer1f(VRCRenderer renderer, const char* name, float value);
 VRC_API VRCError vrcGetRenderer1i(VRCRenderer renderer, const char* name, int* value);

@@ -110,6 +110,10 @@ run_bad() {
     "$(scene huge_intensity "{$CAM, \"shapes\": [$FLOOR], \"lights\": [{\"type\": \"point\", \"position\": [0, 1.2, 0], \"intensity\": 1e38}]}")" -o "$out"
   # An option name is quoted with its control characters escaped: still one line.
   expect_fail "option name with a newline" "unknown renderer option 'a\\\\nb'" "$TINY" -o "$out" --option "$(printf 'a\nb')=1"
+  # --option takes its type from the integrator's option table: an integer option refuses 2.5.
+  expect_fail "--option int given a fraction" "--option record_samples takes an integer, got '2.5'" \
+    "$TINY" -o "$out" --integrator rc --option record_samples=2.5
+  expect_fail "--options of an unknown integrator" "unknown integrator 'xx'" --options --integrator xx
 }
 
 hex4() { od -An -tx1 -N4 "$1" | tr -d ' \n'; }
@@ -174,7 +178,23 @@ run_good() {
   rc=$?
   if [[ $rc -ne 0 ]]; then failed "--help" "exit status $rc"
   elif ! grep -q -- '--spp' "$WORK/stdout"; then failed "--help" "help text lacks --spp"
+  elif ! grep -q 'reuse_cache=1' "$WORK/stdout"; then failed "--help" "help text lacks the option defaults (reuse_cache=1)"
   else pass "--help"; fi
+
+  # The option table of an integrator, from the library: every option with its type and default.
+  "$VRC" --options --integrator rc >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  rc=$?
+  if [[ $rc -ne 0 ]]; then failed "--options" "exit status $rc"
+  elif ! grep -qE '^record_samples_ms +int +256 ' "$WORK/stdout"; then failed "--options" "no 'record_samples_ms int 256' row"
+  elif ! grep -qE '^tolerance +float +0.05 ' "$WORK/stdout"; then failed "--options" "no 'tolerance float 0.05' row"
+  else pass "--options"; fi
+
+  # A float option by --option (typed from the table) renders.
+  "$VRC" "$TINY" -o "$dir/float_option.exr" --integrator rc --spp 1 --option tolerance=0.1 --option ms=0 --quiet \
+    >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  rc=$?
+  if [[ $rc -ne 0 || ! -s "$dir/float_option.exr" ]]; then failed "--option float and int" "exit status $rc"
+  else pass "--option float and int"; fi
 }
 
 case "$GROUP" in

@@ -2,7 +2,8 @@
 //
 //   vrc-render SCENE.json -o OUT.exr [--integrator pt|rc|pm] [--spp N] [--seed S] [--device D]
 //              [--max-scatter K] [--max-depth D] [--stats STATS.json] [--list-devices] [--quiet]
-//              [--plan] [--plan-json PLAN.json] [--force EFFECT=on|off ...]
+//              [--plan] [--plan-json PLAN.json] [--force EFFECT=on|off ...] [--option NAME=VALUE ...]
+//   vrc-render --options [--integrator pt|rc|pm]   (the integrator's renderer options, from the library's table)
 //
 // With --plan or --plan-json and no -o, it prints / writes the effects plan and renders nothing.
 //
@@ -173,7 +174,7 @@ struct Args {
   std::string scene, output, integrator = "pt", device, stats, frames;
   int spp = 0, seed = 0, max_scatter = 0, max_depth = 0;
   bool spp_set = false, seed_set = false, max_scatter_set = false, max_depth_set = false;
-  bool list_devices = false, quiet = false, verbose = false;
+  bool list_devices = false, list_options = false, quiet = false, verbose = false;
   // Integrator options passed through by name, only when given on the command line.
   std::map<std::string, double> float_options;   // renderer name -> value
   std::map<std::string, int> int_options;
@@ -184,6 +185,52 @@ struct Args {
   std::string plan_json;                         // write it as JSON here
   std::vector<std::string> forces;               // --force EFFECT=on|off
 };
+
+// The renderer options of an integrator, from the library's table (vrcGetIntegratorOption).
+std::vector<VRCOptionInfo> option_table(const std::string& integrator) {
+  const int n = vrcGetIntegratorOptionCount(integrator.c_str());
+  if (n < 0) fail_vrc(nullptr, "listing the renderer options");
+  std::vector<VRCOptionInfo> table(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i)
+    check(vrcGetIntegratorOption(integrator.c_str(), i, &table[size_t(i)]), nullptr, "reading a renderer option");
+  return table;
+}
+
+std::string option_value(const VRCOptionInfo& o, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, o.type == VRC_OPTION_INT ? "%.0f" : "%g", v);
+  return buf;
+}
+
+int list_options(const std::string& integrator) {
+  const std::vector<VRCOptionInfo> table = option_table(integrator);  // before any output: it may fail
+  std::printf("%-26s %-5s %-10s %-26s %s\n", "option", "type", "default", "range", "meaning");
+  for (const VRCOptionInfo& o : table) {
+    const std::string range = "[" + option_value(o, o.min_value) + ", " + option_value(o, o.max_value) + "]";
+    std::printf("%-26s %-5s %-10s %-26s %s\n", o.name, o.type == VRC_OPTION_INT ? "int" : "float",
+                option_value(o, o.default_value).c_str(), range.c_str(), o.description);
+  }
+  return 0;
+}
+
+// --help's footer: every integrator's options with their defaults.
+std::string options_footer() {
+  std::string text = "Renderer options (--option NAME=VALUE; --options --integrator I lists ranges and meanings):";
+  for (const char* integrator : {"pt", "rc", "pm"}) {
+    const int n = vrcGetIntegratorOptionCount(integrator);
+    std::string line = std::string("\n  ") + integrator + ":";
+    for (int i = 0; i < n; ++i) {
+      VRCOptionInfo o;
+      if (vrcGetIntegratorOption(integrator, i, &o) != VRC_ERROR_NONE) continue;
+      const std::string item = std::string(" ") + o.name + "=" + option_value(o, o.default_value);
+      if (line.size() - line.rfind('\n') + item.size() > 100) line += "\n     ";
+      line += item;
+    }
+    text += line;
+  }
+  vrcGetError(nullptr, nullptr);  // nothing may stay pending from the listing
+  return text;
+}
 
 int list_devices() {
   const int n = vrcGetDeviceCount();
@@ -277,6 +324,7 @@ int render(const Args& args, ProgressBar& progress) {
     check(vrcSetRenderer1f(h.renderer, name.c_str(), float(value)), h.device, ("setting " + name).c_str());
   for (const auto& [name, value] : args.int_options)
     check(vrcSetRenderer1i(h.renderer, name.c_str(), value), h.device, ("setting " + name).c_str());
+  const std::vector<VRCOptionInfo> table = option_table(args.integrator);
   for (const std::string& kv : args.generic_options) {
     size_t eq = kv.find('=');
     if (eq == std::string::npos || eq == 0) fail("--option expects NAME=VALUE, got '" + kv + "'");
@@ -284,11 +332,10 @@ int render(const Args& args, ProgressBar& progress) {
     char* end = nullptr;
     double value = std::strtod(text.c_str(), &end);
     if (text.empty() || *end != '\0') fail("--option " + name + ": '" + text + "' is not a number");
-    int as_int = 0;
-    // The renderer knows each option's type: an integer option takes vrcSetRenderer1i.
-    bool is_int = vrcGetRenderer1i(h.renderer, name.c_str(), &as_int) == VRC_ERROR_NONE;
-    vrcGetError(h.device, nullptr);  // a float option answers the integer query with an error: clear it
-    if (is_int) {
+    // The option's type from the integrator's table: an integer option takes vrcSetRenderer1i. A
+    // name the table lacks goes to vrcSetRenderer1f, whose error names it.
+    const auto it = std::find_if(table.begin(), table.end(), [&](const VRCOptionInfo& o) { return name == o.name; });
+    if (it != table.end() && it->type == VRC_OPTION_INT) {
       if (value != double(int(value))) fail("--option " + name + " takes an integer, got '" + text + "'");
       check(vrcSetRenderer1i(h.renderer, name.c_str(), int(value)), h.device, ("setting " + name).c_str());
     } else {
@@ -440,7 +487,7 @@ int main(int argc, char** argv) {
   int photons = 0;
   auto* photons_opt = app.add_option("--photons", photons, "pm: photon paths emitted");
   app.add_option("--option", args.generic_options,
-                 "any renderer option by name, NAME=VALUE (repeatable; e.g. --option ms=0, see docs/c-api.md)");
+                 "any renderer option by name, NAME=VALUE (repeatable; e.g. --option ms=0; the list below, --options)");
   app.add_option("--debug-records", args.debug_records, "rc: write the record positions/radii view here (.exr/.png)");
   app.add_option("--debug-heatmap", args.debug_heatmap, "rc: write the records-per-pixel heat map here (.exr/.png)");
   app.add_flag("--plan", args.plan, "print the effects plan (docs/plan.md); without -o, render nothing");
@@ -448,6 +495,9 @@ int main(int argc, char** argv) {
   app.add_option("--force", args.forces,
                  "override the planner, EFFECT=on|off (repeatable; ss_lights, ss_surfaces, ms, surface_cache, light:N)");
   app.add_flag("--list-devices", args.list_devices, "list the OpenCL devices and exit");
+  app.add_flag("--options", args.list_options,
+               "list the renderer options of --integrator (type, default, range, meaning) and exit");
+  app.footer(options_footer());
   app.add_flag("-q,--quiet", args.quiet, "no progress bar and no summary line");
   app.add_flag("-v,--verbose", args.verbose, "print device build logs after an error");
   app.set_version_flag("--version", std::string(vrcGetVersion()));
@@ -471,6 +521,7 @@ int main(int argc, char** argv) {
     if (sh_order_opt->count() > 0) args.int_options["sh_order"] = sh_order;
     if (photons_opt->count() > 0) args.int_options["photons"] = photons;
     if (args.list_devices) return list_devices();
+    if (args.list_options) return list_options(args.integrator);
 
     std::signal(SIGINT, on_sigint);
     progress.enable(!args.quiet && isatty(STDERR_FILENO));

@@ -13,6 +13,7 @@
 #include "api/handles.h"
 #include "core/quote.h"
 #include "io/image_io.h"
+#include "render/options.h"
 #include "vrc.h"
 
 #ifndef VRC_VERSION_STRING
@@ -31,6 +32,14 @@ std::unique_lock<std::mutex> lock_renderer(VRCRendererImpl* r) {
   if (r->render_thread.load() == std::this_thread::get_id())
     fail(VRC_ERROR_INVALID_OPERATION, "the renderer is rendering on this thread (called from its progress function)");
   return std::unique_lock<std::mutex>(r->mutex);
+}
+
+// The option table of a named integrator, else VRC_ERROR_INVALID_ARGUMENT naming it.
+const std::vector<OptionSpec>& integrator_options(const char* integrator) {
+  require_string(integrator, "integrator");
+  const std::vector<OptionSpec>* table = option_table(integrator);
+  require(table != nullptr, "unknown integrator " + squote(integrator) + " (available: pt, rc, pm)");
+  return *table;
 }
 
 // ---- object lifetime --------------------------------------------------------------------------
@@ -349,6 +358,27 @@ VRC_API VRCError vrcSetRendererScene(VRCRenderer renderer, VRCScene scene) {
       if (r->scene) release(r->scene);
       r->scene = s;
     }
+  });
+}
+
+VRC_API int vrcGetIntegratorOptionCount(const char* integrator) {
+  return guard_value(__func__, -1, [&](Call&) { return static_cast<int>(integrator_options(integrator).size()); });
+}
+
+VRC_API VRCError vrcGetIntegratorOption(const char* integrator, int index, VRCOptionInfo* info) {
+  return guard_code(__func__, [&](Call&) {
+    const std::vector<OptionSpec>& table = integrator_options(integrator);
+    require_pointer(info, "info");
+    require(index >= 0 && static_cast<size_t>(index) < table.size(),
+            "option index " + std::to_string(index) + " is out of range (" + std::to_string(table.size()) +
+                " options for integrator '" + integrator + "')");
+    const OptionSpec& s = table[static_cast<size_t>(index)];
+    info->name = s.name;
+    info->type = s.type == OptionType::Int ? VRC_OPTION_INT : VRC_OPTION_FLOAT;
+    info->default_value = s.default_value;
+    info->min_value = s.min;
+    info->max_value = s.max;
+    info->description = s.doc;
   });
 }
 

@@ -72,12 +72,16 @@ Pilot run_pilot(const DeviceScene& scene, const PilotOptions& opt) {
   auto t0 = Clock::now();
   {
     PathTracer pt(scene.device());
-    std::map<std::string, double> o = {{"spp", opt.pt_spp},       {"seed", double(int(opt.seed ^ 0x5A17u))},
-                                       {"max_scatter", -1},       {"max_depth", 1024},
-                                       {"rr_depth", 5},           {"image_downscale", double(out.stride)}};
+    PathTraceParams p;
+    p.pt.spp = opt.pt_spp;
+    p.pt.seed = int(opt.seed ^ 0x5A17u);
+    p.pt.max_scatter = -1;
+    p.pt.max_depth = 1024;
+    p.pt.rr_depth = 5;
+    p.image_downscale = out.stride;
     std::vector<float> rgb;
     RenderStats stats;
-    pt.render(scene, o, nullptr, rgb, stats);
+    pt.trace(scene, p, nullptr, rgb, stats);
     double sum = 0.0;
     for (float v : rgb) sum += v;
     out.image_mean = rgb.empty() ? 0.0 : sum / double(rgb.size() / 3);

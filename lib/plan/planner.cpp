@@ -46,7 +46,7 @@ Force force_of(const std::map<std::string, Force>& forces, const std::string& na
 }  // namespace
 
 PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_ptr<const DeviceScene>& committed,
-                       const std::string& integrator, const std::map<std::string, double>& options,
+                       const std::string& integrator, const OptionMap& options,
                        const std::map<std::string, Force>& forces) {
   const auto start = std::chrono::steady_clock::now();
   PlannedScene out;
@@ -58,6 +58,8 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     return it == options.end() ? fallback : it->second;
   };
   plan.tolerance = option("plan_tolerance", 0.01);
+  // rc's decisions read its options once, typed (render/options.h); unused for the others.
+  const RcOptions rco = RcOptions::from(options);
   const bool planner = option("planner", 0) != 0;
   const bool rc = integrator == "rc";
   const uint32_t seed = uint32_t(int(option("seed", 0)));
@@ -111,7 +113,7 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
 
   // ---- what the scene holds ----------------------------------------------------------------
   const bool lights = scene.info().light_count > 0;
-  const float cache_max_g = rc ? float(options.at("cache_max_g")) : 2.0f;
+  const float cache_max_g = rc ? float(rco.cache_max_g) : 2.0f;
   double max_medium_albedo = 0.0, max_g = 0.0, max_cached_g = 0.0;
   bool scattering = false, path_traced_medium = false;
   for (const vrc_medium& m : scene.media) {
@@ -173,10 +175,10 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   }
 
   // ---- rc: the components ------------------------------------------------------------------
-  const int direct_lights = int(options.at("direct_lights"));
-  const bool user_ss_lights = direct_lights > 0 || options.at("ss_lights") != 0;
-  const bool user_ss_surfaces = options.at("ss_surfaces") != 0, user_ms = options.at("ms") != 0;
-  const bool user_surface_cache = options.at("surface_cache") != 0 && int(options.at("surface_depth")) >= 2;
+  const int direct_lights = rco.direct_lights;
+  const bool user_ss_lights = direct_lights > 0 || rco.ss_lights != 0;
+  const bool user_ss_surfaces = rco.ss_surfaces != 0, user_ms = rco.ms != 0;
+  const bool user_surface_cache = rco.surface_cache != 0 && rco.surface_depth >= 2;
 
   const char* zero_ss = !media ? "no media" : !scattering ? "no medium scatters" : !lights ? "no lights" : nullptr;
   const char* zero_ssurf = zero_ss ? zero_ss : max_surface_albedo <= 0.0 ? "black surfaces: nothing reflects" : nullptr;
@@ -189,21 +191,21 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   };
   PilotOptions po;
   po.seed = seed;
-  po.points_per_ray = int(options.at("march_points"));
+  po.points_per_ray = rco.march_points;
   po.cache_max_g = cache_max_g;
   po.ss_lights = wanted("ss_lights", zero_ss, user_ss_lights);
   po.ss_surfaces = wanted("ss_surfaces", zero_ssurf, user_ss_surfaces);
   po.ms = wanted("ms", zero_ms, user_ms);
   po.surface = wanted("surface_cache", zero_surf, true);
-  po.radius_scale = float(options.at("radius_scale"));
-  po.surface_radius_scale = float(options.at("surface_radius_scale"));
+  po.radius_scale = float(rco.radius_scale);
+  po.surface_radius_scale = float(rco.surface_radius_scale);
   {
     const vrc_scene_info& info = scene.info();
     const vec3 extent = v3(info.bounds_hi) - v3(info.bounds_lo);
     RadiusLimits l;
-    l.min_world = float(options.at("min_radius"));
-    l.max_world = float(options.at("max_radius"));
-    l.min_px = float(options.at("min_radius_px"));
+    l.min_world = float(rco.min_radius);
+    l.max_world = float(rco.max_radius);
+    l.min_px = float(rco.min_radius_px);
     l.max_px = 1e30f;  // as rc's world-space caches (radiance_cache.cpp)
     l.pixel_angle = 2.0f * std::sqrt(dot(v3(info.cam_right), v3(info.cam_right))) / float(info.width);
     l.max_world = std::min(l.max_world, 0.1f * max_component(extent));
@@ -213,7 +215,7 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   }
   Pilot pilot;
   if (po.ss_lights || po.ss_surfaces || po.ms || po.surface) pilot = run_pilot(scene, po);
-  const double camera_rays = double(scene.info().width) * scene.info().height * options.at("spp");
+  const double camera_rays = double(scene.info().width) * scene.info().height * rco.spp;
 
   // Skips the pilot proposes: (effect, share, standard error). They are granted below while the
   // upper bound of their sum stays under the tolerance, so that everything skipped together
@@ -365,13 +367,13 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     plan.overrides["surface_depth"] = 1;  // paths stop after the direct light at the first surface
   } else {
     plan.overrides["surface_cache"] = surface_cached ? 1 : 0;
-    if (surface_cached && int(options.at("surface_depth")) < 2) plan.overrides["surface_depth"] = 1024;
+    if (surface_cached && rco.surface_depth < 2) plan.overrides["surface_depth"] = 1024;
   }
   {  // records: SH or RGB, the order the renderer will use (cache/sh_convolution.h)
     std::vector<float> medium_g;
     for (const vrc_medium& m : scene.media) medium_g.push_back(m.g);
     const float anisotropy = max_cached_anisotropy(medium_g, cache_max_g);
-    const int order = rc_sh_order(anisotropy, int(option("sh_order", 0)), float(option("tolerance", 0.05)));
+    const int order = rc_sh_order(anisotropy, rco.sh_order, float(rco.tolerance));
     Effect e;
     e.name = "sh";
     e.enabled = order > 0;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 #include "plan/plan.h"
+#include "render/options.h"
 
 namespace vrc {
 
@@ -22,7 +23,7 @@ struct PlannedScene {
 // radius limits). forces: effect name -> on/off (throws VRC_ERROR_INVALID_ARGUMENT for an effect
 // the scene or the integrator does not have).
 PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_ptr<const DeviceScene>& scene,
-                       const std::string& integrator, const std::map<std::string, double>& options,
+                       const std::string& integrator, const OptionMap& options,
                        const std::map<std::string, Force>& forces);
 
 }  // namespace vrc

@@ -20,26 +20,28 @@ PathTracer::~PathTracer() {
   if (kernel_) clReleaseKernel(kernel_);
 }
 
-void PathTracer::render(const DeviceScene& scene, const std::map<std::string, double>& options,
-                        const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) {
-  // The planner's pilot renders the same camera at 1/image_downscale of the resolution.
+void PathTracer::render(const DeviceScene& scene, const OptionMap& options, const ProgressFn& progress,
+                        std::vector<float>& rgb, RenderStats& stats) {
+  PathTraceParams params;
+  params.pt = PtOptions::from(options);
+  trace(scene, params, progress, rgb, stats);
+}
+
+void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, const ProgressFn& progress,
+                       std::vector<float>& rgb, RenderStats& stats) {
   vrc_scene_info info = scene.info();
-  auto ds = options.find("image_downscale");
-  if (ds != options.end() && ds->second > 1) {
-    info.width = std::max(1, int(info.width / ds->second));
-    info.height = std::max(1, int(info.height / ds->second));
+  if (params.image_downscale > 1) {
+    info.width = std::max(1, int(info.width / double(params.image_downscale)));
+    info.height = std::max(1, int(info.height / double(params.image_downscale)));
   }
-  const int spp = int(options.at("spp"));
-  const cl_uint seed = cl_uint(int(options.at("seed")));
-  const cl_int max_scatter = cl_int(options.at("max_scatter"));
-  const cl_int max_depth = cl_int(options.at("max_depth"));
-  const cl_int rr_depth = cl_int(options.at("rr_depth"));
-  auto sf = options.find("surface_first");
-  const cl_int surface_first = sf == options.end() ? 0 : cl_int(sf->second);
-  auto dl = options.find("direct_lights");  // set by rc only (kernels/pt.cl, vrc_path_limits)
-  const cl_int direct_lights = dl == options.end() ? 0 : cl_int(dl->second);
-  auto mg = options.find("cache_max_g");  // rc only: surface_first holds in media with |g| <= this
-  const cl_float cache_max_g = mg == options.end() ? 2.0f : cl_float(mg->second);
+  const int spp = params.pt.spp;
+  const cl_uint seed = cl_uint(params.pt.seed);
+  const cl_int max_scatter = params.pt.max_scatter;
+  const cl_int max_depth = params.pt.max_depth;
+  const cl_int rr_depth = params.pt.rr_depth;
+  const cl_int surface_first = params.surface_first;
+  const cl_int direct_lights = params.direct_lights;
+  const cl_float cache_max_g = cl_float(params.cache_max_g);
   const size_t pixels = size_t(info.width) * size_t(info.height);
 
   Buffer info_buf(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
@@ -114,16 +116,18 @@ void PathTracer::render(const DeviceScene& scene, const std::map<std::string, do
 
 namespace vrc {
 
-std::map<std::string, double> surface_term_options(const std::map<std::string, double>& options, int max_depth,
-                                                   int surface_first, double cache_max_g) {
-  std::map<std::string, double> o = options;
-  o["spp"] = options.at("surface_spp") > 0 ? options.at("surface_spp") : 16 * options.at("spp");
-  o["max_scatter"] = -1;
-  o["max_depth"] = max_depth;
-  o["surface_first"] = surface_first;
-  o["direct_lights"] = options.at("direct_lights");
-  o["cache_max_g"] = cache_max_g;
-  return o;
+PathTraceParams surface_term_params(int spp, int surface_spp, int seed, int rr_depth, int direct_lights, int max_depth,
+                                    int surface_first, double cache_max_g) {
+  PathTraceParams p;
+  p.pt.spp = surface_spp > 0 ? surface_spp : 16 * spp;
+  p.pt.seed = seed;
+  p.pt.max_scatter = -1;
+  p.pt.max_depth = max_depth;
+  p.pt.rr_depth = rr_depth;
+  p.surface_first = surface_first;
+  p.direct_lights = direct_lights;
+  p.cache_max_g = cache_max_g;
+  return p;
 }
 
 void inscatter_reference_device(const DeviceScene& scene, const InScatterBatch& batch, int max_depth, bool surface_first,

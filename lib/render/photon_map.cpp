@@ -119,13 +119,14 @@ double reflecting_area(const DeviceScene& scene) {
 
 PhotonMapIntegrator::PhotonMapIntegrator(Device& device) : device_(device), surface_(device) {}
 
-void PhotonMapIntegrator::render(const DeviceScene& scene, const std::map<std::string, double>& options,
+void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& options,
                                  const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) {
+  const PmOptions opt = PmOptions::from(options);  // read once (render/options.h)
   auto start = Clock::now();
   const vrc_scene_info& info = scene.info();
   const size_t pixels = size_t(info.width) * info.height;
-  const int spp = int(options.at("spp"));
-  const uint32_t seed = uint32_t(int(options.at("seed")));
+  const int spp = opt.spp;
+  const uint32_t seed = uint32_t(opt.seed);
   auto check_cancel = [&](double p) {
     if (progress && !progress(p)) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
   };
@@ -134,18 +135,19 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const std::map<std::s
   // at a surface, stopped after the direct light there; the camera segments before it only
   // attenuate and take single scattering from the lights by direct connections, in every medium
   // (photon estimates serve any phase function: none is path traced).
-  const std::map<std::string, double> surface_options = surface_term_options(options, 1, 1, 2.0);
+  const PathTraceParams surface_params =
+      surface_term_params(opt.spp, opt.surface_spp, opt.seed, opt.rr_depth, opt.direct_lights, 1, 1, 2.0);
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
-  surface_.render(scene, surface_options, nullptr, surface, surface_stats);
+  surface_.trace(scene, surface_params, nullptr, surface, surface_stats);
   stats.extra["time.surface"] = seconds_since(t0);
   check_cancel(0.1);
 
   t0 = Clock::now();
-  const long long photons = (long long)options.at("photons");
-  PhotonMaps maps = trace_photons(scene, photons, seed ^ 0x9E0704u, int(options.at("max_depth")),
-                                  int(options.at("rr_depth")), [&](double p) { check_cancel(0.1 + 0.4 * p); });
+  const long long photons = (long long)opt.photons;
+  PhotonMaps maps = trace_photons(scene, photons, seed ^ 0x9E0704u, opt.max_depth,
+                                  opt.rr_depth, [&](double p) { check_cancel(0.1 + 0.4 * p); });
   stats.extra["time.photons"] = seconds_since(t0);
 
   // Camera pass: march points in every medium, and the first diffuse surface of each camera ray.
@@ -153,7 +155,7 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const std::map<std::s
   CameraPassOptions cp;
   cp.spp = spp;
   cp.seed = seed;
-  cp.points_per_ray = int(options.at("march_points"));
+  cp.points_per_ray = opt.march_points;
   cp.max_g = 2.0f;
   std::vector<SurfacePoint> surface_points;
   std::vector<MarchPoint> march = camera_pass(scene, cp, &surface_points);
@@ -163,7 +165,7 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const std::map<std::s
   // Radii: fixed per map. pm_radius > 0 sets both (world units); else each holds pm_k photons at
   // the map's mean density, over the media's volume or the reflecting surfaces' area.
   t0 = Clock::now();
-  const float k = float(options.at("pm_k")), fixed = float(options.at("pm_radius"));
+  const float k = float(opt.pm_k), fixed = float(opt.pm_radius);
   const double volume = media_volume(scene), area = reflecting_area(scene);
   const float r_volume = fixed > 0 ? fixed
                          : maps.volume.empty() ? 0.0f

@@ -15,7 +15,7 @@ namespace vrc {
 class PhotonMapIntegrator : public Integrator {
  public:
   explicit PhotonMapIntegrator(Device& device);
-  void render(const DeviceScene& scene, const std::map<std::string, double>& options, const ProgressFn& progress,
+  void render(const DeviceScene& scene, const OptionMap& options, const ProgressFn& progress,
               std::vector<float>& rgb, RenderStats& stats) override;
 
  private:

@@ -91,13 +91,14 @@ struct Component {
 
 }  // namespace
 
-void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<std::string, double>& options,
+void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& options,
                                      const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) {
+  const RcOptions opt = RcOptions::from(options);  // read once (render/options.h)
   auto start = Clock::now();
   const vrc_scene_info& info = scene.info();
   const size_t pixels = size_t(info.width) * info.height;
-  const int spp = int(options.at("spp"));
-  const uint32_t seed = uint32_t(int(options.at("seed")));
+  const int spp = opt.spp;
+  const uint32_t seed = uint32_t(opt.seed);
   auto check_cancel = [&](double p) {
     if (progress && !progress(p)) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
   };
@@ -112,18 +113,18 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // (render/surface_irradiance.h), so the surface term's paths stop after the direct light there
   // (surface_depth 1) and need no gather. Off where a medium is path traced (|g| > cache_max_g):
   // its paths need their full depth.
-  bool surface_cache = options.at("surface_cache") != 0 && int(options.at("surface_depth")) >= 2;
-  for (const vrc_medium& m : scene.media) surface_cache &= std::fabs(m.g) <= float(options.at("cache_max_g"));
-  const int surface_depth = surface_cache ? 1 : int(options.at("surface_depth"));
-  const int gather_rays = surface_depth >= 2 ? int(options.at("gather_rays")) : 0;
+  bool surface_cache = opt.surface_cache != 0 && opt.surface_depth >= 2;
+  for (const vrc_medium& m : scene.media) surface_cache &= std::fabs(m.g) <= float(opt.cache_max_g);
+  const int surface_depth = surface_cache ? 1 : opt.surface_depth;
+  const int gather_rays = surface_depth >= 2 ? opt.gather_rays : 0;
   // Records in cached anisotropic media hold the incident radiance in spherical harmonics
   // (cache/sh_convolution.h), read toward each query's own direction: camera and gather rays alike.
   // Scenes whose cached media are all isotropic keep RGB records.
-  const float cache_max_g = float(options.at("cache_max_g"));
+  const float cache_max_g = float(opt.cache_max_g);
   std::vector<float> medium_g;
   for (const vrc_medium& m : scene.media) medium_g.push_back(m.g);
-  const int sh_order = rc_sh_order(max_cached_anisotropy(medium_g, cache_max_g), int(options.at("sh_order")),
-                                   float(options.at("tolerance")));
+  const int sh_order = rc_sh_order(max_cached_anisotropy(medium_g, cache_max_g), opt.sh_order,
+                                   float(opt.tolerance));
   std::unique_ptr<ShConvolution> sh;
   if (sh_order > 0) sh = std::make_unique<ShConvolution>(sh_order, medium_g);
   // Single scattering from the lights along the camera (and gather) segments: a light connection
@@ -131,13 +132,14 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // extrapolation. So the surface term's paths evaluate it directly (direct_lights connections per
   // segment: equiangular and distance sampling, kernels/pt.cl), and the ss_lights cache runs only
   // when direct_lights is 0.
-  const bool direct_lights = options.at("direct_lights") != 0;
-  const std::map<std::string, double> surface_options =
-      surface_term_options(options, surface_depth, gather_rays > 0 ? (sh ? 3 : 2) : 1, options.at("cache_max_g"));
+  const bool direct_lights = opt.direct_lights != 0;
+  const PathTraceParams surface_params =
+      surface_term_params(opt.spp, opt.surface_spp, opt.seed, opt.rr_depth, opt.direct_lights, surface_depth,
+                          gather_rays > 0 ? (sh ? 3 : 2) : 1, opt.cache_max_g);
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
-  surface_.render(scene, surface_options, nullptr, surface, surface_stats);
+  surface_.trace(scene, surface_params, nullptr, surface, surface_stats);
   stats.extra["time.surface"] = seconds_since(t0);
   check_cancel(0.1);
 
@@ -146,9 +148,9 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   CameraPassOptions cp;
   cp.spp = spp;
   cp.seed = seed;
-  cp.points_per_ray = int(options.at("march_points"));
-  cp.gather_points_per_ray = int(options.at("gather_march_points"));
-  cp.max_g = float(options.at("cache_max_g"));
+  cp.points_per_ray = opt.march_points;
+  cp.gather_points_per_ray = opt.gather_march_points;
+  cp.max_g = float(opt.cache_max_g);
   cp.gather_rays = gather_rays;
   cp.gather_anisotropic = sh != nullptr;
   std::vector<SurfacePoint> surface_points;
@@ -159,10 +161,10 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   stats.extra["time.camera_pass"] = seconds_since(t0);
   check_cancel(0.2);
 
-  const RadiusMetric metric = int(options.at("metric")) == 1 ? RadiusMetric::First : RadiusMetric::Second;
+  const RadiusMetric metric = opt.metric == 1 ? RadiusMetric::First : RadiusMetric::Second;
   std::vector<Component> components = {
-      {"ss_lights", options.at("ss_lights") != 0 && !direct_lights,
-       float(options.at("tolerance")), int(options.at("record_samples")),
+      {"ss_lights", opt.ss_lights != 0 && !direct_lights,
+       float(opt.tolerance), opt.record_samples,
        metric, true,
        [](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
          single_scatter_device(sc, b, v, g, m);
@@ -172,8 +174,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // (render/world_radius.h). With both on they share one cache ("indirect": their sum at the same
   // records, with multiple scattering's radius): they would get nearly the same records anyway,
   // and one cache halves the lookups, waves and fits.
-  const bool with_surfaces = options.at("ss_surfaces") != 0, with_ms = options.at("ms") != 0;
-  const int samples_surfaces = int(options.at("record_samples_surfaces")), samples_ms = int(options.at("record_samples_ms"));
+  const bool with_surfaces = opt.ss_surfaces != 0, with_ms = opt.ms != 0;
+  const int samples_surfaces = opt.record_samples_surfaces, samples_ms = opt.record_samples_ms;
   components.push_back(
       {with_surfaces && with_ms ? "indirect" : with_ms ? "ms" : "ss_surfaces", with_surfaces || with_ms, 0.0f,
        with_ms ? samples_ms : samples_surfaces, RadiusMetric::Fixed, false,
@@ -201,10 +203,10 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
        }});
 
   RadiusLimits limits;
-  limits.min_world = float(options.at("min_radius"));
-  limits.max_world = float(options.at("max_radius"));
-  limits.min_px = float(options.at("min_radius_px"));
-  limits.max_px = float(options.at("max_radius_px"));
+  limits.min_world = float(opt.min_radius);
+  limits.max_world = float(opt.max_radius);
+  limits.min_px = float(opt.min_radius_px);
+  limits.max_px = float(opt.max_radius_px);
   limits.pixel_angle = 2.0f * std::sqrt(dot(v3(info.cam_right), v3(info.cam_right))) / float(info.width);
   bool anisotropic = false;
   for (const vrc_medium& m : scene.media) anisotropic |= !fp64::vrc_hg_is_isotropic(m.g);
@@ -229,8 +231,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   }
   // Records toward the camera ray (RGB records in anisotropic media: sh_order -1, or the ss_lights
   // cache) serve no other camera; spherical-harmonic and isotropic records serve any.
-  const bool camera_records = anisotropic && (!sh || (options.at("ss_lights") != 0 && !direct_lights));
-  const bool reuse = options.at("reuse_cache") != 0 && !camera_records && key == kept_key_;
+  const bool camera_records = anisotropic && (!sh || (opt.ss_lights != 0 && !direct_lights));
+  const bool reuse = opt.reuse_cache != 0 && !camera_records && key == kept_key_;
   if (!reuse) kept_.clear();
   size_t reused_records = 0;
   // The cache of the next component: the kept one in the same slot, or a new one.
@@ -254,7 +256,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // constant-valued records whose gradients are fitted to their neighbours, radii in world space.
   auto world_space = [&](WaveOptions& wo) {
     wo.constant = true;
-    wo.fit_reach = float(options.at("fit_reach"));
+    wo.fit_reach = float(opt.fit_reach);
     // Their radii are world-space lengths of the scene; a cap in pixels would tie their number to
     // the resolution again (only the lower pixel limit stays: sub-pixel records are waste).
     wo.limits.max_px = 1e30f;
@@ -312,7 +314,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       ++launch;
       check_cancel(0.2 + 0.7 * (component_index - 1 + (1.0 - 1.0 / (1.0 + launch))) / 3.0);
     };
-    const int halvings = int(options.at("boundary_halvings"));
+    const int halvings = opt.boundary_halvings;
     RadiusRefiner refine = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
                                std::vector<uint8_t>& near_surface) {
       if (halvings <= 0) return cap_radii_in_grids(scene, at, wo.limits, radii);
@@ -325,7 +327,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       shrink_radii_at_boundaries(scene, b, radii.data(), halvings, near_surface.data());
       cap_radii_in_grids(scene, at, wo.limits, radii);
     };
-    const float radius_scale = float(options.at("radius_scale"));
+    const float radius_scale = float(opt.radius_scale);
     RadiusRefiner world = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
                               std::vector<uint8_t>& near_surface) {
       world_radii(scene, at, radius_scale, with_ms, wo.limits, radii, near_surface);
@@ -357,7 +359,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     // record is at least half a percent of the scene wide.
     wo.limits.min_world = std::max(wo.limits.min_world, 0.005f * max_component(hi - lo));
     wo.on_surfaces = true;
-    const int samples = int(options.at("record_samples_irradiance"));
+    const int samples = opt.record_samples_irradiance;
     int launch = 0;
     RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
                                    std::vector<float>& gradient, std::vector<float>& metric_out) {
@@ -367,7 +369,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       surface_irradiance_device(scene, at, samples, wave_seed(0x5u, launch++), value.data());
       check_cancel(0.9);
     };
-    const float radius_scale = float(options.at("surface_radius_scale"));
+    const float radius_scale = float(opt.surface_radius_scale);
     RadiusRefiner radii = [&](const std::vector<CacheQuery>& at, std::vector<float>& r, std::vector<uint8_t>&) {
       surface_radii(scene, at, radius_scale, wo.limits, r);
     };
@@ -417,7 +419,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   stats.extra["cache.queries"] = double(queries.size());
   stats.extra["cache.heatmap_max"] = heat_max;
   stats.extra["cache.reused_records"] = double(reused_records);
-  if (!camera_records && options.at("reuse_cache") != 0) {
+  if (!camera_records && opt.reuse_cache != 0) {
     kept_ = std::move(caches);
     kept_key_ = key;
   } else {

@@ -16,7 +16,7 @@ namespace vrc {
 class RadianceCacheIntegrator : public Integrator {
  public:
   explicit RadianceCacheIntegrator(Device& device);
-  void render(const DeviceScene& scene, const std::map<std::string, double>& options, const ProgressFn& progress,
+  void render(const DeviceScene& scene, const OptionMap& options, const ProgressFn& progress,
               std::vector<float>& rgb, RenderStats& stats) override;
 
  private:

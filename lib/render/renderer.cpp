@@ -7,6 +7,7 @@
 #include "device/device.h"
 #include "render/memory_budget.h"
 #include "render/path_tracer.h"
+#include "render/options.h"
 #include "render/photon_map.h"
 #include "render/radiance_cache.h"
 #include "scene/device_scene.h"
@@ -16,73 +17,18 @@ namespace vrc {
 Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator)
     : device_(std::move(device)), integrator_name_(integrator) {
   require(device_ != nullptr, "renderer needs a device");
-  // name -> {is_int, default, min, max}; documented in docs/c-api.md.
+  // The options, their types, defaults and ranges: the integrator's table (render/options.h).
   if (integrator == "pt") {
     integrator_ = std::make_unique<PathTracer>(*device_);
-    options_ = {
-        {"spp", {true, 16, 1, 1 << 24}},
-        {"seed", {true, 0, -2147483648.0, 2147483647.0}},
-        {"max_scatter", {true, -1, -1, 1 << 20}},
-        {"max_depth", {true, 1024, 1, 1 << 20}},
-        {"rr_depth", {true, 5, 1, 1 << 20}},
-        {"planner", {true, 1, 0, 1}},                // the effects planner (lib/plan): 0 renders everything
-        {"plan_tolerance", {false, 0.01, 1e-6, 1}},  // share of the image below which an effect is skipped
-    };
   } else if (integrator == "rc") {
     integrator_ = std::make_unique<RadianceCacheIntegrator>(*device_);
-    options_ = {
-        {"spp", {true, 2, 1, 1 << 16}},             // camera rays per pixel (marched through the caches)
-        {"seed", {true, 0, -2147483648.0, 2147483647.0}},
-        {"record_samples", {true, 32, 1, 1 << 16}}, // light samples per cache record
-        {"tolerance", {false, 0.05, 1e-5, 10}},     // relative error tolerance of the valid radius
-        {"metric", {true, 2, 1, 2}},                // 1: first-order, 2: second-order (Hessian)
-        {"min_radius", {false, 0, 0, 1e30}},        // world units
-        {"max_radius", {false, 1e30, 0, 1e30}},
-        {"min_radius_px", {false, 0.5, 0, 1e6}},    // pixels, at the record's camera distance
-        {"max_radius_px", {false, 32, 0, 1e6}},
-        {"march_points", {true, 8, 1, 4096}},       // per camera ray through an opaque medium
-        {"gather_march_points", {true, 4, 1, 4096}},  // the same per gather ray
-        {"direct_lights", {true, 2, 0, 64}},        // single scattering from lights: direct, connections per segment
-        {"cache_max_g", {false, 0.9, 0, 1}},        // media with |g| above this are path traced, not cached
-        // Records in anisotropic media: spherical harmonics of this order (1-8; 0: chosen from g and
-        // the tolerance, cache/sh_convolution.h; -1: the radiance toward the camera ray, as before SH).
-        {"sh_order", {true, 0, -1, 8}},
-        {"surface_cache", {true, 1, 0, 1}},         // indirect light at the first surfaces from surface records
-        {"surface_radius_scale", {false, 0.1, 1e-3, 100}},  // their radii (render/surface_irradiance.h)
-        {"record_samples_irradiance", {true, 512, 1, 1 << 16}},  // paths per surface record
-        {"boundary_halvings", {true, 6, 0, 30}},    // radius halvings allowed at shadow/emission boundaries
-        {"ss_lights", {true, 1, 0, 1}},             // cached components, each switchable by name
-        {"ss_surfaces", {true, 1, 0, 1}},
-        {"ms", {true, 1, 0, 1}},
-        {"radius_scale", {false, 0.25, 1e-3, 100}},
-        {"fit_reach", {false, 2, 0, 100}},          // their gradients: fitted to neighbours this many radii away  // their radii: world space (render/world_radius.h)
-        {"record_samples_surfaces", {true, 128, 1, 1 << 16}},
-        {"record_samples_ms", {true, 256, 1, 1 << 16}},
-        {"surface_depth", {true, 1024, 1, 1 << 20}},  // interactions of the path-traced surface term
-        {"surface_spp", {true, 0, 0, 1 << 20}},       // its samples per pixel (0: 16 x spp)
-        {"gather_rays", {true, 8, 0, 1024}},          // per camera ray on a surface (0: path traced)
-        {"rr_depth", {true, 5, 1, 1 << 20}},
-        {"planner", {true, 1, 0, 1}},
-        {"plan_tolerance", {false, 0.01, 1e-6, 1}},
-        {"reuse_cache", {true, 1, 0, 1}},  // keep the records for a next render of the same content (a camera move)
-    };
   } else if (integrator == "pm") {
     integrator_ = std::make_unique<PhotonMapIntegrator>(*device_);
-    options_ = {
-        {"spp", {true, 2, 1, 1 << 16}},           // camera rays per pixel (marched through the volume map)
-        {"seed", {true, 0, -2147483648.0, 2147483647.0}},
-        {"photons", {true, 1 << 18, 1, 1 << 28}},  // photon paths emitted
-        {"pm_k", {false, 32, 1, 1e6}},             // photons per estimate at a map's mean density (sets the radii)
-        {"pm_radius", {false, 0, 0, 1e30}},        // > 0: both maps' radius in world units instead
-        {"march_points", {true, 8, 1, 4096}},      // per camera ray through an opaque medium
-        {"direct_lights", {true, 2, 0, 64}},       // single scattering from lights: connections per segment
-        {"surface_spp", {true, 0, 0, 1 << 20}},    // paths of the surface term per pixel (0: 16 x spp)
-        {"max_depth", {true, 1024, 1, 1 << 20}},   // interactions per photon path
-        {"rr_depth", {true, 5, 1, 1 << 20}},
-    };
   } else {
     fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator " + squote(integrator) + " (available: pt, rc, pm)");
   }
+  for (const OptionSpec& s : *option_table(integrator))
+    options_[s.name] = {s.type == OptionType::Int, s.default_value, s.min, s.max};
 }
 
 void Renderer::set_int(const std::string& name, int value) {
@@ -102,7 +48,9 @@ void Renderer::set_float(const std::string& name, float value) {
   Option& o = it->second;
   require(!o.is_int, "renderer option '" + name + "' is an integer: use vrcSetRenderer1i");
   require(o.min <= o.max, "renderer option '" + name + "' is not settable");
-  require(std::isfinite(value) && value >= o.min && value <= o.max,
+  // The range in float: a bound that float does not hold exactly (1e30) still takes the value
+  // vrcGetRenderer1f gives for it.
+  require(std::isfinite(value) && value >= float(o.min) && value <= float(o.max),
           "renderer option '" + name + "' = " + std::to_string(value) + " is out of range");
   o.value = value;
 }
@@ -144,7 +92,7 @@ void Renderer::set_force(const std::string& effect, Force force) {
     forces_[effect] = force;
 }
 
-const PlannedScene& Renderer::planned(const std::map<std::string, double>& values) {
+const PlannedScene& Renderer::planned(const OptionMap& values) {
   nlohmann::json key;
   key["scene"] = reinterpret_cast<uintptr_t>(scene_.get());
   for (const auto& [name, v] : values) key["options"][name] = v;
@@ -160,18 +108,18 @@ const PlannedScene& Renderer::planned(const std::map<std::string, double>& value
 
 const Plan& Renderer::plan() {
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
-  std::map<std::string, double> values;
+  OptionMap values;
   for (const auto& [name, o] : options_) values[name] = o.value;
   return planned(values).plan;
 }
 
 void Renderer::render() {
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
-  std::map<std::string, double> values;
+  OptionMap values;
   for (const auto& [name, o] : options_) values[name] = o.value;
   const PlannedScene& planned_scene = planned(values);
   // The integrator renders what the plan kept: its option values and the scene without dropped lights.
-  std::map<std::string, double> run = values;
+  OptionMap run = values;
   for (const auto& [name, v] : planned_scene.plan.overrides) run[name] = v;
   check_memory_budget(*device_, integrator_name_, scene_->info().width, scene_->info().height, run);
   std::vector<float> rgb;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 #include "plan/planner.h"
+#include "render/options.h"
 
 namespace vrc {
 
@@ -33,14 +34,16 @@ class Integrator {
  public:
   virtual ~Integrator() = default;
   // Renders `spp` samples per pixel into rgb (3 floats per pixel, row-major, top row first).
-  virtual void render(const DeviceScene& scene, const std::map<std::string, double>& options,
+  // `options`: every option of the integrator's table (render/options.h), read once into its struct.
+  virtual void render(const DeviceScene& scene, const OptionMap& options,
                       const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) = 0;
 };
 
 class Renderer {
  public:
   Renderer(std::shared_ptr<Device> device, const std::string& integrator);  // throws on unknown name
-  // Options by name; unknown names, wrong types and out-of-range values throw VRC_ERROR_INVALID_ARGUMENT.
+  // Options by name (the integrator's table, render/options.h); unknown names, wrong types and
+  // out-of-range values throw VRC_ERROR_INVALID_ARGUMENT.
   void set_int(const std::string& name, int value);
   void set_float(const std::string& name, float value);
   int get_int(const std::string& name) const;
@@ -80,7 +83,7 @@ class Renderer {
   std::map<std::string, Force> forces_;
   PlannedScene planned_;
   std::string plan_key_;  // the scene, options and forces planned_ was made for
-  const PlannedScene& planned(const std::map<std::string, double>& values);
+  const PlannedScene& planned(const OptionMap& values);
 };
 
 }  // namespace vrc

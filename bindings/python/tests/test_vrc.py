@@ -149,3 +149,18 @@ def test_no_leak_over_1000_cycles(device):
     grown = rss_kib() - before
     print("RSS growth over 1000 scene + renderer cycles: %d KiB" % grown)
     assert grown < 2048
+
+
+def test_integrator_options_are_the_librarys_table(device):
+    opts = {o["name"]: o for o in vrc.integrator_options("rc")}
+    assert opts["record_samples_ms"]["type"] == "int" and opts["record_samples_ms"]["default"] == 256
+    assert opts["tolerance"]["type"] == "float" and opts["tolerance"]["default"] == 0.05
+    assert all(o["description"] for o in opts.values())
+    r = vrc.Renderer(device, "rc")
+    for name, o in opts.items():
+        assert r[name] == pytest.approx(o["default"], rel=1e-6), name
+    r["tolerance"] = 0.1  # typed by the table: a float option
+    assert r["tolerance"] == pytest.approx(0.1)
+    with pytest.raises(vrc.VrcError) as e:
+        vrc.integrator_options("xx")
+    assert "unknown integrator 'xx'" in e.value.message

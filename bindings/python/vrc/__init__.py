@@ -9,7 +9,8 @@ import numpy as np
 from . import _capi
 from ._capi import COMPONENT_MS, COMPONENT_SS_LIGHTS, COMPONENT_SS_SURFACES, lib
 
-__all__ = ["VrcError", "Device", "Scene", "Renderer", "version", "devices", "write_image", "read_image",
+__all__ = ["VrcError", "Device", "Scene", "Renderer", "version", "devices", "integrator_options", "write_image",
+           "read_image",
            "COMPONENT_SS_LIGHTS", "COMPONENT_SS_SURFACES", "COMPONENT_MS", "COMPONENT_ALL"]
 
 COMPONENT_ALL = COMPONENT_SS_LIGHTS | COMPONENT_SS_SURFACES | COMPONENT_MS
@@ -85,6 +86,22 @@ def devices():
         buf = ctypes.create_string_buffer(512)
         _check(lib.vrcGetDeviceDescription(i, buf, len(buf)))
         out.append(buf.value.decode())
+    return out
+
+
+def integrator_options(integrator):
+    """The renderer options of integrator "pt", "rc" or "pm", from the library's table: one dict each
+    with name, type ("int" or "float"), default, min, max (the range accepted) and description."""
+    n = lib.vrcGetIntegratorOptionCount(integrator.encode())
+    if n < 0:
+        _raise_last()
+    out = []
+    for i in range(n):
+        info = _capi.OptionInfo()
+        _check(lib.vrcGetIntegratorOption(integrator.encode(), i, ctypes.byref(info)))
+        out.append({"name": info.name.decode(), "type": "int" if info.type == 0 else "float",
+                    "default": info.default_value, "min": info.min_value, "max": info.max_value,
+                    "description": info.description.decode()})
     return out
 
 
@@ -317,6 +334,8 @@ class Renderer(_Owned):
         self._h = None
         self.device = device
         self._h = _handle(lib.vrcNewRenderer(device.handle, integrator.encode()), device.handle)
+        # Each option's type, from the integrator's table.
+        self._int_options = {o["name"]: o["type"] == "int" for o in integrator_options(integrator)}
         self._scene = None
         if scene is not None:
             self.set_scene(scene)
@@ -329,13 +348,8 @@ class Renderer(_Owned):
         return self
 
     def _is_int(self, name):
-        v = ctypes.c_int()
-        if lib.vrcGetRenderer1i(self.handle, name.encode(), ctypes.byref(v)) == 0:
-            return True
-        lib.vrcGetError(self.device.handle, None)  # a float option answers the integer query with an error
-        f = ctypes.c_float()
-        _check(lib.vrcGetRenderer1f(self.handle, name.encode(), ctypes.byref(f)), self.device.handle)
-        return False
+        # A name the table lacks goes to the float calls, whose error names it.
+        return self._int_options.get(name, False)
 
     def __setitem__(self, name, value):
         if self._is_int(name):

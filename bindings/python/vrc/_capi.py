@@ -43,6 +43,13 @@ c_uint32_p = ctypes.POINTER(ctypes.c_uint32)
 Handle = ctypes.c_void_p
 ProgressFunction = ctypes.CFUNCTYPE(ctypes.c_bool, ctypes.c_void_p, ctypes.c_double)
 
+
+class OptionInfo(ctypes.Structure):
+    """VRCOptionInfo: one renderer option of an integrator's table."""
+    _fields_ = [("name", ctypes.c_char_p), ("type", ctypes.c_int), ("default_value", ctypes.c_double),
+                ("min_value", ctypes.c_double), ("max_value", ctypes.c_double), ("description", ctypes.c_char_p)]
+
+
 _SIGNATURES = {
     "vrcGetVersion": (ctypes.c_char_p, []),
     "vrcGetError": (ctypes.c_int, [Handle, ctypes.POINTER(ctypes.c_char_p)]),
@@ -85,6 +92,8 @@ _SIGNATURES = {
     "vrcNewRenderer": (Handle, [Handle, ctypes.c_char_p]),
     "vrcReleaseRenderer": (None, [Handle]),
     "vrcSetRendererScene": (ctypes.c_int, [Handle, Handle]),
+    "vrcGetIntegratorOptionCount": (ctypes.c_int, [ctypes.c_char_p]),
+    "vrcGetIntegratorOption": (ctypes.c_int, [ctypes.c_char_p, ctypes.c_int, ctypes.POINTER(OptionInfo)]),
     "vrcSetRenderer1i": (ctypes.c_int, [Handle, ctypes.c_char_p, ctypes.c_int]),
     "vrcSetRenderer1f": (ctypes.c_int, [Handle, ctypes.c_char_p, ctypes.c_float]),
     "vrcGetRenderer1i": (ctypes.c_int, [Handle, ctypes.c_char_p, ctypes.POINTER(ctypes.c_int)]),
