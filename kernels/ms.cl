@@ -54,6 +54,7 @@
  * constant of the gradient. */
 #include "shared/types.h"
 #include "shared/rng.h"
+#include "shared/streams.h"
 #include "shared/stratify.h"
 #include "shared/light_terms.h"
 #include "device/math.h"
@@ -65,8 +66,6 @@
 #include "device/sh_accumulate.h"
 
 #define VRC_MS_RR_DEPTH 5
-/* Mixed into the seed so the walks are independent of the single-scattering samples of a point. */
-#define VRC_MS_SEED_SALT 0x4D5343A7u
 
 /* NEE from a medium vertex p reached along travel direction d (phase asymmetry g) to light l chosen
  * with probability pmf: returns the contribution before the walk's throughput, and its gradient with
@@ -302,7 +301,7 @@ __kernel void vrc_multiple_scatter(VRC_SCENE_PARAMS,
     float g0 = has_directions ? media[medium].g : 0.0f;
     float3 omega = has_directions ? normalize(directions[i].xyz) : (float3)(0.0f, 0.0f, 1.0f);
     const float inv_n = 1.0f / (float)samples;
-    const uint salted = seed ^ VRC_MS_SEED_SALT;
+    const uint salted = seed ^ VRC_STREAM_MS;  /* independent of the single-scattering samples */
     unsigned int key = (unsigned int)vrc_splitmix64(((vrc_ulong)salted << 32) ^ (vrc_ulong)i);
     for (int k = 0; k < samples; ++k) {
       vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)salted);

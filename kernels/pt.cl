@@ -13,6 +13,7 @@
  */
 #include "shared/types.h"
 #include "shared/rng.h"
+#include "shared/streams.h"
 #include "shared/stratify.h"
 #include "shared/phase.h"
 #include "device/math.h"
@@ -330,7 +331,7 @@ __kernel void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
   int px = pixel % info->width, py = pixel / info->width;
   float4 sum = accum[pixel];
   for (int k = 0; k < sample_count; ++k) {
-    vrc_rng rng = vrc_rng_seed((vrc_ulong)pixel, (vrc_ulong)(sample_begin + k), (vrc_ulong)seed);
+    vrc_rng rng = vrc_rng_seed((vrc_ulong)pixel, (vrc_ulong)(sample_begin + k), (vrc_ulong)seed ^ VRC_STREAM_PT_CAMERA);
     float u1 = vrc_rng_float(&rng), u2 = vrc_rng_float(&rng);
     float3 d = vrc_camera_dir(info, px, py, u1, u2);
     float3 L = vrc_pt_radiance(&s, vrc_f3(info->cam_origin), d, info->camera_medium, &rng, lim, counters);
@@ -377,7 +378,7 @@ __kernel void vrc_pt_inscatter(VRC_SCENE_PARAMS,
     lim.cache_max_g = 2.0f;
     lim.start_tmin = 0.0f;
     for (int k = 0; k < samples; ++k) {
-      vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ 0x5EED1Eu);
+      vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ VRC_STREAM_PT_INSCATTER);
       float3 wi = vrc_sample_hg(vrc_rng_float(&rng), vrc_rng_float(&rng), omega, g);
       float3 L = vrc_pt_radiance(&s, x, wi, medium, &rng, lim, 0);
       if (vrc_finite3(L)) sum += L;
@@ -416,7 +417,7 @@ __kernel void vrc_surface_irradiance(VRC_SCENE_PARAMS,
   unsigned int key = (unsigned int)vrc_splitmix64(((vrc_ulong)seed << 32) ^ (vrc_ulong)i);
   float3 sum = (float3)(0.0f);
   for (int k = 0; k < samples; ++k) {
-    vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ 0x5EED5u);
+    vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ VRC_STREAM_SURFACE_IRRADIANCE);
     float u1 = vrc_stratified(k, samples, key, 0, &rng), u2 = vrc_stratified(k, samples, key, 1, &rng);
     float3 wi = vrc_sample_cosine_hemisphere(u1, u2, n);
     lim.start_tmin = vrc_leave_tmin(tri, wi);

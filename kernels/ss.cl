@@ -9,6 +9,7 @@
  * the ray queries is the same source as the FP64 host reference (lib/render/single_scatter_fp64.cpp). */
 #include "shared/types.h"
 #include "shared/rng.h"
+#include "shared/streams.h"
 #include "shared/stratify.h"
 #include "shared/light_terms.h"
 #include "device/math.h"
@@ -49,7 +50,7 @@ typedef struct {
 VRC_FN_INLINE int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total, int i, int k, int samples, uint seed,
                          int uniform, const float* importance, vrc_ss_choice* out) {
   unsigned int key = (unsigned int)vrc_splitmix64(((vrc_ulong)seed << 32) ^ (vrc_ulong)i);
-  vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed);
+  vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ VRC_STREAM_SS_LIGHTS);
   float u_light = vrc_stratified(k, samples, key, 0, &rng);
   float u1 = vrc_stratified(k, samples, key, 1, &rng), u2 = vrc_stratified(k, samples, key, 2, &rng);
   /* Light j with probability importance_j / total. */

@@ -36,6 +36,7 @@
  * turns with x, and so does each Y_k(wi): its gradient enters the coefficients' gradients. */
 #include "shared/types.h"
 #include "shared/rng.h"
+#include "shared/streams.h"
 #include "shared/stratify.h"
 #include "shared/light_terms.h"
 #include "device/math.h"
@@ -46,10 +47,6 @@
 #include "device/ss_accumulate.h"
 #include "device/ss_query.h"
 #include "device/sh_accumulate.h"
-
-/* The random streams of this kernel are those of ss.cl for the same (point, sample, seed) with this
- * tag in the seed's upper 32 bits, so that the two components' errors are independent. */
-#define VRC_SURFACE_STREAM 0x53534653UL
 
 /* The first surface (not a medium boundary) along x + t wi, t > 0: its triangle (-1: none), the
  * distance *t and the medium the ray is in when it gets there (boundaries crossed as in
@@ -115,7 +112,7 @@ __kernel void vrc_surface_scatter(VRC_SCENE_PARAMS,
   vrc_ss_accum acc = vrc_ss_accum_zero();
   /* Outside every medium nothing scatters: Ls_surf is 0. Without lights no surface is lit. */
   if (medium >= 0 && info->light_count > 0) {
-    const vrc_ulong stream = ((vrc_ulong)VRC_SURFACE_STREAM << 32) | (vrc_ulong)seed;
+    const vrc_ulong stream = ((vrc_ulong)VRC_STREAM_SS_SURFACES << 32) | (vrc_ulong)seed;
     unsigned int key = (unsigned int)vrc_splitmix64((stream << 16) ^ vrc_splitmix64((vrc_ulong)i));
     for (int k = 0; k < samples; ++k) {
       vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, stream);

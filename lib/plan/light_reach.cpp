@@ -6,6 +6,7 @@
 #include "math/host_sampling.h"
 #include "scene/device_scene.h"
 #include "shared/rng.h"
+#include "shared/streams.h"
 
 namespace vrc {
 namespace {
@@ -53,7 +54,7 @@ std::vector<LightReach> light_reach(const DeviceScene& dscene, int walks, int bo
   std::vector<LightReach> out;
   auto walk_all = [&](LightReach& r, uint32_t salt, auto&& start) {
     for (int w = 0; w < walks; ++w) {
-      vrc_rng rng = vrc_rng_seed(vrc_ulong(w), vrc_ulong(salt), vrc_ulong(seed) ^ 0x11647E5Au);
+      vrc_rng rng = vrc_rng_seed(vrc_ulong(w), vrc_ulong(salt), vrc_ulong(seed) ^ VRC_STREAM_LIGHT_REACH);
       Start s = start(rng);
       ++r.vertices;
       if (sees_camera(s.o, s.side, eps)) ++r.seen;

@@ -15,6 +15,7 @@
 #include "render/surface_scatter.h"
 #include "render/world_radius.h"
 #include "scene/device_scene.h"
+#include "shared/streams.h"
 
 namespace vrc {
 namespace {
@@ -74,7 +75,7 @@ Pilot run_pilot(const DeviceScene& scene, const PilotOptions& opt) {
     PathTracer pt(scene.device());
     PathTraceParams p;
     p.pt.spp = opt.pt_spp;
-    p.pt.seed = int(opt.seed ^ 0x5A17u);
+    p.pt.seed = int(opt.seed ^ VRC_STREAM_PILOT_IMAGE);
     p.pt.max_scatter = -1;
     p.pt.max_depth = 1024;
     p.pt.rr_depth = 5;
@@ -92,7 +93,7 @@ Pilot run_pilot(const DeviceScene& scene, const PilotOptions& opt) {
   t0 = Clock::now();
   CameraPassOptions cp;
   cp.spp = 1;
-  cp.seed = opt.seed ^ 0x9170Bu;
+  cp.seed = opt.seed ^ VRC_STREAM_PILOT_CAMERA;
   cp.points_per_ray = opt.points_per_ray;
   cp.max_g = opt.cache_max_g;
   cp.gather_rays = 0;
@@ -159,15 +160,15 @@ Pilot run_pilot(const DeviceScene& scene, const PilotOptions& opt) {
   };
 
   if (opt.ss_lights)
-    medium_share(out.ss_lights, opt.ss_points, opt.ss_samples, 0x1u,
+    medium_share(out.ss_lights, opt.ss_points, opt.ss_samples, VRC_STREAM_PILOT_SS_LIGHTS,
                  [&](InScatterBatch& b, float* v, float* g, float* m) { single_scatter_device(scene, b, v, g, m); },
                  false, false);
   if (opt.ss_surfaces)
-    medium_share(out.ss_surfaces, opt.ssurf_points, opt.ssurf_samples, 0x2u,
+    medium_share(out.ss_surfaces, opt.ssurf_points, opt.ssurf_samples, VRC_STREAM_PILOT_SS_SURFACES,
                  [&](InScatterBatch& b, float* v, float* g, float* m) { surface_scatter_device(scene, b, v, g, m); },
                  true, false);
   if (opt.ms)
-    medium_share(out.ms, opt.ms_points, opt.ms_walks, 0x3u,
+    medium_share(out.ms, opt.ms_points, opt.ms_walks, VRC_STREAM_PILOT_MS,
                  [&](InScatterBatch& b, float* v, float* g, float* m) { multiple_scatter_device(scene, b, v, g, m); },
                  true, true);
 
@@ -187,7 +188,7 @@ Pilot run_pilot(const DeviceScene& scene, const PilotOptions& opt) {
     if (!at.empty()) {
       std::vector<float> value(3 * at.size());
       auto tk = Clock::now();
-      surface_irradiance_device(scene, at, opt.surface_samples, (opt.seed * 0x9E3779B9u) ^ 0x4u, value.data());
+      surface_irradiance_device(scene, at, opt.surface_samples, (opt.seed * 0x9E3779B9u) ^ VRC_STREAM_PILOT_SURFACES, value.data());
       s.seconds = since(tk);
       for (size_t k = 0; k < at.size(); ++k) {
         const SurfacePoint& p = surface_points[pick[k]];

@@ -9,6 +9,7 @@
 #include "scene/device_scene.h"
 #include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
 #include "shared/rng.h"
+#include "shared/streams.h"
 
 namespace vrc {
 namespace {
@@ -185,7 +186,7 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
       if (px % opt.pixel_stride != 0 || py % opt.pixel_stride != 0) continue;
       for (int s = 0; s < spp; ++s) {
         // Same camera model as the kernels (kernels/pt.cl, vrc_camera_dir); its own random stream.
-        vrc_rng rng = vrc_rng_seed(vrc_ulong(pixel), vrc_ulong(s), vrc_ulong(opt.seed) ^ 0xCA3E7A55u);
+        vrc_rng rng = vrc_rng_seed(vrc_ulong(pixel), vrc_ulong(s), vrc_ulong(opt.seed) ^ VRC_STREAM_CAMERA_PASS);
         float u1 = vrc_rng_float(&rng), u2 = vrc_rng_float(&rng);
         float sx = 2.0f * (float(px) + u1) / float(width) - 1.0f;
         float sy = 1.0f - 2.0f * (float(py) + u2) / float(height);

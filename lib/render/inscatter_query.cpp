@@ -6,6 +6,7 @@
 #include "render/multiple_scatter.h"
 #include "render/surface_scatter.h"
 #include "scene/device_scene.h"
+#include "shared/streams.h"
 #include "vrc.h"
 
 namespace vrc {
@@ -34,7 +35,7 @@ void for_each_component(const InScatterBatch& batch, unsigned components, Run&& 
   for (const Component& c : kComponents) {
     if (!(components & c.bit)) continue;
     InScatterBatch b = batch;
-    if (c.bit != VRC_COMPONENT_SS_LIGHTS) b.seed = batch.seed ^ (0x9E3779B9u * c.bit);
+    if (c.bit != VRC_COMPONENT_SS_LIGHTS) b.seed = batch.seed ^ (VRC_STREAM_QUERY_STEP * c.bit);
     run(c, b, first);
     first = false;
   }

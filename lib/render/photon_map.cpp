@@ -10,6 +10,7 @@
 #include "render/camera_pass.h"
 #include "render/scene_kernel.h"
 #include "scene/device_scene.h"
+#include "shared/streams.h"
 #include "math/fp64.h"  // fp64::vrc_hg_eval
 
 namespace vrc {
@@ -146,7 +147,7 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
 
   t0 = Clock::now();
   const long long photons = (long long)opt.photons;
-  PhotonMaps maps = trace_photons(scene, photons, seed ^ 0x9E0704u, opt.max_depth,
+  PhotonMaps maps = trace_photons(scene, photons, seed ^ VRC_STREAM_PHOTONS, opt.max_depth,
                                   opt.rr_depth, [&](double p) { check_cancel(0.1 + 0.4 * p); });
   stats.extra["time.photons"] = seconds_since(t0);
 

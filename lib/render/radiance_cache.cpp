@@ -19,6 +19,7 @@
 #include "render/surface_irradiance.h"
 #include "render/world_radius.h"
 #include "scene/device_scene.h"
+#include "shared/streams.h"
 
 namespace vrc {
 namespace {
@@ -79,6 +80,7 @@ namespace {
 // kernel (ARCHITECTURE.md section 2: different frequency content, different sparsity).
 struct Component {
   const char* name;
+  uint32_t stream;  // its waves' random stream (shared/streams.h)
   bool enabled;
   float tolerance;
   int samples;
@@ -163,7 +165,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
 
   const RadiusMetric metric = opt.metric == 1 ? RadiusMetric::First : RadiusMetric::Second;
   std::vector<Component> components = {
-      {"ss_lights", opt.ss_lights != 0 && !direct_lights,
+      {"ss_lights", VRC_STREAM_RC_SS_LIGHTS, opt.ss_lights != 0 && !direct_lights,
        float(opt.tolerance), opt.record_samples,
        metric, true,
        [](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
@@ -177,7 +179,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   const bool with_surfaces = opt.ss_surfaces != 0, with_ms = opt.ms != 0;
   const int samples_surfaces = opt.record_samples_surfaces, samples_ms = opt.record_samples_ms;
   components.push_back(
-      {with_surfaces && with_ms ? "indirect" : with_ms ? "ms" : "ss_surfaces", with_surfaces || with_ms, 0.0f,
+      {with_surfaces && with_ms ? "indirect" : with_ms ? "ms" : "ss_surfaces", VRC_STREAM_RC_INDIRECT,
+       with_surfaces || with_ms, 0.0f,
        with_ms ? samples_ms : samples_surfaces, RadiusMetric::Fixed, false,
        [=](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
          // Spherical-harmonic records get their gradients from their neighbours (fit_gradients)
@@ -249,8 +252,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   WaveStats total;
   int component_index = 0, waves = 0;
   // A fresh random stream per cache and wave, the same every run.
-  auto wave_seed = [&](uint32_t cache_salt, int wave) {
-    return (seed * 0x9E3779B9u + uint32_t(wave)) * 0x85EBCA6Bu + cache_salt;
+  auto wave_seed = [&](uint32_t cache_stream, int wave) {
+    return (seed * 0x9E3779B9u + uint32_t(wave)) * 0x85EBCA6Bu + cache_stream;
   };
   // The caches whose records are Monte Carlo estimates (the noisy media components, the surfaces):
   // constant-valued records whose gradients are fitted to their neighbours, radii in world space.
@@ -309,7 +312,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
       b.sh_order = wo.sh ? wo.sh->order() : 0;
       b.count = at.size();
       b.samples = comp.samples;
-      b.seed = wave_seed(uint32_t(component_index), launch);
+      b.seed = wave_seed(comp.stream, launch);
       comp.evaluate(scene, b, value.data(), gradient.data(), metric_out.data());
       ++launch;
       check_cancel(0.2 + 0.7 * (component_index - 1 + (1.0 - 1.0 / (1.0 + launch))) / 3.0);
@@ -323,7 +326,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
       b.points = points.data();
       b.count = at.size();
       b.samples = comp.samples;
-      b.seed = wave_seed(uint32_t(component_index), launch - 1);  // the connections of the wave just evaluated
+      b.seed = wave_seed(comp.stream, launch - 1);  // the connections of the wave just evaluated
       shrink_radii_at_boundaries(scene, b, radii.data(), halvings, near_surface.data());
       cap_radii_in_grids(scene, at, wo.limits, radii);
     };
@@ -366,7 +369,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
       value.assign(3 * at.size(), 0.0f);
       gradient.assign(9 * at.size(), 0.0f);
       metric_out.assign(kMetricFloats * at.size(), 0.0f);
-      surface_irradiance_device(scene, at, samples, wave_seed(0x5u, launch++), value.data());
+      surface_irradiance_device(scene, at, samples, wave_seed(VRC_STREAM_RC_SURFACES, launch++), value.data());
       check_cancel(0.9);
     };
     const float radius_scale = float(opt.surface_radius_scale);
