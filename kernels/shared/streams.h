@@ -51,8 +51,11 @@
 #define VRC_STREAM_PILOT_MS 0x3u
 #define VRC_STREAM_PILOT_SURFACES 0x4u
 
-/* vrcQueryInScattering (render/inscatter_query.cpp): component c other than ss_lights draws from
- * the caller's seed xor VRC_STREAM_QUERY_STEP * c's VRC_COMPONENT_* bit. */
+/* vrcQueryInScattering (render/components.cpp): xor-ed into the caller's seed, per component
+ * (2^32/phi times the component's VRC_COMPONENT_* bit; ss_lights keeps the seed as it is). */
 #define VRC_STREAM_QUERY_STEP 0x9E3779B9u
+#define VRC_STREAM_QUERY_SS_LIGHTS 0x0u
+#define VRC_STREAM_QUERY_SS_SURFACES (VRC_STREAM_QUERY_STEP * 0x2u)
+#define VRC_STREAM_QUERY_MS (VRC_STREAM_QUERY_STEP * 0x4u)
 
 #endif

@@ -8,6 +8,7 @@
 
 #include "api/call.h"
 #include "api/cl_buffers.h"
+#include "render/components.h"
 #include "render/inscatter_query.h"
 
 using namespace vrc;
@@ -20,8 +21,7 @@ void check_batch(size_t count, unsigned int components, int samples) {
   require(count <= (size_t(1) << 28), "count " + std::to_string(count) + " is too large for one batch");
   require(samples >= 1 && samples <= (1 << 20), "samples must lie in [1, 2^20], got " + std::to_string(samples));
   require(components != 0, "components is 0: ask for at least one component");
-  require((components & ~(VRC_COMPONENT_SS_LIGHTS | VRC_COMPONENT_SS_SURFACES | VRC_COMPONENT_MS)) == 0,
-          "components has unknown bits");
+  require((components & ~component_bits()) == 0, "components has unknown bits");
 }
 
 std::shared_ptr<const DeviceScene> committed_scene(VRCSceneImpl* s) {

@@ -7,15 +7,16 @@
 #include <string>
 #include <vector>
 #include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
+#include "core/error.h"
 #include "render/camera_pass.h"
-#include "render/multiple_scatter.h"
+#include "render/components.h"
 #include "render/path_tracer.h"
 #include "render/single_scatter.h"
 #include "render/surface_irradiance.h"
-#include "render/surface_scatter.h"
 #include "render/world_radius.h"
 #include "scene/device_scene.h"
 #include "shared/streams.h"
+#include "vrc.h"
 
 namespace vrc {
 namespace {
@@ -62,6 +63,26 @@ double predicted_record_count(const float* points, const float* radii, size_t co
   }
   return records;
 }
+
+namespace {
+
+// What the pilot measures of a component: whether, at how many points and samples, into which share.
+struct PilotSlot {
+  bool on;
+  int points, samples;
+  PilotShare* share;
+};
+
+PilotSlot pilot_slot(const Component& c, const PilotOptions& opt, Pilot& out) {
+  switch (c.bit) {
+    case VRC_COMPONENT_SS_LIGHTS: return {opt.ss_lights, opt.ss_points, opt.ss_samples, &out.ss_lights};
+    case VRC_COMPONENT_SS_SURFACES: return {opt.ss_surfaces, opt.ssurf_points, opt.ssurf_samples, &out.ss_surfaces};
+    case VRC_COMPONENT_MS: return {opt.ms, opt.ms_points, opt.ms_walks, &out.ms};
+  }
+  fail(VRC_ERROR_INVALID_OPERATION, std::string("the pilot has no share for component '") + c.name + "'");
+}
+
+}  // namespace
 
 Pilot run_pilot(const DeviceScene& scene, const PilotOptions& opt) {
   Pilot out;
@@ -159,18 +180,15 @@ Pilot run_pilot(const DeviceScene& scene, const PilotOptions& opt) {
     finish_share(s, per_pixel, out.pixels, out.image_mean);
   };
 
-  if (opt.ss_lights)
-    medium_share(out.ss_lights, opt.ss_points, opt.ss_samples, VRC_STREAM_PILOT_SS_LIGHTS,
-                 [&](InScatterBatch& b, float* v, float* g, float* m) { single_scatter_device(scene, b, v, g, m); },
-                 false, false);
-  if (opt.ss_surfaces)
-    medium_share(out.ss_surfaces, opt.ssurf_points, opt.ssurf_samples, VRC_STREAM_PILOT_SS_SURFACES,
-                 [&](InScatterBatch& b, float* v, float* g, float* m) { surface_scatter_device(scene, b, v, g, m); },
-                 true, false);
-  if (opt.ms)
-    medium_share(out.ms, opt.ms_points, opt.ms_walks, VRC_STREAM_PILOT_MS,
-                 [&](InScatterBatch& b, float* v, float* g, float* m) { multiple_scatter_device(scene, b, v, g, m); },
-                 true, true);
+  // The medium components of the registry (render/components.h): their kernels, streams and
+  // whether their records' number is predicted (world-space radii, the diffusion length for ms).
+  for (const Component& c : components()) {
+    const PilotSlot slot = pilot_slot(c, opt, out);
+    if (slot.on)
+      medium_share(*slot.share, slot.points, slot.samples, c.pilot_stream,
+                   [&](InScatterBatch& b, float* v, float* g, float* m) { c.launch(scene, b, v, g, m); },
+                   c.records == RecordModel::Estimated, c.radius == RadiusPolicy::Diffusion);
+  }
 
   if (opt.surface) {
     PilotShare& s = out.surface;
@@ -188,7 +206,8 @@ Pilot run_pilot(const DeviceScene& scene, const PilotOptions& opt) {
     if (!at.empty()) {
       std::vector<float> value(3 * at.size());
       auto tk = Clock::now();
-      surface_irradiance_device(scene, at, opt.surface_samples, (opt.seed * 0x9E3779B9u) ^ VRC_STREAM_PILOT_SURFACES, value.data());
+      surface_irradiance_device(scene, at, opt.surface_samples, (opt.seed * 0x9E3779B9u) ^ VRC_STREAM_PILOT_SURFACES,
+                                value.data());
       s.seconds = since(tk);
       for (size_t k = 0; k < at.size(); ++k) {
         const SurfacePoint& p = surface_points[pick[k]];

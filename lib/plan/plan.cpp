@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
+#include "render/components.h"
 
 namespace vrc {
 
@@ -36,7 +37,13 @@ std::string Plan::json() const {
 }
 
 const std::vector<std::string>& forceable_effects() {
-  static const std::vector<std::string> names = {"ss_lights", "ss_surfaces", "ms", "surface_cache"};
+  // The components of the registry (render/components.h), then rc's surface cache.
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const Component& c : components()) out.push_back(c.name);
+    out.push_back("surface_cache");
+    return out;
+  }();
   return names;
 }
 

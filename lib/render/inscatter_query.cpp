@@ -3,39 +3,22 @@
 #include <algorithm>
 #include <vector>
 #include "device/device.h"
-#include "render/multiple_scatter.h"
-#include "render/surface_scatter.h"
+#include "render/components.h"
 #include "scene/device_scene.h"
-#include "shared/streams.h"
 #include "vrc.h"
 
 namespace vrc {
 namespace {
 
-using Evaluate = void (*)(const DeviceScene&, const InScatterBatch&, float*, float*);
-
-struct Component {
-  unsigned bit;
-  Evaluate evaluate;
-};
-
-const Component kComponents[] = {
-    {VRC_COMPONENT_SS_LIGHTS,
-     [](const DeviceScene& s, const InScatterBatch& b, float* v, float* g) { single_scatter_device(s, b, v, g); }},
-    {VRC_COMPONENT_SS_SURFACES,
-     [](const DeviceScene& s, const InScatterBatch& b, float* v, float* g) { surface_scatter_device(s, b, v, g); }},
-    {VRC_COMPONENT_MS,
-     [](const DeviceScene& s, const InScatterBatch& b, float* v, float* g) { multiple_scatter_device(s, b, v, g); }},
-};
-
-// Every requested component with its own seed, in the order of kComponents; `run` gets each one's batch.
+// Every requested component (render/components.h) with its own seed, in the registry's order; `run`
+// gets each one's batch.
 template <class Run>
-void for_each_component(const InScatterBatch& batch, unsigned components, Run&& run) {
+void for_each_component(const InScatterBatch& batch, unsigned components_mask, Run&& run) {
   bool first = true;
-  for (const Component& c : kComponents) {
-    if (!(components & c.bit)) continue;
+  for (const Component& c : components()) {
+    if (!(components_mask & c.bit)) continue;
     InScatterBatch b = batch;
-    if (c.bit != VRC_COMPONENT_SS_LIGHTS) b.seed = batch.seed ^ (VRC_STREAM_QUERY_STEP * c.bit);
+    b.seed = batch.seed ^ c.query_stream;
     run(c, b, first);
     first = false;
   }
@@ -89,7 +72,7 @@ void query_in_scattering(const DeviceScene& scene, const InScatterBatch& batch, 
   // Into temporaries first: a failed query leaves the caller's arrays untouched.
   std::vector<float> value(3 * n, 0.0f), grad(9 * n, 0.0f), v(3 * n), g(9 * n);
   for_each_component(batch, components, [&](const Component& c, const InScatterBatch& b, bool) {
-    c.evaluate(scene, b, v.data(), g.data());
+    c.launch(scene, b, v.data(), g.data(), nullptr);
     for (size_t i = 0; i < value.size(); ++i) value[i] += v[i];
     for (size_t i = 0; i < grad.size(); ++i) grad[i] += g[i];
   });
@@ -122,7 +105,7 @@ void query_in_scattering_cl(const DeviceScene& scene, const InScatterBatch& batc
   // Summed in buffers of vrc's, copied into the caller's at the end: a failure anywhere leaves them as they were.
   Buffer radiance_sum(device, 3 * n * sizeof(float)), gradient_sum(device, (gradient ? 9 * n : 1) * sizeof(float));
   for_each_component(on_device, components, [&](const Component& c, const InScatterBatch& b, bool first) {
-    c.evaluate(scene, b, nullptr, nullptr);
+    c.launch(scene, b, nullptr, nullptr, nullptr);
     IoKernel(device, "vrc_io_unpack").mem(value4.mem()).mem(grad4.mem()).mem(points).mem(dirs_in).integer(has_dirs)
         .integer(count).integer(first ? 0 : 1).integer(has_grad).mem(radiance_sum.mem()).mem(gradient_sum.mem())
         .run(n);

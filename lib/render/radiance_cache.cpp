@@ -12,9 +12,8 @@
 #include "geometry/surface_occlusion.h"
 #include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
 #include "render/camera_pass.h"
-#include "render/multiple_scatter.h"
+#include "render/components.h"
 #include "render/single_scatter.h"
-#include "render/surface_scatter.h"
 #include "render/wave_scheduler.h"
 #include "render/surface_irradiance.h"
 #include "render/world_radius.h"
@@ -76,20 +75,42 @@ RadianceCacheIntegrator::RadianceCacheIntegrator(Device& device) : device_(devic
 
 namespace {
 
-// One cached component of the in-scattered radiance: its own cache, tolerance, sample count and
-// kernel (ARCHITECTURE.md section 2: different frequency content, different sparsity).
-struct Component {
-  const char* name;
-  uint32_t stream;  // its waves' random stream (shared/streams.h)
+// One cache of the media: the registry's components it holds (render/components.h), summed at the
+// same records, and how its records are made (ARCHITECTURE.md section 2: different frequency
+// content, different sparsity).
+struct MediumCache {
+  std::string name;  // its stats key: the component's name, or "indirect" for several
+  uint32_t stream;   // its waves' random stream (shared/streams.h)
   bool enabled;
   float tolerance;
   int samples;
   RadiusMetric metric;
-  bool probe_boundaries;  // shrink radii at shadow/emission boundaries (single scattering from lights)
-  // Evaluates the batch (its sample count set to `samples` by the caller; a merged component sets
-  // its parts' own).
-  std::function<void(const DeviceScene&, InScatterBatch&, float*, float*, float*)> evaluate;
+  bool probe_boundaries;  // shrink radii at shadow/emission boundaries (the Metric radius policy)
+  bool diffuse;           // world-space radii from the diffusion length (the Diffusion radius policy)
+  std::vector<const Component*> parts;
 };
+
+// Evaluates a cache's batch: each part at its own sample count (rc's option), the parts summed.
+void evaluate_parts(const std::vector<const Component*>& parts, const RcOptions& opt, const DeviceScene& scene,
+                    InScatterBatch& b, float* v, float* g, float* m) {
+  // Spherical-harmonic records get their gradients from their neighbours (fit_gradients) and no
+  // kernel gradient at all: at order L it would be 3 (L + 1)^2 vectors per sample.
+  if (b.sh_order > 0) g = nullptr;
+  for (size_t p = 0; p < parts.size(); ++p) {
+    b.samples = opt.*parts[p]->samples;
+    if (p == 0) {
+      parts[p]->launch(scene, b, v, g, m);
+      continue;
+    }
+    const size_t n = b.count, K = size_t(b.sh_order + 1) * size_t(b.sh_order + 1);
+    std::vector<float> v2(3 * K * n), g2(g ? 9 * K * n : 0), m2(kMetricFloats * n);
+    parts[p]->launch(scene, b, v2.data(), g ? g2.data() : nullptr, m2.data());
+    for (size_t i = 0; i < v2.size(); ++i) v[i] += v2[i];
+    for (size_t i = 0; i < g2.size(); ++i) g[i] += g2[i];
+    if (m)
+      for (size_t i = 0; i < kMetricFloats * n; ++i) m[i] += m2[i];
+  }
+}
 
 }  // namespace
 
@@ -163,47 +184,31 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   stats.extra["time.camera_pass"] = seconds_since(t0);
   check_cancel(0.2);
 
+  // The caches of the media, from the component registry: a component whose records extrapolate
+  // (ss_lights) has its own, with the single-scattering metric's radii; it runs only when the
+  // surface term does not evaluate it directly (direct_lights = 0). The noisy components get
+  // world-space radii independent of their samples (render/world_radius.h). With both on they
+  // share one cache ("indirect": their sum at the same records, with multiple scattering's radius):
+  // they would get nearly the same records anyway, and one cache halves the lookups, waves and fits.
   const RadiusMetric metric = opt.metric == 1 ? RadiusMetric::First : RadiusMetric::Second;
-  std::vector<Component> components = {
-      {"ss_lights", VRC_STREAM_RC_SS_LIGHTS, opt.ss_lights != 0 && !direct_lights,
-       float(opt.tolerance), opt.record_samples,
-       metric, true,
-       [](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
-         single_scatter_device(sc, b, v, g, m);
-       }},
-  };
-  // The noisy components get world-space radii independent of their samples
-  // (render/world_radius.h). With both on they share one cache ("indirect": their sum at the same
-  // records, with multiple scattering's radius): they would get nearly the same records anyway,
-  // and one cache halves the lookups, waves and fits.
-  const bool with_surfaces = opt.ss_surfaces != 0, with_ms = opt.ms != 0;
-  const int samples_surfaces = opt.record_samples_surfaces, samples_ms = opt.record_samples_ms;
-  components.push_back(
-      {with_surfaces && with_ms ? "indirect" : with_ms ? "ms" : "ss_surfaces", VRC_STREAM_RC_INDIRECT,
-       with_surfaces || with_ms, 0.0f,
-       with_ms ? samples_ms : samples_surfaces, RadiusMetric::Fixed, false,
-       [=](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
-         // Spherical-harmonic records get their gradients from their neighbours (fit_gradients)
-         // and no kernel gradient at all: at order L it would be 3 (L + 1)^2 vectors per sample.
-         if (b.sh_order > 0) g = nullptr;
-         if (with_surfaces) {
-           b.samples = samples_surfaces;
-           surface_scatter_device(sc, b, v, g, m);
-         }
-         if (!with_ms) return;
-         if (!with_surfaces) {
-           multiple_scatter_device(sc, b, v, g, m);
-           return;
-         }
-         const size_t n = b.count, K = size_t(b.sh_order + 1) * size_t(b.sh_order + 1);
-         std::vector<float> v2(3 * K * n), g2(g ? 9 * K * n : 0), m2(kMetricFloats * n);
-         b.samples = samples_ms;
-         multiple_scatter_device(sc, b, v2.data(), g ? g2.data() : nullptr, m2.data());
-         for (size_t i = 0; i < v2.size(); ++i) v[i] += v2[i];
-         for (size_t i = 0; i < g2.size(); ++i) g[i] += g2[i];
-         if (m)
-           for (size_t i = 0; i < kMetricFloats * n; ++i) m[i] += m2[i];
-       }});
+  std::vector<MediumCache> medium_caches;
+  MediumCache noisy{"", VRC_STREAM_RC_INDIRECT, false, 0.0f, 0, RadiusMetric::Fixed, false, false, {}};
+  for (const Component& c : components()) {
+    const bool on = opt.*c.enabled != 0;
+    if (c.records == RecordModel::Extrapolated) {
+      medium_caches.push_back({c.name, c.rc_stream, on && !(c.direct_in_surface_term && direct_lights),
+                               float(opt.tolerance), opt.*c.samples, metric, c.radius == RadiusPolicy::Metric, false,
+                               {&c}});
+    } else if (on) {
+      noisy.name = noisy.parts.empty() ? c.name : "indirect";
+      noisy.stream = c.rc_stream;
+      noisy.enabled = true;
+      noisy.samples = opt.*c.samples;
+      noisy.diffuse |= c.radius == RadiusPolicy::Diffusion;
+      noisy.parts.push_back(&c);
+    }
+  }
+  if (noisy.enabled) medium_caches.push_back(noisy);
 
   RadiusLimits limits;
   limits.min_world = float(opt.min_radius);
@@ -234,7 +239,10 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   }
   // Records toward the camera ray (RGB records in anisotropic media: sh_order -1, or the ss_lights
   // cache) serve no other camera; spherical-harmonic and isotropic records serve any.
-  const bool camera_records = anisotropic && (!sh || (opt.ss_lights != 0 && !direct_lights));
+  bool rgb_records = !sh;  // a cache whose kernels do not project onto spherical harmonics
+  for (const MediumCache& c : medium_caches)
+    for (const Component* part : c.parts) rgb_records |= c.enabled && !part->projects_sh;
+  const bool camera_records = anisotropic && rgb_records;
   const bool reuse = opt.reuse_cache != 0 && !camera_records && key == kept_key_;
   if (!reuse) kept_.clear();
   size_t reused_records = 0;
@@ -277,7 +285,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
     total.lookup_s += ws.lookup_s;
     waves += ws.waves;
   };
-  for (const Component& comp : components) {
+  for (const MediumCache& comp : medium_caches) {
     ++component_index;
     if (!comp.enabled) continue;
     WaveOptions wo;
@@ -313,7 +321,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
       b.count = at.size();
       b.samples = comp.samples;
       b.seed = wave_seed(comp.stream, launch);
-      comp.evaluate(scene, b, value.data(), gradient.data(), metric_out.data());
+      evaluate_parts(comp.parts, opt, scene, b, value.data(), gradient.data(), metric_out.data());
       ++launch;
       check_cancel(0.2 + 0.7 * (component_index - 1 + (1.0 - 1.0 / (1.0 + launch))) / 3.0);
     };
@@ -333,7 +341,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
     const float radius_scale = float(opt.radius_scale);
     RadiusRefiner world = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
                               std::vector<uint8_t>& near_surface) {
-      world_radii(scene, at, radius_scale, with_ms, wo.limits, radii, near_surface);
+      world_radii(scene, at, radius_scale, comp.diffuse, wo.limits, radii, near_surface);
     };
     RecordCache& cache = next_cache();
     WaveStats ws;
@@ -342,7 +350,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
     for (size_t i = 0; i < values.size(); ++i) ls[i] += values[i];
     account(comp.name, cache, ws);
     // What a record of this cache holds: its fixed part, and the coefficients and their gradients.
-    stats.extra[std::string("cache.bytes_per_record.") + comp.name] =
+    stats.extra["cache.bytes_per_record." + comp.name] =
         double(sizeof(CacheRecord) + K * (wo.sh ? 3 * (sizeof(float) + sizeof(vec3)) : 0));
   }
 
