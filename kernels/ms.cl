@@ -230,13 +230,8 @@ VRC_FN float3 vrc_ms_walk(const vrc_scene* s, float3 o, float3 d, int medium, vr
     __global const vrc_triangle* tri = &s->tris[hit.tri];
     float3 x = vrc_hit_point(tri, o, d, hit);
     if (tri->medium >= 0) { /* index-matched boundary: only the medium changes */
-      medium = vrc_medium_after(s, tri, d);
-      o = x;
       travelled += hit.t;
-      /* Past this boundary's rounding only (as pt.cl); the guard counts crossings since the last
-       * interaction, not over the walk. */
-      tmin = vrc_leave_tmin(tri, d);
-      if (++crossings > 4 * VRC_MAX_CROSSINGS) break;
+      if (!vrc_cross_boundary(s, tri, x, d, &o, &medium, &tmin, &crossings)) break;
       continue;
     }
 

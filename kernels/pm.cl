@@ -149,10 +149,7 @@ VRC_FN int vrc_pm_trace(const vrc_scene* s, int i, uint seed, float scale, int m
     __global const vrc_triangle* tri = &s->tris[hit.tri];
     float3 x = vrc_hit_point(tri, o, d, hit);
     if (tri->medium >= 0) { /* index-matched boundary: only the medium changes */
-      medium = vrc_medium_after(s, tri, d);
-      o = x;
-      tmin = vrc_leave_tmin(tri, d);
-      if (++crossings > 4 * VRC_MAX_CROSSINGS) break;
+      if (!vrc_cross_boundary(s, tri, x, d, &o, &medium, &tmin, &crossings)) break;
       continue;
     }
     float3 albedo = vrc_f3(s->materials[tri->material].albedo);

@@ -245,13 +245,8 @@ VRC_FN float3 vrc_pt_radiance(const vrc_scene* s, float3 o, float3 d, int medium
     __global const vrc_triangle* tri = &s->tris[hit.tri];
     float3 x = vrc_hit_point(tri, o, d, hit);
     if (tri->medium >= 0) { /* index-matched boundary: only the medium changes */
-      medium = vrc_medium_after(s, tri, d);
-      o = x;
       travelled += hit.t;
-      /* Past the rounding of this boundary's plane only: a surface or boundary right behind it is
-       * still hit (a scene-scale tmin let a walk skip the boundary it had just crossed). */
-      tmin = vrc_leave_tmin(tri, d);
-      if (++crossings > 4 * VRC_MAX_CROSSINGS) {
+      if (!vrc_cross_boundary(s, tri, x, d, &o, &medium, &tmin, &crossings)) {
         if (counters) atomic_inc(&counters[VRC_PT_COUNT_CROSSINGS]);
         break;
       }

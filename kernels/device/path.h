@@ -1,9 +1,24 @@
-/* Pieces of the volumetric path tracer shared by the path-traced integrators: pt.cl (the reference)
- * and ms.cl (multiple scattering at cache points). */
+/* Pieces of the volumetric walkers shared by the path-traced integrators: pt.cl (the reference),
+ * ms.cl (multiple scattering at cache points) and pm.cl (photon paths). */
 #ifndef VRC_DEVICE_PATH_H
 #define VRC_DEVICE_PATH_H
 #include "shared/rng.h"
 #include "device/math.h"
+#include "device/medium.h"
+
+/* A walk at x on an index-matched medium boundary (tri->medium >= 0): only the medium changes. The
+ * walk goes on from x in the medium behind the boundary, past the rounding of its plane only (a
+ * surface or boundary right behind it is still hit; a scene-scale tmin let a walk skip the boundary
+ * it had just crossed). false: more than 4 VRC_MAX_CROSSINGS boundaries crossed since the walk's
+ * last interaction (*crossings; a bound on a ray stuck between boundaries, not on the walk: a
+ * dense-medium walk may cross its boundary any number of times), and the walk ends. */
+VRC_FN bool vrc_cross_boundary(const vrc_scene* s, __global const vrc_triangle* tri, float3 x, float3 d, float3* o,
+                               int* medium, float* tmin, int* crossings) {
+  *medium = vrc_medium_after(s, tri, d);
+  *o = x;
+  *tmin = vrc_leave_tmin(tri, d);
+  return ++*crossings <= 4 * VRC_MAX_CROSSINGS;
+}
 
 VRC_FN float vrc_balance(float a, float b) { return a / (a + b); }
 
