@@ -28,17 +28,16 @@ import json, os, sys
 src, dst = sys.argv[1], sys.argv[2]
 base = os.path.dirname(os.path.abspath(src))
 scene = json.load(open(src))
-def fix(node):
-    if isinstance(node, dict):
-        for key, value in node.items():
-            if key in ("file", "frames") and isinstance(value, str) and not os.path.isabs(value):
-                node[key] = os.path.join(base, value)
-            else:
-                fix(value)
-    elif isinstance(node, list):
-        for value in node:
-            fix(value)
-fix(scene)
+# The scene format's file names (docs/scene-format.md): obj shapes, a medium's obj shape, its grid.
+def absolute(item, *keys):
+    for key in keys:
+        if isinstance(item, dict) and isinstance(item.get(key), str) and not os.path.isabs(item[key]):
+            item[key] = os.path.join(base, item[key])
+for shape in scene.get("shapes", []):
+    absolute(shape, "file")
+for medium in scene.get("media", []):
+    absolute(medium.get("shape"), "file")
+    absolute(medium.get("density"), "file", "frames")
 scene["camera"]["width"] = 24
 scene["camera"]["height"] = 24
 json.dump(scene, open(dst, "w"))
