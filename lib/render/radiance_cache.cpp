@@ -6,19 +6,19 @@
 #include <memory>
 #include <chrono>
 #include <cmath>
-#include "api/error.h"
+#include "core/error.h"
 #include "cache/record_cache.h"
 #include "cache/sh_convolution.h"
 #include "geometry/surface_occlusion.h"
 #include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
 #include "render/camera_pass.h"
-#include "render/multiple_scatter.h"
+#include "render/components.h"
 #include "render/single_scatter.h"
-#include "render/surface_scatter.h"
 #include "render/wave_scheduler.h"
 #include "render/surface_irradiance.h"
 #include "render/world_radius.h"
 #include "scene/device_scene.h"
+#include "shared/streams.h"
 
 namespace vrc {
 namespace {
@@ -75,29 +75,53 @@ RadianceCacheIntegrator::RadianceCacheIntegrator(Device& device) : device_(devic
 
 namespace {
 
-// One cached component of the in-scattered radiance: its own cache, tolerance, sample count and
-// kernel (ARCHITECTURE.md section 2: different frequency content, different sparsity).
-struct Component {
-  const char* name;
+// One cache of the media: the registry's components it holds (render/components.h), summed at the
+// same records, and how its records are made (ARCHITECTURE.md section 2: different frequency
+// content, different sparsity).
+struct MediumCache {
+  std::string name;  // its stats key: the component's name, or "indirect" for several
+  uint32_t stream;   // its waves' random stream (shared/streams.h)
   bool enabled;
   float tolerance;
   int samples;
   RadiusMetric metric;
-  bool probe_boundaries;  // shrink radii at shadow/emission boundaries (single scattering from lights)
-  // Evaluates the batch (its sample count set to `samples` by the caller; a merged component sets
-  // its parts' own).
-  std::function<void(const DeviceScene&, InScatterBatch&, float*, float*, float*)> evaluate;
+  bool probe_boundaries;  // shrink radii at shadow/emission boundaries (the Metric radius policy)
+  bool diffuse;           // world-space radii from the diffusion length (the Diffusion radius policy)
+  std::vector<const Component*> parts;
 };
+
+// Evaluates a cache's batch: each part at its own sample count (rc's option), the parts summed.
+void evaluate_parts(const std::vector<const Component*>& parts, const RcOptions& opt, const DeviceScene& scene,
+                    InScatterBatch& b, float* v, float* g, float* m) {
+  // Spherical-harmonic records get their gradients from their neighbours (fit_gradients) and no
+  // kernel gradient at all: at order L it would be 3 (L + 1)^2 vectors per sample.
+  if (b.sh_order > 0) g = nullptr;
+  for (size_t p = 0; p < parts.size(); ++p) {
+    b.samples = opt.*parts[p]->samples;
+    if (p == 0) {
+      parts[p]->launch(scene, b, v, g, m);
+      continue;
+    }
+    const size_t n = b.count, K = size_t(b.sh_order + 1) * size_t(b.sh_order + 1);
+    std::vector<float> v2(3 * K * n), g2(g ? 9 * K * n : 0), m2(kMetricFloats * n);
+    parts[p]->launch(scene, b, v2.data(), g ? g2.data() : nullptr, m2.data());
+    for (size_t i = 0; i < v2.size(); ++i) v[i] += v2[i];
+    for (size_t i = 0; i < g2.size(); ++i) g[i] += g2[i];
+    if (m)
+      for (size_t i = 0; i < kMetricFloats * n; ++i) m[i] += m2[i];
+  }
+}
 
 }  // namespace
 
-void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<std::string, double>& options,
+void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& options,
                                      const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) {
+  const RcOptions opt = RcOptions::from(options);  // read once (render/options.h)
   auto start = Clock::now();
   const vrc_scene_info& info = scene.info();
   const size_t pixels = size_t(info.width) * info.height;
-  const int spp = int(options.at("spp"));
-  const uint32_t seed = uint32_t(int(options.at("seed")));
+  const int spp = opt.spp;
+  const uint32_t seed = uint32_t(opt.seed);
   auto check_cancel = [&](double p) {
     if (progress && !progress(p)) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
   };
@@ -112,18 +136,18 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // (render/surface_irradiance.h), so the surface term's paths stop after the direct light there
   // (surface_depth 1) and need no gather. Off where a medium is path traced (|g| > cache_max_g):
   // its paths need their full depth.
-  bool surface_cache = options.at("surface_cache") != 0 && int(options.at("surface_depth")) >= 2;
-  for (const vrc_medium& m : scene.media) surface_cache &= std::fabs(m.g) <= float(options.at("cache_max_g"));
-  const int surface_depth = surface_cache ? 1 : int(options.at("surface_depth"));
-  const int gather_rays = surface_depth >= 2 ? int(options.at("gather_rays")) : 0;
+  bool surface_cache = opt.surface_cache != 0 && opt.surface_depth >= 2;
+  for (const vrc_medium& m : scene.media) surface_cache &= std::fabs(m.g) <= float(opt.cache_max_g);
+  const int surface_depth = surface_cache ? 1 : opt.surface_depth;
+  const int gather_rays = surface_depth >= 2 ? opt.gather_rays : 0;
   // Records in cached anisotropic media hold the incident radiance in spherical harmonics
   // (cache/sh_convolution.h), read toward each query's own direction: camera and gather rays alike.
   // Scenes whose cached media are all isotropic keep RGB records.
-  const float cache_max_g = float(options.at("cache_max_g"));
+  const float cache_max_g = float(opt.cache_max_g);
   std::vector<float> medium_g;
   for (const vrc_medium& m : scene.media) medium_g.push_back(m.g);
-  const int sh_order = rc_sh_order(max_cached_anisotropy(medium_g, cache_max_g), int(options.at("sh_order")),
-                                   float(options.at("tolerance")));
+  const int sh_order = rc_sh_order(max_cached_anisotropy(medium_g, cache_max_g), opt.sh_order,
+                                   float(opt.tolerance));
   std::unique_ptr<ShConvolution> sh;
   if (sh_order > 0) sh = std::make_unique<ShConvolution>(sh_order, medium_g);
   // Single scattering from the lights along the camera (and gather) segments: a light connection
@@ -131,13 +155,14 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   // extrapolation. So the surface term's paths evaluate it directly (direct_lights connections per
   // segment: equiangular and distance sampling, kernels/pt.cl), and the ss_lights cache runs only
   // when direct_lights is 0.
-  const bool direct_lights = options.at("direct_lights") != 0;
-  const std::map<std::string, double> surface_options =
-      surface_term_options(options, surface_depth, gather_rays > 0 ? (sh ? 3 : 2) : 1, options.at("cache_max_g"));
+  const bool direct_lights = opt.direct_lights != 0;
+  const PathTraceParams surface_params =
+      surface_term_params(opt.spp, opt.surface_spp, opt.seed, opt.rr_depth, opt.direct_lights, surface_depth,
+                          gather_rays > 0 ? (sh ? 3 : 2) : 1, opt.cache_max_g);
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
-  surface_.render(scene, surface_options, nullptr, surface, surface_stats);
+  surface_.trace(scene, surface_params, nullptr, surface, surface_stats);
   stats.extra["time.surface"] = seconds_since(t0);
   check_cancel(0.1);
 
@@ -146,9 +171,9 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   CameraPassOptions cp;
   cp.spp = spp;
   cp.seed = seed;
-  cp.points_per_ray = int(options.at("march_points"));
-  cp.gather_points_per_ray = int(options.at("gather_march_points"));
-  cp.max_g = float(options.at("cache_max_g"));
+  cp.points_per_ray = opt.march_points;
+  cp.gather_points_per_ray = opt.gather_march_points;
+  cp.max_g = float(opt.cache_max_g);
   cp.gather_rays = gather_rays;
   cp.gather_anisotropic = sh != nullptr;
   std::vector<SurfacePoint> surface_points;
@@ -159,52 +184,37 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   stats.extra["time.camera_pass"] = seconds_since(t0);
   check_cancel(0.2);
 
-  const RadiusMetric metric = int(options.at("metric")) == 1 ? RadiusMetric::First : RadiusMetric::Second;
-  std::vector<Component> components = {
-      {"ss_lights", options.at("ss_lights") != 0 && !direct_lights,
-       float(options.at("tolerance")), int(options.at("record_samples")),
-       metric, true,
-       [](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
-         single_scatter_device(sc, b, v, g, m);
-       }},
-  };
-  // The noisy components get world-space radii independent of their samples
-  // (render/world_radius.h). With both on they share one cache ("indirect": their sum at the same
-  // records, with multiple scattering's radius): they would get nearly the same records anyway,
-  // and one cache halves the lookups, waves and fits.
-  const bool with_surfaces = options.at("ss_surfaces") != 0, with_ms = options.at("ms") != 0;
-  const int samples_surfaces = int(options.at("record_samples_surfaces")), samples_ms = int(options.at("record_samples_ms"));
-  components.push_back(
-      {with_surfaces && with_ms ? "indirect" : with_ms ? "ms" : "ss_surfaces", with_surfaces || with_ms, 0.0f,
-       with_ms ? samples_ms : samples_surfaces, RadiusMetric::Fixed, false,
-       [=](const DeviceScene& sc, InScatterBatch& b, float* v, float* g, float* m) {
-         // Spherical-harmonic records get their gradients from their neighbours (fit_gradients)
-         // and no kernel gradient at all: at order L it would be 3 (L + 1)^2 vectors per sample.
-         if (b.sh_order > 0) g = nullptr;
-         if (with_surfaces) {
-           b.samples = samples_surfaces;
-           surface_scatter_device(sc, b, v, g, m);
-         }
-         if (!with_ms) return;
-         if (!with_surfaces) {
-           multiple_scatter_device(sc, b, v, g, m);
-           return;
-         }
-         const size_t n = b.count, K = size_t(b.sh_order + 1) * size_t(b.sh_order + 1);
-         std::vector<float> v2(3 * K * n), g2(g ? 9 * K * n : 0), m2(kMetricFloats * n);
-         b.samples = samples_ms;
-         multiple_scatter_device(sc, b, v2.data(), g ? g2.data() : nullptr, m2.data());
-         for (size_t i = 0; i < v2.size(); ++i) v[i] += v2[i];
-         for (size_t i = 0; i < g2.size(); ++i) g[i] += g2[i];
-         if (m)
-           for (size_t i = 0; i < kMetricFloats * n; ++i) m[i] += m2[i];
-       }});
+  // The caches of the media, from the component registry: a component whose records extrapolate
+  // (ss_lights) has its own, with the single-scattering metric's radii; it runs only when the
+  // surface term does not evaluate it directly (direct_lights = 0). The noisy components get
+  // world-space radii independent of their samples (render/world_radius.h). With both on they
+  // share one cache ("indirect": their sum at the same records, with multiple scattering's radius):
+  // they would get nearly the same records anyway, and one cache halves the lookups, waves and fits.
+  const RadiusMetric metric = opt.metric == 1 ? RadiusMetric::First : RadiusMetric::Second;
+  std::vector<MediumCache> medium_caches;
+  MediumCache noisy{"", VRC_STREAM_RC_INDIRECT, false, 0.0f, 0, RadiusMetric::Fixed, false, false, {}};
+  for (const Component& c : components()) {
+    const bool on = opt.*c.enabled != 0;
+    if (c.records == RecordModel::Extrapolated) {
+      medium_caches.push_back({c.name, c.rc_stream, on && !(c.direct_in_surface_term && direct_lights),
+                               float(opt.tolerance), opt.*c.samples, metric, c.radius == RadiusPolicy::Metric, false,
+                               {&c}});
+    } else if (on) {
+      noisy.name = noisy.parts.empty() ? c.name : "indirect";
+      noisy.stream = c.rc_stream;
+      noisy.enabled = true;
+      noisy.samples = opt.*c.samples;
+      noisy.diffuse |= c.radius == RadiusPolicy::Diffusion;
+      noisy.parts.push_back(&c);
+    }
+  }
+  if (noisy.enabled) medium_caches.push_back(noisy);
 
   RadiusLimits limits;
-  limits.min_world = float(options.at("min_radius"));
-  limits.max_world = float(options.at("max_radius"));
-  limits.min_px = float(options.at("min_radius_px"));
-  limits.max_px = float(options.at("max_radius_px"));
+  limits.min_world = float(opt.min_radius);
+  limits.max_world = float(opt.max_radius);
+  limits.min_px = float(opt.min_radius_px);
+  limits.max_px = float(opt.max_radius_px);
   limits.pixel_angle = 2.0f * std::sqrt(dot(v3(info.cam_right), v3(info.cam_right))) / float(info.width);
   bool anisotropic = false;
   for (const vrc_medium& m : scene.media) anisotropic |= !fp64::vrc_hg_is_isotropic(m.g);
@@ -229,8 +239,11 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   }
   // Records toward the camera ray (RGB records in anisotropic media: sh_order -1, or the ss_lights
   // cache) serve no other camera; spherical-harmonic and isotropic records serve any.
-  const bool camera_records = anisotropic && (!sh || (options.at("ss_lights") != 0 && !direct_lights));
-  const bool reuse = options.at("reuse_cache") != 0 && !camera_records && key == kept_key_;
+  bool rgb_records = !sh;  // a cache whose kernels do not project onto spherical harmonics
+  for (const MediumCache& c : medium_caches)
+    for (const Component* part : c.parts) rgb_records |= c.enabled && !part->projects_sh;
+  const bool camera_records = anisotropic && rgb_records;
+  const bool reuse = opt.reuse_cache != 0 && !camera_records && key == kept_key_;
   if (!reuse) kept_.clear();
   size_t reused_records = 0;
   // The cache of the next component: the kept one in the same slot, or a new one.
@@ -247,14 +260,14 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   WaveStats total;
   int component_index = 0, waves = 0;
   // A fresh random stream per cache and wave, the same every run.
-  auto wave_seed = [&](uint32_t cache_salt, int wave) {
-    return (seed * 0x9E3779B9u + uint32_t(wave)) * 0x85EBCA6Bu + cache_salt;
+  auto wave_seed = [&](uint32_t cache_stream, int wave) {
+    return (seed * 0x9E3779B9u + uint32_t(wave)) * 0x85EBCA6Bu + cache_stream;
   };
   // The caches whose records are Monte Carlo estimates (the noisy media components, the surfaces):
   // constant-valued records whose gradients are fitted to their neighbours, radii in world space.
   auto world_space = [&](WaveOptions& wo) {
     wo.constant = true;
-    wo.fit_reach = float(options.at("fit_reach"));
+    wo.fit_reach = float(opt.fit_reach);
     // Their radii are world-space lengths of the scene; a cap in pixels would tie their number to
     // the resolution again (only the lower pixel limit stays: sub-pixel records are waste).
     wo.limits.max_px = 1e30f;
@@ -272,7 +285,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     total.lookup_s += ws.lookup_s;
     waves += ws.waves;
   };
-  for (const Component& comp : components) {
+  for (const MediumCache& comp : medium_caches) {
     ++component_index;
     if (!comp.enabled) continue;
     WaveOptions wo;
@@ -307,12 +320,12 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       b.sh_order = wo.sh ? wo.sh->order() : 0;
       b.count = at.size();
       b.samples = comp.samples;
-      b.seed = wave_seed(uint32_t(component_index), launch);
-      comp.evaluate(scene, b, value.data(), gradient.data(), metric_out.data());
+      b.seed = wave_seed(comp.stream, launch);
+      evaluate_parts(comp.parts, opt, scene, b, value.data(), gradient.data(), metric_out.data());
       ++launch;
       check_cancel(0.2 + 0.7 * (component_index - 1 + (1.0 - 1.0 / (1.0 + launch))) / 3.0);
     };
-    const int halvings = int(options.at("boundary_halvings"));
+    const int halvings = opt.boundary_halvings;
     RadiusRefiner refine = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
                                std::vector<uint8_t>& near_surface) {
       if (halvings <= 0) return cap_radii_in_grids(scene, at, wo.limits, radii);
@@ -321,14 +334,14 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
       b.points = points.data();
       b.count = at.size();
       b.samples = comp.samples;
-      b.seed = wave_seed(uint32_t(component_index), launch - 1);  // the connections of the wave just evaluated
+      b.seed = wave_seed(comp.stream, launch - 1);  // the connections of the wave just evaluated
       shrink_radii_at_boundaries(scene, b, radii.data(), halvings, near_surface.data());
       cap_radii_in_grids(scene, at, wo.limits, radii);
     };
-    const float radius_scale = float(options.at("radius_scale"));
+    const float radius_scale = float(opt.radius_scale);
     RadiusRefiner world = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
                               std::vector<uint8_t>& near_surface) {
-      world_radii(scene, at, radius_scale, with_ms, wo.limits, radii, near_surface);
+      world_radii(scene, at, radius_scale, comp.diffuse, wo.limits, radii, near_surface);
     };
     RecordCache& cache = next_cache();
     WaveStats ws;
@@ -337,7 +350,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     for (size_t i = 0; i < values.size(); ++i) ls[i] += values[i];
     account(comp.name, cache, ws);
     // What a record of this cache holds: its fixed part, and the coefficients and their gradients.
-    stats.extra[std::string("cache.bytes_per_record.") + comp.name] =
+    stats.extra["cache.bytes_per_record." + comp.name] =
         double(sizeof(CacheRecord) + K * (wo.sh ? 3 * (sizeof(float) + sizeof(vec3)) : 0));
   }
 
@@ -357,17 +370,17 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
     // record is at least half a percent of the scene wide.
     wo.limits.min_world = std::max(wo.limits.min_world, 0.005f * max_component(hi - lo));
     wo.on_surfaces = true;
-    const int samples = int(options.at("record_samples_irradiance"));
+    const int samples = opt.record_samples_irradiance;
     int launch = 0;
     RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
                                    std::vector<float>& gradient, std::vector<float>& metric_out) {
       value.assign(3 * at.size(), 0.0f);
       gradient.assign(9 * at.size(), 0.0f);
       metric_out.assign(kMetricFloats * at.size(), 0.0f);
-      surface_irradiance_device(scene, at, samples, wave_seed(0x5u, launch++), value.data());
+      surface_irradiance_device(scene, at, samples, wave_seed(VRC_STREAM_RC_SURFACES, launch++), value.data());
       check_cancel(0.9);
     };
-    const float radius_scale = float(options.at("surface_radius_scale"));
+    const float radius_scale = float(opt.surface_radius_scale);
     RadiusRefiner radii = [&](const std::vector<CacheQuery>& at, std::vector<float>& r, std::vector<uint8_t>&) {
       surface_radii(scene, at, radius_scale, wo.limits, r);
     };
@@ -417,7 +430,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const std::map<st
   stats.extra["cache.queries"] = double(queries.size());
   stats.extra["cache.heatmap_max"] = heat_max;
   stats.extra["cache.reused_records"] = double(reused_records);
-  if (!camera_records && options.at("reuse_cache") != 0) {
+  if (!camera_records && opt.reuse_cache != 0) {
     kept_ = std::move(caches);
     kept_key_ = key;
   } else {
