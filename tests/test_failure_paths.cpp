@@ -7,7 +7,7 @@
 #include <unistd.h>
 #include <cstdio>
 #include <string>
-#include "api/error.h"
+#include "core/error.h"
 #include "device/device.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"
