@@ -156,12 +156,14 @@ run_good() {
   elif [[ ! -s "$dir/quiet.exr" || ! -s "$dir/quiet.png" ]]; then failed "--quiet" "images missing"
   else pass "--quiet prints nothing and writes the images"; fi
 
-  # Determinism (issue 14): the same seed on one core (one PoCL thread, and TBB sees one CPU: the
+  # Determinism (issue 14): the same seed on one CPU (one PoCL thread, and TBB sees one CPU: the
   # host's camera pass and waves run on one thread) and on every core with 2 PoCL threads gives
   # identical image bits, for each integrator.
-  local integ same=1
+  local integ same=1 first_cpu
+  # The first CPU this process may run on (a container's CPU set need not hold CPU 0).
+  first_cpu=$(taskset -pc $$ | sed 's/.*: *//; s/[,-].*//')
   for integ in pt rc pm; do
-    taskset -c 0 env POCL_MAX_PTHREAD_COUNT=1 "$VRC" "$TINY" -o "$dir/det_${integ}_1.exr" --integrator "$integ" \
+    taskset -c "$first_cpu" env POCL_MAX_PTHREAD_COUNT=1 "$VRC" "$TINY" -o "$dir/det_${integ}_1.exr" --integrator "$integ" \
       --spp 2 --seed 5 -q >"$WORK/stdout" 2>"$WORK/stderr" </dev/null || same=0
     POCL_MAX_PTHREAD_COUNT=2 "$VRC" "$TINY" -o "$dir/det_${integ}_2.exr" --integrator "$integ" \
       --spp 2 --seed 5 -q >"$WORK/stdout" 2>"$WORK/stderr" </dev/null || same=0
