@@ -44,6 +44,7 @@
 #include "device/bvh.h"
 #include "device/medium.h"
 #include "device/lights.h"
+#include "device/nee.h"
 #include "device/ss_accumulate.h"
 #include "device/ss_query.h"
 #include "device/sh_accumulate.h"
@@ -72,8 +73,8 @@ VRC_FN int vrc_first_surface(const vrc_scene* s, float3 x, float3 wi, int medium
 }
 
 /* L_r(y) toward the side `ns` of surface triangle `tri` (ns: its unit normal on that side), from one
- * light sample: albedo / pi * cos_i * L_light * Tr / pmf, as the path tracer's next-event estimate
- * (kernels/pt.cl) without its MIS weight. `medium`: the medium on that side of y. */
+ * light sample: albedo / pi * cos_i * L_light * Tr / pmf, the walk's next-event estimate
+ * (device/nee.h) without its MIS weight. `medium`: the medium on that side of y. */
 VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_triangle* tri, float3 y, float3 ns,
                                      int medium, float u_light, float u1, float u2, vrc_rng* rng) {
   float3 albedo = vrc_f3(s->materials[tri->material].albedo);
@@ -81,14 +82,9 @@ VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_tria
   float pmf;
   __global const vrc_light* l = &s->lights[vrc_pick_light(s, u_light, &pmf)];
   if (pmf <= 0.0f) return (float3)(0.0f);
-  /* From y itself past the rounding of its plane, as pt.cl's NEE. */
-  vrc_light_sample ls = vrc_sample_light(s, l, y, u1, u2);
-  float cos_i = dot(ns, ls.wi);
-  if (cos_i <= 0.0f || vrc_max3(ls.L) <= 0.0f) return (float3)(0.0f);
-  /* Area lights: stop short of the emitter's plane, as pt.cl does. */
-  float dist = vrc_shadow_length(s, l, &ls, y);
-  float3 tr = vrc_transmittance_from(s, y, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium, rng);
-  return albedo * (VRC_INV_PI * cos_i) * ls.L * tr * (1.0f / pmf);
+  float3 L = (float3)(0.0f);
+  vrc_diffuse_nee(s, l, pmf, y, tri, ns, (float3)(1.0f), albedo, medium, u1, u2, 0, &L, rng);
+  return L;
 }
 
 __kernel void vrc_surface_scatter(VRC_SCENE_PARAMS,

@@ -7,25 +7,43 @@
 #   scripts/image-bits.sh > before.txt       # on the base commit
 #   scripts/image-bits.sh --compare before.txt  # after the change: exit status 1 on any difference
 #
-# VRC_RENDER (default build/vrc-render) is the renderer to run.
+# A change that is allowed to change bits must agree within noise instead: keep the images of the
+# base with two seeds and those of the change, and compare them (scripts/within-noise.py):
+#
+#   VRC_BITS_SEED=1 scripts/image-bits.sh --keep a > /dev/null   # base
+#   VRC_BITS_SEED=2 scripts/image-bits.sh --keep b > /dev/null   # base, another seed
+#   VRC_BITS_SEED=1 scripts/image-bits.sh --keep c > /dev/null   # the change
+#   scripts/within-noise.py a b c
+#
+# VRC_RENDER (default build/vrc-render) is the renderer to run; VRC_BITS_SIZE (24), VRC_BITS_SPP (2)
+# and VRC_BITS_SEED (the renderer's default) set the renders, VRC_BITS_CONFIGS (e.g. "rc rc-all")
+# which of the four configurations run.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-compare=""
-if [[ "${1:-}" == "--compare" ]]; then
-  compare="${2:?--compare needs the file of a previous run}"
-fi
+compare="" keep=""
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --compare) compare="${2:?--compare needs the file of a previous run}"; shift 2 ;;
+    --keep) keep="${2:?--keep needs a folder}"; mkdir -p "$keep"; keep="$(cd "$keep" && pwd)"; shift 2 ;;
+    *) echo "image-bits.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+size="${VRC_BITS_SIZE:-24}"
+spp="${VRC_BITS_SPP:-2}"
+seed_flags=()
+[[ -n "${VRC_BITS_SEED:-}" ]] && seed_flags=(--seed "$VRC_BITS_SEED")
 render="${VRC_RENDER:-build/vrc-render}"
 [[ -x "$render" ]] || { echo "image-bits.sh: $render is not built" >&2; exit 1; }
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
-# A copy of the scene at 24x24 with its relative file names made absolute (the copy lives elsewhere).
+# A copy of the scene at size x size with its relative file names made absolute (the copy lives elsewhere).
 shrink() {
-  python3 - "$1" "$2" <<'EOF'
+  python3 - "$1" "$2" "$size" <<'EOF'
 import json, os, sys
-src, dst = sys.argv[1], sys.argv[2]
+src, dst, size = sys.argv[1], sys.argv[2], int(sys.argv[3])
 base = os.path.dirname(os.path.abspath(src))
 scene = json.load(open(src))
 # The scene format's file names (docs/scene-format.md): obj shapes, a medium's obj shape, its grid.
@@ -38,8 +56,8 @@ for shape in scene.get("shapes", []):
 for medium in scene.get("media", []):
     absolute(medium.get("shape"), "file")
     absolute(medium.get("density"), "file", "frames")
-scene["camera"]["width"] = 24
-scene["camera"]["height"] = 24
+scene["camera"]["width"] = size
+scene["camera"]["height"] = size
 json.dump(scene, open(dst, "w"))
 EOF
 }
@@ -48,6 +66,14 @@ configs=("pt|--integrator pt" "rc|--integrator rc" "rc-all|--integrator rc --opt
          "pm|--integrator pm")
 out="$work/bits.txt"
 : > "$out"
+# VRC_BITS_CONFIGS: the names of the configurations to render (default: all four).
+if [[ -n "${VRC_BITS_CONFIGS:-}" ]]; then
+  chosen=()
+  for config in "${configs[@]}"; do
+    [[ " $VRC_BITS_CONFIGS " == *" ${config%%|*} "* ]] && chosen+=("$config")
+  done
+  configs=("${chosen[@]}")
+fi
 for scene in tests/scenes/*.json examples/scenes/*.json; do
   small="$work/$(basename "$scene")"
   shrink "$scene" "$small"
@@ -56,9 +82,10 @@ for scene in tests/scenes/*.json examples/scenes/*.json; do
     read -r -a flags <<< "${config#*|}"
     rm -f "$work"/out*.exr
     # An animation writes out_0000.exr (the frame's number before the extension).
-    if message="$("$render" "$small" -o "$work/out.exr" "${flags[@]}" --spp 2 --frames 0 --quiet 2>&1)"; then
+    if message="$("$render" "$small" -o "$work/out.exr" "${flags[@]}" --spp "$spp" "${seed_flags[@]}" --frames 0 --quiet 2>&1)"; then
       images=("$work"/out*.exr)
       if [[ -e "${images[0]}" ]]; then
+        [[ -n "$keep" ]] && cp "${images[0]}" "$keep/$(basename "$(dirname "$scene")")-$(basename "$scene" .json)-$name.exr"
         echo "$scene $name $(cat "${images[@]}" | sha256sum | cut -d' ' -f1)" >> "$out"
       else
         echo "$scene $name NO IMAGE" >> "$out"

@@ -42,15 +42,11 @@ typedef struct {
   float b1, b2;
 } vrc_hit;
 
-/* Float32 rounding. VRC_ULP is one unit in the last place relative to a coordinate's magnitude. A
- * point on a triangle (vrc_hit_point) lies within a few ulps of the triangle's coordinate magnitude
- * (vrc_triangle_magnitude) from its plane, wherever the ray came from; offsets and tmin windows are
- * this bound, never a fraction of the scene's extent (a medium point near a boundary or a light near
- * a floor would otherwise be on the wrong side of it). */
-#define VRC_ULP 1.1920929e-7f
+/* A point on a triangle (vrc_hit_point) lies within a few ulps (VRC_ULP, device/math.h) of the
+ * triangle's coordinate magnitude (vrc_triangle_magnitude) from its plane, wherever the ray came
+ * from; offsets and tmin windows are this bound, never a fraction of the scene's extent (a medium
+ * point near a boundary or a light near a floor would otherwise be on the wrong side of it). */
 #define VRC_HIT_ULPS 32.0f
-
-VRC_FN float vrc_mag3(float3 v) { return fmax(fabs(v.x), fmax(fabs(v.y), fabs(v.z))); }
 
 /* Ray set-up of the watertight ray/triangle test (Woop, Benthin & Wald, "Watertight Ray/Triangle
  * Intersection", JCGT 2013): the axis kz along which d is largest becomes the depth axis, (kx, ky)

@@ -166,31 +166,67 @@ VRC_FN bool vrc_block_walk_next(vrc_block_walk* w, float* ta, float* tb, float* 
   return true;
 }
 
+/* Tentative collisions along o + t d over [t0, t1] (pbrt-v4's SampleT_maj, as an iterator): per
+ * piece of the block walk, exponential steps at the rate mu = max(sigma_t) * the piece's majorant,
+ * started afresh at each piece (the exponential is memoryless). Ratio tracking and delta tracking
+ * read the same collisions, so they draw the same random numbers in the same order. */
+typedef struct {
+  vrc_grid_sampler gs;
+  vrc_block_walk w;
+  float kmax, t, tb, mu;
+  int live; /* t lies in the current piece [., tb] */
+} vrc_majorant_tracker;
+
+VRC_FN void vrc_majorant_tracker_init(vrc_majorant_tracker* m, const vrc_scene* s, __global const vrc_medium* M,
+                                      float3 o, float3 d, float t0, float t1) {
+  m->gs = vrc_grid_sampler_make(s, M);
+  vrc_block_walk_init(&m->w, s, M, o, d, t0, t1);
+  m->kmax = vrc_max3(vrc_f3(M->sigma_t));
+  m->live = 0;
+}
+
+/* The next tentative collision: its distance *t, the density there and the rate *mu it was drawn
+ * at. false: none before t1 (or no extinction at all). */
+VRC_FN bool vrc_next_collision(vrc_majorant_tracker* m, float3 o, float3 d, vrc_rng* rng, float* t, float* density,
+                               float* mu) {
+  if (!(m->kmax > 0.0f)) return false;
+  for (;;) {
+    if (!m->live) {
+      float ta, maj;
+      if (!vrc_block_walk_next(&m->w, &ta, &m->tb, &maj)) return false;
+      m->mu = m->kmax * maj;
+      if (!(m->mu > 0.0f)) continue;
+      m->t = ta;
+      m->live = 1;
+    }
+    m->t -= log(1.0f - vrc_rng_float(rng)) / m->mu;
+    if (!(m->t < m->tb)) {
+      m->live = 0;
+      continue;
+    }
+    *t = m->t;
+    *mu = m->mu;
+    *density = vrc_grid_density(&m->gs, o + m->t * d, 0);
+    return true;
+  }
+}
+
 /* Transmittance of [t0, t1] along o + t d by ratio tracking against the blocks' majorants
  * (unbiased; Russian roulette once every channel is below 0.1). */
 VRC_FN float3 vrc_grid_transmittance(const vrc_scene* s, __global const vrc_medium* M, float3 o, float3 d, float t0,
                                      float t1, vrc_rng* rng) {
-  float3 k = vrc_f3(M->sigma_t);
-  float kmax = vrc_max3(k);
   float3 T = (float3)(1.0f);
-  if (!(kmax > 0.0f) || !(t1 > t0)) return T;
-  vrc_grid_sampler gs = vrc_grid_sampler_make(s, M);
-  vrc_block_walk w;
-  vrc_block_walk_init(&w, s, M, o, d, t0, t1);
-  float ta, tb, maj;
-  while (vrc_block_walk_next(&w, &ta, &tb, &maj)) {
-    float mu = kmax * maj;
-    if (!(mu > 0.0f)) continue;
-    for (float t = ta;;) {
-      t -= log(1.0f - vrc_rng_float(rng)) / mu;
-      if (!(t < tb)) break;
-      float dens = vrc_grid_density(&gs, o + t * d, 0);
-      T *= fmax((float3)(0.0f), 1.0f - k * (dens / mu));
-      float tmax = vrc_max3(T);
-      if (tmax < 0.1f) {
-        if (tmax <= 0.0f || vrc_rng_float(rng) >= tmax * 10.0f) return (float3)(0.0f);
-        T /= tmax * 10.0f;
-      }
+  if (!(t1 > t0)) return T;
+  float3 k = vrc_f3(M->sigma_t);
+  vrc_majorant_tracker m;
+  vrc_majorant_tracker_init(&m, s, M, o, d, t0, t1);
+  float t, dens, mu;
+  while (vrc_next_collision(&m, o, d, rng, &t, &dens, &mu)) {
+    T *= fmax((float3)(0.0f), 1.0f - k * (dens / mu));
+    float tmax = vrc_max3(T);
+    if (tmax < 0.1f) {
+      if (tmax <= 0.0f || vrc_rng_float(rng) >= tmax * 10.0f) return (float3)(0.0f);
+      T /= tmax * 10.0f;
     }
   }
   return T;

@@ -11,6 +11,10 @@ VRC_FN float vrc_channel(float3 v, int c) { return c == 0 ? v.x : (c == 1 ? v.y 
 VRC_FN float3 vrc_exp3(float3 v) { return (float3)(exp(v.x), exp(v.y), exp(v.z)); }
 VRC_FN bool vrc_finite3(float3 v) { return isfinite(v.x) && isfinite(v.y) && isfinite(v.z); }
 
+/* Float32 rounding: one unit in the last place relative to a coordinate's magnitude vrc_mag3. */
+#define VRC_ULP 1.1920929e-7f
+VRC_FN float vrc_mag3(float3 v) { return fmax(fabs(v.x), fmax(fabs(v.y), fabs(v.z))); }
+
 /* Orthonormal basis around unit n (Duff et al. 2017, branchless). */
 VRC_FN void vrc_basis(float3 n, float3* t, float3* b) {
   float s = n.z >= 0.0f ? 1.0f : -1.0f;

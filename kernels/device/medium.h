@@ -93,30 +93,21 @@ VRC_FN vrc_free_flight vrc_grid_free_flight(const vrc_scene* s, __global const v
   f.p_pass = 1.0f;
   f.sigma_s = (float3)(0.0f);
   float3 k = vrc_f3(M->sigma_t), W = (float3)(1.0f);
-  float kmax = vrc_max3(k);
-  vrc_grid_sampler gs = vrc_grid_sampler_make(s, M);
-  vrc_block_walk w;
-  vrc_block_walk_init(&w, s, M, o, d, 0.0f, tmax);
-  float ta, tb, maj;
-  while (kmax > 0.0f && vrc_block_walk_next(&w, &ta, &tb, &maj)) {
-    float mu = kmax * maj;
-    if (!(mu > 0.0f)) continue;
-    for (float t = ta;;) {
-      t -= log(1.0f - vrc_rng_float(rng)) / mu;
-      if (!(t < tb)) break;
-      float dens = vrc_grid_density(&gs, o + t * d, 0);
-      float3 sig = k * dens;
-      float mean = vrc_mean3(sig);
-      if (vrc_rng_float(rng) * mu < mean) {
-        f.t = t;
-        f.scatter = 1;
-        f.sigma_s = vrc_f3(M->sigma_s) * dens;
-        f.pdf = vrc_grid_distance_pdf(s, M, o, d, t);
-        f.tr = W * (f.pdf / mean);
-        return f;
-      }
-      W *= (mu - sig) / fmax(mu - mean, 1e-30f);
+  vrc_majorant_tracker m;
+  vrc_majorant_tracker_init(&m, s, M, o, d, 0.0f, tmax);
+  float t, dens, mu;
+  while (vrc_next_collision(&m, o, d, rng, &t, &dens, &mu)) {
+    float3 sig = k * dens;
+    float mean = vrc_mean3(sig);
+    if (vrc_rng_float(rng) * mu < mean) {
+      f.t = t;
+      f.scatter = 1;
+      f.sigma_s = vrc_f3(M->sigma_s) * dens;
+      f.pdf = vrc_grid_distance_pdf(s, M, o, d, t);
+      f.tr = W * (f.pdf / mean);
+      return f;
     }
+    W *= (mu - sig) / fmax(mu - mean, 1e-30f);
   }
   f.tr = W;
   return f;

@@ -28,14 +28,16 @@ VRC_FN float3 vrc_sample_hg(float u1, float u2, float3 w, float g) {
 }
 
 /* Equiangular sampling (Kulla & Fajardo 2012) of t in [0, tmax] on the ray o + t d toward a point
- * light at p: density proportional to 1 / r(t)^2. h is clamped so a ray through the light stays finite. */
+ * light at p: density proportional to 1 / r(t)^2. h is clamped at the float32 resolution of the
+ * points, so a ray through the light stays finite (any h_min > 0 keeps the pdf exact). */
 typedef struct {
   float delta; /* t of the point closest to the light */
   float h;     /* its distance to the light */
   float theta_a, theta_b;
 } vrc_equiangular;
 
-VRC_FN vrc_equiangular vrc_equiangular_setup(float3 o, float3 d, float3 p, float tmax, float h_min) {
+VRC_FN vrc_equiangular vrc_equiangular_setup(float3 o, float3 d, float3 p, float tmax) {
+  const float h_min = fmax(VRC_ULP * fmax(vrc_mag3(o), vrc_mag3(p)), 1e-18f);
   vrc_equiangular e;
   e.delta = dot(p - o, d);
   e.h = fmax(length(o + e.delta * d - p), h_min);

@@ -8,6 +8,7 @@
 #include "math/host_sampling.h"
 #include "scene/device_scene.h"
 #include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
+#include "shared/camera.h"
 #include "shared/rng.h"
 #include "shared/streams.h"
 
@@ -185,11 +186,11 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
       const int px = int(pixel % width), py = int(pixel / width);
       if (px % opt.pixel_stride != 0 || py % opt.pixel_stride != 0) continue;
       for (int s = 0; s < spp; ++s) {
-        // Same camera model as the kernels (kernels/pt.cl, vrc_camera_dir); its own random stream.
+        // The kernels' camera model (shared/camera.h); its own random stream.
         vrc_rng rng = vrc_rng_seed(vrc_ulong(pixel), vrc_ulong(s), vrc_ulong(opt.seed) ^ VRC_STREAM_CAMERA_PASS);
         float u1 = vrc_rng_float(&rng), u2 = vrc_rng_float(&rng);
-        float sx = 2.0f * (float(px) + u1) / float(width) - 1.0f;
-        float sy = 1.0f - 2.0f * (float(py) + u2) / float(height);
+        float sx, sy;
+        vrc_camera_plane(px, py, width, height, u1, u2, &sx, &sy);
         vec3 d = normalize(forward + right * sx + up * sy);
         RayEnd end = march_ray(scene, origin, d, info.camera_medium, rng, vec3(1.0f), uint32_t(pixel),
                                opt.points_per_ray, cached_media, out);

@@ -6,6 +6,7 @@
 #include <unistd.h>
 #include "core/error.h"
 #include "device/device.h"
+#include "render/options.h"
 
 namespace vrc {
 namespace {
@@ -34,27 +35,28 @@ std::string gigabytes(double bytes) {
   return buf;
 }
 
-double option(const std::map<std::string, double>& options, const char* name, double fallback) {
-  auto it = options.find(name);
-  return it == options.end() ? fallback : it->second;
-}
-
 }  // namespace
 
 MemoryEstimate estimate_render_memory(const std::string& name, int width, int height,
-                                      const std::map<std::string, double>& options) {
+                                      const OptionMap& options) {
   const double pixels = double(width) * double(height);
   MemoryEstimate e;
   // Every integrator runs the path tracer's launch (rc and pm for their surface term).
   e.device_bytes = e.largest_buffer = pixels * kPtDeviceBytesPerPixel;
   e.host_bytes = pixels * kPtHostBytesPerPixel;
-  if (name == "rc" || name == "pm") {
-    // At least march_points per camera ray through a medium, spp rays a pixel; gather rays add more.
-    const double points = pixels * option(options, "spp", 1) * option(options, "march_points", 1);
-    e.host_bytes += points * kRcBytesPerMarchPoint;
+  // rc and pm march camera rays: at least march_points per ray through a medium, spp rays a pixel
+  // (gather rays add more). Options the map lacks take the table's defaults (render/options.h).
+  auto add_march_points = [&](int spp, int march_points) {
+    e.host_bytes += pixels * double(spp) * double(march_points) * kRcBytesPerMarchPoint;
+  };
+  if (name == "rc") {
+    const RcOptions opt = RcOptions::from(options);
+    add_march_points(opt.spp, opt.march_points);
   }
   if (name == "pm") {
-    const double paths = option(options, "photons", 0), launch = std::min(paths, kPmPathsPerLaunch);
+    const PmOptions opt = PmOptions::from(options);
+    add_march_points(opt.spp, opt.march_points);
+    const double paths = double(opt.photons), launch = std::min(paths, kPmPathsPerLaunch);
     e.host_bytes += paths * kPmRecordsPerPath * kPmHostBytesPerRecord;
     const double photons_buffer = launch * kPmRecordsPerPath * kPmDeviceBytesPerRecord;
     e.device_bytes += photons_buffer + launch * 8;  // the records and the per-path counts and offsets
@@ -64,7 +66,7 @@ MemoryEstimate estimate_render_memory(const std::string& name, int width, int he
 }
 
 void check_memory_budget(const Device& device, const std::string& name, int width, int height,
-                         const std::map<std::string, double>& options) {
+                         const OptionMap& options) {
   MemoryEstimate e = estimate_render_memory(name, width, height, options);
   // A CPU device's buffers are host memory too.
   if (device.type() == "cpu") e.host_bytes += e.device_bytes;

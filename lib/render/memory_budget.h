@@ -2,8 +2,8 @@
 // march points for rc) too large is refused with what it would need, instead of failing in the
 // driver or the allocator after minutes (an empty 16384^2 pt render took 11.6 GB and 67 s).
 #pragma once
-#include <map>
 #include <string>
+#include "render/options.h"
 
 namespace vrc {
 
@@ -16,13 +16,14 @@ struct MemoryEstimate {
 };
 
 // What integrator `name` needs for a width x height image with `options` (lower bounds of the
-// per-pixel buffers; the scene's own buffers are allocated at commit and not counted).
+// per-pixel buffers; the scene's own buffers are allocated at commit and not counted). An option
+// `options` lacks has its default (render/options.h).
 MemoryEstimate estimate_render_memory(const std::string& name, int width, int height,
-                                      const std::map<std::string, double>& options);
+                                      const OptionMap& options);
 
 // Throws VRC_ERROR_OUT_OF_MEMORY naming the need and the limit when the estimate exceeds half the
 // host's physical memory, three quarters of the device's global memory or its largest allocation.
 void check_memory_budget(const Device& device, const std::string& name, int width, int height,
-                         const std::map<std::string, double>& options);
+                         const OptionMap& options);
 
 }  // namespace vrc

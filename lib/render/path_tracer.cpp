@@ -50,7 +50,7 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   accum.fill_zero(device_);
   Buffer invalid(device_, sizeof(cl_int));
   invalid.fill_zero(device_);
-  Buffer counters(device_, 2 * sizeof(cl_int));  // kernels/pt.cl, VRC_PT_COUNTERS
+  Buffer counters(device_, 2 * sizeof(cl_int));  // kernels/device/walk.h, VRC_PT_COUNTERS
   counters.fill_zero(device_);
 
   int arg = 0;

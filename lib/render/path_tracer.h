@@ -8,7 +8,7 @@
 namespace vrc {
 
 // What one launch of the path tracer renders: pt's own options, and the path filters that rc and pm
-// set for their surface term and the planner's pilot for its image (kernels/pt.cl, vrc_path_limits).
+// set for their surface term and the planner's pilot for its image (kernels/device/walk.h, vrc_path_limits).
 struct PathTraceParams {
   PtOptions pt;
   int surface_first = 0;     // see surface_term_params
