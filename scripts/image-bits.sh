@@ -85,7 +85,7 @@ for scene in tests/scenes/*.json examples/scenes/*.json; do
     if message="$("$render" "$small" -o "$work/out.exr" "${flags[@]}" --spp "$spp" "${seed_flags[@]}" --frames 0 --quiet 2>&1)"; then
       images=("$work"/out*.exr)
       if [[ -e "${images[0]}" ]]; then
-        [[ -n "$keep" ]] && cp "${images[0]}" "$keep/$(basename "$(dirname "$scene")")-$(basename "$scene" .json)-$name.exr"
+        [[ -n "$keep" ]] && cp "${images[0]}" "$keep/${scene%%/*}-$(basename "$scene" .json)-$name.exr"
         echo "$scene $name $(cat "${images[@]}" | sha256sum | cut -d' ' -f1)" >> "$out"
       else
         echo "$scene $name NO IMAGE" >> "$out"

@@ -57,8 +57,8 @@ def main():
         if ratio is None:
             print(f"{name}: {text}")
         else:
-            print(f"{name}: rms(C-A) {text} = {ratio:.3f}; mean diff ratio {mean_ratio:.3f}")
-    print(f"within-noise.py: {identical} identical, {compared} differ, worst rms ratio {worst:.3f} "
+            print(f"{name}: rms(C-A) {text} = {ratio:.3g}; mean difference ratio {mean_ratio:.3g}")
+    print(f"within-noise.py: {identical} identical, {compared} differ, worst rms ratio {worst:.3g} "
           f"(bound {args.bound})")
     missing = any(r[2] is None for r in rows)
     return 1 if worst > args.bound or missing else 0
