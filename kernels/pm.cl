@@ -95,7 +95,7 @@ VRC_FN bool vrc_pm_emit(const vrc_scene* s, vrc_rng* rng, float3* o, float3* d, 
   *o = vrc_f3(l->position);
   if (l->medium == VRC_LIGHT_ON_BOUNDARY) {
     /* The side of the boundary this direction leaves into, found past the crossing at t ~ 0. */
-    *tmin = 10.0f * s->info->ray_epsilon;
+    *tmin = VRC_SIDE_PROBE_EPSILONS * s->info->ray_epsilon;
     *medium = vrc_locate_medium(s, *o + *d * *tmin);
   } else {
     *medium = l->medium;

@@ -80,6 +80,9 @@ typedef struct {
 #define VRC_LIGHT_DIRECTIONAL 3
 #define VRC_LIGHT_AREA 4
 #define VRC_LIGHT_ON_BOUNDARY (-2) /* vrc_light.medium of a point-like light on a medium boundary */
+/* How far off a medium boundary, in ray epsilons, a point is taken to tell which side it is on: the
+ * host's probes of media nesting and of lights on boundaries, and a photon leaving such a light. */
+#define VRC_SIDE_PROBE_EPSILONS 10.0f
 
 typedef struct {
   vrc_float4 position;  /* point-like lights */

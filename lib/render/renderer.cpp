@@ -27,49 +27,58 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
   } else {
     fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator " + squote(integrator) + " (available: pt, rc, pm)");
   }
-  for (const OptionSpec& s : *option_table(integrator))
-    options_[s.name] = {s.type == OptionType::Int, s.default_value, s.min, s.max};
+  for (const OptionSpec& s : *option_table(integrator)) options_[s.name] = {&s, s.default_value};
+}
+
+Renderer::Option& Renderer::option(const std::string& name) {
+  return const_cast<Option&>(static_cast<const Renderer*>(this)->option(name));
+}
+
+const Renderer::Option& Renderer::option(const std::string& name) const {
+  auto it = options_.find(name);
+  require(it != options_.end(), "unknown renderer option " + squote(name) + " for integrator '" + integrator_name_ + "'");
+  return it->second;
+}
+
+OptionMap Renderer::values() const {
+  OptionMap values;
+  for (const auto& [name, o] : options_) values[name] = o.value;
+  return values;
 }
 
 void Renderer::set_int(const std::string& name, int value) {
-  auto it = options_.find(name);
-  require(it != options_.end(), "unknown renderer option " + squote(name) + " for integrator '" + integrator_name_ + "'");
-  Option& o = it->second;
-  require(o.is_int, "renderer option '" + name + "' is a float: use vrcSetRenderer1f");
-  require(value >= o.min && value <= o.max, "renderer option '" + name + "' = " + std::to_string(value) +
-                                                " is out of range [" + std::to_string((long long)o.min) + ", " +
-                                                std::to_string((long long)o.max) + "]");
+  Option& o = option(name);
+  require(o.is_int(), "renderer option '" + name + "' is a float: use vrcSetRenderer1f");
+  const double lo = o.spec->min, hi = o.spec->max;
+  require(value >= lo && value <= hi, "renderer option '" + name + "' = " + std::to_string(value) +
+                                          " is out of range [" + std::to_string((long long)lo) + ", " +
+                                          std::to_string((long long)hi) + "]");
   o.value = value;
 }
 
 void Renderer::set_float(const std::string& name, float value) {
-  auto it = options_.find(name);
-  require(it != options_.end(), "unknown renderer option " + squote(name) + " for integrator '" + integrator_name_ + "'");
-  Option& o = it->second;
-  require(!o.is_int, "renderer option '" + name + "' is an integer: use vrcSetRenderer1i");
-  require(o.min <= o.max, "renderer option '" + name + "' is not settable");
+  Option& o = option(name);
+  require(!o.is_int(), "renderer option '" + name + "' is an integer: use vrcSetRenderer1i");
+  const double lo = o.spec->min, hi = o.spec->max;
+  require(lo <= hi, "renderer option '" + name + "' is not settable");
   // The range in float: a bound that float does not hold exactly (1e30) still takes the value
   // vrcGetRenderer1f gives for it.
-  require(std::isfinite(value) && value >= float(o.min) && value <= float(o.max),
+  require(std::isfinite(value) && value >= float(lo) && value <= float(hi),
           "renderer option '" + name + "' = " + std::to_string(value) + " is out of range");
   o.value = value;
 }
 
-bool Renderer::is_int_option(const std::string& name) const {
-  auto it = options_.find(name);
-  require(it != options_.end(), "unknown renderer option " + squote(name) + " for integrator '" + integrator_name_ + "'");
-  return it->second.is_int;
-}
+bool Renderer::is_int_option(const std::string& name) const { return option(name).is_int(); }
 
 int Renderer::get_int(const std::string& name) const {
   auto it = options_.find(name);
-  require(it != options_.end() && it->second.is_int, "unknown integer renderer option " + squote(name));
+  require(it != options_.end() && it->second.is_int(), "unknown integer renderer option " + squote(name));
   return int(it->second.value);
 }
 
 float Renderer::get_float(const std::string& name) const {
   auto it = options_.find(name);
-  require(it != options_.end() && !it->second.is_int, "unknown float renderer option " + squote(name));
+  require(it != options_.end() && !it->second.is_int(), "unknown float renderer option " + squote(name));
   return float(it->second.value);
 }
 
@@ -108,15 +117,12 @@ const PlannedScene& Renderer::planned(const OptionMap& values) {
 
 const Plan& Renderer::plan() {
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
-  OptionMap values;
-  for (const auto& [name, o] : options_) values[name] = o.value;
-  return planned(values).plan;
+  return planned(values()).plan;
 }
 
 void Renderer::render() {
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
-  OptionMap values;
-  for (const auto& [name, o] : options_) values[name] = o.value;
+  const OptionMap values = this->values();
   const PlannedScene& planned_scene = planned(values);
   // The integrator renders what the plan kept: its option values and the scene without dropped lights.
   OptionMap run = values;
@@ -133,8 +139,8 @@ void Renderer::render() {
   j["integrator"] = integrator_name_;
   j["width"] = width_;
   j["height"] = height_;
-  j["spp"] = int(values["spp"]);
-  j["seed"] = int(values["seed"]);
+  j["spp"] = int(values.at("spp"));
+  j["seed"] = int(values.at("seed"));
   j["time_s"] = stats.time_s;
   j["samples"] = stats.samples;
   j["samples_per_second"] = stats.samples_per_second;
@@ -143,7 +149,7 @@ void Renderer::render() {
   j["device_type"] = device_->type();
   j["platform"] = device_->platform();
   for (const auto& [name, o] : options_)
-    if (!j.contains(name)) j[name] = o.is_int ? nlohmann::json(int(o.value)) : nlohmann::json(o.value);
+    if (!j.contains(name)) j[name] = o.is_int() ? nlohmann::json(int(o.value)) : nlohmann::json(o.value);
   for (const auto& [key, value] : stats.extra) {
     // "cache.records.ss_lights" -> {"cache": {"records": {"ss_lights": value}}}
     nlohmann::json* node = &j;

@@ -68,7 +68,15 @@ class Renderer {
   const std::string& integrator_name() const { return integrator_name_; }
 
  private:
-  struct Option { bool is_int; double value, min, max; };
+  // An option's current value beside its entry in the integrator's table (type, default, range).
+  struct Option {
+    const OptionSpec* spec;
+    double value;
+    bool is_int() const { return spec->type == OptionType::Int; }
+  };
+  Option& option(const std::string& name);  // throws VRC_ERROR_INVALID_ARGUMENT for an unknown name
+  const Option& option(const std::string& name) const;
+  OptionMap values() const;  // every option's current value
 
   std::shared_ptr<Device> device_;
   std::string integrator_name_;

@@ -223,6 +223,7 @@ void DeviceScene::build_media() {
   grids.clear();
   const size_t n = scene_.media.size();
   std::vector<double> volume(n);
+  std::vector<vec3> box_lo(n), box_hi(n);  // each boundary's bounding box
   for (size_t i = 0; i < n; ++i) {
     const Medium& m = scene_.media[i];
     vrc_medium d{};
@@ -239,12 +240,19 @@ void DeviceScene::build_media() {
     for (const vec3& p : b.positions) { lo = min(lo, p); hi = max(hi, p); }
     vec3 e = hi - lo;
     volume[i] = double(e.x) * e.y * e.z;
+    box_lo[i] = lo;
+    box_hi[i] = hi;
   }
-  // The innermost medium containing a point: the smallest (by bounding volume) whose boundary holds it.
+  // The innermost medium containing a point: the smallest (by bounding volume) whose boundary holds
+  // it. A point outside a boundary's bounding box is outside the boundary: point_in_mesh, a vote of
+  // rays against every triangle, runs only for the boxes that hold the point (64 lights away from a
+  // 1M-triangle medium took 12 s of probes without this test).
   auto innermost = [&](const vec3& p, int exclude) {
     int best = -1;
     for (size_t i = 0; i < n; ++i) {
       if (int(i) == exclude) continue;
+      const vec3 &lo = box_lo[i], &hi = box_hi[i];
+      if (p.x < lo.x || p.y < lo.y || p.z < lo.z || p.x > hi.x || p.y > hi.y || p.z > hi.z) continue;
       if (!point_in_mesh(scene_.meshes[scene_.media[i].boundary], p)) continue;
       if (best < 0 || volume[i] < volume[best]) best = int(i);
     }
@@ -256,7 +264,7 @@ void DeviceScene::build_media() {
     vec3 a = b.positions[b.indices[0]], c1 = b.positions[b.indices[1]], c2 = b.positions[b.indices[2]];
     vec3 centroid = (a + c1 + c2) / 3.0f;
     vec3 normal = normalize(cross(c1 - a, c2 - a));
-    media[i].parent = innermost(centroid - normal * (10.0f * info_.ray_epsilon), int(i));
+    media[i].parent = innermost(centroid - normal * (VRC_SIDE_PROBE_EPSILONS * info_.ray_epsilon), int(i));
   }
   if (grids.empty()) grids.resize(32);
   info_.medium_count = static_cast<int>(n);
@@ -272,7 +280,7 @@ void DeviceScene::build_media() {
     }
     const vec3 p(l.position.s[0], l.position.s[1], l.position.s[2]);
     l.medium = innermost(p, -1);
-    const float e = 10.0f * info_.ray_epsilon;
+    const float e = VRC_SIDE_PROBE_EPSILONS * info_.ray_epsilon;
     for (const vec3& step : {vec3(e, 0, 0), vec3(-e, 0, 0), vec3(0, e, 0), vec3(0, -e, 0), vec3(0, 0, e), vec3(0, 0, -e)})
       if (innermost(p + step, -1) != l.medium) {
         l.medium = VRC_LIGHT_ON_BOUNDARY;
