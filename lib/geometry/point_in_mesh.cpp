@@ -1,5 +1,6 @@
 #include "geometry/point_in_mesh.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace vrc {
@@ -28,6 +29,20 @@ int crossings(const Mesh& mesh, const dvec3& p, const dvec3& d) {
 }
 
 }  // namespace
+
+BoundingBox mesh_bounds(const Mesh& mesh) {
+  BoundingBox b{dvec3(mesh.positions[0]), dvec3(mesh.positions[0])};
+  for (const vec3& p : mesh.positions) {
+    const dvec3 q(p);
+    b.lo = dvec3(std::min(b.lo.x, q.x), std::min(b.lo.y, q.y), std::min(b.lo.z, q.z));
+    b.hi = dvec3(std::max(b.hi.x, q.x), std::max(b.hi.y, q.y), std::max(b.hi.z, q.z));
+  }
+  return b;
+}
+
+bool point_in_mesh(const Mesh& mesh, const BoundingBox& bounds, const vec3& p) {
+  return bounds.contains(dvec3(p)) && point_in_mesh(mesh, p);
+}
 
 bool point_in_mesh(const Mesh& mesh, const vec3& p) {
   static const dvec3 dirs[3] = {normalize(dvec3(0.5773, 0.5871, 0.5681)), normalize(dvec3(-0.3122, 0.8214, -0.4771)),

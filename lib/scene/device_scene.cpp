@@ -223,7 +223,7 @@ void DeviceScene::build_media() {
   grids.clear();
   const size_t n = scene_.media.size();
   std::vector<double> volume(n);
-  std::vector<vec3> box_lo(n), box_hi(n);  // each boundary's bounding box
+  std::vector<BoundingBox> bounds(n);  // each boundary's box
   for (size_t i = 0; i < n; ++i) {
     const Medium& m = scene_.media[i];
     vrc_medium d{};
@@ -235,25 +235,18 @@ void DeviceScene::build_media() {
     d.grid = d.majorants = -1;
     if (m.density) add_grid(d, *m.density);
     media.push_back(d);
-    const Mesh& b = scene_.meshes[m.boundary];
-    vec3 lo = b.positions[0], hi = b.positions[0];
-    for (const vec3& p : b.positions) { lo = min(lo, p); hi = max(hi, p); }
-    vec3 e = hi - lo;
-    volume[i] = double(e.x) * e.y * e.z;
-    box_lo[i] = lo;
-    box_hi[i] = hi;
+    bounds[i] = mesh_bounds(scene_.meshes[m.boundary]);
+    const dvec3 e = bounds[i].hi - bounds[i].lo;
+    volume[i] = e.x * e.y * e.z;
   }
   // The innermost medium containing a point: the smallest (by bounding volume) whose boundary holds
-  // it. A point outside a boundary's bounding box is outside the boundary: point_in_mesh, a vote of
-  // rays against every triangle, runs only for the boxes that hold the point (64 lights away from a
-  // 1M-triangle medium took 12 s of probes without this test).
+  // it. The rays of point_in_mesh are cast only for the boxes that hold the point (64 lights away
+  // from a 1M-triangle medium took 12 s of probes without that test).
   auto innermost = [&](const vec3& p, int exclude) {
     int best = -1;
     for (size_t i = 0; i < n; ++i) {
       if (int(i) == exclude) continue;
-      const vec3 &lo = box_lo[i], &hi = box_hi[i];
-      if (p.x < lo.x || p.y < lo.y || p.z < lo.z || p.x > hi.x || p.y > hi.y || p.z > hi.z) continue;
-      if (!point_in_mesh(scene_.meshes[scene_.media[i].boundary], p)) continue;
+      if (!point_in_mesh(scene_.meshes[scene_.media[i].boundary], bounds[i], p)) continue;
       if (best < 0 || volume[i] < volume[best]) best = int(i);
     }
     return best;

@@ -14,21 +14,7 @@ namespace {
 // a partial overlap crosses many triangles, so a strided sample finds it in meshes of any size.
 constexpr size_t kSampledTriangles = 512;
 
-struct Box {
-  dvec3 lo, hi;
-};
-
-Box bounds(const Mesh& mesh) {
-  Box b{dvec3(mesh.positions[0]), dvec3(mesh.positions[0])};
-  for (const vec3& p : mesh.positions) {
-    const dvec3 q(p);
-    b.lo = dvec3(std::min(b.lo.x, q.x), std::min(b.lo.y, q.y), std::min(b.lo.z, q.z));
-    b.hi = dvec3(std::max(b.hi.x, q.x), std::max(b.hi.y, q.y), std::max(b.hi.z, q.z));
-  }
-  return b;
-}
-
-bool boxes_overlap(const Box& a, const Box& b) {
+bool boxes_overlap(const BoundingBox& a, const BoundingBox& b) {
   return a.lo.x < b.hi.x && b.lo.x < a.hi.x && a.lo.y < b.hi.y && b.lo.y < a.hi.y && a.lo.z < b.hi.z &&
          b.lo.z < a.hi.z;
 }
@@ -53,11 +39,11 @@ dvec3 vertex(const Mesh& m, size_t t, int k) { return dvec3(m.positions[m.indice
 size_t stride_of(const Mesh& m) { return std::max<size_t>(1, m.triangle_count() / kSampledTriangles); }
 
 // Whether an edge of a (sampled) crosses a triangle of b.
-bool edges_cross(const Mesh& a, const Mesh& b, const Box& overlap) {
+bool edges_cross(const Mesh& a, const Mesh& b, const BoundingBox& overlap) {
   for (size_t t = 0; t < a.triangle_count(); t += stride_of(a)) {
     for (int e = 0; e < 3; ++e) {
       const dvec3 p = vertex(a, t, e), q = vertex(a, t, (e + 1) % 3);
-      const Box seg{dvec3(std::min(p.x, q.x), std::min(p.y, q.y), std::min(p.z, q.z)),
+      const BoundingBox seg{dvec3(std::min(p.x, q.x), std::min(p.y, q.y), std::min(p.z, q.z)),
                     dvec3(std::max(p.x, q.x), std::max(p.y, q.y), std::max(p.z, q.z))};
       if (seg.hi.x < overlap.lo.x || seg.lo.x > overlap.hi.x || seg.hi.y < overlap.lo.y || seg.lo.y > overlap.hi.y ||
           seg.hi.z < overlap.lo.z || seg.lo.z > overlap.hi.z)
@@ -72,7 +58,7 @@ bool edges_cross(const Mesh& a, const Mesh& b, const Box& overlap) {
 // Points of a just inside its boundary (sampled triangle centroids moved inward by a relative
 // 1e-4 of the triangle's size): counts of those inside and outside b. Inward points are strictly
 // inside a, so a boundary face shared with b (nested media on one floor) classifies correctly.
-void classify(const Mesh& a, const Mesh& b, int& inside, int& outside) {
+void classify(const Mesh& a, const Mesh& b, const BoundingBox& b_bounds, int& inside, int& outside) {
   inside = outside = 0;
   for (size_t t = 0; t < a.triangle_count(); t += stride_of(a)) {
     const dvec3 p0 = vertex(a, t, 0), p1 = vertex(a, t, 1), p2 = vertex(a, t, 2);
@@ -80,7 +66,7 @@ void classify(const Mesh& a, const Mesh& b, int& inside, int& outside) {
     const double size = std::max({length(p1 - p0), length(p2 - p0), length(p2 - p1)});
     if (!(length(n) > 0.0)) continue;
     const dvec3 x = (p0 + p1 + p2) * (1.0 / 3.0) - normalize(n) * (1e-4 * size);
-    (point_in_mesh(b, vec3(x)) ? inside : outside)++;
+    (point_in_mesh(b, b_bounds, vec3(x)) ? inside : outside)++;
   }
 }
 
@@ -92,13 +78,13 @@ void check_media_nesting(const Scene& scene) {
     for (size_t j = i + 1; j < n; ++j) {
       const Mesh& a = scene.meshes[scene.media[i].boundary];
       const Mesh& b = scene.meshes[scene.media[j].boundary];
-      const Box ba = bounds(a), bb = bounds(b);
+      const BoundingBox ba = mesh_bounds(a), bb = mesh_bounds(b);
       if (!boxes_overlap(ba, bb)) continue;
-      const Box overlap{dvec3(std::max(ba.lo.x, bb.lo.x), std::max(ba.lo.y, bb.lo.y), std::max(ba.lo.z, bb.lo.z)),
+      const BoundingBox overlap{dvec3(std::max(ba.lo.x, bb.lo.x), std::max(ba.lo.y, bb.lo.y), std::max(ba.lo.z, bb.lo.z)),
                         dvec3(std::min(ba.hi.x, bb.hi.x), std::min(ba.hi.y, bb.hi.y), std::min(ba.hi.z, bb.hi.z))};
       int a_in = 0, a_out = 0, b_in = 0, b_out = 0;
-      classify(a, b, a_in, a_out);
-      classify(b, a, b_in, b_out);
+      classify(a, b, bb, a_in, a_out);
+      classify(b, a, ba, b_in, b_out);
       // Nested: one lies wholly inside the other (the outer one's points may be inside the inner
       // one where they share a face). Apart: neither has a point inside the other.
       const bool nested = a_out == 0 || b_out == 0, apart = a_in == 0 && b_in == 0;
