@@ -92,18 +92,32 @@ float local_sigma_t(const DeviceScene& scene, int medium, const vec3& x) {
   return k * sample_density(*scene.scene().media[size_t(medium)].density, x);
 }
 
-float density_variation_length(const DensityGrid& g, const vec3& x) {
-  // Central differences at half a voxel: the trilinear density's gradient, cell by cell.
-  const float h = 0.5f * g.min_voxel_world;
-  vec3 grad;
-  for (int a = 0; a < 3; ++a) {
-    vec3 e(0.0f);
-    e[a] = h;
-    grad[a] = (sample_density(g, x + e) - sample_density(g, x - e)) / (2.0f * h);
+float density_ball_radius(const DensityGrid& g, const vec3& x, float radius) {
+  // Shells at R/8, R/4, R/2 and R, each sampled along the 6 axes and the 8 diagonals, innermost
+  // first: the ball ends inside the first shell where the density strays too far. The centre's
+  // gradient alone misses a dense core next to a flat thin fringe: the fringe's records got radii
+  // of a tenth of the scene, reached into the cloud and read its light low (a cloud of albedo 0.99
+  // at 0.964 of pt, a homogeneous block of it right).
+  static const float kDiag = 0.57735027f;
+  static const vec3 kDirections[14] = {
+      {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1},
+      {kDiag, kDiag, kDiag}, {kDiag, kDiag, -kDiag}, {kDiag, -kDiag, kDiag}, {kDiag, -kDiag, -kDiag},
+      {-kDiag, kDiag, kDiag}, {-kDiag, kDiag, -kDiag}, {-kDiag, -kDiag, kDiag}, {-kDiag, -kDiag, -kDiag}};
+  const float rho = sample_density(g, x), allowed = kDensityRadiusFraction * (rho + kDensityFloor * g.max_value);
+  // Four rounds: a ball that failed its innermost shell is tested again at a sixteenth of its size.
+  for (int round = 0; round < 4; ++round) {
+    float passed = 0.0f;
+    for (int shell = 3; shell >= 0; --shell) {
+      const float s = radius / float(1 << shell);
+      bool ok = true;
+      for (const vec3& d : kDirections) ok = ok && std::fabs(sample_density(g, x + d * s) - rho) <= allowed;
+      if (!ok) break;
+      passed = s;
+    }
+    if (passed > 0.0f) return passed;
+    radius /= 16.0f;
   }
-  const float slope = length(grad);
-  const float level = sample_density(g, x) + kDensityFloor * g.max_value;
-  return slope > 0.0f ? level / slope : std::numeric_limits<float>::infinity();
+  return radius;
 }
 
 void cap_radii_in_grids(const DeviceScene& scene, const std::vector<CacheQuery>& at, const RadiusLimits& limits,
@@ -111,8 +125,8 @@ void cap_radii_in_grids(const DeviceScene& scene, const std::vector<CacheQuery>&
   tbb::parallel_for(size_t(0), at.size(), [&](size_t k) {
     const CacheQuery& q = at[k];
     if (q.medium < 0 || scene.media[size_t(q.medium)].kind != VRC_MEDIUM_GRID) return;
-    const float l = density_variation_length(*scene.scene().media[size_t(q.medium)].density, q.position);
-    radii[k] = clamp_radius(std::min(radii[k], kDensityRadiusFraction * l), limits, q.depth);
+    const DensityGrid& g = *scene.scene().media[size_t(q.medium)].density;
+    radii[k] = clamp_radius(density_ball_radius(g, q.position, radii[k]), limits, q.depth);
   });
 }
 
