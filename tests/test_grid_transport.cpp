@@ -132,20 +132,22 @@ TEST(GridTransport, MultipleScatteringMatchesThePathTracerInACloud) {
 }
 
 TEST(GridTransport, RecordBallsStopAtADenseCoreNextToAThinFringe) {
-  // Density 0.01 (flat) around a core of density 1: the centre's gradient is 0 in the fringe, yet a
-  // ball from there must not reach the core, and one inside the flat core keeps its size.
+  // Density 0.01 (flat) around a core of density 1 (sigma_t 24): the centre's gradient is 0 in the
+  // fringe, yet a ball from there must not reach the core, and one inside the flat core keeps its size.
   Scene s;
   add_cloud(s, -0.8f, 0.8f, 24.0f, 0.99f, 0.0f);
-  auto scene = std::make_shared<DeviceScene>(shared_device(), s);
   const DensityGrid& g = *s.media[0].density;
   const vec3 fringe(0.0f, 0.0f, 0.75f);  // the core's density reaches 0.5 near r = 0.34
   ASSERT_NEAR(sample_density(g, fringe), 0.01f, 1e-4f);
-  const float r = density_ball_radius(g, fringe, 0.5f);
-  EXPECT_LT(r, 0.75f - 0.3f) << "the ball reaches into the core";
+  const float r = density_ball_radius(g, fringe, 0.5f, 24.0f);
+  EXPECT_LT(r, 0.2f) << "the ball reaches into the core";
   EXPECT_GT(r, 0.02f) << "the fringe itself is flat";
-  for (const vec3& d : {vec3(0, 0, -1), vec3(0.6f, 0, -0.8f)})
-    EXPECT_LE(std::fabs(sample_density(g, fringe + d * r) - 0.01f), 0.5f * (0.01f + 0.1f * g.max_value) + 1e-5f);
-  EXPECT_NEAR(density_ball_radius(g, vec3(0.0f), 0.01f), 0.01f, 1e-6f) << "the core's centre is flat";
+  for (const vec3& d : {vec3(0, 0, -1), vec3(0.6f, 0, -0.8f), vec3(0, 0.6f, -0.8f)})
+    for (float f : {0.25f, 0.5f, 1.0f})
+      EXPECT_LE(std::fabs(sample_density(g, fringe + d * (f * r)) - 0.01f) * 24.0f * f * r,
+                kBallOpticalDifference * 1.05f);
+  EXPECT_NEAR(density_ball_radius(g, vec3(0.0f), 0.01f, 24.0f), 0.01f, 1e-6f) << "the core's centre is flat";
+  EXPECT_NEAR(density_ball_radius(g, fringe, 0.5f, 0.1f), 0.5f, 1e-6f) << "optically thin: nothing changes";
 }
 
 TEST(GridTransport, CacheAgreesWithThePathTracerOnACloudWithAThinFringe) {

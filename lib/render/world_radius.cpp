@@ -92,25 +92,28 @@ float local_sigma_t(const DeviceScene& scene, int medium, const vec3& x) {
   return k * sample_density(*scene.scene().media[size_t(medium)].density, x);
 }
 
-float density_ball_radius(const DensityGrid& g, const vec3& x, float radius) {
+float density_ball_radius(const DensityGrid& g, const vec3& x, float radius, float sigma_scale) {
   // Shells at R/8, R/4, R/2 and R, each sampled along the 6 axes and the 8 diagonals, innermost
-  // first: the ball ends inside the first shell where the density strays too far. The centre's
-  // gradient alone misses a dense core next to a flat thin fringe: the fringe's records got radii
-  // of a tenth of the scene, reached into the cloud and read its light low (a cloud of albedo 0.99
-  // at 0.964 of pt, a homogeneous block of it right).
+  // first: the ball ends inside the first shell where the extinction differs from the centre's by
+  // more than kBallOpticalDifference per radius. The centre's gradient alone (the first rule)
+  // missed a dense core next to a flat thin fringe: the fringe's records got radii of a tenth of
+  // the scene, reached into the cloud and read its light low (a cloud of albedo 0.99 at 0.964 of
+  // pt). A rule relative to the density instead of optical shrank the records of thin wispy smoke
+  // that its light does not see (smoke_point at 128^2: 3985 records, the same error as 276).
   static const float kDiag = 0.57735027f;
   static const vec3 kDirections[14] = {
       {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1},
       {kDiag, kDiag, kDiag}, {kDiag, kDiag, -kDiag}, {kDiag, -kDiag, kDiag}, {kDiag, -kDiag, -kDiag},
       {-kDiag, kDiag, kDiag}, {-kDiag, kDiag, -kDiag}, {-kDiag, -kDiag, kDiag}, {-kDiag, -kDiag, -kDiag}};
-  const float rho = sample_density(g, x), allowed = kDensityRadiusFraction * (rho + kDensityFloor * g.max_value);
+  const float rho = sample_density(g, x);
   // Four rounds: a ball that failed its innermost shell is tested again at a sixteenth of its size.
   for (int round = 0; round < 4; ++round) {
     float passed = 0.0f;
     for (int shell = 3; shell >= 0; --shell) {
       const float s = radius / float(1 << shell);
       bool ok = true;
-      for (const vec3& d : kDirections) ok = ok && std::fabs(sample_density(g, x + d * s) - rho) <= allowed;
+      for (const vec3& d : kDirections)
+        ok = ok && std::fabs(sample_density(g, x + d * s) - rho) * sigma_scale * s <= kBallOpticalDifference;
       if (!ok) break;
       passed = s;
     }
@@ -126,7 +129,7 @@ void cap_radii_in_grids(const DeviceScene& scene, const std::vector<CacheQuery>&
     const CacheQuery& q = at[k];
     if (q.medium < 0 || scene.media[size_t(q.medium)].kind != VRC_MEDIUM_GRID) return;
     const DensityGrid& g = *scene.scene().media[size_t(q.medium)].density;
-    radii[k] = clamp_radius(density_ball_radius(g, q.position, radii[k]), limits, q.depth);
+    radii[k] = clamp_radius(density_ball_radius(g, q.position, radii[k], max_component(v3(scene.media[size_t(q.medium)].sigma_t))), limits, q.depth);
   });
 }
 

@@ -41,16 +41,14 @@ float diffusion_length(const vrc_medium& m);
 
 // Grid media. The largest channel of sigma_t at x (homogeneous: the constant).
 float local_sigma_t(const DeviceScene& scene, int medium, const vec3& x);
-// The largest radius up to `radius` whose ball keeps the density within kDensityRadiusFraction of
-// its own level, |rho(y) - rho(x)| <= fraction (rho(x) + floor), with a floor of kDensityFloor times
-// the grid's maximum (thin wisps do not pin records to the pixel limit), tested on shells of the
-// ball. Every component's light carries the transmittance of connections through the grid and
-// sigma_s of the walks' vertices, which vary on this scale, and a record blended across a jump of
-// the density mixes the light of two media: radii shrink where the density varies, within the
-// ball and not only at its centre.
-constexpr float kDensityFloor = 0.1f;
-constexpr float kDensityRadiusFraction = 0.5f;
-float density_ball_radius(const DensityGrid& g, const vec3& x, float radius);
+// The largest radius up to `radius` whose ball sees about the extinction of its centre: for every
+// point y of the ball, |sigma_t(y) - sigma_t(x)| |y - x| <= kBallOpticalDifference (sigma_scale: the
+// medium's largest channel of sigma_t per unit density), tested on shells of the ball. The light a
+// record holds changes with the optical distances around it, and a record blended across a jump of
+// the density mixes the light of two media: radii shrink where the extinction varies, within the
+// ball and not only at its centre, in optical units (thin smoke's records stay large).
+constexpr float kBallOpticalDifference = 1.0f;
+float density_ball_radius(const DensityGrid& g, const vec3& x, float radius, float sigma_scale);
 void cap_radii_in_grids(const DeviceScene& scene, const std::vector<CacheQuery>& at, const RadiusLimits& limits,
                         std::vector<float>& radii);
 
