@@ -134,33 +134,69 @@ VRC_FN int vrc_medium_after(const vrc_scene* s, __global const vrc_triangle* tri
   return dot(d, n) < 0.0f ? tri->medium : s->media[tri->medium].parent;
 }
 
+/* The light transmittance volume (lib/scene/light_volumes.h) of light `light` in medium m, when the
+ * launch reads them: its byte offset in the grid buffer, or -1 (tracking). */
+VRC_FN int vrc_light_volume_of(const vrc_scene* s, int light, int m) {
+  if (!s->info->use_light_volumes || s->info->light_volumes < 0 || light < 0 || m < 0) return -1;
+  __global const int* table = (__global const int*)(s->grids + s->info->light_volumes);
+  return table[light * s->info->medium_count + m];
+}
+
+/* The volume's density integral toward its light from x: trilinear between the nodes, x clamped to
+ * the lattice (the medium's box). */
+VRC_FN float vrc_light_volume_depth(const vrc_scene* s, int at, float3 x) {
+  __global const vrc_light_volume* v = (__global const vrc_light_volume*)(s->grids + at);
+  __global const float* D = (__global const float*)(s->grids + at + sizeof(vrc_light_volume));
+  const int nx = v->dims[0], ny = v->dims[1], nz = v->dims[2];
+  float3 p = clamp((x - v->lo.xyz) * v->inv_cell.xyz, (float3)(0.0f), (float3)((float)(nx - 1), (float)(ny - 1), (float)(nz - 1)));
+  int i = min((int)p.x, nx - 2), j = min((int)p.y, ny - 2), k = min((int)p.z, nz - 2);
+  float3 w = p - (float3)((float)i, (float)j, (float)k);
+  __global const float* c = D + i + nx * (j + ny * k);
+  const int sy = nx, sz = nx * ny;
+  float x00 = mix(c[0], c[1], w.x), x10 = mix(c[sy], c[sy + 1], w.x);
+  float x01 = mix(c[sz], c[sz + 1], w.x), x11 = mix(c[sz + sy], c[sz + sy + 1], w.x);
+  return mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z);
+}
+
+/* Transmittance over [t0, t1] of o + t d in medium m on a connection toward light `light` (-1: no
+ * light's, or volumes off): from the light's volume where it has one, exp(-sigma_t (D(a) - D(b)))
+ * (the light lies beyond b: the rest of its ray cancels), else vrc_tr_segment. */
+VRC_FN float3 vrc_tr_toward_light(const vrc_scene* s, int m, int light, float3 o, float3 d, float t0, float t1,
+                                  vrc_rng* rng) {
+  int at = vrc_light_volume_of(s, light, m);
+  if (at < 0) return vrc_tr_segment(s, m, o, d, t0, t1, rng);
+  float dD = vrc_light_volume_depth(s, at, o + t0 * d) - vrc_light_volume_depth(s, at, o + t1 * d);
+  return exp(-vrc_f3(s->media[m].sigma_t) * fmax(dD, 0.0f));
+}
+
 /* Transmittance from p along unit d over distance dist, starting in `medium`: 0 if a surface blocks
  * the way, else the product over the media crossed. Hits closer than tmin are not looked for (a
  * point on a surface passes vrc_leave_tmin, a medium point 0); the transmittance still covers the
  * whole way from p. One traversal finds the blockers and the crossings (vrc_segment_clear); a way
  * through more boundaries than it lists is searched boundary by boundary, each search resuming
  * from the crossing point past the rounding of that boundary's plane only (vrc_leave_tmin), ties
- * between boundaries and surfaces broken at the same scale (vrc_intersect_tie, relative). */
+ * between boundaries and surfaces broken at the same scale (vrc_intersect_tie, relative).
+ * light: the light the connection goes to (its transmittance volumes, vrc_tr_toward_light), or -1. */
 VRC_FN float3 vrc_transmittance_from(const vrc_scene* s, float3 p, float3 d, float tmin, float dist, int medium,
-                                     vrc_rng* rng) {
+                                     int light, vrc_rng* rng) {
   vrc_crossings c;
   if (!vrc_segment_clear(s, p, d, tmin, dist, &c)) return (float3)(0.0f);
   float3 tr = (float3)(1.0f);
   if (c.count >= 0) {
     float at = 0.0f;
     for (int j = 0; j < c.count; ++j) {
-      tr *= vrc_tr_segment(s, medium, p, d, at, c.t[j], rng);
+      tr *= vrc_tr_toward_light(s, medium, light, p, d, at, c.t[j], rng);
       medium = vrc_medium_after(s, &s->tris[c.tri[j]], d);
       at = c.t[j];
     }
-    return tr * vrc_tr_segment(s, medium, p, d, at, dist, rng);
+    return tr * vrc_tr_toward_light(s, medium, light, p, d, at, dist, rng);
   }
   for (int i = 0; i < VRC_MAX_CROSSINGS; ++i) {
     vrc_hit hit = vrc_intersect_tie(s, p, d, tmin, dist, 1);
-    if (hit.tri < 0) return tr * vrc_tr_segment(s, medium, p, d, 0.0f, dist, rng);
+    if (hit.tri < 0) return tr * vrc_tr_toward_light(s, medium, light, p, d, 0.0f, dist, rng);
     __global const vrc_triangle* tri = &s->tris[hit.tri];
     if (tri->medium < 0) return (float3)(0.0f);
-    tr *= vrc_tr_segment(s, medium, p, d, 0.0f, hit.t, rng);
+    tr *= vrc_tr_toward_light(s, medium, light, p, d, 0.0f, hit.t, rng);
     medium = vrc_medium_after(s, tri, d);
     p = vrc_hit_point(tri, p, d, hit);
     dist -= hit.t;
@@ -171,8 +207,9 @@ VRC_FN float3 vrc_transmittance_from(const vrc_scene* s, float3 p, float3 d, flo
 
 /* The same from a point p off every surface (a medium point, or a point already offset from its
  * surface): nothing to skip. */
-VRC_FN float3 vrc_transmittance(const vrc_scene* s, float3 p, float3 d, float dist, int medium, vrc_rng* rng) {
-  return vrc_transmittance_from(s, p, d, 0.0f, dist, medium, rng);
+VRC_FN float3 vrc_transmittance(const vrc_scene* s, float3 p, float3 d, float dist, int medium, int light,
+                                vrc_rng* rng) {
+  return vrc_transmittance_from(s, p, d, 0.0f, dist, medium, light, rng);
 }
 
 /* sigma_t of medium m (vacuum: 0). */

@@ -26,7 +26,7 @@ VRC_FN void vrc_diffuse_nee(const vrc_scene* s, __global const vrc_light* l, flo
   if (!(cos_i > 0.0f) || !(vrc_max3(ls.L) > 0.0f)) return;
   float w = mis && ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, cos_i * VRC_INV_PI) : 1.0f;
   float dist = vrc_shadow_length(s, l, &ls, x);
-  float3 tr = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium, rng);
+  float3 tr = vrc_transmittance_from(s, x, ls.wi, vrc_leave_tmin(tri, ls.wi), dist, medium, (int)(l - s->lights), rng);
   *L += weight * albedo * (VRC_INV_PI * cos_i) * ls.L * tr * (w / pmf);
 }
 
@@ -40,7 +40,7 @@ VRC_FN void vrc_medium_nee(const vrc_scene* s, __global const vrc_light* l, floa
   float ph = vrc_hg_eval(dot(d, ls.wi), g);
   float w = ls.pdf > 0.0f ? vrc_balance(pmf * ls.pdf, ph) : 1.0f;
   float dist = vrc_shadow_length(s, l, &ls, x);
-  float3 tr = vrc_transmittance(s, x, ls.wi, dist, medium, rng);
+  float3 tr = vrc_transmittance(s, x, ls.wi, dist, medium, (int)(l - s->lights), rng);
   *L += weight * ph * ls.L * tr * (w / pmf);
 }
 

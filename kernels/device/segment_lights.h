@@ -24,7 +24,7 @@ VRC_FN float3 vrc_segment_light(const vrc_scene* s, float3 o, float3 d, float t,
   float3 wi = v / r;
   float3 I = vrc_point_light_intensity(l, -wi);
   if (vrc_max3(I) <= 0.0f) return (float3)(0.0f);
-  float3 tr_light = vrc_transmittance(s, x, wi, r - vrc_point_light_clearance(x, y, r), medium, rng);
+  float3 tr_light = vrc_transmittance(s, x, wi, r - vrc_point_light_clearance(x, y, r), medium, (int)(l - s->lights), rng);
   return tr_t * sigma_s * vrc_hg_eval(dot(d, wi), g) * I / (r * r) * tr_light;
 }
 
@@ -94,7 +94,7 @@ VRC_FN float3 vrc_extended_light_segment(const vrc_scene* s, float3 o, float3 d,
     if (vrc_max3(ls.L) <= 0.0f || !(pdf > 0.0f)) continue;
     /* The connection stops short of the light's own plane by its rounding (as pt's NEE does). */
     float dist = vrc_shadow_length(s, l, &ls, x);
-    float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium, rng);
+    float3 tr_l = vrc_transmittance(s, x, ls.wi, dist, medium, (int)(l - s->lights), rng);
     sum += vrc_tr_segment(s, medium, o, d, 0.0f, t, rng) * vrc_sigma_s_at(s, medium, x) * vrc_hg_eval(dot(d, ls.wi), g) *
            ls.L * tr_l / pdf;
   }

@@ -112,6 +112,23 @@ typedef struct {
   int node_count;
   int medium_count;
   float ray_epsilon; /* offset for secondary rays, scaled to the scene */
+  /* Light transmittance volumes (lib/scene/light_volumes.h): byte offset in the grid buffer of an
+   * int table [light_count x medium_count] of vrc_light_volume offsets (-1: none), or -1 without
+   * any; use_light_volumes: set per launch by the integrators that read them (rc), 0 for pt. */
+  int light_volumes;
+  int use_light_volumes;
+  int pad_info[2];
 } vrc_scene_info;
+
+/* A light transmittance volume: the density integral D(p) from every node p of a lattice over a
+ * grid medium's box toward one point-like or directional light (to the box's exit), nodes at
+ * lo + (i, j, k) / inv_cell, followed in the grid buffer by dims[0] x dims[1] x dims[2] floats,
+ * x fastest. The transmittance through the medium between two points a, b of one connection to
+ * the light is exp(-sigma_t (D(a) - D(b))). */
+typedef struct {
+  vrc_float4 lo;       /* w unused */
+  vrc_float4 inv_cell; /* nodes per world unit along each axis; w unused */
+  int dims[4];         /* [3] unused */
+} vrc_light_volume;
 
 #endif

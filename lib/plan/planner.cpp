@@ -45,6 +45,11 @@ Force force_of(const std::map<std::string, Force>& forces, const std::string& na
 
 }  // namespace
 
+int record_samples_for(int set, double share) {
+  const double f = std::clamp(share / kRecordShareFull, 1.0 / 16.0, 1.0);
+  return int(std::max(std::lround(double(set) * f), std::min(16L, long(set))));
+}
+
 PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_ptr<const DeviceScene>& committed,
                        const std::string& integrator, const OptionMap& options,
                        const std::map<std::string, Force>& forces) {
@@ -368,6 +373,29 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   } else {
     plan.overrides["surface_cache"] = surface_cached ? 1 : 0;
     if (surface_cached && rco.surface_depth < 2) plan.overrides["surface_depth"] = 1024;
+  }
+  // Samples per record from what the records carry: a component holding a small share of the
+  // image needs less accurate records (its noise reaches the image times its share; at a fixed cost
+  // the allocation that minimises the image's variance is linear in the share). smoke_point at
+  // 128^2: 5.7 s, relMSE 0.000156 with the options' 256/128/512 samples; 2.4 s, 0.000207 at a
+  // quarter of them.
+  if (rc && planner && rco.record_samples_auto != 0) {
+    struct Samples {
+      const char* effect;
+      const char* option;
+      int set;
+    };
+    for (const Samples& c : {Samples{"ms", "record_samples_ms", rco.record_samples_ms},
+                             Samples{"ss_surfaces", "record_samples_surfaces", rco.record_samples_surfaces},
+                             Samples{"surface_cache", "record_samples_irradiance", rco.record_samples_irradiance}}) {
+      Effect& e = *std::find_if(plan.effects.begin(), plan.effects.end(), [&](const Effect& x) { return x.name == c.effect; });
+      if (!e.enabled || !std::isfinite(e.estimate) || e.estimate <= 0.0) continue;
+      if (e.name == "surface_cache" && !surface_cached) continue;
+      const double n = record_samples_for(c.set, e.estimate);
+      plan.overrides[c.option] = n;
+      e.numbers["record_samples"] = n;
+      e.reason += "; " + num(n) + " samples per record (option " + std::to_string(c.set) + ")";
+    }
   }
   {  // records: SH or RGB, the order the renderer will use (cache/sh_convolution.h)
     std::vector<float> medium_g;

@@ -22,6 +22,11 @@ struct PlannedScene {
 // options: the renderer's option values (planner, plan_tolerance, seed and, for rc, its switches and
 // radius limits). forces: effect name -> on/off (throws VRC_ERROR_INVALID_ARGUMENT for an effect
 // the scene or the integrator does not have).
+// The samples per record of a cached component from its option value `set`: scaled by its share
+// of the image over kRecordShareFull, at least 1/16 of `set` and at least 16 (or `set`, if less).
+constexpr double kRecordShareFull = 0.25;
+int record_samples_for(int set, double share);
+
 PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_ptr<const DeviceScene>& scene,
                        const std::string& integrator, const OptionMap& options,
                        const std::map<std::string, Force>& forces);

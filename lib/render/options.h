@@ -62,13 +62,15 @@ struct OptionSpec {
   X(Int, record_samples, 32, 1, 1 << 16, "light samples per single-scattering record")                           \
   X(Int, record_samples_surfaces, 128, 1, 1 << 16, "directions per ss_surfaces record")                          \
   X(Int, record_samples_ms, 256, 1, 1 << 16, "walks per multiple-scattering record")                             \
+  X(Int, record_samples_auto, 0, 0, 1, "the planner scales the records' samples by their share of the image and count (0: as set)") \
   X(Int, march_points, 8, 1, 4096, "march points per camera ray through an opaque medium")                       \
   X(Int, gather_march_points, 4, 1, 4096, "march points per gather ray through an opaque medium")                \
   X(Int, boundary_halvings, 6, 0, 30, "radius halvings allowed at shadow and emission boundaries")              \
   X(Int, rr_depth, 5, 1, 1 << 20, "Russian roulette depth of the surface term")                                  \
   X(Int, planner, 1, 0, 1, "the effects planner (docs/plan.md) skips components and lights that do not matter")  \
   X(Float, plan_tolerance, 0.01, 1e-6, 1, "share of the image below which the planner skips an effect")          \
-  X(Int, reuse_cache, 1, 0, 1, "keep the records for the next render of the same content (a camera move)")
+  X(Int, reuse_cache, 1, 0, 1, "keep the records for the next render of the same content (a camera move)")     \
+  X(Int, light_volumes, 1, 0, 1, "connections to point-like and directional lights cross grids by their transmittance volumes (0: ratio tracking)")
 
 #define VRC_PM_OPTIONS(X)                                                                                        \
   X(Int, spp, 2, 1, 1 << 16, "camera rays per pixel, each marched through the volume photon map")                \

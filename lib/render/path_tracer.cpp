@@ -30,6 +30,7 @@ void PathTracer::render(const DeviceScene& scene, const OptionMap& options, cons
 void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, const ProgressFn& progress,
                        std::vector<float>& rgb, RenderStats& stats) {
   vrc_scene_info info = scene.info();
+  info.use_light_volumes = params.light_volumes ? 1 : 0;
   if (params.image_downscale > 1) {
     info.width = std::max(1, int(info.width / double(params.image_downscale)));
     info.height = std::max(1, int(info.height / double(params.image_downscale)));

@@ -15,6 +15,7 @@ struct PathTraceParams {
   int direct_lights = 0;     // light connections per camera segment in the surface term (rc, pm)
   double cache_max_g = 2.0;  // surface_first holds in media with |g| <= this
   int image_downscale = 1;   // the planner's pilot renders the camera at 1/this of the resolution
+  bool light_volumes = false;  // connections through grids from the light transmittance volumes (rc)
 };
 
 class PathTracer : public Integrator {

@@ -159,10 +159,12 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   const PathTraceParams surface_params =
       surface_term_params(opt.spp, opt.surface_spp, opt.seed, opt.rr_depth, opt.direct_lights, surface_depth,
                           gather_rays > 0 ? (sh ? 3 : 2) : 1, opt.cache_max_g);
+  PathTraceParams surface_run = surface_params;
+  surface_run.light_volumes = opt.light_volumes != 0;
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
-  surface_.trace(scene, surface_params, nullptr, surface, surface_stats);
+  surface_.trace(scene, surface_run, nullptr, surface, surface_stats);
   stats.extra["time.surface"] = seconds_since(t0);
   check_cancel(0.1);
 
@@ -321,6 +323,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
       b.count = at.size();
       b.samples = comp.samples;
       b.seed = wave_seed(comp.stream, launch);
+      b.light_volumes = opt.light_volumes != 0;
       evaluate_parts(comp.parts, opt, scene, b, value.data(), gradient.data(), metric_out.data());
       ++launch;
       check_cancel(0.2 + 0.7 * (component_index - 1 + (1.0 - 1.0 / (1.0 + launch))) / 3.0);
@@ -377,7 +380,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
       value.assign(3 * at.size(), 0.0f);
       gradient.assign(9 * at.size(), 0.0f);
       metric_out.assign(kMetricFloats * at.size(), 0.0f);
-      surface_irradiance_device(scene, at, samples, wave_seed(VRC_STREAM_RC_SURFACES, launch++), value.data());
+      surface_irradiance_device(scene, at, samples, wave_seed(VRC_STREAM_RC_SURFACES, launch++), value.data(),
+                                opt.light_volumes != 0);
       check_cancel(0.9);
     };
     const float radius_scale = float(opt.surface_radius_scale);

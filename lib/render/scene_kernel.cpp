@@ -31,7 +31,7 @@ void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char
   const cl_mem value_mem = io ? io->value : value_buf.mem();
   const cl_mem grad_mem = io ? io->gradient : grad_buf.mem();
   Buffer metric_buf(device, 2 * n * sizeof(cl_float4));
-  SceneKernel k(scene, file, kernel, options);
+  SceneKernel k(scene, file, kernel, options, batch.light_volumes);
   const cl_int has_dirs_arg = has_dirs ? 1 : 0, count = cl_int(n), samples = batch.samples;
   const cl_uint seed = batch.seed;
   k.set(sizeof(cl_mem), &points_mem);

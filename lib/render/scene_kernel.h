@@ -14,11 +14,15 @@ namespace vrc {
 // info, triangles, BVH nodes, materials, media, lights, grids: VRC_SCENE_PARAMS), then its own, set in order with set().
 class SceneKernel {
  public:
-  // `options`: build options of the program (defines), "" for the plain build.
-  SceneKernel(const DeviceScene& scene, const char* file, const char* name, const std::string& options = "")
+  // `options`: build options of the program (defines), "" for the plain build. light_volumes: the
+  // kernel's light connections read the scene's light transmittance volumes (scene/light_volumes.h).
+  SceneKernel(const DeviceScene& scene, const char* file, const char* name, const std::string& options = "",
+              bool light_volumes = false)
       : device_(scene.device()) {
+    vrc_scene_info info = scene.info();
+    info.use_light_volumes = light_volumes ? 1 : 0;
     info_ = Buffer(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
-    info_.write(device_, &scene.info(), sizeof(vrc_scene_info));
+    info_.write(device_, &info, sizeof(vrc_scene_info));
     cl_int err = CL_SUCCESS;
     kernel_ = clCreateKernel(device_.program(file, options), name, &err);
     check_cl(err, name);

@@ -34,6 +34,9 @@ struct InScatterBatch {
   // to this order (directions ignored), K = (order + 1)^2 coefficients per point: value 3 K and
   // gradient 9 K per point, coefficient by coefficient in the layouts below.
   int sh_order = 0;
+  // Light connections through grid media read the scene's light transmittance volumes instead of
+  // tracking (scene/light_volumes.h; the radiance cache's records, not the references).
+  bool light_volumes = false;
   // Set: points, directions and eye_distances above are unused, and the value and gradient
   // pointers of the calls below may be null (the results are in device->value and ->gradient).
   const InScatterDeviceIO* device = nullptr;

@@ -12,7 +12,7 @@
 namespace vrc {
 
 void surface_irradiance_device(const DeviceScene& scene, const std::vector<CacheQuery>& at, int samples,
-                               uint32_t seed, float* value) {
+                               uint32_t seed, float* value, bool light_volumes) {
   Device& device = scene.device();
   const size_t n = at.size();
   if (n == 0) return;
@@ -23,7 +23,7 @@ void surface_irradiance_device(const DeviceScene& scene, const std::vector<Cache
   }
   Buffer points_buf = Buffer::upload(device, points), normals_buf = Buffer::upload(device, normals);
   Buffer value_buf(device, n * sizeof(cl_float4));
-  SceneKernel k(scene, "pt.cl", "vrc_surface_irradiance");
+  SceneKernel k(scene, "pt.cl", "vrc_surface_irradiance", "", light_volumes);
   const cl_int count = cl_int(n), s = samples;
   const cl_uint sd = seed;
   k.set(sizeof(cl_mem), points_buf.arg());

@@ -14,7 +14,7 @@ class DeviceScene;
 // that is lit, medium = the medium on that side): the cosine-weighted mean radiance of the light
 // that interacted at least once after leaving its emitter (3 per point), from `samples` paths.
 void surface_irradiance_device(const DeviceScene& scene, const std::vector<CacheQuery>& at, int samples,
-                               uint32_t seed, float* value);
+                               uint32_t seed, float* value, bool light_volumes = false);
 
 // Radii of surface records: scale x the smaller of the distance to the geometry the hemisphere
 // above the point sees (surfaces and medium boundaries, along the 26 probe directions within 84 deg

@@ -99,7 +99,9 @@ float density_ball_radius(const DensityGrid& g, const vec3& x, float radius, flo
   // missed a dense core next to a flat thin fringe: the fringe's records got radii of a tenth of
   // the scene, reached into the cloud and read its light low (a cloud of albedo 0.99 at 0.964 of
   // pt). A rule relative to the density instead of optical shrank the records of thin wispy smoke
-  // that its light does not see (smoke_point at 128^2: 3985 records, the same error as 276).
+  // that its light does not see (smoke_point at 128^2: 3985 records, 12.6 s; in optical units 1226,
+  // 9.4 s, the same error). A bound of 1 instead of 1/4 (276 records) read a thin 256^3 smoke at
+  // 0.89 of pt (tests/hard/test_grid_extremes.cpp; 0.98 at 1/4).
   static const float kDiag = 0.57735027f;
   static const vec3 kDirections[14] = {
       {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1},

@@ -47,7 +47,7 @@ float local_sigma_t(const DeviceScene& scene, int medium, const vec3& x);
 // record holds changes with the optical distances around it, and a record blended across a jump of
 // the density mixes the light of two media: radii shrink where the extinction varies, within the
 // ball and not only at its centre, in optical units (thin smoke's records stay large).
-constexpr float kBallOpticalDifference = 1.0f;
+constexpr float kBallOpticalDifference = 0.25f;
 float density_ball_radius(const DensityGrid& g, const vec3& x, float radius, float sigma_scale);
 void cap_radii_in_grids(const DeviceScene& scene, const std::vector<CacheQuery>& at, const RadiusLimits& limits,
                         std::vector<float>& radii);

@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "geometry/device_bvh.h"
 #include "geometry/host_ray.h"
+#include "scene/light_volumes.h"
 #include "geometry/point_in_mesh.h"
 
 namespace vrc {
@@ -37,6 +38,7 @@ DeviceScene::DeviceScene(std::shared_ptr<Device> device, const Scene& scene) : d
     build_bvh();
     build_lights();
     build_media();
+    build_light_volumes();
     build_embree();
     Device& d = *device_;
     triangles_buf = Buffer::upload(d, triangles);
@@ -192,6 +194,16 @@ void DeviceScene::build_lights() {
     lights[i].cdf = i + 1 == lights.size() ? 1.0f : static_cast<float>(cdf);
   }
   info_.light_count = static_cast<int>(lights.size());
+}
+
+void DeviceScene::build_light_volumes() {
+  std::vector<vec3> lo, hi;
+  for (const Medium& m : scene_.media) {
+    const BoundingBox b = mesh_bounds(scene_.meshes[m.boundary]);
+    lo.push_back(vec3(float(b.lo.x), float(b.lo.y), float(b.lo.z)));
+    hi.push_back(vec3(float(b.hi.x), float(b.hi.y), float(b.hi.z)));
+  }
+  append_light_volumes(scene_, media, lights, lo, hi, grids, info_);
 }
 
 // Appends grid g to the grid buffer and points medium d at it.

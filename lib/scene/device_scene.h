@@ -63,6 +63,7 @@ class DeviceScene {
   void build_media();
   void add_grid(vrc_medium& d, const DensityGrid& g);
   void build_lights();
+  void build_light_volumes();  // after build_media and build_lights (scene/light_volumes.h)
   void build_bvh();
   void build_embree();
   std::shared_ptr<Device> device_;

@@ -1,0 +1,32 @@
+// Light transmittance volumes: for each grid medium and each point-like or directional light, the
+// density integral D(p) from the nodes p of a lattice over the medium's box toward the light
+// (kernels/shared/types.h, vrc_light_volume). A connection to the light then crosses the medium
+// with the transmittance exp(-sigma_t (D(a) - D(b))) between its entry a and exit b, read in O(1)
+// and without noise, instead of ratio tracking through the grid: the radiance cache's direct light
+// under smoke and its records' walks read it (use_light_volumes); pt never does (it stays the
+// unbiased reference). The ratio needs no boundary: the part of the light's ray beyond b cancels.
+//
+// The lattice has a node per voxel of the grid over the medium's box (the box of its boundary); a
+// medium more than kMaxLightVolumeNodes voxels across gets no volume (its connections keep ratio
+// tracking: the lattice is built on the host at commit, and a coarser one blurs the grid's
+// shadows). D is integrated by the midpoint rule at half a voxel through the density the kernels
+// read. Trilinear between nodes: a bias of the order of the density's own trilinear
+// reconstruction, measured in docs/rc.md.
+#pragma once
+#include <cstdint>
+#include <vector>
+#include "scene/scene.h"
+#include "shared/types.h"
+
+namespace vrc {
+
+constexpr int kMaxLightVolumeNodes = 64;
+
+// Appends the table and the volumes to `grids` (32-byte aligned) and sets info.light_volumes (-1
+// when no grid medium has a point-like or directional light to face). boundary_lo/hi: each medium's
+// box, world space.
+void append_light_volumes(const Scene& scene, const std::vector<vrc_medium>& media, const std::vector<vrc_light>& lights,
+                          const std::vector<vec3>& boundary_lo, const std::vector<vec3>& boundary_hi,
+                          std::vector<uint8_t>& grids, vrc_scene_info& info);
+
+}  // namespace vrc
