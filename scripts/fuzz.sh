@@ -9,7 +9,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 EACH=${1:-60}
-HARNESSES=${HARNESSES:-scene_json obj c_api}
+HARNESSES=${HARNESSES:-scene_json obj c_api vdb}
 [[ -f build-asan/CMakeCache.txt ]] || SANITIZE_BUILD_ONLY=1 bash scripts/sanitize.sh
 targets=()
 for h in $HARNESSES; do targets+=("vrc_fuzz_$h"); done
@@ -21,7 +21,10 @@ status=0
 for h in $HARNESSES; do
   mkdir -p "build-asan/corpus/$h"
   found=""
-  if ! "build-asan/tests/fuzz/vrc_fuzz_$h" -max_total_time="$EACH" -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
+  # The .vdb seeds are whole files of up to 40 KB; the text formats' inputs stay small.
+  max_len=8192
+  [[ $h == vdb ]] && max_len=65536
+  if ! "build-asan/tests/fuzz/vrc_fuzz_$h" -max_total_time="$EACH" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
        -print_final_stats=1 -artifact_prefix="build-asan/crash-$h-" "build-asan/corpus/$h" "tests/fuzz/corpus/$h" \
        2>"build-asan/fuzz-$h.log"; then
     status=1

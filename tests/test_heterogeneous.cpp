@@ -7,7 +7,10 @@
 #pragma GCC visibility push(default)
 #include <openvdb/openvdb.h>
 #pragma GCC visibility pop
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include "core/error.h"
@@ -487,4 +490,83 @@ TEST(GridAnimation, RcKeepsItsRecordsWhileOnlyTheCameraMoves) {
   kept.set_scene(std::make_shared<DeviceScene>(shared_device(), denser));
   kept.render();
   EXPECT_EQ(reused(kept), 0.0);
+}
+
+TEST(DensityGrid, ATinyVoxelSizeIsAnInvalidArgumentNamingIt) {
+  // Was VRC_ERROR_UNKNOWN, "ArithmeticError: Non-zero scale values required" (OpenVDB's scale map).
+  std::vector<float> v = bump(8);
+  const float origin[3] = {0, 0, 0}, sigma_t[3] = {1, 1, 1}, albedo[3] = {0.8f, 0.8f, 0.8f};
+  VRCDevice dev = vrcNewDevice(nullptr);
+  ASSERT_NE(dev, nullptr);
+  VRCScene s = vrcNewScene(dev);
+  EXPECT_EQ(vrcSceneAddGridMedium(s, v.data(), 8, 8, 8, origin, 1e-12f, sigma_t, albedo, 0.0f, nullptr, 0, nullptr, 0),
+            VRC_ERROR_INVALID_ARGUMENT);
+  const char* message = nullptr;
+  vrcGetError(dev, &message);
+  ASSERT_NE(message, nullptr);
+  EXPECT_NE(std::string(message).find("voxel size 1e-12 is below 1.5e-05"), std::string::npos) << message;
+  // The smallest size allowed loads.
+  EXPECT_EQ(vrcSceneAddGridMedium(s, v.data(), 8, 8, 8, origin, 1.5e-5f, sigma_t, albedo, 0.0f, nullptr, 0, nullptr, 0),
+            VRC_ERROR_NONE);
+  vrcReleaseScene(s);
+  vrcReleaseDevice(dev);
+}
+
+TEST(DensityGrid, AnUnresolvableDensityNamesTheGridsMaximumWithAFixThatWorks) {
+  // One voxel at 1e30 with sigma_t 4 said "lower sigma_t to at most 135300.12", which still failed.
+  std::vector<float> v(8 * 8 * 8, 0.5f);
+  v[100] = 1e30f;
+  auto make = [&](float sigma, float clamp) {
+    std::vector<float> d = v;
+    for (float& x : d) x = std::min(x, clamp);
+    Scene s;
+    Medium m;
+    m.kind = MediumKind::Heterogeneous;
+    m.sigma_t = vec3(sigma);
+    m.albedo = vec3(0.8f);
+    m.density = density_grid_from_dense(d.data(), 8, 8, 8, vec3(-1.0f), 0.25f, {}, "spike");
+    Mesh box = make_box(vec3(-1.0f), vec3(1.0f));
+    m.boundary = 0;
+    box.medium = 0;
+    box.material = -1;
+    s.meshes.push_back(std::move(box));
+    s.media.push_back(m);
+    return s;
+  };
+  std::string msg;
+  EXPECT_EQ(code_of([&] { make(4.0f, 1e30f).validate(); }, &msg), VRC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(msg.find("the grid's largest density 1e+30"), std::string::npos) << msg;
+  // Both suggestions, taken at their word, validate.
+  const size_t clamp_at = msg.find("clamp the grid's densities to at most "), sigma_at = msg.find("lower sigma_t to at most ");
+  ASSERT_NE(clamp_at, std::string::npos) << msg;
+  ASSERT_NE(sigma_at, std::string::npos) << msg;
+  const float clamp = std::strtof(msg.c_str() + clamp_at + 38, nullptr), sigma = std::strtof(msg.c_str() + sigma_at + 25, nullptr);
+  EXPECT_GT(clamp, 1000.0f) << msg;
+  EXPECT_EQ(code_of([&] { make(4.0f, clamp * 0.999f).validate(); }), VRC_ERROR_NONE) << clamp;
+  EXPECT_EQ(code_of([&] { make(sigma * 0.999f, 1e30f).validate(); }), VRC_ERROR_NONE) << sigma;
+}
+
+TEST(GridAnimation, FramePatternsAreBounded) {
+  // %2147483647d took 10.7 s before failing; %99999d was accepted; a trailing lone % was dropped.
+  const fs::path dir = temp_dir() / "patterns";
+  fs::create_directories(dir);
+  auto pattern_error = [&](const std::string& pattern, std::string* msg) {
+    const std::string json = R"({"media": [{"type": "heterogeneous", "density": {"frames": ")" + pattern +
+                             R"("}, "sigma_t": 2}], "animation": {"frames": 1}})";
+    Scene s;
+    const auto start = std::chrono::steady_clock::now();
+    const VRCError code = code_of([&] { load_scene_json(s, json, dir.string(), 0); }, msg);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0) << pattern;
+    return code;
+  };
+  std::string msg;
+  for (const char* p : {"f%2147483647d.vdb", "f%99999d.vdb", "f%33d.vdb"}) {
+    EXPECT_EQ(pattern_error(p, &msg), VRC_ERROR_INVALID_ARGUMENT) << p;
+    EXPECT_NE(msg.find("width"), std::string::npos) << msg;
+  }
+  EXPECT_EQ(pattern_error("f%04d.vdb%", &msg), VRC_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(msg.find("lone '%'"), std::string::npos) << msg;
+  EXPECT_EQ(pattern_error("f%04d%%.vdb", &msg), VRC_ERROR_IO);  // a valid pattern: the file is missing
+  EXPECT_NE(msg.find("f0000%.vdb"), std::string::npos) << msg;
+  EXPECT_EQ(pattern_error("f%032d.vdb", &msg), VRC_ERROR_IO);  // the widest allowed
 }

@@ -12,7 +12,9 @@
 
 #include "api_helpers.h"
 #include "render/options.h"
+#include "core/error.h"
 #include "render/renderer.h"
+#include "scene/device_scene.h"
 #include "scene_builders.h"
 
 namespace vrc {
@@ -21,9 +23,10 @@ namespace {
 struct DocRow {
   std::string type;
   double default_value;
+  std::string range;
 };
 
-// name -> (type, default) from the tables under "#### Options of `INTEGRATOR`" in docs/c-api.md. A
+// name -> (type, default, range) from the tables under "#### Options of `INTEGRATOR`" in docs/c-api.md. A
 // row may name several options (`a`, `b`), with one default for all or one each ("128, 256").
 std::map<std::string, DocRow> documented_options(const std::string& integrator) {
   std::ifstream in(std::string(VRC_SOURCE_DIR) + "/docs/c-api.md");
@@ -42,7 +45,7 @@ std::map<std::string, DocRow> documented_options(const std::string& integrator) 
     std::stringstream ss(line.substr(1));
     std::string cell;
     while (std::getline(ss, cell, '|')) cells.push_back(cell);
-    if (cells.size() < 3) continue;
+    if (cells.size() < 4) continue;
     std::vector<std::string> names;
     for (size_t a = cells[0].find('`'); a != std::string::npos; a = cells[0].find('`', a + 1)) {
       const size_t b = cells[0].find('`', a + 1);
@@ -56,8 +59,11 @@ std::map<std::string, DocRow> documented_options(const std::string& integrator) 
     std::string type = cells[1];
     type.erase(0, type.find_first_not_of(' '));
     type.erase(type.find_last_not_of(' ') + 1);
+    std::string range = cells[3];
+    range.erase(0, range.find_first_not_of(' '));
+    range.erase(range.find_last_not_of(' ') + 1);
     for (size_t i = 0; i < names.size(); ++i)
-      rows[names[i]] = {type, defaults.size() == names.size() ? defaults[i] : defaults.front()};
+      rows[names[i]] = {type, defaults.size() == names.size() ? defaults[i] : defaults.front(), range};
   }
   return rows;
 }
@@ -71,6 +77,9 @@ TEST(OptionTables, DocsListEveryOptionAtTheTablesDefault) {
       ASSERT_NE(it, docs.end()) << "docs/c-api.md lacks option '" << s.name << "' of " << integrator;
       EXPECT_EQ(it->second.type, s.type == OptionType::Int ? "int" : "float") << integrator << " " << s.name;
       EXPECT_EQ(it->second.default_value, s.default_value) << integrator << " " << s.name;
+      // The range the code enforces, as range_text writes it (the docs said (0, 10] for tolerance's
+      // [1e-5, 10] and >= 1 for record_samples' [1, 65536]).
+      EXPECT_EQ(it->second.range, range_text(s)) << integrator << " " << s.name;
     }
     for (const auto& [name, row] : docs) {
       bool known = false;
@@ -126,6 +135,38 @@ TEST(OptionTables, TheRendererTakesTypesDefaultsAndRangesFromTheTable) {
       }
     }
   }
+}
+
+TEST(OptionTables, RefusalsPrintTheValueAndTheRangeAndPairsMustBeOrdered) {
+  Renderer r(test::shared_device(), "rc");
+  // 1e-7 printed as "tolerance = 0.000000 is out of range".
+  try {
+    r.set_float("tolerance", 1e-7f);
+    ADD_FAILURE() << "tolerance 1e-7 accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'tolerance' = 1e-07 is out of range [1e-05, 10]"), std::string::npos) << e.what();
+  }
+  try {
+    r.set_int("record_samples", 0);
+    ADD_FAILURE() << "record_samples 0 accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'record_samples' = 0 is out of range [1, 65536]"), std::string::npos) << e.what();
+  }
+  // min_radius = 1 with max_radius = 1e-38 was accepted; either order of setting them is fine.
+  r.set_float("min_radius", 1.0f);
+  r.set_float("max_radius", 1e-38f);
+  Scene empty;
+  empty.camera.width = empty.camera.height = 4;
+  r.set_scene(std::make_shared<DeviceScene>(test::shared_device(), empty));
+  try {
+    r.render();
+    ADD_FAILURE() << "min_radius above max_radius rendered";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code, VRC_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(e.what()).find("min_radius = 1 is above max_radius = 1e-38"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(check_option_pairs("rc", default_options("rc")));
+  EXPECT_THROW(check_option_pairs("rc", {{"min_radius_px", 40}, {"max_radius_px", 32}}), Error);
 }
 
 TEST(OptionTables, TypedStructsReadTheRenderersValuesOnce) {

@@ -268,6 +268,25 @@ TEST(Robustness, MediaThatOverlapPartiallyAreRefused) {
   EXPECT_EQ(media_error(make_box(vec3(0), vec3(1)), make_box(vec3(1, 0, 0), vec3(2, 1, 1))).code, VRC_ERROR_NONE);
 }
 
+TEST(Robustness, MediaThatOverlapAtACornerAreRefused) {
+  // Accepted before (either order): no centroid of one box lies inside the other, and each edge meets
+  // the other box's faces on their diagonals, which the strict crossing test does not count. The
+  // first pair is a grid medium's default boundary ([-0.031, 0.969]^3) beside a homogeneous box.
+  const std::pair<Mesh, Mesh> pairs[] = {{make_box(vec3(-0.031f), vec3(0.969f)), make_box(vec3(0.5f), vec3(1.5f))},
+                                         {make_box(vec3(0), vec3(1)), make_box(vec3(0.5f), vec3(1.5f))},
+                                         {make_box(vec3(0), vec3(1)), make_box(vec3(0.9f, 0.9f, -0.5f), vec3(2, 2, 0.1f))}};
+  for (const auto& [a, b] : pairs) {
+    for (int order = 0; order < 2; ++order) {
+      const Error e = order == 0 ? media_error(a, b) : media_error(b, a);
+      EXPECT_EQ(e.code, VRC_ERROR_INVALID_ARGUMENT) << e.what();
+      EXPECT_NE(std::string(e.what()).find("overlap partially"), std::string::npos) << e.what();
+    }
+  }
+  // Touching at a corner or an edge only is still allowed.
+  EXPECT_EQ(media_error(make_box(vec3(0), vec3(1)), make_box(vec3(1), vec3(2))).code, VRC_ERROR_NONE);
+  EXPECT_EQ(media_error(make_box(vec3(0), vec3(1)), make_box(vec3(1, 1, 0), vec3(2, 2, 1))).code, VRC_ERROR_NONE);
+}
+
 // ---- resources ----------------------------------------------------------------------------------
 
 TEST(Robustness, RendersThatCannotFitAreRefusedBeforeAllocating) {

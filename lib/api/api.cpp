@@ -474,12 +474,13 @@ VRC_API VRCError vrcGetFramebuffer(VRCRenderer renderer, float* rgb, size_t floa
   return guard_code(__func__, [&](Call& call) {
     VRCRendererImpl* r = get_renderer(call, renderer);
     require_pointer(rgb, "rgb");
-    require(float_count > 0, "float_count is 0");
     auto lock = lock_renderer(r);
     const std::vector<float>& fb = r->renderer.framebuffer();
     size_t need = 3 * static_cast<size_t>(r->renderer.width()) * static_cast<size_t>(r->renderer.height());
+    // Before the size check: a caller asking before any render has no size to pass.
     if (need == 0 || fb.size() < need)
-      fail(VRC_ERROR_INVALID_OPERATION, "nothing has been rendered yet (call vrcRender)");
+      fail(VRC_ERROR_INVALID_OPERATION, "no image yet: nothing has been rendered (call vrcRender)");
+    require(float_count > 0, "float_count is 0");
     require(float_count >= need, "rgb holds " + std::to_string(float_count) + " floats, the " +
                                      std::to_string(r->renderer.width()) + "x" +
                                      std::to_string(r->renderer.height()) + " image needs " + std::to_string(need));

@@ -59,11 +59,31 @@ struct ThreadError {
 };
 thread_local ThreadError t_error;
 
+// The last guard on every message the C API hands out: one line (line breaks and other control
+// characters become spaces) of at most kMaxMessage bytes, cut with "..." at a UTF-8 character
+// boundary, whatever a layer below or a library it calls put in it (OpenVDB's text of a corrupt file
+// reached 538 MB).
+constexpr size_t kMaxMessage = 1000;
+
+std::string one_line(const std::string& text) {
+  std::string out = text;
+  if (out.size() > kMaxMessage) {
+    size_t cut = kMaxMessage - 3;
+    while (cut > 0 && (static_cast<unsigned char>(out[cut]) & 0xC0) == 0x80) --cut;
+    out = out.substr(0, cut) + "...";
+  }
+  for (char& ch : out) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c < 0x20 || c == 0x7f) ch = ' ';
+  }
+  return out;
+}
+
 void report(const Call& call, VRCError code, const char* what) noexcept {
   if (code == VRC_ERROR_NONE) code = VRC_ERROR_UNKNOWN;
   std::string message;
   try {
-    message = std::string(call.function) + ": " + what;
+    message = one_line(std::string(call.function) + ": " + what);
   } catch (...) {
     message.clear();
   }

@@ -1,5 +1,7 @@
 #include "render/options.h"
 
+#include <cstdio>
+
 #include "core/error.h"
 
 namespace vrc {
@@ -48,6 +50,28 @@ const std::vector<OptionSpec>* option_table(const std::string& integrator) {
   if (integrator == "rc") return &kRc;
   if (integrator == "pm") return &kPm;
   return nullptr;
+}
+
+std::string range_text(const OptionSpec& spec) {
+  char text[64];
+  std::snprintf(text, sizeof text, "[%.10g, %.10g]", spec.min, spec.max);
+  return text;
+}
+
+const std::vector<OptionPair>& ordered_option_pairs() {
+  static const std::vector<OptionPair> pairs = {{"min_radius", "max_radius"}, {"min_radius_px", "max_radius_px"}};
+  return pairs;
+}
+
+void check_option_pairs(const std::string& integrator, const OptionMap& options) {
+  for (const OptionPair& p : ordered_option_pairs()) {
+    auto lo = options.find(p.lower), hi = options.find(p.upper);
+    if (lo == options.end() || hi == options.end() || lo->second <= hi->second) continue;
+    char text[200];
+    std::snprintf(text, sizeof text, "%s: %s = %g is above %s = %g (the lower bound of a range must not exceed its upper)",
+                  integrator.c_str(), p.lower, lo->second, p.upper, hi->second);
+    fail(VRC_ERROR_INVALID_ARGUMENT, text);
+  }
 }
 
 OptionMap default_options(const std::string& integrator) {

@@ -108,4 +108,18 @@ const std::vector<OptionSpec>* option_table(const std::string& integrator);
 // Every option of the integrator at its default (the table must exist).
 OptionMap default_options(const std::string& integrator);
 
+// An option's range as docs/c-api.md writes it and the refusals print it: "[1, 65536]",
+// "[1e-05, 10]" (%g of the table's bounds; tests/test_options.cpp holds the docs to it).
+std::string range_text(const OptionSpec& spec);
+
+// Options that bound one range together: the first may not exceed the second. Checked when a render
+// starts (either may be set first), naming both.
+struct OptionPair {
+  const char* lower;
+  const char* upper;
+};
+const std::vector<OptionPair>& ordered_option_pairs();
+// Throws VRC_ERROR_INVALID_ARGUMENT naming the first pair of `options` out of order.
+void check_option_pairs(const std::string& integrator, const OptionMap& options);
+
 }  // namespace vrc

@@ -1,5 +1,7 @@
 #include "render/renderer.h"
 
+#include <cstdio>
+
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include "core/error.h"
@@ -50,9 +52,8 @@ void Renderer::set_int(const std::string& name, int value) {
   Option& o = option(name);
   require(o.is_int(), "renderer option '" + name + "' is a float: use vrcSetRenderer1f");
   const double lo = o.spec->min, hi = o.spec->max;
-  require(value >= lo && value <= hi, "renderer option '" + name + "' = " + std::to_string(value) +
-                                          " is out of range [" + std::to_string((long long)lo) + ", " +
-                                          std::to_string((long long)hi) + "]");
+  require(value >= lo && value <= hi,
+          "renderer option '" + name + "' = " + std::to_string(value) + " is out of range " + range_text(*o.spec));
   o.value = value;
 }
 
@@ -63,8 +64,12 @@ void Renderer::set_float(const std::string& name, float value) {
   require(lo <= hi, "renderer option '" + name + "' is not settable");
   // The range in float: a bound that float does not hold exactly (1e30) still takes the value
   // vrcGetRenderer1f gives for it.
-  require(std::isfinite(value) && value >= float(lo) && value <= float(hi),
-          "renderer option '" + name + "' = " + std::to_string(value) + " is out of range");
+  if (!(std::isfinite(value) && value >= float(lo) && value <= float(hi))) {
+    char shown[32];
+    std::snprintf(shown, sizeof shown, "%g", double(value));  // %f printed 1e-7 as 0.000000
+    fail(VRC_ERROR_INVALID_ARGUMENT,
+         "renderer option '" + name + "' = " + shown + " is out of range " + range_text(*o.spec));
+  }
   o.value = value;
 }
 
@@ -123,6 +128,7 @@ const Plan& Renderer::plan() {
 void Renderer::render() {
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
   const OptionMap values = this->values();
+  check_option_pairs(integrator_name_, values);
   const PlannedScene& planned_scene = planned(values);
   // The integrator renders what the plan kept: its option values and the scene without dropped lights.
   OptionMap run = values;

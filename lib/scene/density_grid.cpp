@@ -5,6 +5,8 @@
 #pragma GCC visibility push(default)
 #include <openvdb/openvdb.h>
 #include <nanovdb/util/OpenToNanoVDB.h>
+#include <openvdb/io/DelayedLoadMetadata.h>
+#include <openvdb/io/GridDescriptor.h>
 #pragma GCC visibility pop
 #include <algorithm>
 #include <cmath>
@@ -12,21 +14,36 @@
 #include <map>
 #include <cstdio>
 #include <mutex>
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 #include "core/error.h"
 #include "core/quote.h"
+#include "scene/vdb_check.h"
 
 namespace vrc {
 namespace {
 
 void init_openvdb() {
   static std::once_flag once;
-  std::call_once(once, [] { openvdb::initialize(); });
+  std::call_once(once, [] {
+    openvdb::initialize();
+    // OpenVDB's delayed-load table (metadata "file_delayed_load") is sized by counts and blosc headers
+    // in the file that nothing bounds: a file cut at 250 bytes made it allocate 18 GB. vrc never loads
+    // lazily, so the type is dropped: OpenVDB then skips the table by its byte count, which
+    // scene/vdb_check.cpp has checked against the file's length.
+    openvdb::Metadata::unregisterType(openvdb::io::DelayedLoadMetadata::staticTypeName());
+  });
 }
 
 // Blocks of at most this many per axis: a 4096-voxel-wide grid gets 32-voxel blocks, a 256-voxel
 // one 8-voxel blocks (the NanoVDB leaf size), so the majorant grid stays small for any extent.
 constexpr int kMaxBlocksPerAxis = 128;
+
+// The smallest voxel edge of a caller's array: OpenVDB's scale map needs |s^3| >= 3e-15.
+constexpr float kMinVoxelSize = 1.5e-5f;
 
 void check_value(float v, const std::string& label) {
   if (std::isnan(v)) fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the density grid holds NaN");
@@ -161,41 +178,34 @@ std::shared_ptr<const DensityGrid> build(openvdb::FloatGrid& grid, const std::st
 std::shared_ptr<const DensityGrid> load_density_grid(const std::string& path, const std::string& grid_name,
                                                      const GridPlacement& placement) {
   init_openvdb();
+  // Non-blocking: a FIFO named as a density file must not wait for a writer (it is refused below).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    if (errno == ENOENT) fail(VRC_ERROR_IO, squote(path) + ": no such density file");
+    fail(VRC_ERROR_IO, squote(path) + ": cannot open the density file: " + std::strerror(errno));
+  }
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
   struct stat st {};
-  if (stat(path.c_str(), &st) != 0) fail(VRC_ERROR_IO, squote(path) + ": no such density file");
-  if (!S_ISREG(st.st_mode)) fail(VRC_ERROR_IO, squote(path) + ": not a regular file");
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) fail(VRC_ERROR_IO, squote(path) + ": not a regular file");
+  // Everything OpenVDB will read of the chosen grid is checked against the file's length first
+  // (scene/vdb_check.h): OpenVDB itself trusts the counts it reads and reads past the end.
+  const scene_detail::VdbGridLayout layout = scene_detail::check_vdb_file(fd, uint64_t(st.st_size), path, grid_name);
+  const std::string label = squote(path) + ", grid " + squote(openvdb::io::GridDescriptor::stripSuffix(layout.name));
   openvdb::GridBase::Ptr base;
-  std::string chosen = grid_name;
   try {
     openvdb::io::File file(path);
     file.open(false);
-    if (chosen.empty()) {
-      openvdb::GridPtrVecPtr all = file.readAllGridMetadata();
-      for (const auto& m : *all)
-        if (m->isType<openvdb::FloatGrid>()) {
-          chosen = m->getName();
-          break;
-        }
-      if (chosen.empty()) {
-        file.close();
-        fail(VRC_ERROR_INVALID_ARGUMENT, squote(path) + ": holds no float grid (a density must be a float grid)");
-      }
-    }
-    if (!file.hasGrid(chosen)) {
-      file.close();
-      fail(VRC_ERROR_INVALID_ARGUMENT, squote(path) + ": has no grid named " + squote(chosen));
-    }
-    base = file.readGrid(chosen);
+    base = file.readGrid(layout.name);
     file.close();
-  } catch (const Error&) {
-    throw;
   } catch (const std::exception& e) {
-    fail(VRC_ERROR_IO, squote(path) + ": cannot read the OpenVDB file (" + e.what() + ")");
+    // OpenVDB's own text is outside text: one line, shortened.
+    fail(VRC_ERROR_IO, label + ": cannot read the OpenVDB file (" + squote(e.what()) + ")");
   }
-  const std::string label = squote(path) + ", grid " + squote(chosen);
   auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
-  if (!grid)
-    fail(VRC_ERROR_INVALID_ARGUMENT, label + ": is a " + base->valueType() + " grid; a density must be a float grid");
+  if (!grid) fail(VRC_ERROR_INVALID_ARGUMENT, label + ": is not a float grid; a density must be a float grid");
   return build(*grid, label, placement, nullptr);
 }
 
@@ -231,6 +241,13 @@ openvdb::FloatGrid::Ptr dense_to_grid(const float* values, int nx, int ny, int n
     fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the density array's size must be positive, at most 2^31 voxels");
   if (!(voxel_size > 0.0f) || !std::isfinite(voxel_size))
     fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the voxel size must be positive and finite");
+  // OpenVDB's scale map refuses a determinant below 3e-15 ("Non-zero scale values required").
+  if (voxel_size < kMinVoxelSize) {
+    char text[160];
+    std::snprintf(text, sizeof text, ": the voxel size %g is below %g, the smallest an OpenVDB transform takes", voxel_size,
+                  kMinVoxelSize);
+    fail(VRC_ERROR_INVALID_ARGUMENT, label + text);
+  }
   if (!std::isfinite(origin.x) || !std::isfinite(origin.y) || !std::isfinite(origin.z))
     fail(VRC_ERROR_INVALID_ARGUMENT, label + ": the grid origin must be finite");
   init_openvdb();

@@ -387,20 +387,45 @@ void load_shape(Scene& s, const json& value, const std::string& path, const std:
 // "frames": "smoke_%04d.vdb" instead of "file": frame f of an animation reads the file the pattern
 // names for f (one printf integer conversion).
 std::string frame_file(const std::string& pattern, int frame, const std::string& where) {
+  // Formatted here, not by snprintf with the caller's pattern: a width is bounded (%2147483647d
+  // took 10.7 s to fail), and each '%' must be "%%" or the conversion.
+  constexpr int kMaxWidth = 32;
+  const std::string one = "frames = " + squote(pattern) + " must hold one %d conversion (e.g. smoke_%04d.vdb)";
+  std::string out;
   size_t conversions = 0;
-  for (size_t i = 0; i + 1 < pattern.size(); ++i)
-    if (pattern[i] == '%') {
-      if (pattern[i + 1] == '%') { ++i; continue; }
-      ++conversions;
-      size_t j = i + 1;
-      while (j < pattern.size() && (std::isdigit(static_cast<unsigned char>(pattern[j])) || pattern[j] == '0')) ++j;
-      if (j >= pattern.size() || pattern[j] != 'd')
-        bad_value(where, "frames = " + squote(pattern) + " must hold one %d conversion (e.g. smoke_%04d.vdb)");
+  for (size_t i = 0; i < pattern.size(); ++i) {
+    if (pattern[i] != '%') {
+      out += pattern[i];
+      continue;
     }
-  if (conversions != 1) bad_value(where, "frames = " + squote(pattern) + " must hold one %d conversion (e.g. smoke_%04d.vdb)");
-  std::vector<char> buf(pattern.size() + 32);
-  std::snprintf(buf.data(), buf.size(), pattern.c_str(), frame);
-  return buf.data();
+    if (i + 1 == pattern.size())
+      bad_value(where, "frames = " + squote(pattern) + " ends in a lone '%' (write %% for a percent sign)");
+    if (pattern[i + 1] == '%') {
+      out += '%';
+      ++i;
+      continue;
+    }
+    size_t j = i + 1;
+    const bool zeros = pattern[j] == '0';
+    while (j < pattern.size() && pattern[j] == '0') ++j;
+    long width = 0;
+    while (j < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[j]))) {
+      width = std::min<long>(width * 10 + (pattern[j] - '0'), 1000000);
+      ++j;
+    }
+    if (j >= pattern.size() || pattern[j] != 'd') bad_value(where, one);
+    if (width > kMaxWidth)
+      bad_value(where, "frames = " + squote(pattern) + ": a field width of " +
+                           (width >= 1000000 ? std::string("1000000 or more") : std::to_string(width)) +
+                           ", more than the " + std::to_string(kMaxWidth) + " allowed");
+    std::string digits = std::to_string(frame);
+    if (int(digits.size()) < width) digits.insert(0, size_t(width) - digits.size(), zeros ? '0' : ' ');
+    out += digits;
+    ++conversions;
+    i = j;
+  }
+  if (conversions != 1) bad_value(where, one);
+  return out;
 }
 
 std::shared_ptr<const DensityGrid> load_density(const Fields& f, const std::string& label, const std::string& base_dir,

@@ -36,7 +36,9 @@ bool segment_crosses_triangle(const dvec3& p, const dvec3& q, const dvec3& a, co
 
 dvec3 vertex(const Mesh& m, size_t t, int k) { return dvec3(m.positions[m.indices[3 * t + k]]); }
 
-size_t stride_of(const Mesh& m) { return std::max<size_t>(1, m.triangle_count() / kSampledTriangles); }
+size_t stride_of(const Mesh& m, size_t points_per_triangle = 1) {
+  return std::max<size_t>(1, m.triangle_count() * points_per_triangle / kSampledTriangles);
+}
 
 // Whether an edge of a (sampled) crosses a triangle of b.
 bool edges_cross(const Mesh& a, const Mesh& b, const BoundingBox& overlap) {
@@ -55,18 +57,25 @@ bool edges_cross(const Mesh& a, const Mesh& b, const BoundingBox& overlap) {
   return false;
 }
 
-// Points of a just inside its boundary (sampled triangle centroids moved inward by a relative
-// 1e-4 of the triangle's size): counts of those inside and outside b. Inward points are strictly
-// inside a, so a boundary face shared with b (nested media on one floor) classifies correctly.
+// Points of a just inside its boundary: each sampled triangle's centroid and a point near each of
+// its corners (a hundredth of the way to the centroid), moved inward by a relative 1e-4 of the
+// triangle's size; counts of those inside and outside b. Inward points are strictly inside a, so a
+// boundary face shared with b (nested media on one floor) classifies correctly. The corner points
+// find an overlap at a corner, where no centroid of either boundary lies inside the other and no
+// edge crosses a triangle's interior (boxes overlapping at a corner meet on the other's face
+// diagonals).
 void classify(const Mesh& a, const Mesh& b, const BoundingBox& b_bounds, int& inside, int& outside) {
   inside = outside = 0;
-  for (size_t t = 0; t < a.triangle_count(); t += stride_of(a)) {
-    const dvec3 p0 = vertex(a, t, 0), p1 = vertex(a, t, 1), p2 = vertex(a, t, 2);
-    const dvec3 n = cross(p1 - p0, p2 - p0);
-    const double size = std::max({length(p1 - p0), length(p2 - p0), length(p2 - p1)});
+  // Four points a triangle, as many points in all as the edge test samples triangles.
+  for (size_t t = 0; t < a.triangle_count(); t += stride_of(a, 4)) {
+    const dvec3 p[3] = {vertex(a, t, 0), vertex(a, t, 1), vertex(a, t, 2)};
+    const dvec3 n = cross(p[1] - p[0], p[2] - p[0]);
+    const double size = std::max({length(p[1] - p[0]), length(p[2] - p[0]), length(p[2] - p[1])});
     if (!(length(n) > 0.0)) continue;
-    const dvec3 x = (p0 + p1 + p2) * (1.0 / 3.0) - normalize(n) * (1e-4 * size);
-    (point_in_mesh(b, b_bounds, vec3(x)) ? inside : outside)++;
+    const dvec3 centroid = (p[0] + p[1] + p[2]) * (1.0 / 3.0), inward = normalize(n) * (-1e-4 * size);
+    const dvec3 points[4] = {centroid, p[0] + (centroid - p[0]) * 0.01, p[1] + (centroid - p[1]) * 0.01,
+                             p[2] + (centroid - p[2]) * 0.01};
+    for (const dvec3& x : points) (point_in_mesh(b, b_bounds, vec3(x + inward)) ? inside : outside)++;
   }
 }
 

@@ -293,12 +293,25 @@ void Scene::validate() const {
       magnitude = std::max(magnitude, std::max(std::fabs(p.x), std::max(std::fabs(p.y), std::fabs(p.z))));
     const double resolution = kMeanFreePathUlps * std::ldexp(double(std::max(magnitude, 1e-30f)), -23);
     const double sigma_max = max_component(medium.sigma_t) * (medium.density ? medium.density->max_value : 1.0f);
-    require(sigma_max * resolution <= 1.0,
-            label + ": sigma_t = " + fmt_colour(medium.sigma_t) + ": a mean free path of " + fmt(float(1.0 / sigma_max)) +
-                " m is below what float32 resolves at the medium's coordinates (" +
-                std::to_string(int(kMeanFreePathUlps)) + " ulps of " + fmt(magnitude) + " m = " +
-                fmt(float(resolution)) + " m); lower sigma_t to at most " + fmt(float(1.0 / resolution)) +
-                " (a medium that thick looks the same at any greater density) or move it nearer the origin");
+    if (sigma_max * resolution <= 1.0) continue;
+    const std::string resolves = " is below what float32 resolves at the medium's coordinates (" +
+                                 std::to_string(int(kMeanFreePathUlps)) + " ulps of " + fmt(magnitude) + " m = " +
+                                 fmt(float(resolution)) + " m)";
+    const std::string thick = " (a medium that thick looks the same at any greater density) or move it nearer the origin";
+    if (medium.density && medium.density->max_value > 1.0f) {
+      // A grid: sigma_t scales its densities, so the densest voxel decides. Either change works; the
+      // density bound is the one that keeps the rest of the grid as it is.
+      const double density = medium.density->max_value;
+      fail(VRC_ERROR_INVALID_ARGUMENT,
+           label + ": the grid's largest density " + fmt(float(density)) + " times sigma_t = " +
+               fmt_colour(medium.sigma_t) + " gives a mean free path of " + fmt(float(1.0 / sigma_max)) + " m, which" +
+               resolves + "; clamp the grid's densities to at most " +
+               fmt(float(1.0 / (resolution * max_component(medium.sigma_t)))) + " or lower sigma_t to at most " +
+               fmt(float(1.0 / (resolution * density))) + thick);
+    }
+    fail(VRC_ERROR_INVALID_ARGUMENT,
+         label + ": sigma_t = " + fmt_colour(medium.sigma_t) + ": a mean free path of " + fmt(float(1.0 / sigma_max)) +
+             " m" + resolves + "; lower sigma_t to at most " + fmt(float(1.0 / (resolution * (medium.density ? medium.density->max_value : 1.0f)))) + thick);
   }
 
   check_media_nesting(*this);

@@ -60,3 +60,26 @@ def test_animated_scene_frames():
     s = vrc.Scene(device).load_frame(os.path.join(ROOT, "tests", "scenes", "smoke_flythrough.json"), 5)
     assert s.frame_count == 24
     s.commit()
+
+
+def test_hostile_grid_inputs_raise_short_clear_errors(tmp_path):
+    device = vrc.Device()
+    whole = open(os.path.join(ROOT, "tests", "data", "grids", "smoke40.vdb"), "rb").read()
+    # The first 100 bytes raised a message of 843 M characters after 25-33 s.
+    cut = tmp_path / "first100.vdb"
+    cut.write_bytes(whole[:100])
+    for _ in range(2):
+        with pytest.raises(vrc.VrcError) as e:
+            vrc.Scene(device).add_grid_medium_file(cut)
+        assert e.value.code == "IO" and "truncated" in e.value.message and len(e.value.message) < 1024
+    # A bytes path is the path, not its repr ('b'g/ok.vdb'').
+    with pytest.raises(vrc.VrcError) as e:
+        vrc.Scene(device).add_grid_medium_file(os.fsencode(str(tmp_path / "missing.vdb")))
+    assert "b'" not in e.value.message and "missing.vdb" in e.value.message
+    # Complex values were taken with only numpy's warning (the imaginary part dropped).
+    with pytest.raises(TypeError, match="real"):
+        vrc.Scene(device).add_grid_medium(bump().astype(np.complex128), voxel_size=0.1)
+    # A voxel size OpenVDB cannot take was UNKNOWN ("Non-zero scale values required").
+    with pytest.raises(vrc.VrcError) as e:
+        vrc.Scene(device).add_grid_medium(bump(), voxel_size=1e-12)
+    assert e.value.code == "INVALID_ARGUMENT" and "voxel size" in e.value.message

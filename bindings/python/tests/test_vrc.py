@@ -167,3 +167,50 @@ def test_integrator_options_are_the_librarys_table(device):
     with pytest.raises(vrc.VrcError) as e:
         vrc.integrator_options("xx")
     assert "unknown integrator 'xx'" in e.value.message
+
+
+def test_options_are_range_checked_before_ctypes(device):
+    r = vrc.Renderer(device, "pt")
+    # 2**32 + 3 read back 3; 2**40 was "'spp' = 0 is out of range"; True was 1.
+    for value in (2 ** 32 + 3, 2 ** 40, -2 ** 63):
+        with pytest.raises(vrc.VrcError) as e:
+            r["spp"] = value
+        assert str(value) in e.value.message and "[1, " in e.value.message
+    for value in (True, np.bool_(False), "3", None):
+        with pytest.raises(vrc.VrcError, match="takes a number"):
+            r["spp"] = value
+    with pytest.raises(vrc.VrcError, match="takes a number"):
+        r["plan_tolerance"] = True
+    with pytest.raises(vrc.VrcError, match=r"out of range \[1e-06, 1\]"):
+        r["plan_tolerance"] = 1e-7
+    r["spp"] = np.int64(5)
+    r["spp"] = 6.0
+    assert r["spp"] == 6
+
+
+def test_image_before_any_render_says_so(device):
+    with pytest.raises(vrc.VrcError) as e:
+        vrc.Renderer(device, "pt").image()
+    assert e.value.code == "INVALID_OPERATION" and "no image yet" in e.value.message
+
+
+def test_ctrl_c_cancels_a_render():
+    # SIGINT 4 s into render() was lost: the render ran to its end.
+    import signal
+    import threading
+    import time
+    device = vrc.Device()
+    scene = vrc.Scene(device).load_file(SCENE).commit()
+    r = vrc.Renderer(device, "pt", scene, spp=1 << 24)
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            r.render()
+    finally:
+        timer.cancel()
+    assert time.monotonic() - start < 20
+    # The renderer is usable afterwards, and no error is left pending.
+    r["spp"] = 2
+    assert np.isfinite(r.render()).all()

@@ -3,6 +3,9 @@ context), scenes from JSON or numpy meshes, renderers with options by name, batc
 queries, images as numpy arrays. Every C error is raised as VrcError with the library's message."""
 import ctypes
 import json
+import numbers
+import os
+import signal
 
 import numpy as np
 
@@ -42,16 +45,30 @@ def _handle(h, device=None):
     return h
 
 
+def _real(a, name):
+    """a as float32, C-contiguous; complex values are refused (numpy would drop their imaginary part
+    with only a warning)."""
+    if np.iscomplexobj(a):
+        raise TypeError("%s must hold real numbers, got %s" % (name, np.asarray(a).dtype))
+    return np.ascontiguousarray(a, dtype=np.float32)
+
+
+def _path(path):
+    """A path for the C API: str, bytes or os.PathLike, as the file system's bytes (a bytes path is
+    used as it is, not as its repr)."""
+    return os.fsencode(path)
+
+
 def _floats(a, shape_last=None, name="array"):
     """A C-contiguous float32 copy-or-view of a (numpy accepts lists too) and its pointer."""
-    arr = np.ascontiguousarray(a, dtype=np.float32)
+    arr = _real(a, name)
     if shape_last is not None and (arr.ndim == 0 or arr.shape[-1] != shape_last):
         raise ValueError("%s must have %d values per row, got shape %s" % (name, shape_last, arr.shape))
     return arr, arr.ctypes.data_as(_capi.c_float_p)
 
 
 def _vec3(v, name):
-    arr = np.ascontiguousarray(v, dtype=np.float32).reshape(-1)
+    arr = _real(v, name).reshape(-1)
     if arr.size != 3:
         raise ValueError("%s must have 3 values" % name)
     return arr
@@ -177,13 +194,13 @@ class Scene(_Owned):
         self._h = _handle(lib.vrcNewScene(device.handle), device.handle)
 
     def load_file(self, path):
-        _check(lib.vrcSceneLoadFile(self.handle, str(path).encode()), self.device.handle)
+        _check(lib.vrcSceneLoadFile(self.handle, _path(path)), self.device.handle)
         return self
 
     def load(self, description, base_dir=None):
         """A JSON scene as a string or a dict; base_dir resolves relative paths in it."""
         text = description if isinstance(description, str) else json.dumps(description)
-        _check(lib.vrcSceneLoadString(self.handle, text.encode(), str(base_dir).encode() if base_dir else None),
+        _check(lib.vrcSceneLoadString(self.handle, text.encode(), _path(base_dir) if base_dir else None),
                self.device.handle)
         return self
 
@@ -232,7 +249,7 @@ class Scene(_Owned):
         """A heterogeneous medium from a numpy density array of shape (nz, ny, nx) (x fastest), voxel
         (x, y, z) centred at origin + voxel_size * (x + 1/2, y + 1/2, z + 1/2); sigma_t per unit density.
         Boundary: the closed mesh (positions, indices), or by default the array's box."""
-        d = np.ascontiguousarray(density, dtype=np.float32)
+        d = _real(density, "density")
         if d.ndim != 3:
             raise ValueError("density must be a 3D array (nz, ny, nx), got shape %s" % (d.shape,))
         nz, ny, nx = d.shape
@@ -247,13 +264,13 @@ class Scene(_Owned):
         """A heterogeneous medium from an OpenVDB file's float grid (default: the first)."""
         (s, sp), (a, ap) = _vec3p(_colour(sigma_t), "sigma_t"), _vec3p(_colour(albedo), "albedo")
         _keep, mesh = _mesh(positions, indices) if positions is not None else (None, (None, 0, None, 0))
-        _check(lib.vrcSceneAddGridMediumFile(self.handle, str(path).encode(), grid.encode() if grid else None, sp, ap,
+        _check(lib.vrcSceneAddGridMediumFile(self.handle, _path(path), grid.encode() if grid else None, sp, ap,
                                              float(g), *mesh), self.device.handle)
         return self
 
     def load_frame(self, path, frame):
         """Frame `frame` of an animated scene file, replacing the scene's content."""
-        _check(lib.vrcSceneLoadFileFrame(self.handle, str(path).encode(), int(frame)), self.device.handle)
+        _check(lib.vrcSceneLoadFileFrame(self.handle, _path(path), int(frame)), self.device.handle)
         return self
 
     @property
@@ -334,8 +351,8 @@ class Renderer(_Owned):
         self._h = None
         self.device = device
         self._h = _handle(lib.vrcNewRenderer(device.handle, integrator.encode()), device.handle)
-        # Each option's type, from the integrator's table.
-        self._int_options = {o["name"]: o["type"] == "int" for o in integrator_options(integrator)}
+        # Each option's type and range, from the integrator's table.
+        self._specs = {o["name"]: o for o in integrator_options(integrator)}
         self._scene = None
         if scene is not None:
             self.set_scene(scene)
@@ -349,15 +366,36 @@ class Renderer(_Owned):
 
     def _is_int(self, name):
         # A name the table lacks goes to the float calls, whose error names it.
-        return self._int_options.get(name, False)
+        spec = self._specs.get(name)
+        return spec is not None and spec["type"] == "int"
 
     def __setitem__(self, name, value):
-        if self._is_int(name):
-            if float(value) != int(value):
-                raise VrcError(2, "renderer option '%s' takes an integer, got %r" % (name, value))
-            _check(lib.vrcSetRenderer1i(self.handle, name.encode(), int(value)), self.device.handle)
+        spec = self._specs.get(name)
+        # bool is an int to Python; an option takes a number, not a truth value.
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+            raise VrcError(2, "renderer option '%s' takes a number, got %r" % (name, value))
+        if spec is not None and spec["type"] == "int":
+            if isinstance(value, numbers.Integral):
+                v = int(value)
+            else:
+                f = float(value)
+                if not f.is_integer():
+                    raise VrcError(2, "renderer option '%s' takes an integer, got %r" % (name, value))
+                v = int(f)
+            # Checked here, before ctypes wraps it to 32 bits (2**32 + 3 became 3).
+            if not spec["min"] <= v <= spec["max"]:
+                raise VrcError(2, "renderer option '%s' = %d is out of range [%d, %d]"
+                               % (name, v, int(spec["min"]), int(spec["max"])))
+            _check(lib.vrcSetRenderer1i(self.handle, name.encode(), v), self.device.handle)
         else:
-            _check(lib.vrcSetRenderer1f(self.handle, name.encode(), float(value)), self.device.handle)
+            try:
+                f = float(value)
+            except OverflowError:
+                raise VrcError(2, "renderer option '%s' = %r is not a float" % (name, value)) from None
+            if spec is not None and not spec["min"] <= f <= spec["max"]:
+                raise VrcError(2, "renderer option '%s' = %g is out of range [%g, %g]"
+                               % (name, f, spec["min"], spec["max"]))
+            _check(lib.vrcSetRenderer1f(self.handle, name.encode(), f), self.device.handle)
 
     def __getitem__(self, name):
         if self._is_int(name):
@@ -370,21 +408,54 @@ class Renderer(_Owned):
 
     def render(self, progress=None):
         """Renders (blocking) and returns the image, (height, width, 3) float32 linear RGB. progress:
-        called with a fraction in [0, 1]; returning False cancels (VrcError code "CANCELLED")."""
-        callback = None
-        if progress is not None:
-            def trampoline(_user, fraction):
-                try:
-                    return progress(fraction) is not False
-                except Exception:  # an exception must not unwind through C: cancel instead
+        called with a fraction in [0, 1]; returning False cancels (VrcError code "CANCELLED"). Ctrl-C
+        cancels the render at its next pass and raises KeyboardInterrupt here."""
+        raised, signals = [], []
+
+        # Always installed: the library calls it on this thread between passes, and running Python
+        # code there is what lets a pending signal's handler run.
+        def trampoline(_user, fraction):
+            try:
+                if signals:
                     return False
-            callback = _capi.ProgressFunction(trampoline)
-        _check(lib.vrcSetRendererProgressFunction(self.handle, callback or _capi.ProgressFunction(0), None),
-               self.device.handle)
+                return progress is None or progress(fraction) is not False
+            except BaseException as e:  # must not unwind through C: cancel, re-raise after vrcRender
+                raised.append(e)
+                return False
+        callback = _capi.ProgressFunction(trampoline)
+        # SIGINT's handler would raise KeyboardInterrupt on entering the callback, before its try
+        # (ctypes would print and drop it): while rendering, the handler only records the signal;
+        # the previous handler runs once the library has returned.
+        previous = signal.getsignal(signal.SIGINT)
+        if previous in (signal.SIG_IGN, None):
+            previous = None  # ignored (or set outside Python): leave it so
+        else:
+            try:
+                signal.signal(signal.SIGINT, lambda signum, frame: signals.append((signum, frame)))
+            except ValueError:  # not the main thread: signals are not delivered here anyway
+                previous = None
         try:
-            _check(lib.vrcRender(self.handle), self.device.handle)
+            _check(lib.vrcSetRendererProgressFunction(self.handle, callback, None), self.device.handle)
+            try:
+                code = lib.vrcRender(self.handle)
+            finally:
+                lib.vrcSetRendererProgressFunction(self.handle, _capi.ProgressFunction(0), None)
         finally:
-            lib.vrcSetRendererProgressFunction(self.handle, _capi.ProgressFunction(0), None)
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+        interrupted = signals or (raised and not isinstance(raised[0], Exception))
+        if interrupted and code != 0:
+            # Cancelled for the signal: clear the library's pending CANCELLED error, then do what the
+            # signal would have done (KeyboardInterrupt for the default handler).
+            lib.vrcGetError(self.device.handle, ctypes.byref(ctypes.c_char_p()))
+        if signals:
+            if callable(previous):
+                previous(*signals[0])  # default_int_handler raises KeyboardInterrupt
+            else:
+                raise KeyboardInterrupt  # SIG_DFL would end the process; the caller can catch this
+        if raised and not isinstance(raised[0], Exception):
+            raise raised[0]
+        _check(code, self.device.handle)
         return self.image()
 
     def image(self, name=None):
@@ -421,16 +492,16 @@ class Renderer(_Owned):
 
 def write_image(path, rgb):
     """rgb: (height, width, 3) linear floats to .exr (float) or .png (8-bit sRGB)."""
-    a = np.ascontiguousarray(rgb, dtype=np.float32)
+    a = _real(rgb, "rgb")
     if a.ndim != 3 or a.shape[2] != 3:
         raise ValueError("rgb must have shape (height, width, 3), got %s" % (a.shape,))
-    _check(lib.vrcWriteImage(str(path).encode(), a.ctypes.data_as(_capi.c_float_p), a.shape[1], a.shape[0]))
+    _check(lib.vrcWriteImage(_path(path), a.ctypes.data_as(_capi.c_float_p), a.shape[1], a.shape[0]))
 
 
 def read_image(path):
     w, h = ctypes.c_int(), ctypes.c_int()
-    _check(lib.vrcReadImage(str(path).encode(), None, 0, ctypes.byref(w), ctypes.byref(h)))
+    _check(lib.vrcReadImage(_path(path), None, 0, ctypes.byref(w), ctypes.byref(h)))
     out = np.zeros((h.value, w.value, 3), np.float32)
-    _check(lib.vrcReadImage(str(path).encode(), out.ctypes.data_as(_capi.c_float_p), out.size, ctypes.byref(w),
+    _check(lib.vrcReadImage(_path(path), out.ctypes.data_as(_capi.c_float_p), out.size, ctypes.byref(w),
                             ctypes.byref(h)))
     return out
