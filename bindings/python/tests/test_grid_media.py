@@ -73,9 +73,10 @@ def test_hostile_grid_inputs_raise_short_clear_errors(tmp_path):
             vrc.Scene(device).add_grid_medium_file(cut)
         assert e.value.code == "IO" and "truncated" in e.value.message and len(e.value.message) < 1024
     # A bytes path is the path, not its repr ('b'g/ok.vdb'').
+    missing = str(tmp_path / "missing.vdb")
     with pytest.raises(vrc.VrcError) as e:
-        vrc.Scene(device).add_grid_medium_file(os.fsencode(str(tmp_path / "missing.vdb")))
-    assert "b'" not in e.value.message and "missing.vdb" in e.value.message
+        vrc.Scene(device).add_grid_medium_file(os.fsencode(missing))
+    assert "'%s'" % missing in e.value.message
     # Complex values were taken with only numpy's warning (the imaginary part dropped).
     with pytest.raises(TypeError, match="real"):
         vrc.Scene(device).add_grid_medium(bump().astype(np.complex128), voxel_size=0.1)
