@@ -81,7 +81,9 @@ TEST(VdbInput, TruncatedFilesAreRefusedQuicklyInBoundedMemory) {
   for (size_t n : cuts) {
     const Outcome o = load(write_temp("cut.vdb", file, n));
     expect_refused(o, "cut at " + std::to_string(n));
-    if (n == 250) EXPECT_NE(o.message.find("truncated"), std::string::npos) << o.message;
+    if (n == 250) {
+      EXPECT_NE(o.message.find("truncated"), std::string::npos) << o.message;
+    }
   }
   EXPECT_LT(peak_rss_mib() - rss_before, 200) << "peak resident memory grew";
   // The whole file still loads.
@@ -122,10 +124,11 @@ TEST(VdbInput, TheCApiMessageOfATruncatedFileIsOneShortLine) {
   ASSERT_NE(dev, nullptr);
   VRCScene s = vrcNewScene(dev);
   const float sigma_t[3] = {1, 1, 1}, albedo[3] = {0.8f, 0.8f, 0.8f};
+  const char* message = nullptr;
+  vrcGetError(dev, &message);  // an error another test left on this thread
   for (int run = 0; run < 3; ++run) {
     EXPECT_EQ(vrcSceneAddGridMediumFile(s, p.string().c_str(), nullptr, sigma_t, albedo, 0.0f, nullptr, 0, nullptr, 0),
               VRC_ERROR_IO);
-    const char* message = nullptr;
     vrcGetError(dev, &message);
     ASSERT_NE(message, nullptr);
     EXPECT_LT(std::string(message).size(), 1024u);
@@ -133,4 +136,15 @@ TEST(VdbInput, TheCApiMessageOfATruncatedFileIsOneShortLine) {
   }
   vrcReleaseScene(s);
   vrcReleaseDevice(dev);
+}
+
+TEST(VdbInput, ACorruptCompressedBlockIsRefusedBeforeOpenVdbAllocatesItsNode) {
+  // Found by the vdb fuzz harness: OpenVDB threw "Expected to decompress 120 bytes, got 0 bytes"
+  // from inside a root child it had just allocated, and leaked it (270 KB per load).
+  const fs::path p = fs::path(VRC_SOURCE_DIR) / "tests/fuzz/corpus/vdb/corrupt_blosc_block.vdb";
+  const Outcome o = load(p);
+  expect_refused(o, p.string());
+  EXPECT_EQ(o.code, VRC_ERROR_IO);
+  EXPECT_NE(o.message.find("not a readable OpenVDB file: a blosc block that does not decompress"), std::string::npos)
+      << o.message;
 }

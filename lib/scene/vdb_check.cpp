@@ -6,6 +6,7 @@
 
 #pragma GCC visibility push(default)
 #include <openvdb/openvdb.h>
+#include <openvdb/io/Compression.h>
 #include <openvdb/io/GridDescriptor.h>
 #pragma GCC visibility pop
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <set>
+#include <sstream>
 #include <tuple>
 #include <vector>
 #include <unistd.h>
@@ -173,7 +175,26 @@ void check_values(Cursor& c, uint32_t compression, bool half, uint32_t n, uint32
         c.bad("an uncompressed block of " + num(raw) + " bytes instead of " + num(bytes));
       c.skip(bytes, "a block of values");
     } else {
-      c.skip(uint64_t(stored), "a compressed block of values");
+      // Decompressed here too: OpenVDB throws on a corrupt block from inside a node it has just
+      // allocated and leaks the node, so it must only meet blocks that decompress to their size.
+      c.need(uint64_t(stored), "a compressed block of values");
+      // Blosc adds 16 bytes to incompressible data, zlib a few per 16 KiB.
+      if (uint64_t(stored) > bytes + 1024)
+        c.bad("a compressed block of " + num(uint64_t(stored)) + " bytes for " + num(bytes) + " bytes of values");
+      std::string block(sizeof stored + size_t(stored), '\0');
+      std::memcpy(block.data(), &stored, sizeof stored);
+      c.read(block.data() + sizeof stored, uint64_t(stored), "a compressed block of values");
+      std::istringstream in(block);
+      std::vector<char> values(size_t(std::max<uint64_t>(bytes, 1)));
+      try {
+        if (compression & kBlosc)
+          openvdb::io::bloscFromStream(in, values.data(), size_t(bytes));
+        else
+          openvdb::io::unzipFromStream(in, values.data(), size_t(bytes));
+      } catch (const std::exception&) {
+        c.bad(std::string(compression & kBlosc ? "a blosc" : "a zip") + " block that does not decompress to its " +
+              num(bytes) + " bytes");
+      }
     }
   } else {
     c.skip(bytes, "a block of values");
