@@ -409,6 +409,7 @@ std::string frame_file(const std::string& pattern, int frame, const std::string&
     const bool zeros = pattern[j] == '0';
     while (j < pattern.size() && pattern[j] == '0') ++j;
     long width = 0;
+    const size_t digits_at = j;
     while (j < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[j]))) {
       width = std::min<long>(width * 10 + (pattern[j] - '0'), 1000000);
       ++j;
@@ -416,8 +417,8 @@ std::string frame_file(const std::string& pattern, int frame, const std::string&
     if (j >= pattern.size() || pattern[j] != 'd') bad_value(where, one);
     if (width > kMaxWidth)
       bad_value(where, "frames = " + squote(pattern) + ": a field width of " +
-                           (width >= 1000000 ? std::string("1000000 or more") : std::to_string(width)) +
-                           ", more than the " + std::to_string(kMaxWidth) + " allowed");
+                           pattern.substr(digits_at, std::min<size_t>(j - digits_at, 24)) + ", more than the " +
+                           std::to_string(kMaxWidth) + " allowed");
     std::string digits = std::to_string(frame);
     if (int(digits.size()) < width) digits.insert(0, size_t(width) - digits.size(), zeros ? '0' : ' ');
     out += digits;
