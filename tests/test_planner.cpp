@@ -9,6 +9,7 @@
 #include <string>
 #include <nlohmann/json.hpp>
 #include "core/error.h"
+#include "plan/light_reach.h"
 #include "plan/plan.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"
@@ -183,6 +184,110 @@ TEST(Planner, BoxedInAreaLightIsDropped) {
     EXPECT_TRUE(effect(plan, "light:3")["enabled"].get<bool>()) << integrator;
     EXPECT_GT(effect(plan, "light:3")["estimate"].get<double>(), 0.0) << integrator;  // it faces the camera
   }
+}
+
+// Closed shapes around every light kind, in vacuum, in fog around them and in fog inside them:
+// every walk vertex is on the inside, so no light may be kept (directional lights are untested).
+// Before the walks left surfaces with a tmin along the ray (32 ulps / |cos|), a vertex near a
+// corner stepped over the next wall: box_cos at seed 0 kept its cosine light, "1 of 1062 walk
+// vertices see the camera", the sphere of radius 0.3 "1 of 1998". The same shapes with the camera
+// inside, or with a face missing, keep every light.
+namespace {
+
+struct Enclosure {
+  std::string name;
+  vec3 centre;
+  float inner;                // the lights, the panel and the inner fog lie within `inner` of the centre
+  std::vector<Mesh> meshes;   // closed together
+};
+
+std::vector<Enclosure> enclosures(bool open) {
+  std::vector<Enclosure> out;
+  const vec3 c(0, 1, 0);
+  auto box_faces = [&](float h) {
+    // Six rectangles with outward fronts (the box of make_box, as separate meshes).
+    std::vector<Mesh> f = {make_rectangle(c + vec3(0, -h, 0), vec3(h, 0, 0), vec3(0, 0, h)),
+                           make_rectangle(c + vec3(0, h, 0), vec3(h, 0, 0), vec3(0, 0, -h)),
+                           make_rectangle(c + vec3(-h, 0, 0), vec3(0, 0, h), vec3(0, h, 0)),
+                           make_rectangle(c + vec3(h, 0, 0), vec3(0, h, 0), vec3(0, 0, h)),
+                           make_rectangle(c + vec3(0, 0, -h), vec3(0, h, 0), vec3(h, 0, 0)),
+                           make_rectangle(c + vec3(0, 0, h), vec3(h, 0, 0), vec3(0, h, 0))};
+    if (open) f.pop_back();  // the face toward the camera
+    return f;
+  };
+  if (!open) {
+    for (float r : {0.1f, 0.3f, 0.5f}) out.push_back({"sphere r=" + std::to_string(r), c, r, {make_sphere(c, r)}});
+    out.push_back({"sphere of 6 segments", c, 0.18f, {make_sphere(c, 0.3f, 6)}});  // inradius 0.75 r
+    out.push_back({"box", c, 0.2f, {make_box(c - vec3(0.2f), c + vec3(0.2f))}});
+    out.push_back({"thin box", c, 0.04f, {make_box(c - vec3(0.5f, 0.05f, 0.5f), c + vec3(0.5f, 0.05f, 0.5f))}});
+  }
+  out.push_back({"box of six rectangles", c, 0.2f, box_faces(0.2f)});
+  return out;
+}
+
+// One scene per enclosure, light position and fog: a point, a spot, a cosine light, an emissive
+// panel inside facing the camera's side, and a directional light.
+Scene enclosed_scene(const Enclosure& e, const vec3& offset, int fog) {
+  Scene s;
+  s.camera.origin = vec3(0, 1, 4);
+  s.camera.target = vec3(0, 0.8f, 0);
+  s.camera.width = s.camera.height = 16;
+  for (const Mesh& m : e.meshes) test::add_surface(s, m, vec3(0.5f), vec3(0.0f));
+  if (fog == 1) test::add_medium(s, make_box(vec3(-2, 0, -2), vec3(2, 2, 2)), vec3(0.5f), vec3(0.9f), 0.0f);
+  const float inner = e.inner;
+  if (fog == 2) test::add_medium(s, make_sphere(e.centre, 0.5f * inner), vec3(2.0f), vec3(0.9f), 0.0f);
+  const vec3 p = e.centre + offset * inner;
+  s.lights.push_back(test::point_light(p, vec3(10)));
+  s.lights.push_back(test::spot_light(p, normalize(vec3(1, -1, 1)), vec3(10), 30.0f, 20.0f));
+  s.lights.push_back(test::cosine_light(p, vec3(0, 0, 1), vec3(10)));
+  s.lights.push_back(test::directional_light(vec3(0, -1, 0), vec3(1)));
+  const float a = 0.08f * inner;
+  test::add_surface(s, make_rectangle(p + vec3(0, 0, 0.15f * inner), vec3(a, 0, 0), vec3(0, a, 0)), vec3(0), vec3(5));
+  return s;
+}
+
+const vec3 kOffsets[] = {vec3(0.0f), vec3(0.35f, -0.2f, 0.3f)};  // the centre, and off it toward a wall
+
+}  // namespace
+
+TEST(Planner, LightsShutInClosedShapesAreDropped) {
+  for (const Enclosure& e : enclosures(false))
+    for (const vec3& offset : kOffsets)
+      for (int fog = 0; fog < 3; ++fog) {
+        auto scene = std::make_shared<DeviceScene>(test::shared_device(), enclosed_scene(e, offset, fog));
+        for (uint32_t seed = 0; seed < 4; ++seed) {
+          const std::vector<LightReach> reach = light_reach(*scene, 256, 8, seed);
+          ASSERT_EQ(reach.size(), 5u);
+          for (const LightReach& r : reach) {
+            const std::string what = e.name + ", light " + r.label + (offset.x != 0 ? " off centre" : " at the centre") +
+                                     (fog == 1 ? ", fog around" : fog == 2 ? ", fog inside" : ", vacuum") +
+                                     ", seed " + std::to_string(seed);
+            if (r.label == "directional") {
+              EXPECT_FALSE(r.tested) << what;
+              continue;
+            }
+            EXPECT_FALSE(r.reaches()) << what << ": " << r.seen << " of " << r.vertices
+                                      << " walk vertices see the camera, " << r.escaped << " walks escaped";
+          }
+        }
+      }
+}
+
+TEST(Planner, LightsInOpenOrSharedEnclosuresAreKept) {
+  // A face missing (the one toward the camera), or the camera inside the closed shape: every
+  // light reaches the camera's free space.
+  for (bool open : {true, false})
+    for (const Enclosure& e : enclosures(open))
+      for (int fog = 0; fog < 3; fog += 2) {
+        Scene s = enclosed_scene(e, kOffsets[1], fog);
+        if (!open) {
+          s.camera.origin = e.centre + vec3(-0.5f, 0.4f, -0.5f) * e.inner;
+          s.camera.target = e.centre;
+        }
+        auto scene = std::make_shared<DeviceScene>(test::shared_device(), s);
+        for (const LightReach& r : light_reach(*scene, 256, 8, 0))
+          EXPECT_TRUE(r.reaches()) << e.name << (open ? " open" : " with the camera inside") << ", light " << r.label;
+      }
 }
 
 TEST(Planner, ThinMediumEvaluatesSingleScatteringDirectly) {

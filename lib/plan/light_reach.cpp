@@ -31,24 +31,44 @@ struct Start {
   vec3 side;  // for a point on a surface, the normal of the emitting side; zero for a point light
 };
 
+// The largest coordinate magnitude of a triangle's corners and of a point on it.
+float magnitude(const vec3& a, const vec3& b, const vec3& c) {
+  auto m = [](const vec3& v) { return std::max(std::fabs(v.x), std::max(std::fabs(v.y), std::fabs(v.z))); };
+  return std::max(m(a), std::max(m(b), m(c)));
+}
+
+// A point on a surface moved off its plane, to the side n (unit) it is on: by 64 float32 ulps of
+// the coordinates, several times the rounding of a hit point. Rays leave it with tmin 0: along any
+// d with dot(d, n) > 0 they cannot meet that plane again, and nothing else in front is stepped
+// over. An offset along the ray instead (leave_tmin: 32 ulps / |cos|, up to 1e3 times that at
+// grazing angles) stepped over the next wall where a vertex lay near a corner: in a closed box a
+// floor vertex 4.8e-5 from the front wall, whose ray to the camera had tmin 1.2e-4, "saw" the
+// camera through that wall, and the shut-in light was kept.
+vec3 off_surface(const vec3& p, const vec3& n, float coordinate_magnitude) {
+  return p + n * (64.0f * 1.1920929e-7f * std::max(coordinate_magnitude, 1e-6f));
+}
+
+vec3 corner(const vrc_float4& v) { return vec3(v.s[0], v.s[1], v.s[2]); }
+
 }  // namespace
 
 std::vector<LightReach> light_reach(const DeviceScene& dscene, int walks, int bounces, uint32_t seed) {
   const Scene& scene = dscene.scene();
   const vrc_scene_info& info = dscene.info();
   const vec3 camera = v3(info.cam_origin);
-  const float eps = info.ray_epsilon;
-  RTCScene surfaces = dscene.embree_surfaces(), everything = dscene.embree_scene();
+  // Medium boundaries are index-matched: light crosses them unchanged, so the walks and the camera
+  // segments see the surfaces only.
+  RTCScene surfaces = dscene.embree_surfaces();
 
-  // Unoccluded from v to the camera (v on a surface: only on the side `side` faces).
-  auto sees_camera = [&](const vec3& v, const vec3& side, float tmin) {
+  // Unoccluded from v to the camera (v off a surface: only on the side `side` faces).
+  auto sees_camera = [&](const vec3& v, const vec3& side) {
     vec3 to = camera - v;
     const float dist = length(to);
     if (dist <= 0.0f) return true;
     to = to * (1.0f / dist);
     if (dot(side, side) > 0.0f && dot(to, side) <= 0.0f) return false;
     float t = 0.0f;
-    return closest_hit(surfaces, v, to, tmin, t, dist * (1.0f - 1e-5f)) < 0;
+    return closest_hit(surfaces, v, to, 0.0f, t, dist * (1.0f - 1e-5f)) < 0;
   };
 
   std::vector<LightReach> out;
@@ -57,32 +77,24 @@ std::vector<LightReach> light_reach(const DeviceScene& dscene, int walks, int bo
       vrc_rng rng = vrc_rng_seed(vrc_ulong(w), vrc_ulong(salt), vrc_ulong(seed) ^ VRC_STREAM_LIGHT_REACH);
       Start s = start(rng);
       ++r.vertices;
-      if (sees_camera(s.o, s.side, eps)) ++r.seen;
+      if (sees_camera(s.o, s.side)) ++r.seen;
       vec3 o = s.o, d = s.d;
-      float tmin = eps;
-      // Medium boundaries are crossed (index-matched); only surfaces reflect. The scene of every
-      // triangle is traced because its primitive ids index DeviceScene::triangles.
-      for (int b = 0, crossings = 0; b < bounces && crossings < 256;) {
+      for (int b = 0; b < bounces; ++b) {
         float t = 0.0f;
-        const int tri = closest_hit(everything, o, d, tmin, t);
-        if (tri < 0) {
+        const int prim = closest_hit(surfaces, o, d, 0.0f, t);
+        if (prim < 0) {
           ++r.escaped;
           break;
         }
-        const vrc_triangle& hit = dscene.triangles[size_t(tri)];
-        o = o + d * t;
-        if (hit.material < 0) {
-          tmin = leave_tmin(hit, d);
-          ++crossings;
-          continue;
-        }
+        const vrc_triangle& hit = dscene.triangles[size_t(dscene.surface_triangle(prim))];
         vec3 n = triangle_normal(hit);
         if (dot(n, d) > 0.0f) n = -n;  // the side the light arrived at
+        const vec3 p = o + d * t;
+        const vec3 a = corner(hit.v0);
+        o = off_surface(p, n, std::max(magnitude(a, a + corner(hit.e1), a + corner(hit.e2)), magnitude(p, p, p)));
         ++r.vertices;
-        if (sees_camera(o, n, leave_tmin(hit, normalize(camera - o)))) ++r.seen;
+        if (sees_camera(o, n)) ++r.seen;
         d = cosine_about(n, rng);
-        tmin = leave_tmin(hit, d);
-        ++b;
       }
       if (r.seen > 0 || r.escaped > 0) return;  // reaches: no need to walk on
     }
@@ -137,8 +149,8 @@ std::vector<LightReach> light_reach(const DeviceScene& dscene, int walks, int bo
       float u1 = vrc_rng_float(&rng), u2 = vrc_rng_float(&rng);
       if (u1 + u2 > 1.0f) { u1 = 1.0f - u1; u2 = 1.0f - u2; }
       const vec3 n = normalize(cross(b - a, c - a));  // the emitting (front) side
-      const vec3 p = a + (b - a) * u1 + (c - a) * u2 + n * eps;
-      return Start{p, cosine_about(n, rng), n};
+      const vec3 p = a + (b - a) * u1 + (c - a) * u2;
+      return Start{off_surface(p, n, magnitude(a, b, c)), cosine_about(n, rng), n};
     });
     out.push_back(r);
   }

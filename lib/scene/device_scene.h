@@ -30,6 +30,8 @@ class DeviceScene {
   uint64_t content_hash() const { return content_hash_; }
   RTCScene embree_scene() const { return rtc_scene_; }        // every triangle; primID indexes `triangles`
   RTCScene embree_surfaces() const { return rtc_surfaces_; }  // surfaces only (no medium boundaries)
+  // The index into `triangles` of primitive `prim` of embree_surfaces().
+  int surface_triangle(int prim) const { return surface_triangles_[size_t(prim)]; }
   // The medium a ray travelling along d is in after crossing medium boundary `boundary` (the host
   // twin of the kernels' vrc_medium_after): its medium when entering against the outward normal,
   // else the one around it.
