@@ -39,6 +39,11 @@ if(TARGET vrc-render)
   set_tests_properties(cli.plan PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
 endif()
 
+if(TARGET vrc-smoke)
+  # vrc-smoke's command line: bad outputs and ranges refused in one line, --help's defaults.
+  add_test(NAME cli.smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/smoke_cli_tests.sh $<TARGET_FILE:vrc-smoke>)
+endif()
+
 if(TARGET vrc-render)
   # The Python bindings (bindings/python) against this build's libvrc: pytest and the example.
   add_test(NAME python.bindings
