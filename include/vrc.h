@@ -156,6 +156,9 @@ VRC_API VRCError vrcSceneAddGridMediumFile(VRCScene scene, const char* path, con
 /* Sets the perspective camera (horizontal field of view in degrees, resolution in pixels). */
 VRC_API VRCError vrcSceneSetCamera(VRCScene scene, const float origin[3], const float target[3],
                                    const float up[3], float fov_degrees, int width, int height);
+/* Reads the scene's camera (as set by its file or vrcSceneSetCamera); any output may be NULL. */
+VRC_API VRCError vrcGetSceneCamera(VRCScene scene, float origin[3], float target[3], float up[3],
+                                   float* fov_degrees, int* width, int* height);
 /* Validates the scene and uploads it to the device. Needed after every change, before rendering. */
 VRC_API VRCError vrcCommitScene(VRCScene scene);
 

@@ -114,6 +114,30 @@ run_bad() {
   expect_fail "--option int given a fraction" "--option record_samples takes an integer, got '2.5'" \
     "$TINY" -o "$out" --integrator rc --option record_samples=2.5
   expect_fail "--options of an unknown integrator" "unknown integrator 'xx'" --options --integrator xx
+  # Issue 27: messages say how to fix it, without the C function names the user never called.
+  expect_fail "missing scene file, no C function name" "^vrc-render: cannot open scene file '.*no-such-scene.json'" \
+    "$WORK/no-such-scene.json" -o "$out"
+  expect_fail "--photons without --integrator pm" "--photons is an option of pm \\(photon mapping\\), not of pt: add --integrator pm" \
+    "$TINY" -o "$out" --photons 1000
+  expect_fail "--tolerance with pm" "--tolerance is an option of rc \\(radiance cache\\), not of pm: add --integrator rc" \
+    "$TINY" -o "$out" --integrator pm --tolerance 0.1
+  expect_fail "--option photons=5 with pt" "--option photons is an option of pm" "$TINY" -o "$out" --option photons=5
+  expect_fail "density without type heterogeneous" 'media\[0\]\.density: a density grid needs "type": "heterogeneous"' \
+    "$(scene no_type "{$CAM, \"media\": [{\"density\": {\"file\": \"smoke.vdb\"}, $BOX}], $LIGHT}")" -o "$out"
+  expect_fail "missing VDB names its medium" "media\\[0\\] 'smoke': '.*nosuch\\.vdb': no such density file" \
+    "$(scene no_vdb "{$CAM, \"media\": [{\"name\": \"smoke\", \"type\": \"heterogeneous\", \"density\": {\"file\": \"nosuch.vdb\"}}], $LIGHT}")" -o "$out"
+  expect_fail "--size without H" "--size expects WxH" "$TINY" -o "$out" --size 64x
+  expect_fail "--size with --width" "exclude each other" "$TINY" -o "$out" --size 8x8 --width 8
+  expect_fail "--width 0" "--width must lie in 1 to 16384" "$TINY" -o "$out" --width -3
+  # An animation of 5 frames with 3 density files: refused before any frame is rendered.
+  local smoke
+  smoke="$(dirname "$VRC")/vrc-smoke"
+  if [[ -x "$smoke" ]]; then
+    "$smoke" -o "$WORK/seq_%04d.vdb" --frames 3 --res 8 -q
+    expect_fail "5 frames, 3 density files" "media\\[0\\]: 2 of frames 0 to 4 have no density file, the first frame 3 \\('seq_0003.vdb'\\)" \
+      "$(scene frames5 "{$CAM, \"animation\": {\"frames\": 5}, \"media\": [{\"type\": \"heterogeneous\", \"density\": {\"frames\": \"seq_%04d.vdb\"}}], $LIGHT}")" -o "$out"
+    if compgen -G "$WORK/out_*.exr" >/dev/null; then failed "5 frames, 3 density files" "frames were rendered"; fi
+  fi
 }
 
 hex4() { od -An -tx1 -N4 "$1" | tr -d ' \n'; }
@@ -192,6 +216,34 @@ run_good() {
   elif ! grep -qE '^record_samples_ms +int +256 ' "$WORK/stdout"; then failed "--options" "no 'record_samples_ms int 256' row"
   elif ! grep -qE '^tolerance +float +0.05 ' "$WORK/stdout"; then failed "--options" "no 'tolerance float 0.05' row"
   else pass "--options"; fi
+
+  # Issue 27: --size / --width, --exposure (the PNG only), warnings that still render.
+  "$VRC" "$TINY" -o "$dir/size.exr" --size 24x12 --spp 1 >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  if [[ $? -ne 0 ]] || ! grep -q '^rendered 24x12, 1 spp' "$WORK/stdout"; then failed "--size 24x12" "not rendered at 24x12"
+  else pass "--size 24x12"; fi
+  "$VRC" "$TINY" -o "$dir/width.exr" --width 20 --spp 1 >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  if [[ $? -ne 0 ]] || ! grep -q '^rendered 20x20, 1 spp' "$WORK/stdout"; then failed "--width 20" "not 20x20 (aspect kept)"
+  else pass "--width alone keeps the aspect ratio"; fi
+  "$VRC" "$TINY" -o "$dir/e0.exr" --spp 1 -q </dev/null && "$VRC" "$TINY" -o "$dir/e2.exr" --spp 1 --exposure 2 -q </dev/null
+  if cmp -s "$dir/e0.exr" "$dir/e2.exr" && ! cmp -s "$dir/e0.png" "$dir/e2.png"; then pass "--exposure changes the PNG, not the EXR"
+  else failed "--exposure" "the EXRs differ or the PNGs are the same"; fi
+  local shut
+  shut=$(scene shut_in '{"camera": {"origin": [0, 1, 4], "target": [0, 0.8, 0], "fov": 0.8, "width": 16, "height": 16},
+    "shapes": [{"type": "box", "min": [-0.2, 0.8, -0.2], "max": [0.2, 1.2, 0.2]}],
+    "lights": [{"type": "cosine", "position": [0, 1, 0], "direction": [0, -1, 0], "intensity": 10},
+               {"type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0], "cutoff_angle": 0.04, "beam_width": 0.03, "intensity": 10}]}')
+  "$VRC" "$shut" -o "$dir/black.exr" --spp 1 -q >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  rc=$?
+  if [[ $rc -ne 0 ]]; then failed "warnings" "exit status $rc"
+  elif ! grep -q "^vrc-render: warning: every pixel of '.*black.exr' is 0" "$WORK/stderr"; then failed "warnings" "no all-zero warning"
+  elif ! grep -q '^vrc-render: warning: the camera.s fov is 0.8 degrees.*"fov": 45.8' "$WORK/stderr"; then failed "warnings" "no fov warning"
+  elif ! grep -q '^vrc-render: warning: lights\[1\]: the spot.s cutoff_angle 0.04 degrees is narrower than a pixel' "$WORK/stderr"; then
+    failed "warnings" "no cutoff_angle warning"
+  else pass "warnings: an all-zero image, fov in radians, a spot narrower than a pixel"; fi
+  "$VRC" "$TINY" -o "$dir/rc_summary.exr" --integrator rc --spp 1 >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  if [[ $? -ne 0 ]] || ! grep -qE '^rendered 16x16, 1 spp in [0-9.]+ s \(256 camera rays \+ 4.1k surface-term paths, [0-9.]+[kMG]?/s; [0-9.]+[kM]? cache records\)' "$WORK/stdout"; then
+    failed "rc summary" "does not count camera rays, surface-term paths and records"
+  else pass "rc's summary counts camera rays, surface-term paths and records"; fi
 
   # A float option by --option (typed from the table) renders.
   "$VRC" "$TINY" -o "$dir/float_option.exr" --integrator rc --spp 1 --option tolerance=0.1 --option ms=0 --quiet \

@@ -1,6 +1,7 @@
-// vrc-render: renders a JSON scene to an EXR (plus a tonemapped PNG beside it) through the C API.
+// vrc-render: renders a JSON scene to an EXR (plus an 8-bit sRGB PNG beside it) through the C API.
 //
 //   vrc-render SCENE.json -o OUT.exr [--integrator pt|rc|pm] [--spp N] [--seed S] [--device D]
+//              [--size WxH | --width W --height H] [--exposure E]
 //              [--max-scatter K] [--max-depth D] [--stats STATS.json] [--list-devices] [--quiet]
 //              [--plan] [--plan-json PLAN.json] [--force EFFECT=on|off ...] [--option NAME=VALUE ...]
 //   vrc-render --options [--integrator pt|rc|pm]   (the integrator's renderer options, from the library's table)
@@ -8,7 +9,8 @@
 // With --plan or --plan-json and no -o, it prints / writes the effects plan and renders nothing.
 //
 // Every failure prints exactly one line, "vrc-render: <message>", on stderr and exits with status 1
-// (with --verbose, a device build log may follow that line).
+// (with --verbose, a device build log may follow that line). Likely mistakes that still render (a
+// field of view that looks like radians, an image that is all 0) print "vrc-render: warning: ...".
 #include <vrc.h>
 
 #include <CLI/CLI.hpp>
@@ -23,6 +25,7 @@
 #include <climits>
 #include <csignal>
 #include <cstdio>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -49,6 +52,13 @@ struct Failure {
   const char* message = nullptr;
   const VRCError code = vrcGetError(device, &message);
   std::string text = message && *message ? std::string(message) : std::string();
+  // The library's messages start with the C function that failed ("vrcSceneLoadFileFrame: ..."),
+  // which the user of the command line never called.
+  if (text.rfind("vrc", 0) == 0) {
+    size_t i = 3;
+    while (i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_')) ++i;
+    if (i > 3 && text.compare(i, 2, ": ") == 0) text.erase(0, i + 2);
+  }
   if (text.empty())
     text = std::string(what) + " failed" + (code != VRC_ERROR_NONE ? " (error " + std::to_string(code) + ")" : "");
   Failure f;
@@ -174,6 +184,11 @@ struct Args {
   std::string scene, output, integrator = "pt", device, stats, frames;
   int spp = 0, seed = 0, max_scatter = 0, max_depth = 0;
   bool spp_set = false, seed_set = false, max_scatter_set = false, max_depth_set = false;
+  int width = 0, height = 0;                     // 0: the scene's
+  std::string size;                              // --size WxH
+  double exposure = 0.0;                         // the PNG's, in stops
+  // The command-line flags that set an integrator's option: flag -> option name.
+  std::vector<std::pair<std::string, std::string>> option_flags;
   bool list_devices = false, list_options = false, quiet = false, verbose = false;
   // Integrator options passed through by name, only when given on the command line.
   std::map<std::string, double> float_options;   // renderer name -> value
@@ -256,6 +271,163 @@ std::string frame_path(const std::string& path, int frame) {
   return buf.data();
 }
 
+// The integrator (other than `integrator`) whose option table has `name`, or "".
+std::string integrator_with_option(const std::string& name, const std::string& integrator) {
+  for (const char* other : {"pt", "rc", "pm"}) {
+    if (integrator == other) continue;
+    const int n = vrcGetIntegratorOptionCount(other);
+    for (int i = 0; i < n; ++i) {
+      VRCOptionInfo o;
+      if (vrcGetIntegratorOption(other, i, &o) == VRC_ERROR_NONE && name == o.name) return other;
+    }
+  }
+  vrcGetError(nullptr, nullptr);
+  return "";
+}
+
+const char* integrator_title(const std::string& integrator) {
+  return integrator == "rc" ? "rc (radiance cache)" : integrator == "pm" ? "pm (photon mapping)" : "pt (path tracing)";
+}
+
+// Refuses an option the integrator does not have, naming the one that has it.
+void check_option_belongs(const std::vector<VRCOptionInfo>& table, const std::string& integrator,
+                          const std::string& flag, const std::string& name) {
+  for (const VRCOptionInfo& o : table)
+    if (name == o.name) return;
+  const std::string owner = integrator_with_option(name, integrator);
+  if (owner.empty()) return;  // unknown everywhere: the library's message names it
+  fail(flag + " is an option of " + integrator_title(owner) + ", not of " + integrator + ": add --integrator " + owner);
+}
+
+// The number of integer conversions (%d, %04d) in a frame pattern, -1 if it holds any other.
+int frame_conversions(const std::string& pattern) {
+  int n = 0;
+  for (size_t i = 0; i < pattern.size(); ++i) {
+    if (pattern[i] != '%') continue;
+    if (i + 1 < pattern.size() && pattern[i + 1] == '%') {
+      ++i;
+      continue;
+    }
+    size_t j = i + 1;
+    while (j < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[j]))) ++j;
+    if (j >= pattern.size() || (pattern[j] != 'd' && pattern[j] != 'i')) return -1;
+    ++n;
+    i = j;
+  }
+  return n;
+}
+
+// The scene file as JSON, for the checks the library does not make (null if it does not parse: the
+// library has already said why).
+nlohmann::json read_scene_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  return nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false, /*ignore_comments=*/true);
+}
+
+// Before rendering frames first..last: every density file they name exists (a sequence with fewer
+// files than frames failed at the first missing frame, after rendering the others).
+void check_frame_files(const nlohmann::json& scene, const std::string& scene_path, int first, int last) {
+  if (!scene.is_object() || !scene.contains("media") || !scene["media"].is_array()) return;
+  namespace fs = std::filesystem;
+  const fs::path base = fs::path(scene_path).parent_path();
+  const nlohmann::json& media = scene["media"];
+  for (size_t m = 0; m < media.size(); ++m) {
+    const nlohmann::json& medium = media[m];
+    if (!medium.is_object() || !medium.contains("density") || !medium["density"].is_object()) continue;
+    const nlohmann::json& density = medium["density"];
+    if (!density.contains("frames") || !density["frames"].is_string()) continue;
+    const std::string pattern = density["frames"].get<std::string>();
+    if (frame_conversions(pattern) != 1) continue;  // the library refuses it
+    std::string label = "media[" + std::to_string(m) + "]";
+    if (medium.contains("name") && medium["name"].is_string()) label += " '" + medium["name"].get<std::string>() + "'";
+    std::vector<std::string> missing;
+    int first_missing = -1;
+    for (int f = first; f <= last; ++f) {
+      std::vector<char> buf(pattern.size() + 32);
+      std::snprintf(buf.data(), buf.size(), pattern.c_str(), f);
+      fs::path file(buf.data());
+      if (file.is_relative()) file = base / file;
+      std::error_code ec;
+      if (fs::is_regular_file(file, ec)) continue;
+      if (first_missing < 0) first_missing = f;
+      missing.push_back(buf.data());
+    }
+    if (!missing.empty())
+      fail(label + ": " + std::to_string(missing.size()) + " of frames " + std::to_string(first) + " to " +
+           std::to_string(last) + " have no density file, the first frame " + std::to_string(first_missing) + " ('" +
+           missing.front() + "'); nothing was rendered");
+  }
+}
+
+// Likely unit mistakes in the scene that still render: a field of view in radians, a spot cone
+// narrower than a pixel (radians again, or a typo).
+std::vector<std::string> scene_warnings(const nlohmann::json& scene, float fov_degrees, int width) {
+  std::vector<std::string> out;
+  constexpr double kDegrees = 180.0 / 3.14159265358979;
+  char buf[256];
+  if (fov_degrees <= 3.2f) {
+    std::snprintf(buf, sizeof buf,
+                  "the camera's fov is %g degrees (horizontal); if that is radians, write \"fov\": %.3g", double(fov_degrees),
+                  double(fov_degrees) * kDegrees);
+    out.push_back(buf);
+  }
+  const double pixel_degrees = double(fov_degrees) / std::max(width, 1);
+  if (scene.is_object() && scene.contains("lights") && scene["lights"].is_array()) {
+    const nlohmann::json& lights = scene["lights"];
+    for (size_t i = 0; i < lights.size(); ++i) {
+      const nlohmann::json& l = lights[i];
+      if (!l.is_object() || !l.contains("type") || l["type"] != "spot" || !l.contains("cutoff_angle") ||
+          !l["cutoff_angle"].is_number())
+        continue;
+      const double cutoff = l["cutoff_angle"].get<double>();
+      if (cutoff >= pixel_degrees) continue;
+      std::snprintf(buf, sizeof buf,
+                    "lights[%zu]: the spot's cutoff_angle %g degrees is narrower than a pixel (%.3g degrees); if that is "
+                    "radians, write \"cutoff_angle\": %.3g",
+                    i, cutoff, pixel_degrees, cutoff * kDegrees);
+      out.push_back(buf);
+    }
+  }
+  return out;
+}
+
+void warn(const std::string& message) { std::fprintf(stderr, "%s: warning: %s\n", kProgram, message.c_str()); }
+
+// --size WxH, or --width / --height (one of them keeps the scene's aspect ratio): the resolution to
+// render at, given the scene's; {0, 0} keeps the scene's.
+std::pair<int, int> resolution(const Args& args, int scene_w, int scene_h) {
+  int w = args.width, h = args.height;
+  if (!args.size.empty()) {
+    if (w > 0 || h > 0) fail("--size and --width/--height exclude each other");
+    const size_t x = args.size.find_first_of("xX");
+    char* end = nullptr;
+    const long sw = x == std::string::npos ? 0 : std::strtol(args.size.c_str(), &end, 10);
+    const bool w_ok = x != std::string::npos && end == args.size.c_str() + x;
+    const long sh = w_ok ? std::strtol(args.size.c_str() + x + 1, &end, 10) : 0;
+    if (!w_ok || *end != '\0' || sw < 1 || sh < 1 || sw > 16384 || sh > 16384)
+      fail("--size expects WxH with W and H in 1 to 16384, e.g. 640x360, got '" + args.size + "'");
+    w = int(sw);
+    h = int(sh);
+  }
+  if (w == 0 && h == 0) return {0, 0};
+  if (w < 0 || w > 16384) fail("--width must lie in 1 to 16384, got " + std::to_string(w));
+  if (h < 0 || h > 16384) fail("--height must lie in 1 to 16384, got " + std::to_string(h));
+  if (w == 0) w = std::max(1, int(std::lround(double(h) * scene_w / scene_h)));
+  if (h == 0) h = std::max(1, int(std::lround(double(w) * scene_h / scene_w)));
+  return {std::min(w, 16384), std::min(h, 16384)};
+}
+
+// Sets the resolution of the scene's camera (its other parameters unchanged).
+void resize_camera(Handles& h, const Args& args) {
+  float origin[3], target[3], up[3], fov = 0.0f;
+  int w = 0, ht = 0;
+  check(vrcGetSceneCamera(h.scene, origin, target, up, &fov, &w, &ht), h.device, "reading the camera");
+  const auto [nw, nh] = resolution(args, w, ht);
+  if (nw == 0) return;
+  check(vrcSceneSetCamera(h.scene, origin, target, up, fov, nw, nh), h.device, "setting the resolution");
+}
+
 int render(const Args& args, ProgressBar& progress) {
   if (args.scene.empty()) fail("a scene file is required (vrc-render SCENE.json -o OUT.exr)");
   const bool plan_only = args.output.empty() && (args.plan || !args.plan_json.empty());
@@ -272,6 +444,11 @@ int render(const Args& args, ProgressBar& progress) {
     forces.emplace_back(effect, value);
   }
   if (args.spp_set && args.spp < 1) fail("--spp must be at least 1, got " + std::to_string(args.spp));
+  if (!std::isfinite(args.exposure) || std::fabs(args.exposure) > 64)
+    fail("--exposure must be a number of stops in [-64, 64], got " + std::to_string(args.exposure));
+  (void)resolution(args, 1, 1);  // a bad --size fails before the scene loads
+  const std::vector<VRCOptionInfo> table = option_table(args.integrator);
+  for (const auto& [flag, name] : args.option_flags) check_option_belongs(table, args.integrator, flag, name);
   if (!plan_only) check_writable_folder(args.output);
   if (!args.stats.empty()) check_writable_folder(args.stats);
   // The debug views are checked before rendering, so a bad one fails before any image is written.
@@ -295,6 +472,7 @@ int render(const Args& args, ProgressBar& progress) {
   h.scene = vrcNewScene(h.device);
   if (!h.scene) fail_vrc(h.device, "creating the scene");
   check(vrcSceneLoadFileFrame(h.scene, args.scene.c_str(), 0), h.device, "loading the scene");
+  const nlohmann::json scene_json = read_scene_json(args.scene);
   int frame_count = 1;
   check(vrcGetSceneFrameCount(h.scene, &frame_count), h.device, "querying the frames");
   int first = 0, last = frame_count - 1;
@@ -308,7 +486,16 @@ int render(const Args& args, ProgressBar& progress) {
            " frame(s) (0 to " + std::to_string(frame_count - 1) + ")");
   }
   const bool sequence = last > first || frame_count > 1;
+  if (!plan_only) check_frame_files(scene_json, args.scene, first, last);
   if (first != 0) check(vrcSceneLoadFileFrame(h.scene, args.scene.c_str(), first), h.device, "loading the scene");
+  resize_camera(h, args);
+  std::vector<std::string> warnings;
+  {
+    float fov = 0.0f;
+    int w = 0;
+    check(vrcGetSceneCamera(h.scene, nullptr, nullptr, nullptr, &fov, &w, nullptr), h.device, "reading the camera");
+    warnings = scene_warnings(scene_json, fov, w);
+  }
   check(vrcCommitScene(h.scene), h.device, "committing the scene");
 
   h.renderer = vrcNewRenderer(h.device, args.integrator.c_str());
@@ -324,11 +511,11 @@ int render(const Args& args, ProgressBar& progress) {
     check(vrcSetRenderer1f(h.renderer, name.c_str(), float(value)), h.device, ("setting " + name).c_str());
   for (const auto& [name, value] : args.int_options)
     check(vrcSetRenderer1i(h.renderer, name.c_str(), value), h.device, ("setting " + name).c_str());
-  const std::vector<VRCOptionInfo> table = option_table(args.integrator);
   for (const std::string& kv : args.generic_options) {
     size_t eq = kv.find('=');
     if (eq == std::string::npos || eq == 0) fail("--option expects NAME=VALUE, got '" + kv + "'");
     const std::string name = kv.substr(0, eq), text = kv.substr(eq + 1);
+    check_option_belongs(table, args.integrator, "--option " + name, name);
     char* end = nullptr;
     double value = std::strtod(text.c_str(), &end);
     if (text.empty() || *end != '\0') fail("--option " + name + ": '" + text + "' is not a number");
@@ -377,10 +564,12 @@ int render(const Args& args, ProgressBar& progress) {
     }
     if (plan_only) return 0;
   }
+  for (const std::string& w : warnings) warn(w);
 
   for (int frame = first; frame <= last; ++frame) {
   if (frame != first) {
     check(vrcSceneLoadFileFrame(h.scene, args.scene.c_str(), frame), h.device, "loading the frame");
+    resize_camera(h, args);
     check(vrcCommitScene(h.scene), h.device, "committing the frame");
     check(vrcSetRendererScene(h.renderer, h.scene), h.device, "setting the frame");
   }
@@ -399,7 +588,15 @@ int render(const Args& args, ProgressBar& progress) {
   std::vector<float> rgb(size_t(3) * size_t(width) * size_t(height));
   check(vrcGetFramebuffer(h.renderer, rgb.data(), rgb.size()), h.device, "reading the image");
   check(vrcWriteImage(output.c_str(), rgb.data(), width, height), h.device, "writing the image");
-  check(vrcWriteImage(png.c_str(), rgb.data(), width, height), h.device, "writing the PNG");
+  if (args.exposure != 0.0) {
+    // The PNG only: the EXR keeps the renderer's linear values.
+    std::vector<float> exposed(rgb);
+    const float scale = float(std::exp2(args.exposure));
+    for (float& v : exposed) v *= scale;
+    check(vrcWriteImage(png.c_str(), exposed.data(), width, height), h.device, "writing the PNG");
+  } else {
+    check(vrcWriteImage(png.c_str(), rgb.data(), width, height), h.device, "writing the PNG");
+  }
   for (const auto& [view, path] : {std::pair<const char*, std::string>{"records", args.debug_records},
                                    std::pair<const char*, std::string>{"heatmap", args.debug_heatmap}}) {
     if (path.empty()) continue;
@@ -407,6 +604,10 @@ int render(const Args& args, ProgressBar& progress) {
     check(vrcGetRendererImage(h.renderer, view, img.data(), img.size()), h.device, (std::string("reading the ") + view + " view").c_str());
     check(vrcWriteImage(path.c_str(), img.data(), width, height), h.device, ("writing " + path).c_str());
   }
+
+  if (std::all_of(rgb.begin(), rgb.end(), [](float v) { return v == 0.0f; }))
+    warn("every pixel of '" + output + "' is 0: no light reaches the camera (--plan shows which lights are shut in " +
+         "and dropped)");
 
   const char* stats_text = vrcGetRendererStats(h.renderer);
   if (!stats_text) fail_vrc(h.device, "reading the render statistics");
@@ -440,8 +641,27 @@ int render(const Args& args, ProgressBar& progress) {
   if (!args.quiet) {
     char time_buf[32];
     std::snprintf(time_buf, sizeof time_buf, "%.3f", time_s);
-    std::printf("rendered %dx%d, %d spp in %s s (%s samples/s) on %s -> %s\n", width, height, spp, time_buf,
-                si(rate).c_str(), device_name.c_str(), output.c_str());
+    std::string work = si(rate) + " samples/s";
+    if (args.integrator == "rc" || args.integrator == "pm") {
+      // What was traced: the camera rays (spp a pixel), the surface term's paths (surface_spp a
+      // pixel, 0: 16 x spp) and rc's records or pm's photon paths.
+      const double pixels = double(width) * double(height);
+      const int surface_spp = stats.value("surface_spp", 0);
+      const double camera_rays = pixels * spp, paths = pixels * (surface_spp > 0 ? surface_spp : 16 * spp);
+      work = si(camera_rays) + " camera rays + " + si(paths) + " surface-term paths, " +
+             si(time_s > 0 ? (camera_rays + paths) / time_s : 0.0) + "/s";
+      if (args.integrator == "pm") {
+        work += "; " + si(double(stats.value("photons", 0))) + " photon paths";
+      } else if (stats.contains("cache") && stats["cache"].is_object() && stats["cache"].contains("records") &&
+                 stats["cache"]["records"].is_object()) {
+        double records = 0.0;
+        for (const auto& [name, n] : stats["cache"]["records"].items())
+          if (n.is_number()) records += n.get<double>();
+        work += "; " + si(records) + " cache records";
+      }
+    }
+    std::printf("rendered %dx%d, %d spp in %s s (%s) on %s -> %s\n", width, height, spp, time_buf, work.c_str(),
+                device_name.c_str(), output.c_str());
   }
   }
   return 0;
@@ -451,7 +671,8 @@ int render(const Args& args, ProgressBar& progress) {
 
 int main(int argc, char** argv) {
   Args args;
-  CLI::App app{"Renders a vrc JSON scene (docs/scene-format.md) to an EXR and a tonemapped PNG beside it.",
+  CLI::App app{"Renders a vrc JSON scene (docs/scene-format.md) to an EXR (linear) and a PNG beside it (8-bit sRGB, "
+               "clamped to [0,1] after --exposure).",
                kProgram};
   app.add_option("scene", args.scene, "scene file (JSON)");
   app.add_option("-o,--output", args.output, "output image (.exr); a PNG with the same name is written too");
@@ -462,7 +683,14 @@ int main(int argc, char** argv) {
   auto* seed = app.add_option("--seed", args.seed, "random seed");
   app.add_option("--device", args.device, "OpenCL device: default, cpu, gpu or P:D (see --list-devices)");
   auto* max_scatter = app.add_option("--max-scatter", args.max_scatter, "most scattering events per path");
-  auto* max_depth = app.add_option("--max-depth", args.max_depth, "most path vertices (bounces)");
+  auto* max_depth = app.add_option("--max-depth", args.max_depth,
+                                   "most interactions per path (surface bounces + medium scatterings; pt, pm)");
+  app.add_option("--width", args.width, "image width in pixels (default: the scene's; alone, keeps its aspect ratio)");
+  app.add_option("--height", args.height, "image height in pixels (default: the scene's; alone, keeps its aspect ratio)");
+  app.add_option("--size", args.size, "image size WxH in pixels, e.g. 640x360 (default: the scene's camera)");
+  app.add_option("--exposure", args.exposure,
+                 "the PNG's exposure in stops: values times 2^E before clamping to [0,1] (the EXR stays linear)")
+      ->capture_default_str();
   app.add_option("--stats", args.stats, "write render statistics as JSON to this file");
   // rc (radiance cache) options; see docs/c-api.md for defaults and units.
   struct FloatFlag { const char* flag; const char* name; const char* help; };
@@ -483,7 +711,7 @@ int main(int argc, char** argv) {
   auto* sh_order_opt = app.add_option(
       "--sh-order", sh_order,
       "rc: spherical-harmonic order of records in anisotropic media, 1-8 (0: chosen from g and the tolerance)");
-  app.add_option("--metric", args.metric, "rc: valid-radius metric, first or second");
+  auto* metric_opt = app.add_option("--metric", args.metric, "rc: valid-radius metric, first or second");
   int photons = 0;
   auto* photons_opt = app.add_option("--photons", photons, "pm: photon paths emitted");
   app.add_option("--option", args.generic_options,
@@ -520,6 +748,14 @@ int main(int argc, char** argv) {
     if (samples_opt->count() > 0) args.int_options["record_samples"] = samples;
     if (sh_order_opt->count() > 0) args.int_options["sh_order"] = sh_order;
     if (photons_opt->count() > 0) args.int_options["photons"] = photons;
+    // Which option each integrator-specific flag sets, to name the integrator it needs.
+    const std::pair<CLI::Option*, const char*> flag_options[] = {
+        {max_scatter, "max_scatter"}, {max_depth, "max_depth"}, {samples_opt, "record_samples"},
+        {sh_order_opt, "sh_order"}, {photons_opt, "photons"}, {metric_opt, "metric"}};
+    for (const auto& [opt, name] : flag_options)
+      if (opt->count() > 0) args.option_flags.emplace_back(opt->get_name(), name);
+    for (size_t i = 0; i < float_opts.size(); ++i)
+      if (float_opts[i].first->count() > 0) args.option_flags.emplace_back(float_opts[i].first->get_name(), float_opts[i].second);
     if (args.list_devices) return list_devices();
     if (args.list_options) return list_options(args.integrator);
 

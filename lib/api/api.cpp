@@ -234,6 +234,27 @@ VRC_API VRCError vrcGetSceneFrameCount(VRCScene scene, int* count) {
   });
 }
 
+VRC_API VRCError vrcGetSceneCamera(VRCScene scene, float origin[3], float target[3], float up[3],
+                                   float* fov_degrees, int* width, int* height) {
+  return guard_code(__func__, [&](Call& call) {
+    VRCSceneImpl* s = get_scene(call, scene);
+    std::lock_guard<std::mutex> lock(s->mutex);
+    const Camera& cam = s->scene.camera;
+    auto put = [](float* out, const vec3& v) {
+      if (!out) return;
+      out[0] = v.x;
+      out[1] = v.y;
+      out[2] = v.z;
+    };
+    put(origin, cam.origin);
+    put(target, cam.target);
+    put(up, cam.up);
+    if (fov_degrees) *fov_degrees = cam.fov_degrees;
+    if (width) *width = cam.width;
+    if (height) *height = cam.height;
+  });
+}
+
 VRC_API VRCError vrcSceneLoadString(VRCScene scene, const char* json, const char* base_dir) {
   return guard_code(__func__, [&](Call& call) {
     VRCSceneImpl* s = get_scene(call, scene);

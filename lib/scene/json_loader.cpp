@@ -430,7 +430,12 @@ std::shared_ptr<const DensityGrid> load_density(const Fields& f, const std::stri
         !std::isfinite(place.scale.x * place.scale.y * place.scale.z))
       bad_value(label, "transform scale must be positive and finite");
   }
-  return load_density_grid_shared(resolve(file, base_dir).string(), grid, place);
+  // The grid's own messages name the file; the medium they belong to is named here.
+  try {
+    return load_density_grid_shared(resolve(file, base_dir).string(), grid, place);
+  } catch (const Error& e) {
+    fail(e.code, label + (frames.empty() ? "" : " frame " + std::to_string(frame)) + ": " + e.what());
+  }
 }
 
 void load_medium(Scene& s, const json& value, const std::string& path, const std::string& base_dir, int frame) {
@@ -441,6 +446,11 @@ void load_medium(Scene& s, const json& value, const std::string& path, const std
   std::string type = "homogeneous";
   f.string("type", type);
   if (type == "homogeneous") {
+    // A grid's keys on a medium of the default type: the type was left out, not the grid.
+    for (const char* key : {"density", "transform"})
+      if (f.has(key))
+        fail(VRC_ERROR_PARSE, f.at(key) + ": a density grid needs \"type\": \"heterogeneous\" in the medium " +
+                                  "(without \"type\" a medium is homogeneous)");
     f.allow({"name", "type", "sigma_t", "albedo", "g", "shape"}, "homogeneous medium");
     medium.kind = MediumKind::Homogeneous;
   } else if (type == "heterogeneous") {
