@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <tbb/global_control.h>
+#include <chrono>
 #include <cmath>
 #include <random>
 #include "core/error.h"
@@ -267,4 +268,42 @@ TEST(RadianceCacheIntegrator, SameSeedSameBitsWhateverTheThreadCount) {
   auto records = [](const std::string& s) { return s.substr(s.find("\"records\""), 48); };
   EXPECT_EQ(records(s1), records(s2));
   for (float v : one) ASSERT_TRUE(std::isfinite(v));
+}
+
+TEST(RadianceCacheIntegrator, ProgressMovesWithTheWork) {
+  // Issue 27: rc reported nothing during its surface term (a 21 s render drew its first bar, 10 %,
+  // after 14 s) and 0.9 through its surface cache's waves. Now it counts paths: the reports rise
+  // through the surface term and the waves, near the share of the render's time gone by. On
+  // examples/scenes/fog.json (one run each on the shared 2-core CPU) the largest difference was 0.67
+  // before (0.9 from 25 % of the time on), 0.33 after (0.5 from 17 % to 49 % of the time: the
+  // surface cache made 3,134 records where 1,024 were guessed).
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/examples/scenes/fog.json");
+  auto scene = std::make_shared<DeviceScene>(rc_device(), s);
+  Renderer r(rc_device(), "rc");
+  r.set_scene(scene);
+  r.plan();  // planned before the clock starts: the integrator's progress is what is measured
+  using Clock = std::chrono::steady_clock;
+  std::vector<std::pair<double, double>> reports;  // seconds since the start, progress
+  const Clock::time_point start = Clock::now();
+  r.set_progress([&](double p) {
+    reports.emplace_back(std::chrono::duration<double>(Clock::now() - start).count(), p);
+    return true;
+  });
+  r.render();
+  const double total = std::chrono::duration<double>(Clock::now() - start).count();
+  ASSERT_GE(reports.size(), 8u);
+  EXPECT_EQ(reports.back().second, 1.0);
+  int below_half = 0;
+  double worst = 0.0;
+  for (size_t i = 0; i < reports.size(); ++i) {
+    worst = std::max(worst, std::fabs(reports[i].second - reports[i].first / total));
+    if (i > 0) EXPECT_GE(reports[i].second, reports[i - 1].second) << "report " << i;
+    below_half += reports[i].second < 0.5 ? 1 : 0;
+    // Time on a shared machine is noisy: a generous bound.
+    EXPECT_LT(std::fabs(reports[i].second - reports[i].first / total), 0.45)
+        << "report " << i << ": " << reports[i].second << " at " << reports[i].first << " s of " << total << " s";
+  }
+  EXPECT_GE(below_half, 4);  // the surface term reports as it goes
+  std::printf("%zu reports, largest |progress - time share| %.3f\n", reports.size(), worst);
 }

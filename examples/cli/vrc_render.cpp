@@ -150,7 +150,11 @@ class ProgressBar {
     std::string bar(static_cast<size_t>(filled), '#');
     bar.append(static_cast<size_t>(kWidth - filled), '.');
     const double elapsed = std::chrono::duration<double>(now - start_).count();
-    std::fprintf(stderr, "\r[%s] %3d%% %6.1f s", bar.c_str(), percent, elapsed);
+    // The time left at the rate so far (the renderers report progress in proportion to their work).
+    char eta[32] = "";
+    if (progress >= 0.01 && progress < 1.0 && elapsed >= 0.5)
+      std::snprintf(eta, sizeof eta, ", ETA %6.1f s", elapsed * (1.0 - progress) / progress);
+    std::fprintf(stderr, "\r[%s] %3d%% %6.1f s%s\033[K", bar.c_str(), percent, elapsed, eta);
     std::fflush(stderr);
     drawn_ = true;
   }

@@ -125,6 +125,27 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   auto check_cancel = [&](double p) {
     if (progress && !progress(p)) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");
   };
+  // Progress moves with the work, counted in paths, the unit every stage costs about the same in
+  // (examples/scenes/fog.json: 2.8 us a surface-term path, 3.1 us a surface-record path): the
+  // surface term's pixels x surface_spp, then each cache's records x their samples. A cache's
+  // records are known only when its waves end: the records still to come are guessed at 1,024
+  // (a first wave of 512 and a second of 1,024) less those made, or after each wave at twice it
+  // if it was full (waves double while misses abound), else at half of it (the gaps are closing),
+  // whichever is more; until the camera pass the caches are guessed to cost as much as the
+  // surface term. Never moves back.
+  const double surface_paths = double(pixels) * double(opt.surface_spp > 0 ? opt.surface_spp : 16 * spp);
+  std::vector<double> cache_left(1, surface_paths), cache_done(1, 0.0);  // paths, per cache that runs
+  std::vector<char> cache_finished(1, 0);
+  double surface_done = 0.0, reported = 0.0;
+  auto report = [&]() {
+    double total = surface_paths, done = surface_done;
+    for (size_t c = 0; c < cache_left.size(); ++c) {
+      total += cache_done[c] + (cache_finished[c] ? 0.0 : cache_left[c]);
+      done += cache_done[c];
+    }
+    reported = std::max(reported, std::min(0.99, done / total));
+    check_cancel(reported);
+  };
 
   // Surface term: every path whose first interaction from the eye is at a surface (media before it
   // only attenuate), path traced at its own sample count; surface_depth limits its interactions
@@ -162,9 +183,12 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
-  surface_.trace(scene, surface_params, nullptr, surface, surface_stats);
+  surface_.trace(scene, surface_params, progress ? ProgressFn([&](double p) {
+    surface_done = p * surface_paths;
+    report();
+    return true;
+  }) : ProgressFn(), surface, surface_stats);
   stats.extra["time.surface"] = seconds_since(t0);
-  check_cancel(0.1);
 
   // Camera pass: march points along every camera ray.
   t0 = Clock::now();
@@ -182,7 +206,6 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   for (size_t i = 0; i < march.size(); ++i)
     queries[i] = {march[i].position, march[i].direction, march[i].depth, march[i].medium};
   stats.extra["time.camera_pass"] = seconds_since(t0);
-  check_cancel(0.2);
 
   // The caches of the media, from the component registry: a component whose records extrapolate
   // (ss_lights) has its own, with the single-scattering metric's radii; it runs only when the
@@ -209,6 +232,30 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
     }
   }
   if (noisy.enabled) medium_caches.push_back(noisy);
+  // The progress guesses: every cache that runs (the media's, then the surfaces').
+  std::vector<double> record_paths;  // samples a record, per cache
+  for (const MediumCache& c : medium_caches) {
+    if (!c.enabled) continue;
+    double n = 0.0;
+    for (const Component* part : c.parts) n += opt.*part->samples;
+    record_paths.push_back(n);
+  }
+  if (surface_cache && !surface_points.empty()) record_paths.push_back(opt.record_samples_irradiance);
+  cache_left.assign(record_paths.size(), 0.0);
+  cache_done.assign(record_paths.size(), 0.0);
+  cache_finished.assign(record_paths.size(), 0);
+  for (size_t c = 0; c < record_paths.size(); ++c) cache_left[c] = 1024.0 * record_paths[c];
+  size_t running = 0;  // the cache whose waves run
+  report();
+  // After wave `launch` of the running cache, of `records` records.
+  auto wave_done = [&](size_t records, int launch) {
+    const WaveOptions defaults;
+    const size_t full = std::min(defaults.max_wave, defaults.first_wave << std::min(launch, 20));
+    cache_done[running] += double(records) * record_paths[running];
+    cache_left[running] = std::max(1024.0 * record_paths[running] - cache_done[running],
+                                   (records >= full ? 2.0 : 0.5) * double(records) * record_paths[running]);
+    report();
+  };
 
   RadiusLimits limits;
   limits.min_world = float(opt.min_radius);
@@ -322,8 +369,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
       b.samples = comp.samples;
       b.seed = wave_seed(comp.stream, launch);
       evaluate_parts(comp.parts, opt, scene, b, value.data(), gradient.data(), metric_out.data());
+      wave_done(at.size(), launch);
       ++launch;
-      check_cancel(0.2 + 0.7 * (component_index - 1 + (1.0 - 1.0 / (1.0 + launch))) / 3.0);
     };
     const int halvings = opt.boundary_halvings;
     RadiusRefiner refine = [&](const std::vector<CacheQuery>& at, std::vector<float>& radii,
@@ -348,6 +395,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
     std::vector<vec3> values = fill_and_lookup(cache, queries, wo, evaluate,
                                                comp.probe_boundaries ? refine : world, &occlusion, ws, &cov);
     for (size_t i = 0; i < values.size(); ++i) ls[i] += values[i];
+    cache_finished[running++] = 1;  // what it made is its cost
+    report();
     account(comp.name, cache, ws);
     // What a record of this cache holds: its fixed part, and the coefficients and their gradients.
     stats.extra["cache.bytes_per_record." + comp.name] =
@@ -377,8 +426,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
       value.assign(3 * at.size(), 0.0f);
       gradient.assign(9 * at.size(), 0.0f);
       metric_out.assign(kMetricFloats * at.size(), 0.0f);
-      surface_irradiance_device(scene, at, samples, wave_seed(VRC_STREAM_RC_SURFACES, launch++), value.data());
-      check_cancel(0.9);
+      surface_irradiance_device(scene, at, samples, wave_seed(VRC_STREAM_RC_SURFACES, launch), value.data());
+      wave_done(at.size(), launch++);
     };
     const float radius_scale = float(opt.surface_radius_scale);
     RadiusRefiner radii = [&](const std::vector<CacheQuery>& at, std::vector<float>& r, std::vector<uint8_t>&) {
@@ -387,6 +436,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
     RecordCache& cache = next_cache();
     WaveStats ws;
     indirect_at_surface = fill_and_lookup(cache, sq, wo, evaluate, radii, nullptr, ws);
+    cache_finished[running++] = 1;
+    report();
     account("surfaces", *caches.back(), ws);
   }
 
