@@ -549,7 +549,7 @@ int render(const Args& args, ProgressBar& progress) {
     nlohmann::json plan = nlohmann::json::parse(plan_text, nullptr, /*allow_exceptions=*/false);
     if (!plan.is_object() || !plan["effects"].is_array()) fail("the renderer returned a plan that is not a JSON object");
     if (args.plan) {
-      std::printf("%-14s %-7s %-44s %-9s %s\n", "effect", "", "method", "estimate", "reason");
+      std::printf("%-14s %-7s %-44s %-9s %s\n", "effect", "plan", "method", "estimate", "reason");
       for (const auto& e : plan["effects"]) {
         char est[32] = "-";
         if (e["estimate"].is_number()) std::snprintf(est, sizeof est, "%.3g", e["estimate"].get<double>());
@@ -686,9 +686,9 @@ int main(int argc, char** argv) {
   auto* spp = app.add_option("--spp", args.spp, "samples per pixel (>= 1)");
   auto* seed = app.add_option("--seed", args.seed, "random seed");
   app.add_option("--device", args.device, "OpenCL device: default, cpu, gpu or P:D (see --list-devices)");
-  auto* max_scatter = app.add_option("--max-scatter", args.max_scatter, "most scattering events per path");
+  auto* max_scatter = app.add_option("--max-scatter", args.max_scatter, "pt: most scattering events in media per path (-1: unlimited)");
   auto* max_depth = app.add_option("--max-depth", args.max_depth,
-                                   "most interactions per path (surface bounces + medium scatterings; pt, pm)");
+                                   "pt: most interactions per path (surface bounces + medium scatterings); pm: per photon path");
   app.add_option("--width", args.width, "image width in pixels (default: the scene's; alone, keeps its aspect ratio)");
   app.add_option("--height", args.height, "image height in pixels (default: the scene's; alone, keeps its aspect ratio)");
   app.add_option("--size", args.size, "image size WxH in pixels, e.g. 640x360 (default: the scene's camera)");
