@@ -613,3 +613,24 @@ TEST(ApiImages, WriteAndReadBack) {
   EXPECT_TRUE(is_error(vrcReadImage((dir / "missing.exr").string().c_str(), nullptr, 0, &w, &h), VRC_ERROR_IO, ""));
   fs::remove_all(dir);
 }
+
+TEST_F(Api, SceneCameraReadsBackWhatWasSet) {
+  // vrcGetSceneCamera (vrc-render --size keeps a file's camera and changes its resolution).
+  VRCScene scene = make_tiny_scene(device, 24, 12);
+  float origin[3], target[3], up[3], fov = 0.0f;
+  int w = 0, h = 0;
+  ASSERT_EQ(vrcGetSceneCamera(scene, origin, target, up, &fov, &w, &h), VRC_ERROR_NONE);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(origin[k], kOrigin[k]);
+    EXPECT_EQ(target[k], kTarget[k]);
+    EXPECT_EQ(up[k], kUp[k]);
+  }
+  EXPECT_EQ(fov, 50.0f);
+  EXPECT_EQ(w, 24);
+  EXPECT_EQ(h, 12);
+  EXPECT_EQ(vrcGetSceneCamera(scene, nullptr, nullptr, nullptr, nullptr, &w, nullptr), VRC_ERROR_NONE);  // any may be NULL
+  EXPECT_EQ(w, 24);
+  EXPECT_NE(vrcGetSceneCamera(nullptr, origin, target, up, &fov, &w, &h), VRC_ERROR_NONE);
+  vrcGetError(nullptr, nullptr);
+  vrcReleaseScene(scene);
+}
