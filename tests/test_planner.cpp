@@ -288,6 +288,23 @@ TEST(Planner, LightsInOpenOrSharedEnclosuresAreKept) {
         for (const LightReach& r : light_reach(*scene, 256, 8, 0))
           EXPECT_TRUE(r.reaches()) << e.name << (open ? " open" : " with the camera inside") << ", light " << r.label;
       }
+  // A point-like light on a closed shape's wall, or inside it by less than its clearance (here
+  // 1e-5 of 5.9e-4), lights both sides of it (the kernels' shadow rays stop that short of it,
+  // docs/robustness.md): the point and the cosine light
+  // (facing +z, half of it above the top face) are kept; the spot, whose cone points into the box,
+  // is not.
+  for (const Enclosure& e : enclosures(false)) {
+    if (e.name.rfind("sphere", 0) == 0) continue;  // on a tessellated sphere "on the wall" is a facet's plane
+    Scene s = enclosed_scene(e, vec3(0.0f), 0);
+    const float half = e.name == "thin box" ? 0.05f : 0.2f;  // the boxes' half-height
+    for (Light& l : s.lights)
+      if (l.type != LightType::Directional) l.position = e.centre + vec3(0, half - 1e-5f, 0);  // under the top face
+    auto scene = std::make_shared<DeviceScene>(test::shared_device(), s);
+    const std::vector<LightReach> reach = light_reach(*scene, 256, 8, 0);
+    EXPECT_TRUE(reach[0].reaches()) << e.name << ", point light under its top face";
+    EXPECT_FALSE(reach[1].reaches()) << e.name << ", spot light under its top face, into the box";
+    EXPECT_TRUE(reach[2].reaches()) << e.name << ", cosine light under its top face";
+  }
 }
 
 TEST(Planner, ThinMediumEvaluatesSingleScatteringDirectly) {

@@ -29,7 +29,17 @@ vec3 cosine_about(const vec3& n, vrc_rng& rng) {
 struct Start {
   vec3 o, d;
   vec3 side;  // for a point on a surface, the normal of the emitting side; zero for a point light
+  bool point_like = false;  // a point, cosine or spot light: its rays start beyond the clearance
 };
+
+float max_abs(const vec3& v) { return std::max(std::fabs(v.x), std::max(std::fabs(v.y), std::fabs(v.z))); }
+
+// How far from a point-like light its rays start: the kernels' shadow rays stop this short of it
+// (VRC_POINT_LIGHT_CLEARANCE, kernels/device/lights.h: 4096 float32 ulps of the coordinates), so a
+// light on a surface lights both sides of it and a surface that close occludes nothing.
+float point_light_clearance(const vec3& light, const vec3& other) {
+  return 4096.0f * 1.1920929e-7f * std::max(max_abs(light), max_abs(other));
+}
 
 // The largest coordinate magnitude of a triangle's corners and of a point on it.
 float magnitude(const vec3& a, const vec3& b, const vec3& c) {
@@ -60,15 +70,17 @@ std::vector<LightReach> light_reach(const DeviceScene& dscene, int walks, int bo
   // segments see the surfaces only.
   RTCScene surfaces = dscene.embree_surfaces();
 
-  // Unoccluded from v to the camera (v off a surface: only on the side `side` faces).
-  auto sees_camera = [&](const vec3& v, const vec3& side) {
+  // Unoccluded from v to the camera (v off a surface: only on the side `side` faces; a point-like
+  // light: beyond its clearance).
+  auto sees_camera = [&](const vec3& v, const vec3& side, bool point_like) {
     vec3 to = camera - v;
     const float dist = length(to);
     if (dist <= 0.0f) return true;
     to = to * (1.0f / dist);
     if (dot(side, side) > 0.0f && dot(to, side) <= 0.0f) return false;
+    const float tmin = point_like ? std::min(point_light_clearance(v, camera), 0.5f * dist) : 0.0f;
     float t = 0.0f;
-    return closest_hit(surfaces, v, to, 0.0f, t, dist * (1.0f - 1e-5f)) < 0;
+    return closest_hit(surfaces, v, to, tmin, t, dist * (1.0f - 1e-5f)) < 0;
   };
 
   std::vector<LightReach> out;
@@ -77,11 +89,12 @@ std::vector<LightReach> light_reach(const DeviceScene& dscene, int walks, int bo
       vrc_rng rng = vrc_rng_seed(vrc_ulong(w), vrc_ulong(salt), vrc_ulong(seed) ^ VRC_STREAM_LIGHT_REACH);
       Start s = start(rng);
       ++r.vertices;
-      if (sees_camera(s.o, s.side)) ++r.seen;
+      if (sees_camera(s.o, s.side, s.point_like)) ++r.seen;
       vec3 o = s.o, d = s.d;
+      float tmin = s.point_like ? point_light_clearance(s.o, s.o) : 0.0f;
       for (int b = 0; b < bounces; ++b) {
         float t = 0.0f;
-        const int prim = closest_hit(surfaces, o, d, 0.0f, t);
+        const int prim = closest_hit(surfaces, o, d, tmin, t);
         if (prim < 0) {
           ++r.escaped;
           break;
@@ -93,8 +106,9 @@ std::vector<LightReach> light_reach(const DeviceScene& dscene, int walks, int bo
         const vec3 a = corner(hit.v0);
         o = off_surface(p, n, std::max(magnitude(a, a + corner(hit.e1), a + corner(hit.e2)), magnitude(p, p, p)));
         ++r.vertices;
-        if (sees_camera(o, n)) ++r.seen;
+        if (sees_camera(o, n, false)) ++r.seen;
         d = cosine_about(n, rng);
+        tmin = 0.0f;
       }
       if (r.seen > 0 || r.escaped > 0) return;  // reaches: no need to walk on
     }
@@ -122,7 +136,7 @@ std::vector<LightReach> light_reach(const DeviceScene& dscene, int walks, int bo
           d = around(axis, std::sqrt(u1), 6.2831853f * u2);
         else  // spot: uniform in its cutoff cone
           d = around(axis, 1.0f - u1 * (1.0f - cos_cut), 6.2831853f * u2);
-        return Start{l.position, d, vec3(0.0f)};
+        return Start{l.position, d, vec3(0.0f), true};
       });
     }
     out.push_back(r);
