@@ -275,18 +275,19 @@ std::string frame_path(const std::string& path, int frame) {
   return buf.data();
 }
 
-// The integrator (other than `integrator`) whose option table has `name`, or "".
-std::string integrator_with_option(const std::string& name, const std::string& integrator) {
+// The integrators (other than `integrator`) whose option tables have `name`.
+std::vector<std::string> integrators_with_option(const std::string& name, const std::string& integrator) {
+  std::vector<std::string> out;
   for (const char* other : {"pt", "rc", "pm"}) {
     if (integrator == other) continue;
     const int n = vrcGetIntegratorOptionCount(other);
     for (int i = 0; i < n; ++i) {
       VRCOptionInfo o;
-      if (vrcGetIntegratorOption(other, i, &o) == VRC_ERROR_NONE && name == o.name) return other;
+      if (vrcGetIntegratorOption(other, i, &o) == VRC_ERROR_NONE && name == o.name) out.push_back(other);
     }
   }
   vrcGetError(nullptr, nullptr);
-  return "";
+  return out;
 }
 
 const char* integrator_title(const std::string& integrator) {
@@ -298,9 +299,11 @@ void check_option_belongs(const std::vector<VRCOptionInfo>& table, const std::st
                           const std::string& flag, const std::string& name) {
   for (const VRCOptionInfo& o : table)
     if (name == o.name) return;
-  const std::string owner = integrator_with_option(name, integrator);
-  if (owner.empty()) return;  // unknown everywhere: the library's message names it
-  fail(flag + " is an option of " + integrator_title(owner) + ", not of " + integrator + ": add --integrator " + owner);
+  const std::vector<std::string> owners = integrators_with_option(name, integrator);
+  if (owners.empty()) return;  // unknown everywhere: the library's message names it
+  std::string of;
+  for (size_t i = 0; i < owners.size(); ++i) of += (i ? " and " : "") + std::string(integrator_title(owners[i]));
+  fail(flag + " is an option of " + of + ", not of " + integrator + ": add --integrator " + owners.front());
 }
 
 // The number of integer conversions (%d, %04d) in a frame pattern, -1 if it holds any other.
