@@ -219,6 +219,14 @@ std::vector<Enclosure> enclosures(bool open) {
     for (float r : {0.1f, 0.3f, 0.5f}) out.push_back({"sphere r=" + std::to_string(r), c, r, {make_sphere(c, r)}});
     out.push_back({"sphere of 6 segments", c, 0.18f, {make_sphere(c, 0.3f, 6)}});  // inradius 0.75 r
     out.push_back({"box", c, 0.2f, {make_box(c - vec3(0.2f), c + vec3(0.2f))}});
+    // A closed triangle mesh as an OBJ gives one: a regular tetrahedron (circumradius 0.4, inradius
+    // 0.133), outward winding.
+    Mesh tet;
+    tet.name = "tetrahedron";
+    const float k = 0.4f / std::sqrt(3.0f);
+    tet.positions = {c + vec3(k, k, k), c + vec3(k, -k, -k), c + vec3(-k, k, -k), c + vec3(-k, -k, k)};
+    tet.indices = {0, 1, 2, 0, 3, 1, 0, 2, 3, 1, 3, 2};
+    out.push_back({"tetrahedron", c, 0.1f, {tet}});
     out.push_back({"thin box", c, 0.04f, {make_box(c - vec3(0.5f, 0.05f, 0.5f), c + vec3(0.5f, 0.05f, 0.5f))}});
   }
   out.push_back({"box of six rectangles", c, 0.2f, box_faces(0.2f)});
@@ -294,7 +302,7 @@ TEST(Planner, LightsInOpenOrSharedEnclosuresAreKept) {
   // (facing +z, half of it above the top face) are kept; the spot, whose cone points into the box,
   // is not.
   for (const Enclosure& e : enclosures(false)) {
-    if (e.name.rfind("sphere", 0) == 0) continue;  // on a tessellated sphere "on the wall" is a facet's plane
+    if (e.name.find("box") == std::string::npos) continue;  // the boxes: their top face is at y = half
     Scene s = enclosed_scene(e, vec3(0.0f), 0);
     const float half = e.name == "thin box" ? 0.05f : 0.2f;  // the boxes' half-height
     for (Light& l : s.lights)
