@@ -11,6 +11,11 @@
 // --width W renders at W pixels across (the height follows the scene's aspect); the reference is
 // then always pt, rendered as two halves: their relMSE / 4 estimates the reference's own noise,
 // which every relMSE against it contains, and is subtracted from them before they are compared.
+// The comparison is at the rendered resolution (--downsample 1, the default); --box F also reports
+// the speed-up with every image box-filtered by F x F (box-filtering averages pt's noise away but
+// not rc's bias, so the native figure is the one a user sees). With --full it also measures rc's
+// error split (a second seed: noise = relMSE(rc1, rc2) / 2, bias = the rest), pm at its defaults
+// (time, relMSE), and with --save the error images rc - ref and pt - ref at rc's time.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -70,7 +75,7 @@ Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> sc
 
 int main(int argc, char** argv) {
   std::string scene_path = std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json";
-  int reference_spp = 8192, rc_spp = 0, downsample = 1;
+  int reference_spp = 8192, rc_spp = 0, downsample = 1, box_also = 0;
   std::string save_dir;  // --save DIR: the compared images (filtered) as EXR, for FLIP and crops
   float tolerance = 0.05f;
   bool full = false;
@@ -85,6 +90,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--tolerance") && i + 1 < argc) tolerance = float(std::atof(argv[++i]));
     else if (!std::strcmp(argv[i], "--width") && i + 1 < argc) width = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--downsample") && i + 1 < argc) downsample = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--box") && i + 1 < argc) box_also = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--save") && i + 1 < argc) save_dir = argv[++i];
     else if (!std::strcmp(argv[i], "--rc-option") && i + 1 < argc) {
       std::string kv = argv[++i];
@@ -133,44 +139,86 @@ int main(int argc, char** argv) {
     // --downsample F: every image is box-filtered by F x F before it is compared (the issue's
     // protocol: 512^2 renders compared at 128^2).
     const int W = s.camera.width, H = s.camera.height;
-    auto box = [&](const std::vector<float>& img) {
-      if (downsample <= 1) return img;
-      const int w = W / downsample, h = H / downsample;
+    auto box_by = [&](const std::vector<float>& img, int f) {
+      if (f <= 1) return img;
+      const int w = W / f, h = H / f;
       std::vector<float> out(3 * size_t(w) * h, 0.0f);
-      for (int y = 0; y < h * downsample; ++y)
-        for (int x = 0; x < w * downsample; ++x)
+      for (int y = 0; y < h * f; ++y)
+        for (int x = 0; x < w * f; ++x)
           for (int c = 0; c < 3; ++c)
-            out[3 * (size_t(y / downsample) * w + x / downsample) + c] +=
-                img[3 * (size_t(y) * W + x) + c] / float(downsample * downsample);
+            out[3 * (size_t(y / f) * w + x / f) + c] += img[3 * (size_t(y) * W + x) + c] / float(f * f);
       return out;
     };
+    auto box = [&](const std::vector<float>& img) { return box_by(img, downsample); };
     // The reference's own noise, measured on the filtered halves.
     if (downsample > 1 && !half_a.empty()) var_ref = rel_mse(box(half_a), box(half_b)) / 4.0;
     const std::vector<float> ref_box = box(ref.image);
     auto error = [&](const std::vector<float>& image) { return std::max(rel_mse(box(image), ref_box) - var_ref, 1e-12); };
     Run rc = render(device, scene, "rc", rc_spp, 1, tolerance, full);
     double e_rc = error(rc.image);
+    // The second column: every image box-filtered by box_also (its own reference noise).
+    const double var_ref_box = box_also > 1 && !half_a.empty() ? rel_mse(box_by(half_a, box_also), box_by(half_b, box_also)) / 4.0 : 0.0;
+    const std::vector<float> ref_box_also = box_also > 1 ? box_by(ref.image, box_also) : std::vector<float>();
+    auto error_box = [&](const std::vector<float>& image) {
+      return std::max(rel_mse(box_by(image, box_also), ref_box_also) - var_ref_box, 1e-12);
+    };
+    const double e_rc_box = box_also > 1 ? error_box(rc.image) : 0.0;
+    // rc's error split: the seed-to-seed part is noise, the rest bias.
+    double rc_noise = -1, pm_seconds = -1, pm_relmse = -1, rc_mean = 0, ref_mean = 0, pm_mean = 0;
+    for (size_t i = 0; i < rc.image.size(); ++i) {
+      rc_mean += rc.image[i];
+      ref_mean += ref.image[i];
+    }
+    if (full) {
+      Run rc2 = render(device, scene, "rc", rc_spp, 2, tolerance, full);
+      rc_noise = rel_mse(box(rc.image), box(rc2.image)) / 2.0;
+      Run pm = render(device, scene, "pm", 0, 1, tolerance, full);
+      pm_seconds = pm.seconds;
+      pm_relmse = error(pm.image);
+      for (float v : pm.image) pm_mean += v;
+      if (!save_dir.empty()) write_exr(save_dir + "/pm.exr", W / downsample, H / downsample, box(pm.image));
+    }
+    // Signed error image: image - reference (EXR holds negative values).
+    auto difference = [&](const std::vector<float>& img) {
+      std::vector<float> d = box(img);
+      for (size_t i = 0; i < d.size(); ++i) d[i] -= ref_box[i];
+      return d;
+    };
+    if (!save_dir.empty()) write_exr(save_dir + "/rc_minus_ref.exr", W / downsample, H / downsample, difference(rc.image));
     if (!save_dir.empty()) {
       write_exr(save_dir + "/rc.exr", W / downsample, H / downsample, box(rc.image));
       write_exr(save_dir + "/reference.exr", W / downsample, H / downsample, ref_box);
     }
     std::fprintf(stderr, "reference: %s\n", reference.c_str());
     std::fprintf(stderr, "rc: %d spp, tolerance %g: %.3f s, relMSE %.3g\n", rc_spp, tolerance, rc.seconds, e_rc);
-    double t_prev = 0, e_prev = 0, t_pt = -1;
+    double t_prev = 0, e_prev = 0, t_pt = -1, t_box = -1, tb_prev = 0, eb_prev = 0, closest = 1e30;
     int spp_reached = 0;
+    // log-log interpolation between two points of pt's error against time
+    auto at_error = [](double t0, double e0, double t1, double e1, double e) {
+      return std::exp(std::log(t0) + (std::log(e) - std::log(e0)) * (std::log(t1) - std::log(t0)) / (std::log(e1) - std::log(e0)));
+    };
     for (int spp = 1; spp <= reference_spp / 4; spp *= 2) {
       Run pt = render(device, scene, "pt", spp, 7, tolerance, full);
       double e = error(pt.image);
       std::fprintf(stderr, "pt: %5d spp: %.3f s, relMSE %.3g\n", spp, pt.seconds, e);
+      // pt - ref at rc's time: the pt image whose time is closest to rc's.
+      if (!save_dir.empty() && std::fabs(std::log(pt.seconds / rc.seconds)) < closest) {
+        closest = std::fabs(std::log(pt.seconds / rc.seconds));
+        write_exr(save_dir + "/pt_equal_time.exr", W / downsample, H / downsample, box(pt.image));
+        write_exr(save_dir + "/pt_minus_ref.exr", W / downsample, H / downsample, difference(pt.image));
+      }
+      if (box_also > 1 && t_box < 0) {
+        const double eb = error_box(pt.image);
+        if (eb <= e_rc_box) t_box = spp == 1 ? pt.seconds : at_error(tb_prev, eb_prev, pt.seconds, eb, e_rc_box);
+        tb_prev = pt.seconds;
+        eb_prev = eb;
+      }
       if (e <= e_rc) {
         if (!save_dir.empty()) write_exr(save_dir + "/pt.exr", W / downsample, H / downsample, box(pt.image));
         // log-log interpolation between the last two points
-        t_pt = spp == 1 ? pt.seconds
-                        : std::exp(std::log(t_prev) + (std::log(e_rc) - std::log(e_prev)) *
-                                                          (std::log(pt.seconds) - std::log(t_prev)) /
-                                                          (std::log(e) - std::log(e_prev)));
+        t_pt = spp == 1 ? pt.seconds : at_error(t_prev, e_prev, pt.seconds, e, e_rc);
         spp_reached = spp;
-        break;
+        if (box_also <= 1 || t_box >= 0) break;
       }
       t_prev = pt.seconds;
       e_prev = e;
@@ -179,10 +227,15 @@ int main(int argc, char** argv) {
     // relMSE proportional to 1 / time (pt is unbiased).
     const bool extrapolated = t_pt < 0;
     if (extrapolated) t_pt = t_prev * e_prev / e_rc;
+    if (box_also > 1 && t_box < 0) t_box = tb_prev * eb_prev / e_rc_box;
     std::printf(
         "{\"scene\": \"%s\", \"mode\": \"%s\", \"downsample\": %d, \"width\": %d, \"device\": \"%s\", \"rc_seconds\": %.4f, \"rc_relmse\": %.4g, \"pt_seconds_at_rc_relmse\": "
-        "%.4f, \"pt_spp_reached\": %d, \"pt_extrapolated\": %s, \"speedup_rc_over_pt\": %.2f, \"rc_stats\": %s}\n",
+        "%.4f, \"pt_spp_reached\": %d, \"pt_extrapolated\": %s, \"speedup_rc_over_pt\": %.2f, \"box\": %d, "
+        "\"speedup_box\": %.2f, \"rc_noise\": %.4g, \"rc_bias2\": %.4g, \"rc_mean_over_ref\": %.4f, \"pm_seconds\": %.4f, "
+        "\"pm_relmse\": %.4g, \"pm_mean_over_ref\": %.4f, \"rc_stats\": %s}\n",
         scene_path.c_str(), full ? "full" : "single scattering from lights", downsample, s.camera.width, device->name().c_str(), rc.seconds, e_rc, t_pt, spp_reached, extrapolated ? "true" : "false", t_pt / rc.seconds,
+        box_also, box_also > 1 ? t_box / rc.seconds : 0.0, rc_noise, rc_noise >= 0 ? std::max(e_rc - rc_noise, 0.0) : -1.0,
+        ref_mean > 0 ? rc_mean / ref_mean : 0.0, pm_seconds, pm_relmse, ref_mean > 0 ? pm_mean / ref_mean : 0.0,
         rc.stats.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vrc-bench-rc-vs-pt: %s\n", e.what());

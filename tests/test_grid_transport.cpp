@@ -1,7 +1,8 @@
 // Light transport in dense, high-albedo grid media (clouds), where most of the light has scattered
 // many times: the multiple-scattering kernel against the furnace's closed form and against the
 // path-traced in-scattering reference at points inside a grid; the records' balls against the
-// density around them; and rc's image of a cloud with a thin fringe against pt's.
+// density around them; rc's image of a cloud with a thin fringe against pt's; and the light
+// transmittance volumes against the density integrated along the connections.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,6 +15,7 @@
 #include "render/world_radius.h"
 #include "render/single_scatter.h"
 #include "scene/density_grid.h"
+#include "scene/light_volumes.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
 #include "scene_builders.h"
@@ -178,4 +180,73 @@ TEST(GridTransport, CacheAgreesWithThePathTracerOnACloudWithAThinFringe) {
   }
   std::printf("cloud with a fringe: rc / pt %.4f, relMSE %.5f\n", mr / mp, rel_mse(rc, pt));
   EXPECT_NEAR(mr / mp, 1.0, 0.015);
+}
+
+TEST(GridTransport, LightVolumesHoldTheOpticalDepthOfEveryConnection) {
+  // A point light inside the cloud's box and a sun: for points of the medium, the transmittance to
+  // the light from the volume, exp(-sigma_t (D(a) - D(b))), against the density integrated finely
+  // along the same connection; and between two points a, b of one connection.
+  Scene s;
+  add_cloud(s, -0.8f, 0.8f, 6.0f, 0.99f, 0.0f, 20);
+  s.lights.push_back(point_light(vec3(0.2f, 0.5f, 0.1f), vec3(1.0f)));
+  s.lights.push_back(directional_light(normalize(vec3(0.3f, -1, 0.2f)), vec3(1.0f)));
+  Light area_free = point_light(vec3(3.0f, 2.0f, 1.0f), vec3(1.0f));  // outside the box
+  s.lights.push_back(area_free);
+  auto scene = std::make_shared<DeviceScene>(shared_device(), s);
+  const DensityGrid& g = *s.media[0].density;
+  ASSERT_GE(scene->info().light_volumes, 0);
+  auto fine = [&](vec3 a, vec3 b) {  // density integral over [a, b], midpoint at 1/16 voxel
+    const float len = length(b - a);
+    const int n = std::max(1, int(std::ceil(len / (g.min_voxel_world / 16.0f))));
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) sum += sample_density(g, a + (b - a) * ((i + 0.5f) / n));
+    return sum * len / n;
+  };
+  uint32_t state = 12345;
+  auto u = [&]() { state = state * 1664525u + 1013904223u; return float(state >> 8) / 16777216.0f; };
+  for (int light = 0; light < 3; ++light) {
+    const int at = light_volume_of(scene->grids, scene->info(), light, 0);
+    ASSERT_GE(at, 0) << "light " << light;
+    double worst = 0.0;
+    for (int k = 0; k < 200; ++k) {
+      const vec3 a(-0.75f + 1.5f * u(), -0.75f + 1.5f * u(), -0.75f + 1.5f * u());
+      // b: part of the way from a toward the light, still inside the box.
+      vec3 toward = light == 1 ? -s.lights[1].direction : normalize(s.lights[light].position - a);
+      float reach = 0.0f;  // distance to the box's exit or the light
+      for (float t = 0.0f; t < 3.0f; t += 0.001f) {
+        const vec3 p = a + toward * t;
+        if (std::fabs(p.x) > 0.8f || std::fabs(p.y) > 0.8f || std::fabs(p.z) > 0.8f) break;
+        if (light != 1 && t >= length(s.lights[light].position - a)) break;
+        reach = t;
+      }
+      const vec3 b = a + toward * (reach * u());
+      const double from_volume = 6.0 * (light_volume_depth(scene->grids, at, a) - light_volume_depth(scene->grids, at, b));
+      const double direct = 6.0 * fine(a, b);
+      worst = std::max(worst, std::fabs(from_volume - direct) / (1.0 + direct));
+    }
+    std::printf("light %d: worst |tau_volume - tau| / (1 + tau) = %.4f\n", light, worst);
+    EXPECT_LT(worst, 0.03) << "light " << light;
+  }
+}
+
+TEST(GridTransport, RcWithLightVolumesMatchesRatioTracking) {
+  // The committed smoke with its point light, at 32^2: rc with the volumes and with ratio tracking
+  // estimate the same image (means within 1 %).
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/smoke_point.json");
+  s.camera.width = s.camera.height = 32;
+  auto scene = std::make_shared<DeviceScene>(shared_device(), s);
+  auto render = [&](int volumes) {
+    Renderer r(shared_device(), "rc");
+    r.set_int("spp", 4);
+    r.set_int("light_volumes", volumes);
+    r.set_scene(scene);
+    r.render();
+    double sum = 0.0;
+    for (float v : r.framebuffer()) sum += v;
+    return sum;
+  };
+  const double with = render(1), without = render(0);
+  std::printf("rc with light volumes / with ratio tracking: %.4f\n", with / without);
+  EXPECT_NEAR(with / without, 1.0, 0.01);
 }

@@ -298,7 +298,9 @@ TEST(RadianceCacheIntegrator, ProgressMovesWithTheWork) {
   double worst = 0.0;
   for (size_t i = 0; i < reports.size(); ++i) {
     worst = std::max(worst, std::fabs(reports[i].second - reports[i].first / total));
-    if (i > 0) EXPECT_GE(reports[i].second, reports[i - 1].second) << "report " << i;
+    if (i > 0) {
+      EXPECT_GE(reports[i].second, reports[i - 1].second) << "report " << i;
+    }
     below_half += reports[i].second < 0.5 ? 1 : 0;
     // Time on a shared machine is noisy: a generous bound.
     EXPECT_LT(std::fabs(reports[i].second - reports[i].first / total), 0.45)

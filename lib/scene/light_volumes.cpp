@@ -110,4 +110,33 @@ void append_light_volumes(const Scene& scene, const std::vector<vrc_medium>& med
   info.light_volumes = int(table_at);
 }
 
+float light_volume_depth(const std::vector<uint8_t>& grids, int at, const vec3& x) {
+  vrc_light_volume v;
+  std::memcpy(&v, grids.data() + at, sizeof(v));
+  const float* D = reinterpret_cast<const float*>(grids.data() + at + sizeof(v));
+  const int n[3] = {v.dims[0], v.dims[1], v.dims[2]};
+  int i[3];
+  float w[3];
+  for (int a = 0; a < 3; ++a) {
+    const float p = std::clamp((x[a] - v.lo.s[a]) * v.inv_cell.s[a], 0.0f, float(n[a] - 1));
+    i[a] = std::min(int(p), n[a] - 2);
+    w[a] = p - float(i[a]);
+  }
+  float sum = 0.0f;
+  for (int c = 0; c < 8; ++c) {
+    const int dx = c & 1, dy = (c >> 1) & 1, dz = c >> 2;
+    const float wt = (dx ? w[0] : 1 - w[0]) * (dy ? w[1] : 1 - w[1]) * (dz ? w[2] : 1 - w[2]);
+    sum += wt * D[size_t(i[0] + dx) + size_t(n[0]) * (size_t(i[1] + dy) + size_t(n[1]) * size_t(i[2] + dz))];
+  }
+  return sum;
+}
+
+int light_volume_of(const std::vector<uint8_t>& grids, const vrc_scene_info& info, int light, int medium) {
+  if (info.light_volumes < 0) return -1;
+  int at;
+  std::memcpy(&at, grids.data() + info.light_volumes + sizeof(int) * (size_t(light) * info.medium_count + medium),
+              sizeof(int));
+  return at;
+}
+
 }  // namespace vrc

@@ -29,4 +29,10 @@ void append_light_volumes(const Scene& scene, const std::vector<vrc_medium>& med
                           const std::vector<vec3>& boundary_lo, const std::vector<vec3>& boundary_hi,
                           std::vector<uint8_t>& grids, vrc_scene_info& info);
 
+// The host's read of a volume (the kernels' vrc_light_volume_depth, for tests): the density integral
+// toward its light from x, trilinear between the nodes; `at`: the volume's offset in `grids`.
+float light_volume_depth(const std::vector<uint8_t>& grids, int at, const vec3& x);
+// The offset of light `light`'s volume in medium `medium`, or -1.
+int light_volume_of(const std::vector<uint8_t>& grids, const vrc_scene_info& info, int light, int medium);
+
 }  // namespace vrc
