@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <functional>
 #include <vector>
 #include "render/multiple_scatter.h"
@@ -183,15 +184,14 @@ TEST(GridTransport, CacheAgreesWithThePathTracerOnACloudWithAThinFringe) {
 }
 
 TEST(GridTransport, LightVolumesHoldTheOpticalDepthOfEveryConnection) {
-  // A point light inside the cloud's box and a sun: for points of the medium, the transmittance to
-  // the light from the volume, exp(-sigma_t (D(a) - D(b))), against the density integrated finely
-  // along the same connection; and between two points a, b of one connection.
+  // A point light inside the cloud's box, a sun and a point light outside: for points a of the
+  // medium and b between a and the light, the transmittance from the volume,
+  // exp(-sigma_t (D(a) - D(b))), against the density integrated finely along the same connection.
   Scene s;
   add_cloud(s, -0.8f, 0.8f, 6.0f, 0.99f, 0.0f, 20);
   s.lights.push_back(point_light(vec3(0.2f, 0.5f, 0.1f), vec3(1.0f)));
   s.lights.push_back(directional_light(normalize(vec3(0.3f, -1, 0.2f)), vec3(1.0f)));
-  Light area_free = point_light(vec3(3.0f, 2.0f, 1.0f), vec3(1.0f));  // outside the box
-  s.lights.push_back(area_free);
+  s.lights.push_back(point_light(vec3(3.0f, 2.0f, 1.0f), vec3(1.0f)));  // outside the box
   auto scene = std::make_shared<DeviceScene>(shared_device(), s);
   const DensityGrid& g = *s.media[0].density;
   ASSERT_GE(scene->info().light_volumes, 0);
@@ -207,7 +207,8 @@ TEST(GridTransport, LightVolumesHoldTheOpticalDepthOfEveryConnection) {
   for (int light = 0; light < 3; ++light) {
     const int at = light_volume_of(scene->grids, scene->info(), light, 0);
     ASSERT_GE(at, 0) << "light " << light;
-    double worst = 0.0;
+    double worst = 0.0, sum_err = 0.0;
+    std::vector<double> errs;
     for (int k = 0; k < 200; ++k) {
       const vec3 a(-0.75f + 1.5f * u(), -0.75f + 1.5f * u(), -0.75f + 1.5f * u());
       // b: part of the way from a toward the light, still inside the box.
@@ -223,9 +224,16 @@ TEST(GridTransport, LightVolumesHoldTheOpticalDepthOfEveryConnection) {
       const double from_volume = 6.0 * (light_volume_depth(scene->grids, at, a) - light_volume_depth(scene->grids, at, b));
       const double direct = 6.0 * fine(a, b);
       worst = std::max(worst, std::fabs(from_volume - direct) / (1.0 + direct));
+      errs.push_back(std::fabs(std::exp(-from_volume) - std::exp(-direct)));
+      sum_err += errs.back();
     }
-    std::printf("light %d: worst |tau_volume - tau| / (1 + tau) = %.4f\n", light, worst);
-    EXPECT_LT(worst, 0.03) << "light " << light;
+    std::sort(errs.begin(), errs.end());
+    std::printf("light %d: worst |tau_volume - tau| / (1 + tau) = %.4f; |Tr error| mean %.4f p95 %.4f max %.4f\n", light,
+                worst, sum_err / errs.size(), errs[errs.size() * 95 / 100], errs.back());
+    // The lattice's trilinear bias, two nodes per voxel (one gave mean 0.006, p95 0.03, max 0.11).
+    EXPECT_LT(sum_err / double(errs.size()), 0.004) << "light " << light;
+    EXPECT_LT(errs[errs.size() * 95 / 100], 0.02) << "light " << light;
+    EXPECT_LT(errs.back(), 0.08) << "light " << light;
   }
 }
 

@@ -62,18 +62,24 @@ void append_light_volumes(const Scene& scene, const std::vector<vrc_medium>& med
     vec3 inv_cell;
     bool fits = true;
     for (int a = 0; a < 3; ++a) {
-      const float nodes = std::ceil(extent[a] / g.min_voxel_world) + 1.0f;
-      fits &= nodes <= float(kMaxLightVolumeNodes);
-      dims[a] = std::clamp(int(nodes), 2, kMaxLightVolumeNodes);
+      const float voxels = std::ceil(extent[a] / g.min_voxel_world);
+      fits &= voxels + 1.0f <= float(kMaxLightVolumeNodes);
+      dims[a] = std::clamp(int(kLightVolumeNodesPerVoxel * voxels) + 1, 2, kMaxLightVolumeNodes);
       inv_cell[a] = extent[a] > 0.0f ? float(dims[a] - 1) / extent[a] : 0.0f;
     }
     // A lattice coarser than the voxels blurs the shadows the grid casts (a 256^3 smoke through a
     // 64^3 lattice: rc at 0.87 of pt): such a grid keeps ratio tracking.
     if (!fits) continue;
     const size_t nodes = size_t(dims[0]) * dims[1] * dims[2];
-    for (size_t l = 0; l < L; ++l) {
+    // The brightest kMaxLightVolumeLights lights get volumes (each costs a lattice's integrals at
+    // commit); the others keep ratio tracking.
+    std::vector<size_t> order;
+    for (size_t l = 0; l < L; ++l)
+      if (faced(lights[l])) order.push_back(l);
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return lights[a].pmf > lights[b].pmf; });
+    if (order.size() > size_t(kMaxLightVolumeLights)) order.resize(size_t(kMaxLightVolumeLights));
+    for (size_t l : order) {
       const vrc_light& light = lights[l];
-      if (!faced(light)) continue;
       const size_t at = align(sizeof(vrc_light_volume) + nodes * sizeof(float));
       vrc_light_volume head{};
       for (int a = 0; a < 3; ++a) {

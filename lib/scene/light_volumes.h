@@ -6,10 +6,11 @@
 // under smoke and its records' walks read it (use_light_volumes); pt never does (it stays the
 // unbiased reference). The ratio needs no boundary: the part of the light's ray beyond b cancels.
 //
-// The lattice has a node per voxel of the grid over the medium's box (the box of its boundary); a
-// medium more than kMaxLightVolumeNodes voxels across gets no volume (its connections keep ratio
-// tracking: the lattice is built on the host at commit, and a coarser one blurs the grid's
-// shadows). D is integrated by the midpoint rule at half a voxel through the density the kernels
+// The lattice has kLightVolumeNodesPerVoxel nodes per voxel of the grid over the medium's box (the
+// box of its boundary), at most kMaxLightVolumeNodes per axis and never fewer than one per voxel:
+// a medium more voxels across gets no volume (its connections keep ratio tracking: the lattice is
+// built on the host at commit, and a coarser one blurs the grid's shadows), nor do the lights
+// beyond the kMaxLightVolumeLights brightest. D is integrated by the midpoint rule at half a voxel through the density the kernels
 // read. Trilinear between nodes: a bias of the order of the density's own trilinear
 // reconstruction, measured in docs/rc.md.
 #pragma once
@@ -20,7 +21,9 @@
 
 namespace vrc {
 
-constexpr int kMaxLightVolumeNodes = 64;
+constexpr int kMaxLightVolumeNodes = 96;
+constexpr float kLightVolumeNodesPerVoxel = 2.0f;  // 1: |Tr error| p95 0.03, max 0.11 on a cloud's edge
+constexpr int kMaxLightVolumeLights = 8;
 
 // Appends the table and the volumes to `grids` (32-byte aligned) and sets info.light_volumes (-1
 // when no grid medium has a point-like or directional light to face). boundary_lo/hi: each medium's
