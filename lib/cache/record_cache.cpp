@@ -9,6 +9,11 @@ namespace vrc {
 RecordCache::RecordCache(const vec3& lo, const vec3& hi)
     : covering_(1.0f, lo, max_component(hi - lo)), neighbours_(kNeighbourReach, lo, max_component(hi - lo)) {}
 
+void RecordCache::set_value(size_t i, const vec3& value, const std::vector<float>& sh) {
+  records_[i].value = value;
+  if (!sh.empty()) records_[i].sh = sh;
+}
+
 void RecordCache::insert(const CacheRecord& record) {
   const uint32_t id = uint32_t(records_.size());
   records_.push_back(record);

@@ -36,6 +36,9 @@ class RecordCache {
   // record stays constant.
   void fit_gradients(float reach);
   const std::vector<CacheRecord>& records() const { return records_; }
+  // A record's value (and spherical-harmonic coefficients) replaced by a better estimate at the
+  // same place: its position and radius, which the lookup structure files, stay.
+  void set_value(size_t i, const vec3& value, const std::vector<float>& sh);
   size_t size() const { return records_.size(); }
 
  private:

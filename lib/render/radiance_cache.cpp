@@ -75,6 +75,10 @@ RadianceCacheIntegrator::RadianceCacheIntegrator(Device& device) : device_(devic
 
 namespace {
 
+// The samples that the records of a cache of Monte Carlo estimates hold at least in all, when they
+// are few (WaveOptions::min_total_samples).
+constexpr double kRecordSamplesInAll = 262144.0;
+
 // One cache of the media: the registry's components it holds (render/components.h), summed at the
 // same records, and how its records are made (ARCHITECTURE.md section 2: different frequency
 // content, different sparsity).
@@ -328,6 +332,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   auto account = [&](const std::string& name, const RecordCache& cache, const WaveStats& ws) {
     stats.extra["cache.records." + name] = double(cache.size());
     stats.extra["cache.component_waves." + name] = ws.waves;
+    if (ws.extra_passes > 0) stats.extra["cache.extra_passes." + name] = ws.extra_passes;
+    if (ws.records_error >= 0) stats.extra["cache.records_error." + name] = ws.records_error;
     stats.extra["time.components." + name] = ws.kernel_s + ws.insert_s + ws.lookup_s;
     total.kernel_s += ws.kernel_s;
     total.insert_s += ws.insert_s;
@@ -345,6 +351,12 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
     // The noisy components' kernels project onto spherical harmonics; ss_lights (ss.cl, only with
     // direct_lights = 0) keeps the radiance toward the camera ray.
     if (comp.metric == RadiusMetric::Fixed) wo.sh = sh.get();
+    if (comp.metric == RadiusMetric::Fixed) {  // few records: more samples each (WaveOptions)
+      wo.min_total_samples = kRecordSamplesInAll;
+      int per_record = 0;
+      for (const Component* part : comp.parts) per_record += opt.*part->samples;
+      wo.samples_per_record = per_record;
+    }
     // RGB records hold the radiance toward the query's direction (which turns with the point along
     // camera rays: eye distances); SH records hold every direction, the query's only guides their
     // sampling (device/sh_accumulate.h).
@@ -423,6 +435,8 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
     wo.limits.min_world = std::max(wo.limits.min_world, 0.005f * max_component(hi - lo));
     wo.on_surfaces = true;
     const int samples = opt.record_samples_irradiance;
+    wo.min_total_samples = kRecordSamplesInAll;
+    wo.samples_per_record = samples;
     int launch = 0;
     RecordEvaluator evaluate = [&](const std::vector<CacheQuery>& at, std::vector<float>& value,
                                    std::vector<float>& gradient, std::vector<float>& metric_out) {

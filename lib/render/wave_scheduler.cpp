@@ -75,6 +75,8 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
     for (size_t i = 0; i < order.size(); ++i) morton_order[i] = order[i].second;
   }
 
+  const size_t first_placed = cache.size();
+  std::vector<CacheQuery> placed;  // the queries of the records this fill inserts, in order
   while (!pending.empty()) {
     // 1. Look every pending query up; keep the misses (in their order: deterministic).
     auto t0 = Clock::now();
@@ -212,20 +214,84 @@ std::vector<vec3> fill_and_lookup(RecordCache& cache, const std::vector<CacheQue
       if (opt.on_surfaces) records[k].normal = wave[k].direction;
       records[k].constant = opt.constant;
       cache.insert(records[k]);
+      placed.push_back(wave[k]);
     }
     stats.insert_s += seconds_since(t0);
     ++stats.waves;
     pending.swap(misses);
   }
-  if (refit && cache.size() > 0) {
+  // 5. Few records: more samples for each (WaveOptions::min_total_samples), averaged.
+  bool averaged = false;
+  if (opt.min_total_samples > 0.0 && opt.samples_per_record > 0 && !placed.empty()) {
+    const double have = double(placed.size()) * double(opt.samples_per_record);
+    if (have < opt.min_total_samples) {
+      auto t0 = Clock::now();
+      const size_t K = opt.sh ? size_t(opt.sh->coefficients()) : 1, N = placed.size(), F = 3 * K;
+      // Two halves of the passes, each averaged on its own: half 0 holds the first evaluation.
+      std::vector<double> half[2] = {std::vector<double>(F * N, 0.0), std::vector<double>(F * N, 0.0)};
+      for (size_t k = 0; k < N; ++k) {
+        const CacheRecord& r = cache.records()[first_placed + k];
+        for (size_t j = 0; j < F; ++j) half[0][F * k + j] = opt.sh ? r.sh[j] : r.value[int(j)];
+      }
+      auto set_records = [&](const std::vector<double>& a, const std::vector<double>* b, double count) {
+        for (size_t k = 0; k < N; ++k) {
+          std::vector<float> sh(opt.sh ? F : 0);
+          vec3 v;
+          for (size_t j = 0; j < F; ++j) {
+            const float mean = float((a[F * k + j] + (b ? (*b)[F * k + j] : 0.0)) / count);
+            if (opt.sh) sh[j] = mean;
+            if (j < 3) v[int(j)] = opt.sh ? kShY00 * mean : mean;
+          }
+          cache.set_value(first_placed + k, v, sh);
+        }
+      };
+      // The queries' mean luminance as the cache now stands: the image's proxy.
+      auto query_mean = [&]() {
+        std::vector<double> lum(queries.size(), 0.0);
+        tbb::parallel_for(size_t(0), queries.size(), [&](size_t q) {
+          vec3 v(0.0f);
+          if (look_up(queries[q], v) > 0) lum[q] = 0.2126 * v.x + 0.7152 * v.y + 0.0722 * v.z;
+        });
+        double m = 0.0;
+        for (double l : lum) m += l;
+        return m / double(std::max<size_t>(queries.size(), 1));
+      };
+      // Pairs of passes until the two halves' images agree to kRecordRelativeError (their
+      // difference over 2 estimates the error of the whole average), at most 15 more passes.
+      int passes = 0, below = 0;
+      while (passes < 15) {
+        std::vector<float> value, gradient, metric;
+        evaluate(placed, value, gradient, metric);
+        ++passes;
+        std::vector<double>& h = half[passes % 2];
+        for (size_t j = 0; j < h.size(); ++j) h[j] += value[j];
+        if (passes % 2 == 0) continue;
+        const double n = double(passes + 1) / 2.0;
+        set_records(half[0], nullptr, n);
+        const double m0 = query_mean();
+        set_records(half[1], nullptr, n);
+        const double m1 = query_mean();
+        stats.records_error = m0 + m1 > 0.0 ? std::fabs(m0 - m1) / (m0 + m1) : 0.0;
+        // One difference is a single draw of the error (seed 9 of a fog box stopped at 0.35 % and
+        // read 0.94 of pt): two checks in a row must agree.
+        below = stats.records_error < kRecordRelativeError ? below + 1 : 0;
+        if (below >= 2) break;
+      }
+      set_records(half[0], &half[1], double(passes + 1));
+      stats.extra_passes = passes;
+      stats.kernel_s += seconds_since(t0);
+      averaged = true;
+    }
+  }
+  if ((refit || averaged) && cache.size() > 0) {
     auto t0 = Clock::now();
-    cache.fit_gradients(opt.fit_reach);
+    if (refit) cache.fit_gradients(opt.fit_reach);
     stats.insert_s += seconds_since(t0);
     t0 = Clock::now();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, queries.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t k = r.begin(); k != r.end(); ++k) {
         int n = look_up(queries[k], result[k]);
-        if (coverage) (*coverage)[k] += n;
+        if (coverage && refit) (*coverage)[k] += n;
       }
     });
     stats.lookup_s += seconds_since(t0);

@@ -34,10 +34,24 @@ struct WaveOptions {
   // Spherical-harmonic records (null: RGB): the evaluator returns sh->coefficients() coefficients
   // per record (value: 3 each, gradient: 9 each), and each query reads them toward its direction.
   const ShConvolution* sh = nullptr;
+  // Few records carry the whole image and nothing averages their noise (a fog box seen from inside
+  // rested on ~1 record of 256 walks: 0.89-1.07 of pt between seeds): when the records this fill
+  // placed hold fewer than min_total_samples samples in all (samples_per_record each), they are
+  // evaluated again with fresh samples, in pairs of passes averaged as two halves, until the
+  // queries' mean read from either half agree within 2 kRecordRelativeError twice in a row (their
+  // difference over 2 estimates the error of the whole average: a per-record standard error missed that the few
+  // records nearest a camera inside the medium make the whole image), at most 15 more passes.
+  // 0: off.
+  double min_total_samples = 0.0;
+  int samples_per_record = 0;
 };
+
+constexpr double kRecordRelativeError = 0.005;
 
 struct WaveStats {
   int waves = 0;
+  int extra_passes = 0;  // the passes of min_total_samples
+  double records_error = -1.0;  // their estimate of the records' relative error (-1: none made)
   double lookup_s = 0, kernel_s = 0, insert_s = 0;
 };
 
