@@ -34,10 +34,10 @@ find_package(TBB REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(PNG REQUIRED)
 # OpenVDB reads .vdb files; NanoVDB (headers only) turns a grid into the flat buffer the kernels
-# read through CNanoVDB.h, which is embedded with the kernels.
+# read (kernels/device/nanovdb.h, over the layout in kernels/shared/nanovdb_layout.h).
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_INSTALL_FULL_LIBDIR}/cmake/OpenVDB /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED COMPONENTS openvdb)
-find_path(VRC_NANOVDB_INCLUDE_DIR nanovdb/CNanoVDB.h REQUIRED)
+find_path(VRC_NANOVDB_INCLUDE_DIR nanovdb/NanoVDB.h REQUIRED)
 
 # Kernels are embedded into the library: an installed libvrc needs no source tree.
 file(GLOB_RECURSE VRC_KERNEL_FILES CONFIGURE_DEPENDS
@@ -46,10 +46,8 @@ set(VRC_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)
 add_custom_command(
   OUTPUT ${VRC_EMBEDDED}
   COMMAND ${CMAKE_COMMAND} -DKERNEL_DIR=${CMAKE_CURRENT_SOURCE_DIR}/kernels -DOUTPUT=${VRC_EMBEDDED}
-          -DCNANOVDB=${VRC_NANOVDB_INCLUDE_DIR}/nanovdb/CNanoVDB.h
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake
   DEPENDS ${VRC_KERNEL_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/EmbedKernels.cmake
-          ${VRC_NANOVDB_INCLUDE_DIR}/nanovdb/CNanoVDB.h
   COMMENT "Embedding OpenCL kernels")
 
 file(GLOB_RECURSE VRC_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.cpp)

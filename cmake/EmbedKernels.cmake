@@ -7,13 +7,5 @@ foreach(f ${files})
   string(APPEND out "  {\"${f}\", R\"vrc_kernel_text(${text})vrc_kernel_text\"},\n")
 endforeach()
 list(LENGTH files n)
-# NanoVDB's C reader, as "nanovdb/CNanoVDB.h": its plain `inline` functions become `static inline`,
-# so no OpenCL compiler expects an external definition of one it chose not to inline (C99 rules).
-if(CNANOVDB)
-  file(READ ${CNANOVDB} text)
-  string(REGEX REPLACE "(^|\n)inline " "\\1static inline " text "${text}")
-  string(APPEND out "  {\"nanovdb/CNanoVDB.h\", R\"vrc_kernel_text(${text})vrc_kernel_text\"},\n")
-  math(EXPR n "${n} + 1")
-endif()
 string(APPEND out "};\nconst int kEmbeddedKernelCount = ${n};\n}\n")
 file(WRITE ${OUTPUT} "${out}")

@@ -12,6 +12,7 @@ PACKAGES=(
   python3 python3-venv python3-pip python3-numpy python3-pytest python3-pyopencl
   python3-matplotlib python3-distributed  # examples/python: the error plot (Agg), frames on Dask
   clang libclang-rt-14-dev  # libFuzzer, for scripts/fuzz.sh
+  oclgrind  # scripts/oclgrind.sh: every kernel under an OpenCL device simulator
 )
 
 missing=()
@@ -20,8 +21,27 @@ for pkg in "${PACKAGES[@]}"; do
   [[ "$status" == "install ok installed" ]] || missing+=("$pkg")
 done
 
+# Intel's OpenCL CPU runtime (from PyPI, into a venv of its own), the second implementation the
+# label opencl-impls runs the kernels on (docs/opencl-implementations.md). Idempotent: nothing is
+# fetched once libintelocl.so is there. VRC_INTEL_OPENCL=0 skips it.
+install_intel_opencl() {
+  [[ "${VRC_INTEL_OPENCL:-1}" == 0 ]] && return 0
+  local venv="${VRC_INTEL_VENV:-$HOME/.local/share/vrc/intel-opencl}"
+  if [[ -n "$(find "$venv" -maxdepth 4 -name libintelocl.so 2>/dev/null | head -n 1)" ]]; then
+    echo "install-deps: Intel's OpenCL CPU runtime is in $venv"
+    return 0
+  fi
+  echo "install-deps: installing Intel's OpenCL CPU runtime into $venv"
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install --quiet --disable-pip-version-check \
+    intel-opencl-rt==2026.2.0 intel-cmplr-lib-rt==2026.2.1
+  [[ -n "$(find "$venv" -maxdepth 4 -name libintelocl.so | head -n 1)" ]] ||
+    { echo "install-deps: libintelocl.so is not in $venv after pip install" >&2; return 1; }
+}
+
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "install-deps: all ${#PACKAGES[@]} packages are installed"
+  install_intel_opencl
   exit 0
 fi
 echo "install-deps: installing ${missing[*]}"
@@ -39,4 +59,5 @@ export DEBIAN_FRONTEND=noninteractive
 # The package lists are needed to install anything; a minimal image often ships without them.
 "${as_root[@]}" apt-get update
 "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${missing[@]}"
+install_intel_opencl
 echo "install-deps: done"

@@ -69,3 +69,29 @@ add_test(NAME install.consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${CMAKE_C_COMPILER})
 set_tests_properties(install.consumer PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 900)
+
+# The label opencl-impls (docs/opencl-implementations.md): the kernel tests on Intel's OpenCL CPU
+# runtime, and pt, rc and pm images on PoCL against Intel's. tests/opencl_impls.sh makes the runtime
+# visible from the venv scripts/install-deps.sh fills; without it the tests skip, with the reason.
+if(DEFINED ENV{VRC_INTEL_VENV})
+  set(VRC_INTEL_VENV_DEFAULT "$ENV{VRC_INTEL_VENV}")
+else()
+  set(VRC_INTEL_VENV_DEFAULT "$ENV{HOME}/.local/share/vrc/intel-opencl")
+endif()
+set(VRC_INTEL_OPENCL_VENV "${VRC_INTEL_VENV_DEFAULT}" CACHE PATH
+    "the venv with Intel's OpenCL CPU runtime (pip intel-opencl-rt), for ctest -L opencl-impls")
+if(TARGET vrc_tests)
+  set(VRC_IMPLS_SKIP "no OpenCL platform named|needs PoCL and Intel")
+  # ss, gradients and Hessians, the BVH against Embree, grids and NanoVDB, SH, ms, surfaces, builds.
+  set(VRC_IMPLS_KERNEL_TESTS
+      "Device.*:NanoVdbLayout.*:SingleScatter*:DeviceBVH.*:GridMedium.*:SphericalHarmonics.*:ShRecords.*:MultipleScatter.*:SurfaceScatter.*:PathTracerAnalytic.*")
+  add_test(NAME opencl_impls.intel_kernels
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/opencl_impls.sh ${VRC_INTEL_OPENCL_VENV} $<TARGET_FILE:vrc_tests>
+                   --gtest_filter=${VRC_IMPLS_KERNEL_TESTS})
+  add_test(NAME opencl_impls.pocl_vs_intel
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/opencl_impls.sh ${VRC_INTEL_OPENCL_VENV} $<TARGET_FILE:vrc_tests>
+                   --gtest_filter=Scenes/OpenclImpls.*)
+  set_tests_properties(opencl_impls.intel_kernels opencl_impls.pocl_vs_intel PROPERTIES
+                       ENVIRONMENT "${VRC_TEST_ENV}" LABELS opencl-impls TIMEOUT 900
+                       SKIP_REGULAR_EXPRESSION "${VRC_IMPLS_SKIP}")
+endif()

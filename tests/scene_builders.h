@@ -2,6 +2,8 @@
 // media and lights made in code.
 #pragma once
 #include <cmath>
+#include <cstdlib>
+#include <string>
 #include <functional>
 #include <memory>
 #include <utility>
@@ -12,9 +14,28 @@
 
 namespace vrc::test {
 
-// The default device (PoCL here), created once for the whole binary.
+// The spec ("P:D") of the first device of the OpenCL platform whose name contains `platform`
+// (case-sensitive, "Intel" or "Portable Computing Language"), "" when there is none.
+inline std::string device_of_platform(const std::string& platform) {
+  for (const std::string& line : Device::list()) {  // "P:D <platform> / <device> (<type>)"
+    const size_t space = line.find(' '), slash = line.find(" / ");
+    if (space != std::string::npos && slash != std::string::npos &&
+        line.substr(space + 1, slash - space - 1).find(platform) != std::string::npos)
+      return line.substr(0, space);
+  }
+  return "";
+}
+
+// The device the tests run on, created once for the whole binary: the default one (PoCL here), or
+// with $VRC_TEST_PLATFORM set the first device of that platform (the ctest label opencl-impls,
+// tests/opencl_impls.sh; test_environment.cpp skips every test when it is not installed).
 inline std::shared_ptr<Device> shared_device() {
-  static std::shared_ptr<Device> d = Device::create("");
+  static std::shared_ptr<Device> d = [] {
+    const char* platform = std::getenv("VRC_TEST_PLATFORM");
+    if (!platform || !*platform) return Device::create("");
+    const std::string spec = device_of_platform(platform);
+    return Device::create(spec.empty() ? std::string("no-such-platform") : spec);
+  }();
   return d;
 }
 

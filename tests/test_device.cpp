@@ -234,9 +234,30 @@ TEST(Device, BuildFailureCarriesTheBuildLog) {
   } catch (const Error& e) {
     EXPECT_EQ(e.code, VRC_ERROR_DEVICE);
     std::string m = e.what();
-    EXPECT_EQ(m.rfind("building kernels/broken.cl for " + d->name() + " failed:\n", 0), 0u) << m;
-    EXPECT_NE(m.find("this_identifier_does_not_exist"), std::string::npos) << m;
+    // The first line says why (the compiler's first error, bounded); the whole log follows it.
+    const std::string head = "building kernels/broken.cl for " + d->name() + " failed: ";
+    EXPECT_EQ(m.rfind(head, 0), 0u) << m;
+    const size_t eol = m.find('\n');
+    ASSERT_NE(eol, std::string::npos) << m;
+    const std::string first = m.substr(0, eol);
+    EXPECT_NE(first.find("error"), std::string::npos) << first;
+    EXPECT_NE(first.find("this_identifier_does_not_exist"), std::string::npos) << first;
+    EXPECT_LE(first.size(), head.size() + 200) << first;
+    EXPECT_NE(m.find("this_identifier_does_not_exist", eol), std::string::npos) << m;
   }
+}
+
+TEST(Device, FirstBuildErrorIsBoundedAndSkipsWarnings) {
+  const std::string log = "<source>:1:2: warning: unused variable 'x'\n"
+                          "<source>:3:4: error: " + std::string(500, 'e') + "\n"
+                          "<source>:5:6: error: second\n";
+  const std::string first = first_build_error(log);
+  EXPECT_EQ(first.rfind("<source>:3:4: error: eee", 0), 0u) << first;
+  EXPECT_LE(first.size(), 200u);
+  EXPECT_EQ(first.substr(first.size() - 3), "...");
+  // Without a line that says "error", the first line that says anything.
+  EXPECT_EQ(first_build_error("\n  \nCompilation failed\nmore"), "Compilation failed");
+  EXPECT_EQ(first_build_error(""), "");
 }
 
 TEST(Device, BuildAndRunATinyKernel) {
@@ -367,4 +388,68 @@ TEST(Device, BuffersRoundTripFillAndMove) {
   // Empty uploads still allocate, so a kernel always gets a valid pointer.
   Buffer empty = Buffer::upload(*d, std::vector<float>{});
   EXPECT_NE(empty.mem(), nullptr);
+}
+
+TEST(Device, WorkGroupSizeStaysWithinTheKernelsAndTheDevicesLimits) {
+  EXPECT_EQ(choose_work_group_size(0, 0), kWorkGroupSize);        // limits unknown
+  EXPECT_EQ(choose_work_group_size(8192, 8192), kWorkGroupSize);  // a CPU runtime
+  EXPECT_EQ(choose_work_group_size(48, 1024), 32u);               // a GPU kernel with many registers
+  EXPECT_EQ(choose_work_group_size(1024, 16), 16u);
+  EXPECT_EQ(choose_work_group_size(1, 1024), 1u);
+  // On this device: within what it reports for a real kernel.
+  auto d = Device::create("");
+  cl_int err = CL_SUCCESS;
+  cl_kernel k = clCreateKernel(d->program("trace.cl"), "vrc_trace_closest", &err);
+  ASSERT_EQ(err, CL_SUCCESS);
+  size_t limit = 0;
+  ASSERT_EQ(clGetKernelWorkGroupInfo(k, d->id(), CL_KERNEL_WORK_GROUP_SIZE, sizeof limit, &limit, nullptr), CL_SUCCESS);
+  const size_t local = d->local_size(k);
+  EXPECT_LE(local, limit);
+  EXPECT_GE(local, 1u);
+  EXPECT_EQ(Device::global_size(100, local) % local, 0u);
+  clReleaseKernel(k);
+}
+
+TEST(Device, ABufferAboveTheLargestAllocationIsRefusedClearly) {
+  auto d = Device::create("");
+  const unsigned long long largest = d->max_allocation();
+  ASSERT_GT(largest, 0ull);
+  try {
+    Buffer b(*d, size_t(largest) + 1);
+    FAIL() << "a buffer one byte above CL_DEVICE_MAX_MEM_ALLOC_SIZE was created";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code, VRC_ERROR_OUT_OF_MEMORY);
+    EXPECT_NE(std::string(e.what()).find("CL_DEVICE_MAX_MEM_ALLOC_SIZE"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Device, ClStdFollowsTheDevicesOpenClCVersions) {
+  auto d = Device::create("");
+  EXPECT_TRUE(d->cl_std().rfind("-cl-std=CL1.2", 0) == 0 || d->cl_std().rfind("-cl-std=CL3.0", 0) == 0)
+      << d->cl_std();
+  // A 1.x or 2.x device never gets 3.0.
+  char version[256] = {0};
+  ASSERT_EQ(clGetDeviceInfo(d->id(), CL_DEVICE_VERSION, sizeof version - 1, version, nullptr), CL_SUCCESS);
+  if (std::atoi(version + 7) < 3) {
+    EXPECT_EQ(d->cl_std().rfind("-cl-std=CL1.2", 0), 0u) << version;
+  }
+}
+
+TEST(Device, KernelWarningsAreErrorsWhenAsked) {
+  const std::string warns = "#warning vrc test warning\nkernel void w(global float* a) { a[0] = 1.0f; }\n";
+  {
+    ScopedEnv e("VRC_KERNEL_WERROR", "1");
+    auto d = Device::create("");
+    EXPECT_NE(d->cl_std().find("-Werror"), std::string::npos);
+    try {
+      clReleaseProgram(d->build_source(warns, "", "kernels/warns.cl"));
+      FAIL() << "a kernel with a warning built under VRC_KERNEL_WERROR=1";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("vrc test warning"), std::string::npos) << e.what();
+    }
+  }
+  ScopedEnv e("VRC_KERNEL_WERROR", nullptr);
+  auto d = Device::create("");
+  EXPECT_EQ(d->cl_std().find("-Werror"), std::string::npos);
+  clReleaseProgram(d->build_source(warns, "", "kernels/warns.cl"));
 }

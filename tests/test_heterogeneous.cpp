@@ -241,7 +241,7 @@ std::vector<GridProbe> probe_grid(const DeviceScene& scene, const std::vector<cl
     set(sizeof(cl_mem), b->arg());
   set(sizeof(cl_int), &n);
   set(sizeof(cl_int), &tr);
-  size_t local = kWorkGroupSize, global = (o.size() + local - 1) / local * local;
+  size_t local = dev.local_size(k), global = Device::global_size(o.size(), local);
   check_cl(clEnqueueNDRangeKernel(dev.queue(), k, 1, nullptr, &global, &local, 0, nullptr, nullptr), "enqueue");
   check_cl(clFinish(dev.queue()), "clFinish");
   std::vector<cl_float4> raw(3 * o.size());

@@ -95,7 +95,7 @@ std::vector<int> first_hits(const DeviceScene& scene, const std::vector<cl_float
   set(sizeof(cl_mem), t.arg());
   set(sizeof(cl_mem), out.arg());
   set(sizeof(cl_int), &n);
-  size_t local = kWorkGroupSize, global = (origins.size() + local - 1) / local * local;
+  size_t local = d.local_size(k), global = Device::global_size(origins.size(), local);
   check_cl(clEnqueueNDRangeKernel(d.queue(), k, 1, nullptr, &global, &local, 0, nullptr, nullptr), "enqueue");
   check_cl(clFinish(d.queue()), "clFinish");
   std::vector<int> hits(origins.size());

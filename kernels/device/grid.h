@@ -1,23 +1,22 @@
-/* Heterogeneous media: density lookups in a NanoVDB grid (CNanoVDB.h), a walk over the blocks of
+/* Heterogeneous media: density lookups in a NanoVDB grid (device/nanovdb.h), a walk over the blocks of
  * majorants along a ray, and the estimators built on them — ratio tracking (transmittance),
  * weighted delta tracking (free flights) and a deterministic quadrature of the optical depth and its
  * gradient (the cache's kernels, which need a smooth, noise-free answer to differentiate). */
 #ifndef VRC_DEVICE_GRID_H
 #define VRC_DEVICE_GRID_H
 #include "device/bvh.h"
-#include "nanovdb/CNanoVDB.h"
+#include "device/nanovdb.h"
 #include "shared/rng.h"
 
 typedef struct {
-  cnanovdb_readaccessor acc; /* caches the last nodes visited: neighbouring lookups stay cheap */
+  vrc_nvdb_accessor acc; /* caches the last nodes visited: neighbouring lookups stay cheap */
   __global const vrc_medium* M;
 } vrc_grid_sampler;
 
 VRC_FN vrc_grid_sampler vrc_grid_sampler_make(const vrc_scene* s, __global const vrc_medium* M) {
-  __global const cnanovdb_griddata* g = (__global const cnanovdb_griddata*)(s->grids + M->grid);
   vrc_grid_sampler gs;
   gs.M = M;
-  cnanovdb_readaccessor_init(&gs.acc, cnanovdb_treedata_rootF(cnanovdb_griddata_tree(g)));
+  gs.acc = vrc_nvdb_accessor_make(s->grids + M->grid);
   return gs;
 }
 
@@ -31,11 +30,7 @@ VRC_FN float3 vrc_grid_dir_to_index(__global const vrc_medium* M, float3 d) {
 }
 
 VRC_FN float vrc_grid_voxel(vrc_grid_sampler* gs, int i, int j, int k) {
-  cnanovdb_coord c;
-  c.mVec[0] = i;
-  c.mVec[1] = j;
-  c.mVec[2] = k;
-  return cnanovdb_readaccessor_getValueF(&gs->acc, &c);
+  return vrc_nvdb_value(&gs->acc, i, j, k);
 }
 
 /* The density at world position x, trilinear between voxel centres (OpenVDB's convention), and,

@@ -4,12 +4,20 @@
 
 #ifdef __OPENCL_VERSION__
 typedef ulong vrc_ulong;
-#define VRC_FN inline
+/* static: OpenCL C follows C99, where a plain `inline` function the compiler chooses not to inline
+ * needs an external definition that no kernel source has. Intel's CPU compiler, which leaves the
+ * larger helpers (vrc_grid_density) as calls, computed wrong values through them. */
+#define VRC_FN static inline
 /* Always inlined: helpers that return structs (dual numbers with their gradients and Hessians,
  * accumulators), whose unused parts the compiler drops only where it sees the caller (the
  * single-scattering kernels without a metric ran 1.3x faster so). Not for everything: inlining
  * every helper made the kernels' first build 4x longer. */
-#define VRC_FN_INLINE inline __attribute__((always_inline))
+#ifndef VRC_NO_FORCED_INLINE
+#define VRC_FN_INLINE static inline __attribute__((always_inline))
+#else /* scripts/oclgrind.sh: Oclgrind 21.10 cannot run the llvm.experimental.noalias.scope.decl
+       * calls that inlining a struct argument leaves, and it builds with -cl-opt-disable there */
+#define VRC_FN_INLINE static inline
+#endif
 #else
 #include <cmath>
 #include <cstdint>

@@ -272,6 +272,7 @@ std::shared_ptr<Device> Device::create(const std::string& spec_in) {
   dev->type_ = device_type_name(device);
   dev->driver_version_ = device_string(device, CL_DRIVER_VERSION);
   dev->spec_ = std::to_string(found_p) + ":" + std::to_string(found_d);
+  dev->query_capabilities();
   return dev;
 }
 
@@ -312,6 +313,7 @@ std::shared_ptr<Device> Device::from_cl(cl_context context, cl_device_id device,
   dev->type_ = device_type_name(device);
   dev->driver_version_ = device_string(device, CL_DRIVER_VERSION);
   dev->spec_ = "interop";
+  dev->query_capabilities();
   return dev;
 }
 
@@ -356,9 +358,68 @@ unsigned long long Device::global_memory() const {
   return clGetDeviceInfo(device_, CL_DEVICE_GLOBAL_MEM_SIZE, sizeof bytes, &bytes, nullptr) == CL_SUCCESS ? bytes : 0;
 }
 
-unsigned long long Device::max_allocation() const {
+unsigned long long Device::max_allocation() const { return max_allocation_; }
+
+namespace {
+
+// OpenCL 3.0's query of every OpenCL C version a device compiles (absent from the 1.2 headers).
+constexpr cl_device_info kDeviceOpenclCAllVersions = 0x1066;
+struct NameVersion {
+  cl_uint version;  // major << 22 | minor << 12 | patch
+  char name[64];
+};
+
+bool compiles_opencl_c_3(cl_device_id device) {
+  // "OpenCL 3.0 ...": only a 3.0 device answers the query; older ones may fail it or answer garbage.
+  const std::string version = device_string(device, CL_DEVICE_VERSION);
+  if (version.rfind("OpenCL ", 0) != 0 || std::atoi(version.c_str() + 7) < 3) return false;
+  size_t size = 0;
+  if (clGetDeviceInfo(device, kDeviceOpenclCAllVersions, 0, nullptr, &size) != CL_SUCCESS || size == 0) return false;
+  std::vector<NameVersion> all(size / sizeof(NameVersion));
+  if (all.empty() || clGetDeviceInfo(device, kDeviceOpenclCAllVersions, all.size() * sizeof(NameVersion),
+                                     all.data(), nullptr) != CL_SUCCESS)
+    return false;
+  for (const NameVersion& v : all)
+    if ((v.version >> 22) == 3) return true;
+  return false;
+}
+
+}  // namespace
+
+void Device::query_capabilities() {
   cl_ulong bytes = 0;
-  return clGetDeviceInfo(device_, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof bytes, &bytes, nullptr) == CL_SUCCESS ? bytes : 0;
+  if (clGetDeviceInfo(device_, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof bytes, &bytes, nullptr) == CL_SUCCESS)
+    max_allocation_ = bytes;
+  size_t size = 0;
+  if (clGetDeviceInfo(device_, CL_DEVICE_MAX_WORK_ITEM_SIZES, 0, nullptr, &size) == CL_SUCCESS &&
+      size >= sizeof(size_t)) {
+    std::vector<size_t> sizes(size / sizeof(size_t));
+    if (clGetDeviceInfo(device_, CL_DEVICE_MAX_WORK_ITEM_SIZES, sizes.size() * sizeof(size_t), sizes.data(),
+                        nullptr) == CL_SUCCESS)
+      max_work_item_size_ = sizes[0];
+  }
+  cl_std_ = compiles_opencl_c_3(device_) ? "-cl-std=CL3.0" : "-cl-std=CL1.2";
+  // The tests build with warnings as errors, so every kernel stays warning-free on every
+  // implementation they run on; a user's build never fails on a new compiler's new warning.
+  const char* werror = std::getenv("VRC_KERNEL_WERROR");
+  if (werror && std::string(werror) == "1") cl_std_ += " -Werror";
+}
+
+size_t choose_work_group_size(size_t kernel_limit, size_t device_limit) {
+  size_t limit = kWorkGroupSize;
+  if (kernel_limit > 0) limit = std::min(limit, kernel_limit);
+  if (device_limit > 0) limit = std::min(limit, device_limit);
+  size_t local = 1;
+  while (local * 2 <= limit) local *= 2;  // a power of two, so a group still fills a SIMD width evenly
+  return local;
+}
+
+size_t Device::local_size(cl_kernel kernel) const {
+  size_t kernel_limit = 0;
+  if (clGetKernelWorkGroupInfo(kernel, device_, CL_KERNEL_WORK_GROUP_SIZE, sizeof kernel_limit, &kernel_limit,
+                               nullptr) != CL_SUCCESS)
+    kernel_limit = 0;
+  return choose_work_group_size(kernel_limit, max_work_item_size_);
 }
 
 void Device::wait(cl_event event, const char* what, cl_uint settled_refs) {
@@ -512,10 +573,6 @@ std::string hex64(uint64_t v) {
   return s;
 }
 
-std::string full_options(const std::string& options) {
-  return options.empty() ? std::string("-cl-std=CL1.2") : "-cl-std=CL1.2 " + options;
-}
-
 const char kCacheMagic[8] = {'V', 'R', 'C', 'P', 'R', 'O', 'G', '1'};
 
 // A cache file: magic, payload size, FNV-1a of the payload, payload (the CL program binary).
@@ -573,6 +630,28 @@ std::string build_log(cl_program program, cl_device_id device) {
 
 }  // namespace
 
+std::string first_build_error(const std::string& log) {
+  constexpr size_t kMax = 200;
+  std::string first, line;
+  std::istringstream in(log);
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const size_t b = line.find_first_not_of(" \t");
+    if (b == std::string::npos) continue;
+    line = line.substr(b);
+    if (first.empty()) first = line;
+    // Compilers write "file:line:col: error: ..." (clang: PoCL, Intel) or "... ERROR ..." (some GPU drivers).
+    std::string lower = line;
+    for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (lower.find("error") != std::string::npos) {
+      first = line;
+      break;
+    }
+  }
+  if (first.size() > kMax) first = first.substr(0, kMax - 3) + "...";
+  return first;
+}
+
 std::string Device::cache_dir() {
   auto env = [](const char* name) -> std::string {
     const char* v = std::getenv(name);
@@ -585,6 +664,10 @@ std::string Device::cache_dir() {
   dir = env("HOME");
   if (!dir.empty()) return (fs::path(dir) / ".cache" / "vrc").string();
   return "";
+}
+
+std::string Device::full_options(const std::string& options) const {
+  return options.empty() ? cl_std_ : cl_std_ + " " + options;
 }
 
 cl_program Device::build_source(const std::string& source, const std::string& options, const std::string& label) {
@@ -600,7 +683,8 @@ cl_program Device::build_source(const std::string& source, const std::string& op
     clReleaseProgram(program);
     if (err == CL_OUT_OF_HOST_MEMORY) fail(VRC_ERROR_OUT_OF_MEMORY, "building " + label + ": out of host memory");
     if (log.empty()) log = std::string("(no build log; ") + cl_error_name(err) + ")";
-    fail(VRC_ERROR_DEVICE, "building " + label + " for " + name_ + " failed:\n" + log);
+    // The cause on the first line, which is all a one-line report (vrc-render without -v) shows.
+    fail(VRC_ERROR_DEVICE, "building " + label + " for " + name_ + " failed: " + first_build_error(log) + "\n" + log);
   }
   return program;
 }
@@ -675,6 +759,13 @@ cl_program Device::program_from_source(const std::string& source, const std::str
 // ---- buffers ----------------------------------------------------------------------------------
 
 Buffer::Buffer(Device& device, size_t bytes, cl_mem_flags flags) {
+  // Refused here rather than left to the runtime: PoCL allocates past its stated limit, a GPU
+  // driver may fail only at the first launch that touches the buffer.
+  const unsigned long long limit = device.max_allocation();
+  if (limit > 0 && bytes > limit)
+    fail(VRC_ERROR_OUT_OF_MEMORY, "a device buffer of " + std::to_string(bytes) + " bytes exceeds " +
+                                      device.name() + "'s largest allocation (CL_DEVICE_MAX_MEM_ALLOC_SIZE, " +
+                                      std::to_string(limit) + " bytes)");
   cl_int err = CL_SUCCESS;
   // A zero-byte request still gets a small allocation so kernels always receive a valid pointer.
   mem_ = clCreateBuffer(device.context(), flags, std::max<size_t>(bytes, 16), nullptr, &err);

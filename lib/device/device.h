@@ -14,14 +14,24 @@
 
 namespace vrc {
 
-// Work-group size of every 1D launch. Fixed, because PoCL compiles a kernel per local size: a
-// runtime-chosen size that follows the global size would recompile for every new batch size.
-// 64 is a multiple of every GPU's SIMD width.
+// Work-group size of every 1D launch where the kernel allows it (Device::local_size). Fixed,
+// because PoCL compiles a kernel per local size: a runtime-chosen size that follows the global size
+// would recompile for every new batch size. 64 is a multiple of every GPU's SIMD width.
 constexpr size_t kWorkGroupSize = 64;
+
+// The work-group size of a 1D launch: kWorkGroupSize, or the largest power of two below it within
+// the kernel's and the device's limits (CL_KERNEL_WORK_GROUP_SIZE, CL_DEVICE_MAX_WORK_ITEM_SIZES[0];
+// 0: unknown). A GPU lowers the kernel's limit for kernels that use many registers, and a launch
+// above it fails (CL_INVALID_WORK_GROUP_SIZE); CPU runtimes allow thousands.
+size_t choose_work_group_size(size_t kernel_limit, size_t device_limit);
 
 // Throws vrc::Error(VRC_ERROR_DEVICE, "<what>: <CL error name>") when err != CL_SUCCESS.
 void check_cl(cl_int err, const char* what);
 const char* cl_error_name(cl_int err);
+
+// The line of a compiler's build log that says why the build failed: the first line containing
+// "error" (else the first non-blank one), at most 200 characters ("..." ends a cut one).
+std::string first_build_error(const std::string& log);
 
 class Device {
  public:
@@ -45,6 +55,9 @@ class Device {
   // CL_DEVICE_GLOBAL_MEM_SIZE and CL_DEVICE_MAX_MEM_ALLOC_SIZE, bytes (0 if the query fails).
   unsigned long long global_memory() const;
   unsigned long long max_allocation() const;
+  // choose_work_group_size for `kernel` on this device, and the global size of n items in such groups.
+  size_t local_size(cl_kernel kernel) const;
+  static size_t global_size(size_t n, size_t local) { return (n + local - 1) / local * local; }
 
   // The program built from kernels/<main_file> (its #include "..." lines expanded from the
   // embedded sources) with `options`. Built once per device, source hash and options; binaries are
@@ -57,10 +70,15 @@ class Device {
   // The program belongs to the Device (released with it).
   cl_program program_from_source(const std::string& source, const std::string& options,
                                  const std::string& label);
-  // One uncached build of `source` with `options` plus -cl-std=CL1.2; the caller owns the result.
-  // Throws VRC_ERROR_DEVICE "building <label> for <device> failed:\n<build log>".
+  // One uncached build of `source` with `options` plus cl_std(); the caller owns the result.
+  // Throws VRC_ERROR_DEVICE "building <label> for <device> failed: <first error>\n<build log>".
   cl_program build_source(const std::string& source, const std::string& options,
                           const std::string& label = "<source>");
+  // The -cl-std option every build gets: "-cl-std=CL3.0" where the device compiles OpenCL C 3.0
+  // (CL_DEVICE_OPENCL_C_ALL_VERSIONS), else "-cl-std=CL1.2". The kernels are OpenCL C 1.2; they use
+  // 3.0's optional features only behind their __opencl_c_* macros. With $VRC_KERNEL_WERROR=1 (the
+  // tests) it also carries -Werror.
+  const std::string& cl_std() const { return cl_std_; }
   // Programs this Device loaded from the disk cache / compiled from source so far.
   int cache_loads() const { return cache_loads_; }
   int source_builds() const { return source_builds_; }
@@ -78,10 +96,15 @@ class Device {
 
  private:
   Device() = default;
+  // Reads the limits and the OpenCL C version of device_ (after name_ and the rest are set).
+  void query_capabilities();
+  std::string full_options(const std::string& options) const;
   cl_context context_ = nullptr;
   cl_device_id device_ = nullptr;
   cl_command_queue queue_ = nullptr;
-  std::string name_, platform_, type_, spec_, driver_version_;
+  std::string name_, platform_, type_, spec_, driver_version_, cl_std_ = "-cl-std=CL1.2";
+  size_t max_work_item_size_ = 0;
+  unsigned long long max_allocation_ = 0;
   std::mutex mutex_;
   std::map<std::string, cl_program> programs_;
   std::atomic<int> cache_loads_{0}, source_builds_{0};

@@ -41,7 +41,7 @@ class IoKernel {
   }
   IoKernel& integer(cl_int v) { return arg(sizeof(cl_int), &v); }
   void run(size_t n) {
-    const size_t local = kWorkGroupSize, global = (n + local - 1) / local * local;
+    const size_t local = device_.local_size(kernel_), global = Device::global_size(n, local);
     cl_event done = nullptr;
     check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &done),
              "clEnqueueNDRangeKernel(inscatter_io)");

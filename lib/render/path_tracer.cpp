@@ -82,7 +82,7 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
     cl_int begin = done, count = std::min(batch, spp - done);
     check_cl(clSetKernelArg(kernel_, sample_begin_arg, sizeof(cl_int), &begin), "clSetKernelArg(vrc_pt)");
     check_cl(clSetKernelArg(kernel_, sample_begin_arg + 1, sizeof(cl_int), &count), "clSetKernelArg(vrc_pt)");
-    size_t local = kWorkGroupSize, global = (pixels + local - 1) / local * local;  // see kWorkGroupSize
+    size_t local = device_.local_size(kernel_), global = Device::global_size(pixels, local);
     cl_event launched = nullptr;
     check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &launched),
              "clEnqueueNDRangeKernel(vrc_pt)");

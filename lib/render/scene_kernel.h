@@ -33,9 +33,9 @@ class SceneKernel {
     check_cl(clSetKernelArg(kernel_, arg_++, size, value), "clSetKernelArg");
     if (size == sizeof(cl_mem)) ++buffers_;  // at most the buffers (Device::wait's settled count)
   }
-  // One work item per point, in groups of kWorkGroupSize (see there), blocking.
+  // One work item per point, in groups of Device::local_size (see choose_work_group_size), blocking.
   void run(size_t n) {
-    size_t local = kWorkGroupSize, global = (n + local - 1) / local * local;
+    size_t local = device_.local_size(kernel_), global = Device::global_size(n, local);
     cl_event done = nullptr;
     check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &done),
              "clEnqueueNDRangeKernel");
