@@ -6,6 +6,7 @@
  * A point with a non-finite coordinate, or a direction that is zero or not finite, cannot be refused
  * without reading the buffers back: it is replaced by a harmless one for the estimators (no NaN ever
  * reaches their loops) and its outputs are NaN, so the caller sees which. */
+#include "shared/common.h"
 
 static bool vrc_io_bad(__global const float* points, __global const float* directions, int has_directions, int i) {
   const float3 p = (float3)(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
@@ -16,7 +17,7 @@ static bool vrc_io_bad(__global const float* points, __global const float* direc
 }
 
 /* Packed xyz to float4 (w = 0: no eye distance), for points and, when present, directions. */
-__kernel void vrc_io_pack(__global const float* points, __global const float* directions, int has_directions,
+VRC_KERNEL void vrc_io_pack(__global const float* points, __global const float* directions, int has_directions,
                           int count, __global float4* points4, __global float4* directions4) {
   const int i = get_global_id(0);
   if (i >= count) return;
@@ -33,7 +34,7 @@ __kernel void vrc_io_pack(__global const float* points, __global const float* di
 /* One component's float4 outputs into the caller's packed radiance (3 per point) and gradient (9 per
  * point, d/dx d/dy d/dz of R, then G, then B), added to 0 when accumulate is 0, else to what is there:
  * the same float additions, in the same order, as the host query's sum. */
-__kernel void vrc_io_unpack(__global const float4* value4, __global const float4* gradient4,
+VRC_KERNEL void vrc_io_unpack(__global const float4* value4, __global const float4* gradient4,
                             __global const float* points, __global const float* directions, int has_directions,
                             int count, int accumulate, int has_gradient, __global float* radiance,
                             __global float* gradient) {

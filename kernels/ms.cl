@@ -73,7 +73,7 @@
  * gradient is the same). Outputs: value
  * float4 per point; gradient 3 float4 per point (d/dx d/dy d/dz of R, G, B); metric 2 float4 per
  * point: (sum_k |luminance grad_k| / n, 0, 0, 0), (0, 0, 0, 0). */
-__kernel void vrc_multiple_scatter(VRC_SCENE_PARAMS,
+VRC_KERNEL void vrc_multiple_scatter(VRC_SCENE_PARAMS,
                                    __global const float4* points, __global const float4* directions,
                                    int has_directions, int count, int samples, uint seed, __global float4* out_value,
                                    __global float4* out_gradient, __global float4* out_metric, int max_depth,

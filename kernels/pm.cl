@@ -183,7 +183,7 @@ VRC_FN int vrc_pm_trace(const vrc_scene* s, int i, uint seed, float scale, int m
 }
 
 /* Pass 1: counts[k] = records of photon path first + k. */
-__kernel void vrc_pm_count(VRC_SCENE_PARAMS, int first, int count,
+VRC_KERNEL void vrc_pm_count(VRC_SCENE_PARAMS, int first, int count,
                            uint seed, float scale, int max_depth, int rr_depth, __global int* counts) {
   int k = get_global_id(0);
   if (k >= count) return;
@@ -192,7 +192,7 @@ __kernel void vrc_pm_count(VRC_SCENE_PARAMS, int first, int count,
 }
 
 /* Pass 2: path first + k writes its records from photons[offsets[k]] on. */
-__kernel void vrc_pm_store(VRC_SCENE_PARAMS, int first, int count,
+VRC_KERNEL void vrc_pm_store(VRC_SCENE_PARAMS, int first, int count,
                            uint seed, float scale, int max_depth, int rr_depth, __global const int* offsets,
                            __global vrc_photon* photons) {
   int k = get_global_id(0);

@@ -26,7 +26,7 @@ VRC_FN float3 vrc_camera_dir(__constant const vrc_scene_info* info, int px, int 
 
 /* Adds samples [sample_begin, sample_begin + sample_count) of every pixel to accum, one sample at a
  * time, so the sum is the same however the samples are split into launches. */
-__kernel void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
+VRC_KERNEL void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
                      __global int* invalid_samples, __global int* counters, uint seed, int sample_begin,
                      int sample_count,
                      int max_scatter, int max_depth, int rr_depth, int surface_first,
@@ -64,7 +64,7 @@ __kernel void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
  * scattering from surfaces plus multiple scattering. The signature is that of every point-batch kernel
  * (lib/render/scene_kernel.h); it estimates no gradient, so out_gradient and out_metric are not
  * written. */
-__kernel void vrc_pt_inscatter(VRC_SCENE_PARAMS,
+VRC_KERNEL void vrc_pt_inscatter(VRC_SCENE_PARAMS,
                                __global const float4* points, __global const float4* directions, int has_directions,
                                int count, int samples, uint seed, __global float4* out_value,
                                __global float4* out_gradient, __global float4* out_metric, int max_depth,
@@ -102,7 +102,7 @@ __kernel void vrc_pt_inscatter(VRC_SCENE_PARAMS,
  * and stratified over the samples; each is path traced as by vrc_pt from x, past the rounding of x's
  * plane (vrc_leave_tmin), in the medium on that side (normals[i].w, -1: vacuum). Gradient and metric
  * are not estimated (the cache fits gradients to neighbouring records). */
-__kernel void vrc_surface_irradiance(VRC_SCENE_PARAMS,
+VRC_KERNEL void vrc_surface_irradiance(VRC_SCENE_PARAMS,
                                      __global const float4* points, __global const float4* normals, int count,
                                      int samples, uint seed, __global float4* out_value) {
   int i = get_global_id(0);

@@ -103,7 +103,7 @@ VRC_FN_INLINE float vrc_ss_total_importance(const vrc_scene* s, float3 x, float 
   return total;
 }
 
-__kernel void vrc_single_scatter(VRC_SCENE_PARAMS,
+VRC_KERNEL void vrc_single_scatter(VRC_SCENE_PARAMS,
                                  __global const float4* points, __global const float4* directions,
                                  int has_directions, int count, int samples, uint seed, __global float4* out_value,
                                  __global float4* out_gradient, __global float4* out_metric) {
@@ -217,7 +217,7 @@ VRC_FN float vrc_emission_support_distance(const vrc_scene* s, __global const vr
  * is not the record's to serve — flags[i] = 1 then tells the cache to check that a query sees the
  * record's centre before using it. Before probing, R is cut to the distance to every light's
  * emission boundary (vrc_emission_support_distance). */
-__kernel void vrc_visibility_radius(VRC_SCENE_PARAMS,
+VRC_KERNEL void vrc_visibility_radius(VRC_SCENE_PARAMS,
                                     __global const float4* points, __global float* radii, __global int* flags,
                                     int count, int samples, uint seed, int halvings) {
   int i = get_global_id(0);

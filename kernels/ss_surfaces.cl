@@ -87,7 +87,7 @@ VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_tria
   return L;
 }
 
-__kernel void vrc_surface_scatter(VRC_SCENE_PARAMS,
+VRC_KERNEL void vrc_surface_scatter(VRC_SCENE_PARAMS,
                                   __global const float4* points, __global const float4* directions,
                                   int has_directions, int count, int samples, uint seed, __global float4* out_value,
                                   __global float4* out_gradient, __global float4* out_metric, int sh_order) {

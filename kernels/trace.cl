@@ -8,7 +8,7 @@
 
 /* hit[i] = (t, b1, b2, tri as float bits) of the closest triangle in (tmin, tmax), tri = -1: none;
  * ties between boundaries and surfaces as the path tracer breaks them (vrc_intersect_tie, relative). */
-__kernel void vrc_trace_closest(VRC_SCENE_PARAMS,
+VRC_KERNEL void vrc_trace_closest(VRC_SCENE_PARAMS,
                                 __global const float4* origins,
                                 __global const float4* dirs, int count, __global float4* hits) {
   int i = get_global_id(0);
@@ -20,7 +20,7 @@ __kernel void vrc_trace_closest(VRC_SCENE_PARAMS,
 }
 
 /* blocked[i] = 1 when a surface (not a medium boundary) lies in (tmin, tmax). */
-__kernel void vrc_trace_occluded(VRC_SCENE_PARAMS,
+VRC_KERNEL void vrc_trace_occluded(VRC_SCENE_PARAMS,
                                 __global const float4* origins,
                                  __global const float4* dirs, int count, __global int* blocked) {
   int i = get_global_id(0);

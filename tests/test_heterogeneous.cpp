@@ -191,7 +191,7 @@ TEST(DensityGrid, BadGridsAreRefusedNamingTheFile) {
 namespace {
 
 const char* kGridKernel = R"CL(
-__kernel void vrc_test_grid(VRC_SCENE_PARAMS, __global const float4* o, __global const float4* d,
+VRC_KERNEL void vrc_test_grid(VRC_SCENE_PARAMS, __global const float4* o, __global const float4* d,
                             __global float4* out, int n, int trials) {
   int i = get_global_id(0);
   if (i >= n) return;

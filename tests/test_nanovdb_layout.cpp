@@ -48,7 +48,7 @@ TEST(NanoVdbLayout, OffsetsAreNanoVdbs) {
 }
 
 const char* kLookupKernel = R"CL(
-__kernel void vrc_test_nvdb(__global const uchar* grid, __global const int4* ijk, __global float* out, int n) {
+VRC_KERNEL void vrc_test_nvdb(__global const uchar* grid, __global const int4* ijk, __global float* out, int n) {
   int i = get_global_id(0);
   if (i >= n) return;
   /* One accessor over the 8 corners of a cell, as a trilinear sample reads them: the cached nodes

@@ -59,7 +59,7 @@ double mean_of(const std::vector<float>& rgb) {
 namespace {
 
 const char* kFirstHitKernel = R"CL(
-__kernel void vrc_test_first_hit(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
+VRC_KERNEL void vrc_test_first_hit(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
                                  __global const vrc_bvh_node* nodes, __global const float4* origins,
                                  __global const float4* targets, __global int* out_tri, int n) {
   int i = get_global_id(0);

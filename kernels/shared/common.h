@@ -12,6 +12,16 @@ typedef ulong vrc_ulong;
  * accumulators), whose unused parts the compiler drops only where it sees the caller (the
  * single-scattering kernels without a metric ran 1.3x faster so). Not for everything: inlining
  * every helper made the kernels' first build 4x longer. */
+/* Every kernel's qualifier. Intel's CPU compiler (2026.2) vectorizes a kernel across work items;
+ * so vectorized, its grid lookups and trackers returned wrong densities and transmittances (ctest
+ * -L opencl-impls: GridMedium.DeviceLookupsAndTrackingAgreeWithTheHost; pt images with NaN), and
+ * with its vectorizer off (CL_CONFIG_USE_VECTORIZER=False) every kernel test passes. Its extension
+ * cl_intel_vec_len_hint turns the vectorizer off per kernel; other compilers do not define it. */
+#ifdef cl_intel_vec_len_hint
+#define VRC_KERNEL __kernel __attribute__((intel_vec_len_hint(1)))
+#else
+#define VRC_KERNEL __kernel
+#endif
 #ifndef VRC_NO_FORCED_INLINE
 #define VRC_FN_INLINE static inline __attribute__((always_inline))
 #else /* scripts/oclgrind.sh: Oclgrind 21.10 cannot run the llvm.experimental.noalias.scope.decl
