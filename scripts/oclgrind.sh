@@ -54,7 +54,7 @@ grind rc "$build/vrc-render" "$scene" -o "$work/rc.exr" --integrator rc --spp 1 
 grind pm "$build/vrc-render" "$scene" -o "$work/pm.exr" --integrator pm --spp 1 --photons 64 --quiet
 grind query_cl "$build/vrc-query-cl"
 grind tests "$build/tests/vrc_tests" \
-  --gtest_filter='DeviceBVH.OcclusionIgnoresMediumBoundaries:NanoVdbLayout.DeviceValuesAreTheHostAccessors:PathTracerAnalytic.InScatterReferenceIsSingleScatterFromSurfaces'
+  --gtest_filter='NanoVdbLayout.DeviceValuesAreTheHostAccessors:TinyKernelRuns.*'
 
 # The kernels that ran: --inst-counts prints "Instructions executed for kernel 'NAME':" per launch.
 ran="$(cat "$work"/*.out | sed -n "s/^Instructions executed for kernel '\(.*\)':.*/\1/p" | sort -u)"

@@ -63,7 +63,9 @@ TEST_P(OpenclImpls, ImageMeansAgreeWithinNoise) {
                  << "); ctest -L opencl-impls runs it with Intel's runtime (docs/opencl-implementations.md)";
   static auto pocl = Device::create(pocl_spec), intel = Device::create(intel_spec);
   const auto [scene, integrator] = GetParam();
-  // Sized so that the seed-to-seed noise of the mean is well below the 1 % tolerance.
+  // The same seed on both: the estimates follow the same random numbers and part only where the
+  // rounding sends a path another way, so they agree far closer than the seed-to-seed noise that
+  // seed 2 shows beside them (up to 7 % for spot_fog_floor's pt at this size).
   const int size = 24, spp = std::string(integrator) == "pt" ? 64 : 16;
   const Render p = render_on(pocl, scene, integrator, size, spp, 1);
   const Render q = render_on(intel, scene, integrator, size, spp, 1);
