@@ -21,7 +21,7 @@ using Affine = std::array<float, 12>;
 
 struct DensityGrid {
   std::string label;              // names the grid in messages: "smoke.vdb, grid 'density'"
-  std::vector<uint8_t> nanovdb;   // one NanoVDB float grid (CNanoVDB.h reads it on the device)
+  std::vector<uint8_t> nanovdb;   // one NanoVDB float grid (kernels/device/nanovdb.h reads it)
   Affine world_to_index{};        // after the user's transform
   Affine index_to_world{};
   // The medium's default boundary, in index space: the cells [lo - 1/2, hi + 1/2] of the active voxels.
