@@ -84,7 +84,7 @@ if(TARGET vrc_tests)
   set(VRC_IMPLS_SKIP "no OpenCL platform named|needs PoCL and Intel")
   # ss, gradients and Hessians, the BVH against Embree, grids and NanoVDB, SH, ms, surfaces, builds.
   set(VRC_IMPLS_KERNEL_TESTS
-      "Device.*:NanoVdbLayout.*:SingleScatter*:DeviceBVH.*:GridMedium.*:SphericalHarmonics.*:ShRecords.*:MultipleScatter.*:SurfaceScatter.*:PathTracerAnalytic.*")
+      "Device.*:NanoVdbLayout.*:SingleScatter*:DeviceBVH.*:GridMedium.*:SphericalHarmonics.*:ShRecords.*:MultipleScatter.*:SurfaceScatter.*:PathTracerAnalytic.*:TinyKernelRuns.*")
   add_test(NAME opencl_impls.intel_kernels
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/opencl_impls.sh ${VRC_INTEL_OPENCL_VENV} $<TARGET_FILE:vrc_tests>
                    --gtest_filter=${VRC_IMPLS_KERNEL_TESTS})
