@@ -194,7 +194,7 @@ TEST(DensityGrid, BadGridsAreRefusedNamingTheFile) {
 namespace {
 
 const char* kGridKernel = R"CL(
-__kernel void vrc_test_grid(VRC_SCENE_PARAMS, __global const float4* o, __global const float4* d,
+VRC_KERNEL void vrc_test_grid(VRC_SCENE_PARAMS, __global const float4* o, __global const float4* d,
                             __global float4* out, int n, int trials) {
   int i = get_global_id(0);
   if (i >= n) return;
@@ -244,7 +244,7 @@ std::vector<GridProbe> probe_grid(const DeviceScene& scene, const std::vector<cl
     set(sizeof(cl_mem), b->arg());
   set(sizeof(cl_int), &n);
   set(sizeof(cl_int), &tr);
-  size_t local = kWorkGroupSize, global = (o.size() + local - 1) / local * local;
+  size_t local = dev.local_size(k), global = Device::global_size(o.size(), local);
   check_cl(clEnqueueNDRangeKernel(dev.queue(), k, 1, nullptr, &global, &local, 0, nullptr, nullptr), "enqueue");
   check_cl(clFinish(dev.queue()), "clFinish");
   std::vector<cl_float4> raw(3 * o.size());

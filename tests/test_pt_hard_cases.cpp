@@ -59,7 +59,7 @@ double mean_of(const std::vector<float>& rgb) {
 namespace {
 
 const char* kFirstHitKernel = R"CL(
-__kernel void vrc_test_first_hit(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
+VRC_KERNEL void vrc_test_first_hit(__constant const vrc_scene_info* info, __global const vrc_triangle* tris,
                                  __global const vrc_bvh_node* nodes, __global const float4* origins,
                                  __global const float4* targets, __global int* out_tri, int n) {
   int i = get_global_id(0);
@@ -95,7 +95,7 @@ std::vector<int> first_hits(const DeviceScene& scene, const std::vector<cl_float
   set(sizeof(cl_mem), t.arg());
   set(sizeof(cl_mem), out.arg());
   set(sizeof(cl_int), &n);
-  size_t local = kWorkGroupSize, global = (origins.size() + local - 1) / local * local;
+  size_t local = d.local_size(k), global = Device::global_size(origins.size(), local);
   check_cl(clEnqueueNDRangeKernel(d.queue(), k, 1, nullptr, &global, &local, 0, nullptr, nullptr), "enqueue");
   check_cl(clFinish(d.queue()), "clFinish");
   std::vector<int> hits(origins.size());
