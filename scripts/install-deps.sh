@@ -32,11 +32,15 @@ install_intel_opencl() {
     return 0
   fi
   echo "install-deps: installing Intel's OpenCL CPU runtime into $venv"
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install --quiet --disable-pip-version-check \
-    intel-opencl-rt==2026.2.0 intel-cmplr-lib-rt==2026.2.1
-  [[ -n "$(find "$venv" -maxdepth 4 -name libintelocl.so | head -n 1)" ]] ||
-    { echo "install-deps: libintelocl.so is not in $venv after pip install" >&2; return 1; }
+  # Without PyPI (a machine behind a proxy whose certificate it lacks) the rest still builds and
+  # tests: the label's tests then skip, saying why. One warning line, not a failure.
+  if ! { python3 -m venv "$venv" && "$venv/bin/pip" install --quiet --disable-pip-version-check \
+           intel-opencl-rt==2026.2.0 intel-cmplr-lib-rt==2026.2.1; } >/tmp/vrc-intel-opencl.log 2>&1 ||
+     [[ -z "$(find "$venv" -maxdepth 4 -name libintelocl.so | head -n 1)" ]]; then
+    echo "install-deps: warning: Intel's OpenCL CPU runtime could not be installed from PyPI ($(grep -m1 ERROR /tmp/vrc-intel-opencl.log || tail -n 1 /tmp/vrc-intel-opencl.log)); ctest -L opencl-impls will skip" >&2
+    rm -rf "$venv"
+  fi
+  return 0
 }
 
 if [[ ${#missing[@]} -eq 0 ]]; then
