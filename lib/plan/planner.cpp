@@ -9,6 +9,7 @@
 #include "plan/light_reach.h"
 #include "plan/pilot.h"
 #include "scene/device_scene.h"
+#include "scene/light_volumes.h"
 
 namespace vrc {
 namespace {
@@ -153,6 +154,16 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
                          "for free flights against block majorants (pt, walks); a midpoint quadrature of the optical "
                          "depth and its gradient for cached connections (rc); homogeneous media in closed form"
                        : "homogeneous media only: Tr = exp(-sigma_t d)";
+    // rc's connections to the lights that have transmittance volumes (scene/light_volumes.h).
+    int volumes = 0;
+    for (int l = 0; l < scene.info().light_count; ++l)
+      for (int m = 0; m < scene.info().medium_count; ++m)
+        volumes += light_volume_of(scene.grids, scene.info(), l, m) >= 0 ? 1 : 0;
+    if (volumes > 0) {
+      e.numbers["light_volumes"] = volumes;
+      e.reason += "; " + std::to_string(volumes) + " light transmittance volume(s): rc's light connections cross "
+                  "grids by them (option light_volumes " + std::to_string(rc ? rco.light_volumes : 0) + ")";
+    }
     plan.effects.push_back(e);
   }
 
