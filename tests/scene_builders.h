@@ -59,6 +59,14 @@ inline void add_medium(Scene& s, Mesh boundary, vec3 sigma_t, vec3 albedo, float
   s.media.push_back(m);
 }
 
+// A heterogeneous medium: `density` (scaled by sigma_t) bounded by the closed mesh `boundary`.
+inline void add_grid_medium(Scene& s, std::shared_ptr<const DensityGrid> density, Mesh boundary, vec3 sigma_t,
+                            vec3 albedo, float g) {
+  add_medium(s, std::move(boundary), sigma_t, albedo, g);
+  s.media.back().kind = MediumKind::Heterogeneous;
+  s.media.back().density = std::move(density);
+}
+
 // A closed box [-1, 1]^3 of inward-facing emitters of radiance 1 (black: albedo 0), for furnace
 // tests (the front of each rectangle, cross(u, v), points into the box).
 inline void add_furnace_walls(Scene& s) {

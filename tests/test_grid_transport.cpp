@@ -20,6 +20,7 @@
 #include "scene/device_scene.h"
 #include "scene/scene.h"
 #include "scene_builders.h"
+#include "seed_stats.h"
 #include "reference/image_metrics.h"
 
 using namespace vrc;
@@ -27,27 +28,6 @@ using namespace vrc::test;
 
 namespace {
 
-struct SeedStats {
-  std::vector<double> mean, se;
-};
-
-SeedStats over_seeds(int seeds, size_t floats, const std::function<void(uint32_t, float*)>& run) {
-  std::vector<double> sum(floats, 0.0), sum2(floats, 0.0);
-  std::vector<float> out(floats);
-  for (int s = 1; s <= seeds; ++s) {
-    run(uint32_t(s), out.data());
-    for (size_t i = 0; i < floats; ++i) {
-      sum[i] += out[i];
-      sum2[i] += double(out[i]) * out[i];
-    }
-  }
-  SeedStats st{std::vector<double>(floats), std::vector<double>(floats)};
-  for (size_t i = 0; i < floats; ++i) {
-    st.mean[i] = sum[i] / seeds;
-    st.se[i] = std::sqrt(std::max(0.0, (sum2[i] - seeds * st.mean[i] * st.mean[i]) / (seeds - 1)) / seeds);
-  }
-  return st;
-}
 
 // A cloud-like grid: a smooth blob of peak density 1 with a soft edge, on n^3 voxels filling [lo, hi]^3.
 void add_cloud(Scene& s, float lo, float hi, float sigma_t, float albedo, float g, int n = 24) {
@@ -59,18 +39,8 @@ void add_cloud(Scene& s, float lo, float hi, float sigma_t, float albedo, float 
         const float r2 = (dx * dx + dy * dy + dz * dz) / 0.16f;
         v[size_t(x) + size_t(n) * (size_t(y) + size_t(n) * z)] = std::max(0.0f, 1.0f - r2 * r2) + 0.01f;
       }
-  Medium m;
-  m.kind = MediumKind::Heterogeneous;
-  m.sigma_t = vec3(sigma_t);
-  m.albedo = vec3(albedo);
-  m.g = g;
-  m.density = density_grid_from_dense(v.data(), n, n, n, vec3(lo), (hi - lo) / float(n), {}, "cloud");
-  Mesh box = make_box(vec3(lo), vec3(hi));
-  m.boundary = int(s.meshes.size());
-  box.medium = int(s.media.size());
-  box.material = -1;
-  s.meshes.push_back(std::move(box));
-  s.media.push_back(m);
+  add_grid_medium(s, density_grid_from_dense(v.data(), n, n, n, vec3(lo), (hi - lo) / float(n), {}, "cloud"),
+                  make_box(vec3(lo), vec3(hi)), vec3(sigma_t), vec3(albedo), g);
 }
 
 }  // namespace

@@ -64,18 +64,8 @@ VRCError code_of(const std::function<void()>& f, std::string* message = nullptr)
 // A grid medium filling its own box [-1, 1]^3 (the bump, 16^3 voxels) scaled by sigma_t.
 void add_grid_medium(Scene& s, vec3 sigma_t, vec3 albedo, float g, int n = 16, bool rough = true) {
   std::vector<float> v = bump(n, 2.0f, rough);
-  Medium m;
-  m.kind = MediumKind::Heterogeneous;
-  m.sigma_t = sigma_t;
-  m.albedo = albedo;
-  m.g = g;
-  m.density = density_grid_from_dense(v.data(), n, n, n, vec3(-1.0f), 2.0f / n, {}, "bump");
-  Mesh box = make_box(vec3(-1.0f), vec3(1.0f));
-  m.boundary = int(s.meshes.size());
-  box.medium = int(s.media.size());
-  box.material = -1;
-  s.meshes.push_back(std::move(box));
-  s.media.push_back(m);
+  vrc::test::add_grid_medium(s, density_grid_from_dense(v.data(), n, n, n, vec3(-1.0f), 2.0f / n, {}, "bump"),
+                             make_box(vec3(-1.0f), vec3(1.0f)), sigma_t, albedo, g);
 }
 
 }  // namespace

@@ -17,40 +17,10 @@
 #include "scene/device_scene.h"
 #include "scene/scene.h"
 #include "scene_builders.h"
+#include "seed_stats.h"
 
 using namespace vrc;
 using namespace vrc::test;
-
-namespace {
-
-// Mean and standard error (of the mean over seeds) of every output float of an estimator run
-// with seeds 1..seeds.
-struct SeedStats {
-  std::vector<double> mean, se;
-};
-
-SeedStats over_seeds(int seeds, size_t floats, const std::function<void(uint32_t, float*)>& run) {
-  std::vector<double> sum(floats, 0.0), sum2(floats, 0.0);
-  std::vector<float> out(floats);
-  for (int s = 1; s <= seeds; ++s) {
-    run(uint32_t(s), out.data());
-    for (size_t i = 0; i < floats; ++i) {
-      sum[i] += out[i];
-      sum2[i] += double(out[i]) * out[i];
-    }
-  }
-  SeedStats st;
-  st.mean.resize(floats);
-  st.se.resize(floats);
-  for (size_t i = 0; i < floats; ++i) {
-    st.mean[i] = sum[i] / seeds;
-    double var = std::max(0.0, (sum2[i] - seeds * st.mean[i] * st.mean[i]) / (seeds - 1));
-    st.se[i] = std::sqrt(var / seeds);
-  }
-  return st;
-}
-
-}  // namespace
 
 TEST(MultipleScatter, FurnaceCompletesSingleScatteringFromLights) {
   // Inside a closed box of black inward emitters of radiance 1 filled with a non-absorbing medium,
