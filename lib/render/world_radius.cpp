@@ -95,27 +95,33 @@ float local_sigma_t(const DeviceScene& scene, int medium, const vec3& x) {
 float density_ball_radius(const DensityGrid& g, const vec3& x, float radius, float sigma_scale) {
   // Shells at R/8, R/4, R/2 and R, each sampled along the 6 axes and the 8 diagonals, innermost
   // first: the ball ends inside the first shell where the extinction differs from the centre's by
-  // more than kBallOpticalDifference per radius. The centre's gradient alone (the first rule)
+  // more than kBallOpticalDifference per radius and the density by more than kDensityRelativeChange
+  // of its level. The centre's gradient alone (the first rule)
   // missed a dense core next to a flat thin fringe: the fringe's records got radii of a tenth of
   // the scene, reached into the cloud and read its light low (a cloud of albedo 0.99 at 0.964 of
   // pt). A rule relative to the density instead of optical shrank the records of thin wispy smoke
   // that its light does not see (smoke_point at 128^2: 3985 records, 12.6 s; in optical units 1226,
   // 9.4 s, the same error). A bound of 1 instead of 1/4 (276 records) read a thin 256^3 smoke at
-  // 0.89 of pt (tests/hard/test_grid_extremes.cpp; 0.98 at 1/4).
+  // 0.89 of pt (tests/hard/test_grid_extremes.cpp; 0.98 at 1/4). A point also passes within half
+  // the centre's density level (plus a tenth of the grid's maximum): deep in a dense cloud the
+  // optical bound alone pinned the records to a few mean free paths (bench/scenes/cloud.json at
+  // 128^2: 5,936 records, 21.6 s; with it 3,356, 8.1 s, the same error and mean).
   static const float kDiag = 0.57735027f;
   static const vec3 kDirections[14] = {
       {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1},
       {kDiag, kDiag, kDiag}, {kDiag, kDiag, -kDiag}, {kDiag, -kDiag, kDiag}, {kDiag, -kDiag, -kDiag},
       {-kDiag, kDiag, kDiag}, {-kDiag, kDiag, -kDiag}, {-kDiag, -kDiag, kDiag}, {-kDiag, -kDiag, -kDiag}};
-  const float rho = sample_density(g, x);
+  const float rho = sample_density(g, x), relative = kDensityRelativeChange * (rho + kDensityFloor * g.max_value);
   // Four rounds: a ball that failed its innermost shell is tested again at a sixteenth of its size.
   for (int round = 0; round < 4; ++round) {
     float passed = 0.0f;
     for (int shell = 3; shell >= 0; --shell) {
       const float s = radius / float(1 << shell);
       bool ok = true;
-      for (const vec3& d : kDirections)
-        ok = ok && std::fabs(sample_density(g, x + d * s) - rho) * sigma_scale * s <= kBallOpticalDifference;
+      for (const vec3& d : kDirections) {
+        const float change = std::fabs(sample_density(g, x + d * s) - rho);
+        ok = ok && (change * sigma_scale * s <= kBallOpticalDifference || change <= relative);
+      }
       if (!ok) break;
       passed = s;
     }

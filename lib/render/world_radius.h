@@ -42,12 +42,17 @@ float diffusion_length(const vrc_medium& m);
 // Grid media. The largest channel of sigma_t at x (homogeneous: the constant).
 float local_sigma_t(const DeviceScene& scene, int medium, const vec3& x);
 // The largest radius up to `radius` whose ball sees about the extinction of its centre: for every
-// point y of the ball, |sigma_t(y) - sigma_t(x)| |y - x| <= kBallOpticalDifference (sigma_scale: the
+// point y of the ball, |sigma_t(y) - sigma_t(x)| |y - x| <= kBallOpticalDifference or
+// |rho(y) - rho(x)| <= kDensityRelativeChange (rho(x) + kDensityFloor rho_max) (sigma_scale: the
 // medium's largest channel of sigma_t per unit density), tested on shells of the ball. The light a
 // record holds changes with the optical distances around it, and a record blended across a jump of
 // the density mixes the light of two media: radii shrink where the extinction varies, within the
 // ball and not only at its centre, in optical units (thin smoke's records stay large).
 constexpr float kBallOpticalDifference = 0.25f;
+// ... or within kDensityRelativeChange of its own level (plus kDensityFloor of the grid's maximum):
+// deep in a dense cloud, where the optical bound alone pinned records to a few mean free paths.
+constexpr float kDensityRelativeChange = 0.5f;
+constexpr float kDensityFloor = 0.1f;
 float density_ball_radius(const DensityGrid& g, const vec3& x, float radius, float sigma_scale);
 void cap_radii_in_grids(const DeviceScene& scene, const std::vector<CacheQuery>& at, const RadiusLimits& limits,
                         std::vector<float>& radii);
