@@ -120,7 +120,8 @@ float density_ball_radius(const DensityGrid& g, const vec3& x, float radius, flo
       bool ok = true;
       for (const vec3& d : kDirections) {
         const float change = std::fabs(sample_density(g, x + d * s) - rho);
-        ok = ok && (change * sigma_scale * s <= kBallOpticalDifference || change <= relative);
+        ok = change * sigma_scale * s <= kBallOpticalDifference || change <= relative;
+        if (!ok) break;  // no further samples of a failed shell
       }
       if (!ok) break;
       passed = s;
@@ -137,7 +138,8 @@ void cap_radii_in_grids(const DeviceScene& scene, const std::vector<CacheQuery>&
     const CacheQuery& q = at[k];
     if (q.medium < 0 || scene.media[size_t(q.medium)].kind != VRC_MEDIUM_GRID) return;
     const DensityGrid& g = *scene.scene().media[size_t(q.medium)].density;
-    radii[k] = clamp_radius(density_ball_radius(g, q.position, radii[k], max_component(v3(scene.media[size_t(q.medium)].sigma_t))), limits, q.depth);
+    const float sigma_scale = max_component(v3(scene.media[size_t(q.medium)].sigma_t));
+    radii[k] = clamp_radius(density_ball_radius(g, q.position, radii[k], sigma_scale), limits, q.depth);
   });
 }
 

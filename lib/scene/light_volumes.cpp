@@ -54,6 +54,13 @@ void append_light_volumes(const Scene& scene, const std::vector<vrc_medium>& med
   };
   const size_t table_at = align(sizeof(int) * M * L);
   std::vector<int> table(L * M, -1);  // [light][medium]
+  // The brightest kMaxLightVolumeLights lights get volumes (each costs a lattice's integrals at
+  // commit); the others keep ratio tracking.
+  std::vector<size_t> order;
+  for (size_t l = 0; l < L; ++l)
+    if (faced(lights[l])) order.push_back(l);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return lights[a].pmf > lights[b].pmf; });
+  if (order.size() > size_t(kMaxLightVolumeLights)) order.resize(size_t(kMaxLightVolumeLights));
   for (size_t m = 0; m < M; ++m) {
     if (media[m].kind != VRC_MEDIUM_GRID) continue;
     const DensityGrid& g = *scene.media[m].density;
@@ -71,13 +78,6 @@ void append_light_volumes(const Scene& scene, const std::vector<vrc_medium>& med
     // 64^3 lattice: rc at 0.87 of pt): such a grid keeps ratio tracking.
     if (!fits) continue;
     const size_t nodes = size_t(dims[0]) * dims[1] * dims[2];
-    // The brightest kMaxLightVolumeLights lights get volumes (each costs a lattice's integrals at
-    // commit); the others keep ratio tracking.
-    std::vector<size_t> order;
-    for (size_t l = 0; l < L; ++l)
-      if (faced(lights[l])) order.push_back(l);
-    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return lights[a].pmf > lights[b].pmf; });
-    if (order.size() > size_t(kMaxLightVolumeLights)) order.resize(size_t(kMaxLightVolumeLights));
     for (size_t l : order) {
       const vrc_light& light = lights[l];
       const size_t at = align(sizeof(vrc_light_volume) + nodes * sizeof(float));
