@@ -161,6 +161,10 @@ VRC_API VRCError vrcGetSceneCamera(VRCScene scene, float origin[3], float target
                                    float* fov_degrees, int* width, int* height);
 /* Validates the scene and uploads it to the device. Needed after every change, before rendering. */
 VRC_API VRCError vrcCommitScene(VRCScene scene);
+/* What the last commit found worth a warning but not an error (e.g. a density grid whose few far
+ * denser voxels make tracking slow), as a JSON array of one-line strings, "[]" when nothing.
+ * NUL-terminated, valid until the next commit of this scene; NULL on error (not committed). */
+VRC_API const char* vrcGetSceneWarnings(VRCScene scene);
 
 /* ---- batched in-scattering queries (no cache) ---------------------------------------- */
 

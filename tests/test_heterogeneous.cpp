@@ -97,18 +97,20 @@ TEST(DensityGrid, ReadsBackWhatWasWrittenTrilinearBetweenVoxelCentres) {
   place.translate = vec3(1, 0, 0);
   auto moved = load_density_grid(file.string(), "density", place);
   EXPECT_NEAR(sample_density(*moved, centre(3, 4, 5) * 2.0f + vec3(1, 0, 0)), at(3, 4, 5), 1e-5f);
-  // Every block majorant bounds every sample in its block.
-  for (int k = 0; k < 2000; ++k) {
-    const vec3 p = vec3(-1.0f) + vec3(float(k % 17), float((k / 17) % 13), float(k % 11)) * (2.0f / 16.0f);
-    const float* A = g->world_to_index.data();
-    const float q[3] = {A[0] * p.x + A[3], A[5] * p.y + A[7], A[10] * p.z + A[11]};
-    int b[3];
-    for (int a = 0; a < 3; ++a) b[a] = int(std::floor((q[a] - g->block_origin[a]) / float(g->block)));
-    if (b[0] < 0 || b[1] < 0 || b[2] < 0 || b[0] >= g->block_dims[0] || b[1] >= g->block_dims[1] || b[2] >= g->block_dims[2])
-      continue;
-    const float m = g->block_max[size_t(b[0]) + size_t(g->block_dims[0]) * (size_t(b[1]) + size_t(g->block_dims[1]) * b[2])];
-    EXPECT_LE(sample_density(*g, p), m + 1e-6f);
-  }
+  // Every block majorant of every level bounds every sample in its block.
+  ASSERT_GE(g->majorants.size(), 2u);
+  for (const MajorantLevel& level : g->majorants)
+    for (int k = 0; k < 2000; ++k) {
+      const vec3 p = vec3(-1.0f) + vec3(float(k % 17), float((k / 17) % 13), float(k % 11)) * (2.0f / 16.0f);
+      const float* A = g->world_to_index.data();
+      const float q[3] = {A[0] * p.x + A[3], A[5] * p.y + A[7], A[10] * p.z + A[11]};
+      int b[3];
+      for (int a = 0; a < 3; ++a) b[a] = int(std::floor((q[a] - level.origin[a]) / float(level.block)));
+      if (b[0] < 0 || b[1] < 0 || b[2] < 0 || b[0] >= level.dims[0] || b[1] >= level.dims[1] || b[2] >= level.dims[2])
+        continue;
+      const float m = level.max[size_t(b[0]) + size_t(level.dims[0]) * (size_t(b[1]) + size_t(level.dims[1]) * b[2])];
+      EXPECT_LE(sample_density(*g, p), m + 1e-6f) << "block " << level.block;
+    }
 }
 
 TEST(DensityGrid, BadGridsAreRefusedNamingTheFile) {

@@ -138,6 +138,31 @@ TEST(Planner, IsotropicMediaGetRgbRecords) {
   EXPECT_NE(effect(rgb, "sh")["reason"].get<std::string>().find("sh_order = -1"), std::string::npos);
 }
 
+// Issue 30, item 11: g = 0.95 cached with cache_max_g 0.99 read +4.6 % against pt at SH order 8,
+// -9 % at orders 1 and 3. A medium more anisotropic than the records resolve within the tolerance
+// is path traced whatever cache_max_g asks, and the plan says why.
+TEST(Planner, MediaBeyondWhatRecordsResolveArePathTraced) {
+  EXPECT_NEAR(cacheable_max_g(0.99, 0, 0.05), std::pow(std::pow(0.05, 2.0 / 3.0), 1.0 / 9.0), 1e-12);
+  EXPECT_NEAR(cacheable_max_g(0.99, 3, 0.05), std::pow(std::pow(0.05, 2.0 / 3.0), 1.0 / 4.0), 1e-12);
+  EXPECT_EQ(cacheable_max_g(0.5, 0, 0.05), 0.5);   // a lower cache_max_g stays
+  EXPECT_EQ(cacheable_max_g(0.99, -1, 0.05), 0.99);  // RGB records by request
+  // g = 0.8 (spot_forward_fog, cached at order 8) stays cached at the defaults.
+  EXPECT_GT(cacheable_max_g(0.9, 0, 0.05), 0.8);
+  Scene s = load("plan_thin_point", 32)->scene();
+  s.media[0].g = 0.95f;
+  Renderer r(test::shared_device(), "rc");
+  r.set_float("cache_max_g", 0.99f);
+  r.set_scene(std::make_shared<DeviceScene>(test::shared_device(), s));
+  const nlohmann::json plan = nlohmann::json::parse(r.plan().json());
+  const std::string why = effect(plan, "sh")["reason"];
+  EXPECT_NE(why.find("path traced"), std::string::npos) << why;
+  EXPECT_NE(why.find("cache_max_g 0.99 lowered"), std::string::npos) << why;
+  EXPECT_NE(effect(plan, "ms")["method"].get<std::string>().find("path traced"), std::string::npos);
+  r.set_int("sh_order", 3);
+  const std::string why3 = effect(nlohmann::json::parse(r.plan().json()), "sh")["reason"];
+  EXPECT_NE(why3.find("order-3 records resolve"), std::string::npos) << why3;
+}
+
 TEST(Planner, NoMediaNoCaches) {
   auto scene = load("plan_no_media");
   const Result run = render(scene, "rc");

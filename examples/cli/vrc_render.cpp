@@ -401,6 +401,17 @@ std::vector<std::string> scene_warnings(const nlohmann::json& scene, float fov_d
 
 void warn(const std::string& message) { std::fprintf(stderr, "%s: warning: %s\n", kProgram, message.c_str()); }
 
+// Adds the library's warnings about the committed scene (vrcGetSceneWarnings) to `out`, each once.
+void append_scene_warnings(const Handles& h, std::vector<std::string>& out) {
+  const char* text = vrcGetSceneWarnings(h.scene);
+  if (!text) fail_vrc(h.device, "reading the scene's warnings");
+  const nlohmann::json list = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!list.is_array()) return;
+  for (const auto& w : list)
+    if (w.is_string() && std::find(out.begin(), out.end(), w.get<std::string>()) == out.end())
+      out.push_back(w.get<std::string>());
+}
+
 // --size WxH, or --width / --height (one of them keeps the scene's aspect ratio): the resolution to
 // render at, given the scene's; {0, 0} keeps the scene's.
 std::pair<int, int> resolution(const Args& args, int scene_w, int scene_h) {
@@ -504,6 +515,7 @@ int render(const Args& args, ProgressBar& progress) {
     warnings = scene_warnings(scene_json, fov, w);
   }
   check(vrcCommitScene(h.scene), h.device, "committing the scene");
+  append_scene_warnings(h, warnings);
 
   h.renderer = vrcNewRenderer(h.device, args.integrator.c_str());
   if (!h.renderer) fail_vrc(h.device, "creating the renderer");
@@ -578,6 +590,9 @@ int render(const Args& args, ProgressBar& progress) {
     check(vrcSceneLoadFileFrame(h.scene, args.scene.c_str(), frame), h.device, "loading the frame");
     resize_camera(h, args);
     check(vrcCommitScene(h.scene), h.device, "committing the frame");
+    const size_t printed = warnings.size();
+    append_scene_warnings(h, warnings);
+    for (size_t i = printed; i < warnings.size(); ++i) warn(warnings[i]);
     check(vrcSetRendererScene(h.renderer, h.scene), h.device, "setting the frame");
   }
   // An animation writes one image per frame: OUT_0007.exr (or OUT's own %d pattern).

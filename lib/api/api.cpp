@@ -7,6 +7,7 @@
 #include <new>
 #include <string>
 #include <unordered_map>
+#include <nlohmann/json.hpp>
 
 #include "api/call.h"
 #include "core/error.h"
@@ -327,8 +328,20 @@ VRC_API VRCError vrcCommitScene(VRCScene scene) {
     std::lock_guard<std::mutex> lock(s->mutex);
     // Built aside: if validation or the upload fails, the previous committed state stays.
     auto committed = std::make_shared<DeviceScene>(s->device->device, s->scene);
+    nlohmann::json warnings = nlohmann::json::array();
+    for (const std::string& w : committed->warnings) warnings.push_back(w);
+    s->warnings_json = warnings.dump();
     s->committed = std::move(committed);
     s->dirty = false;
+  });
+}
+
+VRC_API const char* vrcGetSceneWarnings(VRCScene scene) {
+  return guard_value(__func__, static_cast<const char*>(nullptr), [&](Call& call) {
+    VRCSceneImpl* s = get_scene(call, scene);
+    std::lock_guard<std::mutex> lock(s->mutex);
+    if (!s->committed) fail(VRC_ERROR_INVALID_OPERATION, "the scene has not been committed (call vrcCommitScene)");
+    return s->warnings_json.c_str();
   });
 }
 

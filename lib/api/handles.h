@@ -57,6 +57,7 @@ struct VRCSceneImpl : vrc::api::HandleBase {
   vrc::Scene scene;
   std::shared_ptr<const vrc::DeviceScene> committed;  // the state of the last successful commit
   bool dirty = false;  // edited since the last commit (an uncommitted scene also has committed == null)
+  std::string warnings_json = "[]";  // the last commit's warnings (vrcGetSceneWarnings)
 };
 
 struct VRCRendererImpl : vrc::api::HandleBase {

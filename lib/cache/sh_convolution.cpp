@@ -41,6 +41,13 @@ int default_sh_order(float max_abs_g, float tolerance) {
   return order;
 }
 
+double cacheable_max_g(double cache_max_g, int sh_option, double tolerance) {
+  if (sh_option < 0) return cache_max_g;
+  const int order = sh_option > 0 ? sh_option : ShConvolution::kMaxOrder;
+  const double resolved = std::pow(std::pow(tolerance, 2.0 / 3.0), 1.0 / double(order + 1));
+  return std::min(cache_max_g, resolved);
+}
+
 float max_cached_anisotropy(const std::vector<float>& g, float cache_max_g) {
   float best = 0.0f;
   for (float gi : g)

@@ -48,5 +48,11 @@ float max_cached_anisotropy(const std::vector<float>& g, float cache_max_g);
 // else sh_order when given (> 0), else default_sh_order. The renderer and the planner's report
 // both take it from here.
 int rc_sh_order(float max_cached_anisotropy, int sh_option, float tolerance);
+// The largest |g| rc caches: cache_max_g, lowered to what records resolve within the tolerance,
+// |g|^(L+1) <= tolerance^(2/3) (default_sh_order's bound) for the order in use: sh_option when
+// given, else the largest. Beyond it, records truncate the phase lobe visibly (g = 0.95 cached at
+// order 8 read +4.6 % against pt, at orders 1 and 3 -9 %), so such media are path traced.
+// sh_option = -1 (RGB records by request) keeps cache_max_g.
+double cacheable_max_g(double cache_max_g, int sh_option, double tolerance);
 
 }  // namespace vrc

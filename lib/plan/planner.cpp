@@ -422,12 +422,21 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     e.numbers["cache_max_g"] = cache_max_g;
     e.numbers["sh_order"] = order;
     e.reason = !media ? "no media: no medium records"
-               : anisotropy <= 0.0f ? "g = 0: isotropic, direction-free RGB records"
+               : anisotropy <= 0.0f ? (max_cached_g > 0.0 || !path_traced_medium
+                                           ? "g = 0: isotropic, direction-free RGB records"
+                                           : "no cached medium is anisotropic: direction-free RGB records")
                : order > 0 ? "anisotropic cached media (|g| up to " + num(anisotropy) +
                                  "): spherical-harmonic records of order " + std::to_string(order) +
                                  ", read toward each query's direction"
                            : "sh_order = -1: RGB records for the camera direction in anisotropic media";
-    if (path_traced_medium) e.reason += "; |g| > cache_max_g path traced";
+    if (path_traced_medium) {
+      e.reason += "; |g| > " + num(cache_max_g) + " path traced";
+      const double asked = option("cache_max_g", cache_max_g);
+      if (cache_max_g < asked)
+        e.reason += " (cache_max_g " + num(asked) + " lowered: " +
+                    (rco.sh_order > 0 ? "order-" + std::to_string(rco.sh_order) : "the largest, order-" + std::to_string(ShConvolution::kMaxOrder) + ",") +
+                    " records resolve |g| <= " + num(cache_max_g) + " at tolerance " + num(rco.tolerance) + ")";
+    }
     plan.effects.push_back(e);
   }
   if (pilot.pixels > 0) {

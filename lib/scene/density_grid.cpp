@@ -38,9 +38,10 @@ void init_openvdb() {
   });
 }
 
-// Blocks of at most this many per axis: a 4096-voxel-wide grid gets 32-voxel blocks, a 256-voxel
-// one 8-voxel blocks (the NanoVDB leaf size), so the majorant grid stays small for any extent.
-constexpr int kMaxBlocksPerAxis = 128;
+// The finest majorant level has blocks of the smallest power-of-two edge that keeps it within this
+// many blocks (8 MB on the host); the pyramid above it stops at 64-voxel blocks.
+constexpr size_t kMaxFineBlocks = size_t(1) << 21;
+constexpr int kCoarsestBlock = 64;
 
 // The smallest voxel edge of a caller's array: OpenVDB's scale map needs |s^3| >= 3e-15.
 constexpr float kMinVoxelSize = 1.5e-5f;
@@ -88,23 +89,46 @@ Affine inverse(const Affine& a, const std::string& label) {
   return out;
 }
 
-// Splats value v over every block whose samples can read the index box [lo, hi] (inclusive): a
-// sample at position p reads voxels floor(p) and floor(p) + 1, so voxel v feeds cells v - 1 and v.
-void splat(DensityGrid& g, const openvdb::Coord& lo, const openvdb::Coord& hi, float v) {
+// Splats value v over every block of `level` whose samples can read the index box [lo, hi]
+// (inclusive): a sample at position p reads voxels floor(p) and floor(p) + 1, so voxel v feeds
+// cells v - 1 and v.
+void splat(MajorantLevel& level, const openvdb::Coord& lo, const openvdb::Coord& hi, float v) {
   int b0[3], b1[3];
   for (int a = 0; a < 3; ++a) {
-    const int l = std::max(lo[a] - 1 - g.block_origin[a], 0);
-    const int h = std::min(hi[a] - g.block_origin[a], g.block_dims[a] * g.block - 1);
+    const int l = std::max(lo[a] - 1 - level.origin[a], 0);
+    const int h = std::min(hi[a] - level.origin[a], level.dims[a] * level.block - 1);
     if (l > h) return;
-    b0[a] = l / g.block;
-    b1[a] = h / g.block;
+    b0[a] = l / level.block;
+    b1[a] = h / level.block;
   }
   for (int z = b0[2]; z <= b1[2]; ++z)
     for (int y = b0[1]; y <= b1[1]; ++y)
       for (int x = b0[0]; x <= b1[0]; ++x) {
-        float& m = g.block_max[size_t(x) + size_t(g.block_dims[0]) * (size_t(y) + size_t(g.block_dims[1]) * z)];
+        float& m = level.max[size_t(x) + size_t(level.dims[0]) * (size_t(y) + size_t(level.dims[1]) * z)];
         m = std::max(m, v);
       }
+}
+
+// Adds dv times the share of each block of `level` that the index box [lo, hi] (inclusive) fills
+// to the block's mean.
+void add_to_mean(MajorantLevel& level, const openvdb::Coord& lo, const openvdb::Coord& hi, float dv) {
+  int b0[3], b1[3], l[3], h[3];
+  for (int a = 0; a < 3; ++a) {
+    l[a] = std::max(lo[a] - level.origin[a], 0);
+    h[a] = std::min(hi[a] - level.origin[a], level.dims[a] * level.block - 1);
+    if (l[a] > h[a]) return;
+    b0[a] = l[a] / level.block;
+    b1[a] = h[a] / level.block;
+  }
+  const double volume = double(level.block) * level.block * level.block;
+  auto overlap = [&](int a, int b) {
+    return double(std::min(h[a], (b + 1) * level.block - 1) - std::max(l[a], b * level.block) + 1);
+  };
+  for (int z = b0[2]; z <= b1[2]; ++z)
+    for (int y = b0[1]; y <= b1[1]; ++y)
+      for (int x = b0[0]; x <= b1[0]; ++x)
+        level.mean[size_t(x) + size_t(level.dims[0]) * (size_t(y) + size_t(level.dims[1]) * z)] +=
+            float(double(dv) * overlap(0, x) * overlap(1, y) * overlap(2, z) / volume);
 }
 
 // Validates `grid` and builds the device layout. `dense_box`: the boundary for a caller's array
@@ -145,27 +169,33 @@ std::shared_ptr<const DensityGrid> build(openvdb::FloatGrid& grid, const std::st
   openvdb::CoordBBox extent = active;
   grid.tree().evalLeafBoundingBox(extent);
   extent.expand(active);
-  int widest = 0;
-  for (int a = 0; a < 3; ++a) widest = std::max(widest, extent.max()[a] - extent.min()[a] + 3);
-  g->block = 8 * std::max(1, (widest + 8 * kMaxBlocksPerAxis - 1) / (8 * kMaxBlocksPerAxis));
-  for (int a = 0; a < 3; ++a) {
-    g->block_origin[a] = extent.min()[a] - 1;
-    g->block_dims[a] = (extent.max()[a] + 2 - g->block_origin[a] + g->block - 1) / g->block;
+  MajorantLevel fine;
+  fine.block = 1;
+  for (;;) {
+    size_t cells = 1;
+    for (int a = 0; a < 3; ++a) {
+      fine.origin[a] = extent.min()[a] - 1;
+      fine.dims[a] = (extent.max()[a] + 2 - fine.origin[a] + fine.block - 1) / fine.block;
+      cells *= size_t(fine.dims[a]);
+    }
+    if (cells <= kMaxFineBlocks) break;
+    fine.block *= 2;
   }
-  g->block_max.assign(size_t(g->block_dims[0]) * g->block_dims[1] * g->block_dims[2], g->background);
+  for (int a = 0; a < 3; ++a) fine.span[a] = fine.dims[a] * fine.block;
+  fine.max.assign(size_t(fine.dims[0]) * fine.dims[1] * fine.dims[2], g->background);
+  fine.mean.assign(fine.max.size(), g->background);
   float vmax = g->background;
   for (auto it = grid.cbeginValueAll(); it; ++it) {
     const float v = *it;
     vmax = std::max(vmax, v);
-    if (v <= g->background) continue;
-    if (it.isVoxelValue()) {
-      splat(*g, it.getCoord(), it.getCoord(), v);
-    } else {
-      openvdb::CoordBBox box;
-      it.getBoundingBox(box);
-      splat(*g, box.min(), box.max(), v);
-    }
+    openvdb::CoordBBox box(it.getCoord(), it.getCoord());
+    if (!it.isVoxelValue()) it.getBoundingBox(box);
+    if (v == g->background) continue;
+    if (v > g->background) splat(fine, box.min(), box.max(), v);
+    add_to_mean(fine, box.min(), box.max(), v - g->background);
   }
+  g->majorants.push_back(std::move(fine));
+  add_coarser_majorant_levels(g->majorants, std::max(kCoarsestBlock, g->majorants.front().block));
   g->max_value = vmax;
 
   auto handle = nanovdb::openToNanoVDB(grid);

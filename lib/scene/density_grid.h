@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 #include "math/vec3.h"
+#include "scene/majorant_levels.h"
 
 namespace vrc {
 
@@ -29,16 +30,13 @@ struct DensityGrid {
   float background = 0.0f;
   float max_value = 0.0f;         // over every voxel and tile (and the background)
   size_t active_voxels = 0;
-  // Majorants: block (x, y, z) covers index positions block_origin + B * [x, x + 1) (per axis);
-  // positions outside every block read only background.
-  int block = 8;                  // B, voxels per block edge
-  std::array<int, 3> block_origin{};
-  std::array<int, 3> block_dims{};
-  std::vector<float> block_max;   // x fastest
+  // Majorants at several block sizes, finest first (scene/majorant_levels.h): each medium tracks
+  // against the level of least expected cost for its extinction.
+  std::vector<MajorantLevel> majorants;
   // The smallest world-space voxel edge (the deterministic quadratures' step scale).
   float min_voxel_world = 1.0f;
 
-  size_t device_bytes() const { return nanovdb.size() + block_max.size() * sizeof(float); }
+  size_t device_bytes() const { return nanovdb.size() + majorants.front().max.size() * sizeof(float); }
 };
 
 // The user's placement applied after the grid's own transform: world = scale * p + translate.

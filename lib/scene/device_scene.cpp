@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string>
 #include "core/error.h"
 #include "geometry/device_bvh.h"
 #include "geometry/host_ray.h"
@@ -207,7 +208,7 @@ void DeviceScene::build_light_volumes() {
 }
 
 // Appends grid g to the grid buffer and points medium d at it.
-void DeviceScene::add_grid(vrc_medium& d, const DensityGrid& g) {
+void DeviceScene::add_grid(vrc_medium& d, const DensityGrid& g, const std::string& label) {
   auto append = [&](const void* data, size_t bytes) {
     const size_t at = (grids.size() + 31) / 32 * 32;  // NanoVDB's alignment
     if (at + bytes > size_t(std::numeric_limits<int>::max()))
@@ -218,12 +219,18 @@ void DeviceScene::add_grid(vrc_medium& d, const DensityGrid& g) {
   };
   d.kind = VRC_MEDIUM_GRID;
   d.grid = append(g.nanovdb.data(), g.nanovdb.size());
-  d.majorants = append(g.block_max.data(), g.block_max.size() * sizeof(float));
+  // The majorant level of least expected tracking cost for this medium's extinction.
+  const float sigma_t_max = std::max({d.sigma_t.s[0], d.sigma_t.s[1], d.sigma_t.s[2]});
+  const MajorantLevel& level = g.majorants[choose_majorant_level(g.majorants, sigma_t_max, g.min_voxel_world)];
+  d.majorants = append(level.max.data(), level.max.size() * sizeof(float));
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) d.to_index[r].s[c] = g.world_to_index[size_t(4 * r + c)];
-  d.block_origin = f4(vec3(float(g.block_origin[0]), float(g.block_origin[1]), float(g.block_origin[2])),
-                      1.0f / float(g.block));
-  for (int a = 0; a < 3; ++a) d.block_dims[a] = g.block_dims[size_t(a)];
+  d.block_origin = f4(vec3(float(level.origin[0]), float(level.origin[1]), float(level.origin[2])),
+                      1.0f / float(level.block));
+  for (int a = 0; a < 3; ++a) d.block_dims[a] = level.dims[size_t(a)];
+  const std::string warning =
+      majorant_warning(level, sigma_t_max, g.min_voxel_world, g.max_value, label + " (" + g.label + ")");
+  if (!warning.empty()) warnings.push_back(warning);
   d.block_dims[3] = 0;
   d.background = g.background;
   d.step = 0.5f * g.min_voxel_world;
@@ -245,7 +252,7 @@ void DeviceScene::build_media() {
     d.kind = VRC_MEDIUM_HOMOGENEOUS;
     d.parent = -1;
     d.grid = d.majorants = -1;
-    if (m.density) add_grid(d, *m.density);
+    if (m.density) add_grid(d, *m.density, "media[" + std::to_string(i) + "]");
     media.push_back(d);
     bounds[i] = mesh_bounds(scene_.meshes[m.boundary]);
     const dvec3 e = bounds[i].hi - bounds[i].lo;

@@ -58,12 +58,16 @@ class DeviceScene {
   // scene without grids holds one empty block (OpenCL has no empty buffers).
   std::vector<uint8_t> grids;
 
+  // Lines worth a user's attention that do not stop the scene (e.g. a density spike that makes
+  // tracking slow), each naming what it is about; vrcGetSceneWarnings returns them.
+  std::vector<std::string> warnings;
+
   Buffer triangles_buf, bvh_buf, materials_buf, media_buf, lights_buf, grids_buf;
 
  private:
   void build_triangles();
   void build_media();
-  void add_grid(vrc_medium& d, const DensityGrid& g);
+  void add_grid(vrc_medium& d, const DensityGrid& g, const std::string& label);  // after d.sigma_t
   void build_lights();
   void build_light_volumes();  // after build_media and build_lights (scene/light_volumes.h)
   void build_bvh();

@@ -290,6 +290,13 @@ class Scene(_Owned):
         _check(lib.vrcCommitScene(self.handle), self.device.handle)
         return self
 
+    def warnings(self):
+        """The last commit's warnings (vrcGetSceneWarnings): a list of one-line strings."""
+        s = lib.vrcGetSceneWarnings(self.handle)
+        if s is None:
+            _raise_last(self.device.handle)
+        return json.loads(s.decode())
+
     def in_scattering(self, points, directions=None, components=COMPONENT_ALL, samples=64, seed=0, gradient=False):
         """In-scattered radiance (n, 3) at points (n, 3) of the committed scene, and with gradient=True
         its gradient (n, 3 channels, 3 axes) too (vrcQueryInScattering)."""

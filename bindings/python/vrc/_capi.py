@@ -69,6 +69,7 @@ _SIGNATURES = {
     "vrcSceneSetCamera": (ctypes.c_int, [Handle, c_float_p, c_float_p, c_float_p, ctypes.c_float, ctypes.c_int,
                                          ctypes.c_int]),
     "vrcCommitScene": (ctypes.c_int, [Handle]),
+    "vrcGetSceneWarnings": (ctypes.c_char_p, [Handle]),
     "vrcQueryInScattering": (ctypes.c_int, [Handle, c_float_p, c_float_p, ctypes.c_size_t, ctypes.c_uint,
                                             ctypes.c_int, ctypes.c_uint, c_float_p, c_float_p]),
     "vrcQueryInScatteringCL": (ctypes.c_int, [Handle, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
