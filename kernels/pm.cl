@@ -6,8 +6,9 @@
  * with one RGB channel chosen uniformly and the pdf averaged over the channels, index-matched
  * boundaries, diffuse surfaces with cosine-weighted continuation, Russian roulette on the
  * throughput. A photon is recorded where the walk interacts after at least one earlier interaction:
- *  - at a medium scattering vertex: its power (the emitted power over the photon count times the
- *    walk's throughput after the vertex's sigma_s / pdf factor) and its travel direction;
+ *  - at a medium scattering vertex: its fluence weight (the emitted power over the photon count
+ *    times the walk's throughput up to the vertex's 1 / pdf, before its sigma_s) and its travel
+ *    direction;
  *  - at a diffuse surface it arrives at: its power before the albedo, its travel direction and the
  *    surface normal on the side it arrives from.
  * Light that reaches a point straight from its emitter is not recorded: "pm" evaluates it directly
@@ -128,12 +129,17 @@ VRC_FN int vrc_pm_trace(const vrc_scene* s, int i, uint seed, float scale, int m
       } else {
         vrc_free_flight f = vrc_sample_free_flight(s, medium, o, d, hit.t, &rng);
         if (f.scatter) {
-          beta *= f.tr * f.sigma_s / f.pdf;
+          /* The photon records its fluence weight, its power over sigma_s at its own point: the
+           * estimate then averages the fluence over the ball, which is smooth, instead of the
+           * scattered power, which jumps with a grid's density (x's sigma_s against the ball's
+           * photons' read +69 % at the edge of a sigma_t 5000 smoke). */
+          float3 fluence = beta * f.tr / f.pdf;
+          beta = fluence * f.sigma_s;
           o += f.t * d;
           if (depth > 0) {
             if (out) {
               out[stored].position = (float4)(o, (float)medium);
-              out[stored].power = (float4)(power * beta, 0.0f);
+              out[stored].power = (float4)(power * fluence, 0.0f);
               out[stored].direction = (float4)(d, 0.0f);
               out[stored].normal = (float4)(0.0f);
             }

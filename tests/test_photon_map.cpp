@@ -69,6 +69,28 @@ TEST(PhotonMap, AgreesWithMitsubaAndConvergesWithThePhotonCount) {
   }
 }
 
+// Issue 30, item 4: in a sigma_t 5000 smoke (albedo 0.99) the camera's first collisions sit in the
+// thin fringe, the ball's photons in the dense core behind it. Dividing their scattered power by
+// sigma_s at the query read +83 % against pt (0.262 against 0.143 at 32^2); the photons now carry
+// fluence (power over their own sigma_s) and read -10 %, the thick-media skin bias
+// docs/robustness.md describes.
+TEST(PhotonMap, ADenseGridIsNotReadBrightAtItsFringe) {
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/smoke_point.json");
+  s.camera.width = s.camera.height = 32;
+  s.media[0].sigma_t = vec3(5000.0f);
+  s.media[0].albedo = vec3(0.99f);
+  auto scene = std::make_shared<DeviceScene>(test::shared_device(), s);
+  Renderer pt(test::shared_device(), "pt");
+  pt.set_int("spp", 32);
+  pt.set_scene(scene);
+  pt.render();
+  const double pm = mean(render_pm(scene, 1 << 18)), ref = mean(pt.framebuffer());
+  std::cout << "[ pm/pt ] sigma_t 5000 smoke: " << pm / ref << "\n";
+  EXPECT_LT(pm / ref, 1.05);
+  EXPECT_GT(pm / ref, 0.8);
+}
+
 TEST(PhotonMap, SameSeedSameImageAndBlackWithoutLights) {
   auto scene = test_scene("spot_fog_floor");
   const std::vector<float> a = render_pm(scene, 1 << 14, 5), b = render_pm(scene, 1 << 14, 5);

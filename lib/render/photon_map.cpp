@@ -181,9 +181,9 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   for (size_t i = 0; i < maps.surface.size(); ++i) surface_grid.insert(uint32_t(i), maps.surface[i].position, r_surface);
 
   // In-scattered radiance at a march point x toward the eye (direction -d of travel d):
-  //   L(x, -d) = sum over volume photons p within r of p(d . -w_p) Phi_p / (sigma_s(x) 4/3 pi r^3),
-  // photons of x's medium only; Phi_p already carries sigma_s (kernels/pm.cl), which the march
-  // weight multiplies back.
+  //   L(x, -d) = sum over volume photons p within r of p(d . -w_p) Phi_p / (sigma_s(p) 4/3 pi r^3),
+  // photons of x's medium only; the photons carry Phi_p / sigma_s(p) (kernels/pm.cl): the ball
+  // averages the fluence, and the march weight multiplies by sigma_s(x).
   std::vector<vec3> in_scattered(march.size(), vec3(0.0f));
   const double ball = 4.0 / 3.0 * M_PI * double(r_volume) * r_volume * r_volume;
   tbb::parallel_for(size_t(0), march.size(), [&](size_t i) {
@@ -197,11 +197,7 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
         sum = sum + p.power * float(fp64::vrc_hg_eval(-double(dot(m.direction, p.direction)), double(med.g)));
       return true;
     });
-    // sigma_s at the query (a grid medium's varies; the march weight carries the same factor).
-    const vec3 sigma_s = v3(med.sigma_s) * (med.kind == VRC_MEDIUM_GRID
-                                                 ? sample_density(*scene.scene().media[size_t(m.medium)].density, m.position)
-                                                 : 1.0f);
-    for (int c = 0; c < 3; ++c) in_scattered[i][c] = sigma_s[c] > 0 ? float(sum[c] / (double(sigma_s[c]) * ball)) : 0.0f;
+    for (int c = 0; c < 3; ++c) in_scattered[i][c] = float(sum[c] / ball);
   });
   // Reflected radiance at a first surface point, divided by its albedo (the point's weight holds
   // it): E / pi with the irradiance E = sum over surface photons on the same side of the same

@@ -320,14 +320,24 @@ TEST(HardCases, TheSameSeedGivesTheSameBits) {
   }
 }
 
-TEST(HardCases, SphericalHarmonicsOfOrderEightAtG0Point95) {
-  // The SH records' extreme: order 8 (81 coefficients per channel) in fog with g = 0.95, cached
-  // (cache_max_g raised above it) rather than path traced. Band energies of the HG kernel fall as
-  // g^l, so the truncation and the window carry most of the work here: finite, and within 10 % of pt.
-  const Scene s = fog_stage(vec3(0.6f), vec3(0.9f), 0.95f, {point_light(vec3(0.4f, 1.2f, -0.6f), vec3(4))});
-  const Image rc = render(s, "rc", 4, {{"sh_order", 8}, {"cache_max_g", 0.99}});
+TEST(HardCases, SphericalHarmonicsOfOrderEightAtTheirLimit) {
+  // The SH records' extreme: order 8 (81 coefficients per channel) at g = 0.8, the most anisotropic
+  // medium order-8 records resolve within the default tolerance (cache/sh_convolution.h,
+  // cacheable_max_g). Band energies of the HG kernel fall as g^l, so the truncation and the window
+  // carry most of the work here: finite, and within 10 % of pt.
+  const Light light = point_light(vec3(0.4f, 1.2f, -0.6f), vec3(4));
+  const Scene s = fog_stage(vec3(0.6f), vec3(0.9f), 0.8f, {light});
+  const Image rc = render(s, "rc", 4, {{"sh_order", 8}});
   EXPECT_EQ(rc.stats["sh_order"], 8);
   const double pt = render(s, "pt", 256).mean();
   ASSERT_GT(pt, 0.0);
-  expect_ratio(rc.mean() / pt, 0.1, "sh order 8, g 0.95: rc / pt");
+  expect_ratio(rc.mean() / pt, 0.1, "sh order 8, g 0.8: rc / pt");
+  // g = 0.95 with cache_max_g raised to 0.99: cached at order 8 it read +4.6 % (at orders 1 and 3
+  // -9 %); beyond what the records resolve, it is path traced whatever cache_max_g asks.
+  const Scene f = fog_stage(vec3(0.6f), vec3(0.9f), 0.95f, {light});
+  const Image rcf = render(f, "rc", 4, {{"sh_order", 8}, {"cache_max_g", 0.99}});
+  EXPECT_EQ(rcf.stats["sh_order"], 0);
+  const double ptf = render(f, "pt", 256).mean();
+  ASSERT_GT(ptf, 0.0);
+  expect_ratio(rcf.mean() / ptf, 0.08, "g 0.95 asked cached, path traced: rc / pt");
 }
