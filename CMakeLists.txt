@@ -33,6 +33,8 @@ find_package(OpenEXR REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(PNG REQUIRED)
+# Mitsuba 3 XML scenes (lib/scene/mitsuba_loader.cpp): Debian's libtinyxml2-dev, which keeps line numbers.
+find_package(tinyxml2 REQUIRED)
 # OpenVDB reads .vdb files; NanoVDB (headers only) turns a grid into the flat buffer the kernels
 # read (kernels/device/nanovdb.h, over the layout in kernels/shared/nanovdb_layout.h).
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_INSTALL_FULL_LIBDIR}/cmake/OpenVDB /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
@@ -63,7 +65,7 @@ target_include_directories(vrc_objects
 target_compile_definitions(vrc_objects PUBLIC CL_TARGET_OPENCL_VERSION=120
   PRIVATE VRC_BUILDING_LIBRARY VRC_VERSION_STRING="${PROJECT_VERSION}")
 target_compile_options(vrc_objects PRIVATE -Wall -Wextra -Wno-unused-parameter)
-set(VRC_DEPS OpenCL::OpenCL embree OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json PNG::PNG OpenVDB::openvdb)
+set(VRC_DEPS OpenCL::OpenCL embree OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json PNG::PNG OpenVDB::openvdb tinyxml2::tinyxml2)
 target_link_libraries(vrc_objects PUBLIC ${VRC_DEPS})
 set_target_properties(vrc_objects PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 

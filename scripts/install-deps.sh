@@ -9,6 +9,7 @@ PACKAGES=(
   pocl-opencl-icd ocl-icd-opencl-dev opencl-headers clinfo
   libembree-dev libopenvdb-dev libnanovdb-dev libboost-dev libboost-iostreams-dev libopenexr-dev libtbb-dev
   libgtest-dev nlohmann-json3-dev libcli11-dev libpng-dev
+  libtinyxml2-dev  # Mitsuba 3 XML scenes (lib/scene/mitsuba_loader.cpp)
   python3 python3-venv python3-pip python3-numpy python3-pytest python3-pyopencl
   python3-matplotlib python3-distributed  # examples/python: the error plot (Agg), frames on Dask
   clang libclang-rt-14-dev  # libFuzzer, for scripts/fuzz.sh

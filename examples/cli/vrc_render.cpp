@@ -681,7 +681,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Renders a vrc JSON scene (docs/scene-format.md) to an EXR (linear) and a PNG beside it (8-bit sRGB, "
                "clamped to [0,1] after --exposure).",
                kProgram};
-  app.add_option("scene", args.scene, "scene file (JSON)");
+  app.add_option("scene", args.scene, "scene file (JSON, or Mitsuba 3 XML: a name ending in .xml)");
   app.add_option("-o,--output", args.output, "output image (.exr); a PNG with the same name is written too");
   app.add_option("--frames", args.frames,
                  "an animated scene's frames to render, F or F:L (default: all); each to OUT_%04d.exr or OUT's own %d");

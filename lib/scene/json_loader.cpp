@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cstdio>
@@ -660,7 +661,14 @@ void load_scene_json(Scene& scene, const std::string& json_text, const std::stri
 void load_scene_file(Scene& scene, const std::string& path, int frame) {
   const std::string text = scene_detail::read_text_file(path, "scene file", scene_detail::kMaxSceneFileBytes);
   const std::string base_dir = std::filesystem::path(path).parent_path().string();
+  std::string extension = std::filesystem::path(path).extension().string();
+  for (char& c : extension) c = char(std::tolower(static_cast<unsigned char>(c)));
   try {
+    if (extension == ".xml") {
+      if (frame != 0) bad_value("scene", "frame " + std::to_string(frame) + " asked of a Mitsuba scene (a still scene)");
+      load_scene_mitsuba(scene, text, path);
+      return;
+    }
     load_scene_json(scene, text, base_dir, frame);
   } catch (const Error& e) {
     fail(e.code, "scene file " + squote(path) + ": " + e.what());

@@ -80,12 +80,24 @@ struct Scene {
 Mesh make_rectangle(const vec3& center, const vec3& half_u, const vec3& half_v);
 Mesh make_box(const vec3& min_corner, const vec3& max_corner);
 Mesh make_sphere(const vec3& center, float radius, int segments = 48);
+// A disk in the plane z = center.z, facing +z, as a fan of `segments` triangles (Mitsuba's `disk`).
+Mesh make_disk(const vec3& center, float radius, int segments = 96);
 // The default boundary of a grid medium: the box of its cells (DensityGrid::bound_lo/hi), in world space.
 Mesh grid_box(const DensityGrid& g);
 // Triangulated OBJ ('v' and 'f' records, polygons fanned). Throws VRC_ERROR_IO / VRC_ERROR_PARSE.
 Mesh load_obj(const std::string& path);
 // The same from the file's text; `path` names it in messages and gives the mesh its name.
 Mesh parse_obj(const std::string& data, const std::string& path);
+
+// Triangulated PLY (ASCII or binary; vertex x, y, z and the faces' vertex_indices, polygons fanned;
+// lib/scene/ply.cpp). Throws VRC_ERROR_IO / VRC_ERROR_PARSE naming the file.
+Mesh load_ply(const std::string& path);
+Mesh parse_ply(const std::string& data, const std::string& path);
+
+// Adds the contents of a Mitsuba 3 XML scene (docs/scene-format.md, "Mitsuba 3 scenes") to `scene`;
+// what vrc cannot represent is refused naming the element and its line. `path` names the file in
+// messages and resolves relative paths and includes. On throw, `scene` is unchanged.
+void load_scene_mitsuba(Scene& scene, const std::string& xml_text, const std::string& path);
 
 // Adds the contents of a JSON scene (docs/scene-format.md) to `scene`. Relative paths resolve
 // against base_dir. Throws vrc::Error (VRC_ERROR_PARSE for malformed JSON or unknown keys,
@@ -94,6 +106,7 @@ Mesh parse_obj(const std::string& data, const std::string& path);
 // `frame`: which frame of an animated scene (its "animation" block, media with density "frames")
 // to load, in [0, frame_count); 0 for a still scene.
 void load_scene_json(Scene& scene, const std::string& json_text, const std::string& base_dir, int frame = 0);
+// A file ending in .xml is read as a Mitsuba 3 scene (a still scene: frame must be 0), any other as JSON.
 void load_scene_file(Scene& scene, const std::string& path, int frame = 0);
 
 }  // namespace vrc

@@ -100,6 +100,24 @@ Mesh make_sphere(const vec3& center, float radius, int segments) {
   return mesh;
 }
 
+Mesh make_disk(const vec3& center, float radius, int segments) {
+  require(all_finite(center), "make_disk: center = " + fmt(center) + " must be finite");
+  require(std::isfinite(radius) && radius > 0.0f, "make_disk: radius = " + fmt(radius) + " must be > 0");
+  require(segments >= 3, "make_disk: segments = " + std::to_string(segments) + " must be >= 3");
+  const double pi = 3.14159265358979323846;
+  Mesh mesh;
+  mesh.name = "disk";
+  mesh.positions.push_back(center);
+  for (int k = 0; k < segments; ++k) {
+    const double phi = 2.0 * pi * k / segments;
+    mesh.positions.push_back(center + radius * vec3(float(std::cos(phi)), float(std::sin(phi)), 0.0f));
+  }
+  // Counter-clockwise seen from +z: the front faces +z.
+  for (int k = 0; k < segments; ++k)
+    add_triangle(mesh, 0, uint32_t(1 + k), uint32_t(1 + (k + 1) % segments));
+  return mesh;
+}
+
 namespace {
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
