@@ -6,6 +6,7 @@ Used as a module (scripts/make_references.py, bench/bench_mitsuba.py) and as a C
     python3 scripts/mitsuba_scene.py SCENE.json --spp 1024 -o out.exr
     python3 scripts/mitsuba_scene.py SCENE.json --print-dict        # the dict, no rendering
     python3 scripts/mitsuba_scene.py --verify-conventions           # numerical convention checks
+    python3 scripts/mitsuba_scene.py SCENE.json --xml out.xml       # a Mitsuba 3 XML file vrc reads back
 
 Mapping (see tests/data/README.md for what was verified and how):
   * integrator volpath, max_depth -1 (unlimited), rr_depth 5, hide_emitters false;
@@ -631,6 +632,136 @@ def to_mitsuba_dict(scene, spp=64, max_depth=-1, rr_depth=5, two_sided=True, see
 
 
 # ---------------------------------------------------------------------------------------------
+# vrc scene -> Mitsuba 3 XML file (needs no Mitsuba): the scene vrc's Mitsuba loader reads back
+# ---------------------------------------------------------------------------------------------
+
+def _xml_vec(v):
+    return ", ".join(repr(float(x)) for x in v)
+
+
+def _xml_rgb(name, c):
+    return f'<rgb name="{name}" value="{_xml_vec(c)}"/>'
+
+
+def _xml_matrix(cols, translation):
+    m = np.eye(4)
+    for j, c in enumerate(cols):
+        m[:3, j] = c
+    m[:3, 3] = translation
+    return '<transform name="to_world"><matrix value="' + " ".join(repr(float(x)) for x in m.reshape(-1)) + '"/></transform>'
+
+
+def _xml_shape_geometry(s, out_dir):
+    t = s["type"]
+    if t == "rectangle":
+        n = _normalize(np.cross(s["u"], s["v"]))
+        return '<shape type="rectangle">' + _xml_matrix([s["u"], s["v"], n], s["center"])
+    if t == "box":
+        c, h = 0.5 * (s["min"] + s["max"]), 0.5 * (s["max"] - s["min"])
+        return (f'<shape type="cube"><transform name="to_world"><scale value="{_xml_vec(h)}"/>'
+                f'<translate value="{_xml_vec(c)}"/></transform>')
+    if t == "sphere":
+        if s.get("segments", 48) != 48:
+            raise SceneError("a sphere with segments != 48 has no Mitsuba XML form vrc reads back the same")
+        return (f'<shape type="sphere"><point name="center" value="{_xml_vec(s["center"])}"/>'
+                f'<float name="radius" value="{float(s["radius"])!r}"/>')
+    sc = np.asarray(s["scale"], dtype=np.float64) * np.ones(3)
+    return (f'<shape type="obj"><string name="filename" value="{os.path.relpath(s["file"], out_dir)}"/>'
+            '<boolean name="face_normals" value="true"/>'
+            f'<transform name="to_world"><scale value="{_xml_vec(sc)}"/><translate value="{_xml_vec(s["translate"])}"/>'
+            '</transform>')
+
+
+def _write_vol(path, data):
+    """A .vol file (version 3, float32) of data shaped (z, y, x) or (z, y, x, channels)."""
+    data = np.asarray(data, dtype="<f4")
+    if data.ndim == 3:
+        data = data[..., None]
+    nz, ny, nx, ch = data.shape
+    with open(path, "wb") as f:
+        f.write(b"VOL" + bytes([3]))
+        f.write(np.array([1, nx, ny, nz, ch], dtype="<i4").tobytes())
+        f.write(np.array([0, 0, 0, 1, 1, 1], dtype="<f4").tobytes())
+        f.write(data.tobytes())
+
+
+def to_mitsuba_xml(scene, out_path, max_depth=-1):
+    """Writes a parsed vrc scene (parse_vrc_scene) as a Mitsuba 3 XML file (grids as .vol files next
+    to it) that Mitsuba renders and that vrc's loader reads back into the same scene: the mapping of
+    to_mitsuba_dict with the diffuse BSDF on emitters (emitter_bsdf=True, which vrc's opaque
+    emitters are), shapes in the JSON loader's order (surfaces, then media boundaries)."""
+    cam, media = scene["camera"], scene["media"]
+    out_dir = os.path.dirname(os.path.abspath(out_path))
+    stem = os.path.splitext(os.path.basename(out_path))[0]
+    L = ['<scene version="3.0.0">',
+         f'  <integrator type="volpath"><integer name="max_depth" value="{int(max_depth)}"/></integrator>']
+    for i, m in enumerate(media):
+        phase = '<phase type="isotropic"/>' if m["g"] == 0 else f'<phase type="hg"><float name="g" value="{float(m["g"])!r}"/></phase>'
+        albedo = _xml_rgb("albedo", m["albedo"])
+        if m["type"] == "heterogeneous":
+            g = m["grid"]
+            st = m["sigma_t"]
+            grey = bool(np.all(st == st[0]))
+            data = g["data"] * st[0] if grey else g["data"][..., None] * st[None, None, None, :]
+            scale = max(float(data.max()), 1e-30)
+            vol = f"{stem}_medium_{i}.vol"
+            _write_vol(os.path.join(out_dir, vol), data / scale)
+            lo, hi = g["lo"], g["hi"]
+            L.append(f'  <medium type="heterogeneous" id="medium_{i}">{albedo}<float name="scale" value="{scale!r}"/>{phase}'
+                     f'<volume type="gridvolume" name="sigma_t"><string name="filename" value="{vol}"/>'
+                     f'<transform name="to_world"><scale value="{_xml_vec(hi - lo)}"/><translate value="{_xml_vec(lo)}"/>'
+                     '</transform></volume></medium>')
+        else:
+            scale = max(1.0, float(np.max(m["sigma_t"])))
+            L.append(f'  <medium type="homogeneous" id="medium_{i}">{_xml_rgb("sigma_t", m["sigma_t"] / scale)}{albedo}'
+                     f'<float name="scale" value="{scale!r}"/>{phase}</medium>')
+    sensor_medium = innermost_medium(media, cam["origin"])
+    L.append('  <sensor type="perspective"><string name="fov_axis" value="x"/>'
+             f'<float name="fov" value="{float(cam["fov"])!r}"/>'
+             f'<float name="near_clip" value="{NEAR_CLIP!r}"/><float name="far_clip" value="{FAR_CLIP!r}"/>'
+             f'<transform name="to_world"><lookat origin="{_xml_vec(cam["origin"])}" target="{_xml_vec(cam["target"])}" '
+             f'up="{_xml_vec(cam["up"])}"/></transform>'
+             + ('' if sensor_medium is None else f'<ref name="medium" id="medium_{sensor_medium}"/>') +
+             f'<film type="hdrfilm"><integer name="width" value="{cam["width"]}"/><integer name="height" value="{cam["height"]}"/>'
+             '<string name="pixel_format" value="rgb"/><string name="component_format" value="float32"/>'
+             '<rfilter type="box"/></film></sensor>')
+    for s in scene["shapes"]:
+        x = _xml_shape_geometry(s, out_dir)
+        x += f'<bsdf type="twosided"><bsdf type="diffuse">{_xml_rgb("reflectance", s["albedo"])}</bsdf></bsdf>'
+        if np.any(s["emission"] > 0):
+            x += f'<emitter type="area">{_xml_rgb("radiance", s["emission"])}</emitter>'
+        L.append("  " + x + "</shape>")
+    for i, m in enumerate(media):
+        x = _xml_shape_geometry(m["shape"], out_dir) + f'<bsdf type="null"/><ref name="interior" id="medium_{i}"/>'
+        lo, hi = shape_bounds(m["shape"])
+        parent = innermost_medium(media, 0.5 * (lo + hi), exclude=i)
+        if parent is not None and _volume(media[parent]["shape"]) > _volume(m["shape"]):
+            x += f'<ref name="exterior" id="medium_{parent}"/>'
+        L.append("  " + x + "</shape>")
+    for i, l in enumerate(scene["lights"]):
+        t = l["type"]
+        if t == "point":
+            L.append(f'  <emitter type="point"><point name="position" value="{_xml_vec(l["position"])}"/>'
+                     f'{_xml_rgb("intensity", l["intensity"])}</emitter>')
+        elif t == "spot":
+            p, a = l["position"], l["direction"]
+            up = np.array([0.0, 1.0, 0.0]) if abs(a[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+            L.append(f'  <emitter type="spot"><transform name="to_world"><lookat origin="{_xml_vec(p)}" '
+                     f'target="{_xml_vec(p + a)}" up="{_xml_vec(up)}"/></transform>{_xml_rgb("intensity", l["intensity"])}'
+                     f'<float name="cutoff_angle" value="{float(l["cutoff_angle"])!r}"/>'
+                     f'<float name="beam_width" value="{float(l["beam_width"])!r}"/></emitter>')
+        elif t == "directional":
+            L.append(f'  <emitter type="directional"><vector name="direction" value="{_xml_vec(l["direction"])}"/>'
+                     f'{_xml_rgb("irradiance", l["irradiance"])}</emitter>')
+        else:
+            raise SceneError(f"lights[{i}]: Mitsuba 3 has no '{t}' light (I*max(0,cos)); this scene cannot be converted")
+    L.append("</scene>")
+    with open(out_path, "w") as f:
+        f.write("\n".join(L) + "\n")
+    return out_path
+
+
+# ---------------------------------------------------------------------------------------------
 # Rendering
 # ---------------------------------------------------------------------------------------------
 
@@ -1051,6 +1182,8 @@ def main(argv=None):
                     help="old mapping: the diffuse BSDF on the emitting shape itself instead of a null "
                          "BSDF plus an occluder copy behind it (volpath then loses light; see README)")
     ap.add_argument("--print-dict", action="store_true", help="print the Mitsuba dict and exit")
+    ap.add_argument("--xml", metavar="OUT.xml", help="write the scene as a Mitsuba 3 XML file (grids as .vol "
+                    "files beside it) and exit; needs no Mitsuba")
     ap.add_argument("--verify-conventions", action="store_true")
     a = ap.parse_args(argv)
     variant = FALLBACK_VARIANT if a.scalar else a.variant
@@ -1060,6 +1193,10 @@ def main(argv=None):
     if not a.scene:
         ap.error("a scene is required")
     try:
+        if a.xml:
+            to_mitsuba_xml(load_vrc_scene(a.scene), a.xml, max_depth=a.max_depth)
+            print(a.xml)
+            return 0
         if a.print_dict:
             setup_mitsuba(variant)
             d = to_mitsuba_dict(load_vrc_scene(a.scene), spp=a.spp, max_depth=a.max_depth,

@@ -39,6 +39,14 @@ if(TARGET vrc-render)
   set_tests_properties(cli.plan PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 600)
 endif()
 
+if(TARGET vrc-render AND TARGET vrc-smoke)
+  # Mitsuba 3 XML written by scripts/mitsuba_scene.py and read back renders as its JSON (issue 28).
+  add_test(NAME mitsuba.round_trip
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mitsuba_round_trip.sh $<TARGET_FILE:vrc-render> ${PROJECT_SOURCE_DIR}
+                   $<TARGET_FILE:vrc-smoke> $<TARGET_FILE:vrc>)
+  set_tests_properties(mitsuba.round_trip PROPERTIES ENVIRONMENT "${VRC_TEST_ENV}" TIMEOUT 900)
+endif()
+
 if(TARGET vrc-smoke)
   # vrc-smoke's command line: bad outputs and ranges refused in one line, --help's defaults.
   add_test(NAME cli.smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/smoke_cli_tests.sh $<TARGET_FILE:vrc-smoke>)
