@@ -341,6 +341,27 @@ def mitsuba_points(args, scene_json, ref, ref_path, stop_relmse, cap_s, out_dir,
     return [], {}, notes
 
 
+def mitsuba_render_timed(mi, dr, sc, spp, seed, passes, llvm):
+    """The average of `passes` mi.render calls of spp // passes samples (seeds seed, seed + 1, ...) as
+    float64 (H, W, 3), the wall time and the time drjit spent compiling kernels for it (llvm variants
+    with JitFlag.KernelHistory set; 0 otherwise)."""
+    w, h = sc.sensors()[0].film().crop_size()
+    if llvm:
+        dr.kernel_history_clear()
+    t = time.perf_counter()
+    acc = np.zeros((h, w, 3))
+    for k in range(passes):
+        img = mi.render(sc, seed=seed + k, spp=spp // passes)
+        dr.eval(img)
+        dr.sync_thread()
+        acc += np.array(img, dtype=np.float64)[:, :, :3]
+    t = time.perf_counter() - t
+    jit = 0.0
+    if llvm:
+        jit = sum(k.get("codegen_time", 0) + k.get("backend_time", 0) for k in dr.kernel_history()) / 1000
+    return acc / passes, t, jit
+
+
 def mitsuba_worker(a):
     """--mitsuba-worker: loads the scene, renders once untimed (JIT), then 1, 2, 4, ... spp, each
     timed with wall clock minus the JIT compile time drjit reports for it; one JSON line each."""
@@ -358,21 +379,7 @@ def mitsuba_worker(a):
     w, h = parsed["camera"]["width"], parsed["camera"]["height"]
 
     def render(spp, seed):
-        if llvm:
-            dr.kernel_history_clear()
-        passes = ms.default_pass_count(w, h, spp)
-        t = time.perf_counter()
-        acc = np.zeros((h, w, 3))
-        for k in range(passes):
-            img = mi.render(sc, seed=seed + k, spp=spp // passes)
-            dr.eval(img)
-            dr.sync_thread()
-            acc += np.array(img, dtype=np.float64)[:, :, :3]
-        t = time.perf_counter() - t
-        jit = 0.0
-        if llvm:
-            jit = sum(k.get("codegen_time", 0) + k.get("backend_time", 0) for k in dr.kernel_history()) / 1000
-        return acc / passes, t, jit
+        return mitsuba_render_timed(mi, dr, sc, spp, seed, ms.default_pass_count(w, h, spp), llvm)
 
     _, warm, _ = render(1, 77777)
     print(json.dumps({"info": {"load_s": load_s, "warmup_s": warm, "mitsuba_version": mi.__version__,

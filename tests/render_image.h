@@ -1,6 +1,7 @@
 // Rendering a scene in a test: a scene from JSON text at a given size, and one render by integrator
 // name with options by name (ints and floats set by the option's type), with its stats.
 #pragma once
+#include <array>
 #include <map>
 #include <memory>
 #include <string>
@@ -46,6 +47,22 @@ inline Image render(const std::shared_ptr<DeviceScene>& scene, const std::string
   r.set_scene(scene);
   r.render();
   return {r.framebuffer(), nlohmann::json::parse(r.stats_json()), scene->info().width};
+}
+
+// pt's render of `scene` in two independent halves (spp / 2 samples each, seeds seed and seed + 1):
+// their average is the image and their difference its noise, var(average) = relMSE(h0, h1) / 4.
+inline std::array<std::vector<float>, 2> pt_halves(const std::shared_ptr<Device>& device,
+                                                   const std::shared_ptr<DeviceScene>& scene, int spp, int seed) {
+  std::array<std::vector<float>, 2> half;
+  for (int k = 0; k < 2; ++k) {
+    Renderer r(device, "pt");
+    r.set_int("spp", spp / 2);
+    r.set_int("seed", seed + k);
+    r.set_scene(scene);
+    r.render();
+    half[k] = r.framebuffer();
+  }
+  return half;
 }
 
 }  // namespace vrc::test

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include "device/device.h"
 #include "io/image_io.h"
+#include "render_image.h"
 #include "reference/image_metrics.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"
@@ -50,15 +51,7 @@ TEST_P(MitsubaAgreement, PathTracerMatchesMitsubaVolpath) {
   auto scene = std::make_shared<DeviceScene>(device, s);
   ASSERT_EQ(scene->info().width, w);
   ASSERT_EQ(scene->info().height, h);
-  std::vector<float> half[2];
-  for (int k = 0; k < 2; ++k) {
-    Renderer r(device, "pt");
-    r.set_int("spp", c.spp / 2);
-    r.set_int("seed", 1000 + k);
-    r.set_scene(scene);
-    r.render();
-    half[k] = r.framebuffer();
-  }
+  const auto half = test::pt_halves(device, scene, c.spp, 1000);
   std::vector<float> full(ref.size());
   for (size_t i = 0; i < full.size(); ++i) full[i] = 0.5f * (half[0][i] + half[1][i]);
   const double var_full = rel_mse(half[0], half[1]) / 4.0;

@@ -14,33 +14,15 @@
 #include "scene/checks.h"
 #include "scene/mitsuba_vol.h"
 #include "scene/scene.h"
+#include "temp_dir.h"
 
 namespace vrc {
 namespace {
 
 namespace fs = std::filesystem;
 
-class Folder {
- public:
-  Folder() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() / ("vrc_test_mitsuba_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~Folder() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string write(const std::string& name, const std::string& text) const {
-    const fs::path p = path_ / name;
-    std::ofstream(p, std::ios::binary) << text;
-    return p.string();
-  }
-
- private:
-  fs::path path_;
-};
+// f.write(name, text) puts a file in the test's own folder.
+using Folder = test::TempDir;
 
 const char* kSensor = R"(
   <sensor type="perspective">

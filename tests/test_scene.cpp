@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "scene/checks.h"
 #include "scene/scene.h"
+#include "temp_dir.h"
 
 namespace fs = std::filesystem;
 using namespace vrc;
@@ -124,30 +125,7 @@ void expect_outward(const Mesh& m, const vec3& center) {
     EXPECT_GT(dot(tri_normal(m, t), tri_centroid(m, t) - center), 0.0f) << "triangle " << t;
 }
 
-// A fresh folder under the system temp folder, removed at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("vrc_test_scene_" + std::to_string(::getpid()) + "_" + info->test_suite_name() + "_" + info->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-  std::string write(const std::string& name, const std::string& text) const {
-    const fs::path p = path_ / name;
-    std::ofstream(p, std::ios::binary) << text;
-    return p.string();
-  }
-
- private:
-  fs::path path_;
-};
+using test::TempDir;
 
 // A unit quad in z = 0 facing +z, written with negative (relative) indices and v/vt/vn forms.
 const char* const kQuadObj =
