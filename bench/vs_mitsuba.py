@@ -3,10 +3,11 @@
 (volpath as the file says, llvm_ad_rgb) and by vrc's pt and rc, with the time each needs to reach
 the same error and its FLIP there.
 
-    bench/vs-mitsuba SCENE.xml [--reference-spp N] [--cap-s S] [--out DIR]
+    bench/vs-mitsuba SCENE.xml [--reference-spp N | --reference EXR] [--cap-s S] [--out DIR]
 
 The reference is Mitsuba's own render of the file at --reference-spp (in two halves with other
-seeds, whose difference gives its noise). Each renderer then renders 1, 2, 4, ... spp (rc: its spp,
+seeds, whose difference gives its noise), or a render of it given by --reference (the examples'
+are in tests/data/mitsuba_xml/). Each renderer then renders 1, 2, 4, ... spp (rc: its spp,
 default settings otherwise) until its relMSE is below --stop-relmse or one render takes --cap-s.
 relMSE = mean((img - ref)^2 / (ref^2 + 0.01)) minus the reference's own noise; time = Mitsuba's
 wall clock minus its JIT compile time, vrc's integrator time (--stats, planner included). The
@@ -79,6 +80,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scene", help="Mitsuba 3 XML scene")
     ap.add_argument("--reference-spp", type=int, default=4096)
+    ap.add_argument("--reference", default=None,
+                    help="a Mitsuba render of the scene to use instead of rendering one (EXR; its noise is read "
+                         "from NAME_reference.json beside it, relmse_reference, when there)")
     ap.add_argument("--stop-relmse", type=float, default=1e-3)
     ap.add_argument("--cap-s", type=float, default=20.0, help="stop a sweep after a render this long")
     ap.add_argument("--max-spp", type=int, default=2048)
@@ -102,14 +106,22 @@ def main(argv=None):
     llvm = a.variant.startswith("llvm")
     mts = mi.load_file(scene)
     mitsuba_render(mi, dr, mts, 1, 77777, llvm)  # JIT warm-up
-    halves = []
-    for k in range(2):
-        img, t = mitsuba_render(mi, dr, mts, a.reference_spp // 2, 900001 + 1000003 * k, llvm)
-        halves.append(img)
-        log(f"reference half {k + 1}/2: {a.reference_spp // 2} spp, {t:.1f} s")
-    ref = 0.5 * (halves[0] + halves[1])
-    noise = float(np.mean((halves[0] - halves[1]) ** 2 / (ref ** 2 + RELMSE_EPS))) / 4
-    write_exr(os.path.join(out, "mitsuba_reference.exr"), ref)
+    if a.reference:
+        ref = read_exr(a.reference)
+        meta_path = a.reference[:-4] + "_reference.json"
+        meta = json.load(open(meta_path)) if os.path.exists(meta_path) else {}
+        noise = float(meta.get("relmse_reference", 0.0))
+        a.reference_spp = int(meta.get("spp", 0))
+        log(f"reference {a.reference} ({a.reference_spp or '?'} spp, noise relMSE {noise:.2g})")
+    else:
+        halves = []
+        for k in range(2):
+            img, t = mitsuba_render(mi, dr, mts, a.reference_spp // 2, 900001 + 1000003 * k, llvm)
+            halves.append(img)
+            log(f"reference half {k + 1}/2: {a.reference_spp // 2} spp, {t:.1f} s")
+        ref = 0.5 * (halves[0] + halves[1])
+        noise = float(np.mean((halves[0] - halves[1]) ** 2 / (ref ** 2 + RELMSE_EPS))) / 4
+        write_exr(os.path.join(out, "mitsuba_reference.exr"), ref)
 
     seed = [1]
 

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Mitsuba 3 references of the hand-written Mitsuba XML scenes (examples/mitsuba/*.xml): each file
 rendered as it is by Mitsuba 3 (mi.load_file; llvm_ad_rgb) in two halves with their own seeds, to
-tests/data/mitsuba_xml/<name>.exr and <name>_reference.json (mean RGB, the halves' means, spp,
-time, Mitsuba's version), which tests/test_mitsuba_xml_scenes.cpp holds vrc's renders to.
+tests/data/mitsuba_xml/<name>.exr and <name>_reference.json (mean RGB, the halves' means, its
+own relMSE noise, spp, time, Mitsuba's version), which tests/test_mitsuba_xml_scenes.cpp holds vrc's renders to.
 
     py="$(bash scripts/bench-venv.sh)"; "$py" scripts/mitsuba_xml_references.py [--spp N] [NAME ...]
 """
@@ -50,7 +50,9 @@ def main():
                 "mitsuba_version": mi.__version__, "time_s": round(dt, 1), "size": [w, h],
                 "mean_rgb": [float(x) for x in img.reshape(-1, 3).mean(0)],
                 "mean_rgb_half0": [float(x) for x in halves[0].reshape(-1, 3).mean(0)],
-                "mean_rgb_half1": [float(x) for x in halves[1].reshape(-1, 3).mean(0)]}
+                "mean_rgb_half1": [float(x) for x in halves[1].reshape(-1, 3).mean(0)],
+                # The reference's own variance in relMSE: relMSE(half0, half1) / 4 (relMSE with eps 0.01).
+                "relmse_reference": float(np.mean((halves[0] - halves[1]) ** 2 / (img ** 2 + 0.01))) / 4}
         with open(os.path.join(a.out, name + "_reference.json"), "w") as f:
             json.dump(meta, f, indent=1)
         print(json.dumps({"name": name, "mean_rgb": meta["mean_rgb"], "time_s": meta["time_s"]}), flush=True)

@@ -342,6 +342,23 @@ TEST(MitsubaLoader, GridVolumeRgbProportionalChannels) {
   EXPECT_NE(refusal(f, bad).find("not proportional"), std::string::npos);
 }
 
+TEST(MitsubaLoader, GridVolumeVdbThroughVrcsGridPath) {
+  Folder f;
+  const std::string vdb = std::string(VRC_SOURCE_DIR) + "/tests/data/grids/smoke40.vdb";
+  // smoke40.vdb fills [0, 1]^3; to_world scales it by 2 and moves it, the boundary cube lies inside.
+  const Scene s = load(f, R"(<shape type="cube"><bsdf type="null"/><transform name="to_world"><scale value="0.9"/><translate value="1, 1, 1"/></transform>
+      <medium type="heterogeneous" name="interior"><float name="scale" value="3"/>
+        <volume type="gridvolume" name="sigma_t"><string name="filename" value=")" + vdb + R"("/>
+          <transform name="to_world"><scale value="2"/></transform></volume></medium></shape>)");
+  ASSERT_EQ(s.media.size(), 1u);
+  GridPlacement place;
+  place.scale = vec3(2.0f);
+  const auto grid = load_density_grid(vdb, "", place);
+  for (const vec3& p : {vec3(1.0f, 1.0f, 1.0f), vec3(0.7f, 1.2f, 0.9f), vec3(1.5f, 0.6f, 1.3f)})
+    EXPECT_FLOAT_EQ(sample_density(*s.media[0].density, p), sample_density(*grid, p));
+  expect_near(s.media[0].sigma_t, vec3(3.0f));
+}
+
 TEST(MitsubaLoader, VolReaderRefusesMalformedFiles) {
   Folder f;
   const std::string dir = fs::path(f.write("x", "")).parent_path().string();

@@ -486,10 +486,9 @@ std::shared_ptr<const DensityGrid> read_gridvolume(Node& v, vec3* colour, vec3* 
     GridPlacement place;
     place.scale = vec3(size);
     place.translate = vec3(lo);
-    auto grid = load_density_grid_shared(path, "", place);
-    *box_lo = vec3(1e30f), *box_hi = vec3(-1e30f);
-    for (const vec3& p : grid_box(*grid).positions) *box_lo = min(*box_lo, p), *box_hi = max(*box_hi, p);
-    return grid;
+    // Outside its voxels the density is the grid's background, as in JSON: any boundary will do.
+    *box_lo = vec3(-INFINITY), *box_hi = vec3(INFINITY);
+    return load_density_grid_shared(path, "", place);
   }
   const VolGrid g = load_mitsuba_vol(path);
   if (g.channels != 1 && g.channels != 3)
