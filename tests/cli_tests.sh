@@ -83,6 +83,11 @@ run_bad() {
     "$(scene zero_area_light "{$CAM, \"shapes\": [$FLOOR, {\"type\": \"rectangle\", \"center\": [0, 2, 0], \"u\": [0.5, 0, 0], \"v\": [0, 0, 0], \"emission\": 10}]}")" -o "$out"
   expect_fail "zero resolution" "" \
     "$(scene zero_resolution "{\"camera\": {\"width\": 0, \"height\": 16}, \"shapes\": [$FLOOR], $LIGHT}")" -o "$out"
+  # Mitsuba 3 XML (a .xml name): a refused element is named with its line.
+  printf '<scene version="3.0.0">\n<sensor type="perspective"><float name="fov" value="40"/></sensor>\n<emitter type="envmap"/>\n</scene>\n' >"$WORK/sky.xml"
+  expect_fail "Mitsuba XML: envmap refused with element and line" 'line 3: <emitter type="envmap">' "$WORK/sky.xml" -o "$out"
+  printf '<scene version="3.0.0">\n<shape type="cube">\n</scene>\n' >"$WORK/broken.xml"
+  expect_fail "Mitsuba XML: malformed XML" "line 2: malformed XML" "$WORK/broken.xml" -o "$out"
   expect_fail "unknown integrator" "" "$TINY" -o "$out" --integrator no-such-integrator
   expect_fail "bad --device 9:9" "" "$TINY" -o "$out" --device 9:9
   expect_fail "bad --spp 0" "" "$TINY" -o "$out" --spp 0
