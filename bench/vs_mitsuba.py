@@ -158,8 +158,11 @@ def main(argv=None):
     print("| renderer | time to relMSE {:.3g} | speed-up vs Mitsuba | FLIP there (spp) | mean / Mitsuba's (spp) |".format(target))
     print("|---|---|---|---|---|")
     for r in rows:
-        t = "–" if r["time_s"] is None else f"{r['time_s']:.3g} s" + (f" ({r['how']})" if r["how"] else "")
-        speed = "–" if r["time_s"] is None or t_mts is None else f"{t_mts / r['time_s']:.2f}x"
+        # rc's first render (its caches) may already beat the target: its time is then an upper bound.
+        bound = r["how"] == "first point already below"
+        t = "–" if r["time_s"] is None else ("≤ " if bound else "") + f"{r['time_s']:.3g} s" + (
+            f" ({r['how']})" if r["how"] and not bound else "")
+        speed = "–" if r["time_s"] is None or t_mts is None else ("≥ " if bound else "") + f"{t_mts / r['time_s']:.2f}x"
         print(f"| {r['renderer']} | {t} | {speed} | {r['flip']:.4f} ({r['flip_spp']}) | "
               f"{r['mean_ratio']:.4f} ({r['mean_spp']}) |")
     if a.json:
