@@ -76,6 +76,32 @@ def sweep(render_one, stop, cap_s, max_spp, ref, noise, name, log):
     return pts
 
 
+def print_tables(rows, points, target):
+    """The equal-error table at `target` (rows: time, FLIP, mean of each renderer) and the times to
+    rc's own error, along relMSE ~ 1/time beyond the unbiased renderers' last render."""
+    t_mts = rows[0]["time_s"]
+    print(f"| renderer | time to relMSE {target:.3g} | speed-up vs Mitsuba | FLIP there (spp) | mean / Mitsuba's (spp) |")
+    print("|---|---|---|---|---|")
+    for r in rows:
+        # rc's first render (its caches) may already beat the target: its time is then an upper bound.
+        bound = r["how"] == "first point already below"
+        t = "–" if r["time_s"] is None else ("≤ " if bound else "") + f"{r['time_s']:.3g} s" + (
+            f" ({r['how']})" if r["how"] and not bound else "")
+        speed = "–" if r["time_s"] is None or t_mts is None else ("≥ " if bound else "") + f"{t_mts / r['time_s']:.2f}x"
+        print(f"| {r['renderer']} | {t} | {speed} | {r['flip']:.4f} ({r['flip_spp']}) | "
+              f"{r['mean_ratio']:.4f} ({r['mean_spp']}) |")
+    rc_pts = sorted(points["vrc rc"], key=lambda p: p["relmse"])
+    if not rc_pts or rc_pts[0]["relmse"] >= target:
+        return
+    rc_e, rc_t = rc_pts[0]["relmse"], rc_pts[0]["time_s"]
+    print(f"\nAt rc's best error, relMSE {rc_e:.3g} (rc: {rc_t:.3g} s at {rc_pts[0]['spp']} spp):\n")
+    print("| renderer | time to it | rc's speed-up |")
+    print("|---|---|---|")
+    for m in ("Mitsuba 3", "vrc pt"):
+        t, how = time_at(curve(points[m], m), rc_e, True)
+        print(f"| {m} | {t:.3g} s{' (' + how + ')' if how else ''} | {t / rc_t:.2f}x |")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scene", help="Mitsuba 3 XML scene")
@@ -90,7 +116,12 @@ def main(argv=None):
     ap.add_argument("--vrc-render", default=os.path.join(ROOT, "build", "vrc-render"))
     ap.add_argument("--out", default=None, help="folder for the images (default build/vs-mitsuba/NAME)")
     ap.add_argument("--json", default=None, help="also write the results as JSON here")
+    ap.add_argument("--tables", action="store_true", help="SCENE is a --json file: print its tables again")
     a = ap.parse_args(argv)
+    if a.tables:
+        d = json.load(open(a.scene))
+        print_tables(d["rows"], d["points"], d["target_relmse"])
+        return 0
     scene = os.path.abspath(a.scene)
     name = os.path.splitext(os.path.basename(scene))[0]
     out = a.out or os.path.join(ROOT, "build", "vs-mitsuba", name)
@@ -152,19 +183,9 @@ def main(argv=None):
         rows.append({"renderer": m, "time_s": t, "how": how, "flip": flip_hdr(near["img"], ref), "flip_spp": near["spp"],
                      "mean_ratio": float(last["img"].mean() / ref_mean), "mean_spp": last["spp"],
                      "best_relmse": best[m]})
-    t_mts = rows[0]["time_s"]
     print(f"\n{name}: Mitsuba 3 {mi.__version__} ({a.variant}) reference {a.reference_spp} spp, mean "
-          f"{ref_mean:.5g} (noise relMSE {noise:.2g}); target relMSE {target:.3g}\n")
-    print("| renderer | time to relMSE {:.3g} | speed-up vs Mitsuba | FLIP there (spp) | mean / Mitsuba's (spp) |".format(target))
-    print("|---|---|---|---|---|")
-    for r in rows:
-        # rc's first render (its caches) may already beat the target: its time is then an upper bound.
-        bound = r["how"] == "first point already below"
-        t = "–" if r["time_s"] is None else ("≤ " if bound else "") + f"{r['time_s']:.3g} s" + (
-            f" ({r['how']})" if r["how"] and not bound else "")
-        speed = "–" if r["time_s"] is None or t_mts is None else ("≥ " if bound else "") + f"{t_mts / r['time_s']:.2f}x"
-        print(f"| {r['renderer']} | {t} | {speed} | {r['flip']:.4f} ({r['flip_spp']}) | "
-              f"{r['mean_ratio']:.4f} ({r['mean_spp']}) |")
+          f"{ref_mean:.5g} (noise relMSE {noise:.2g})\n")
+    print_tables(rows, points, target)
     if a.json:
         with open(a.json, "w") as f:
             json.dump({"scene": scene, "target_relmse": target, "reference_spp": a.reference_spp, "noise": noise,
