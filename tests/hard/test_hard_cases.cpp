@@ -328,7 +328,7 @@ TEST(HardCases, SphericalHarmonicsOfOrderEightAtTheirLimit) {
   const Light light = point_light(vec3(0.4f, 1.2f, -0.6f), vec3(4));
   const Scene s = fog_stage(vec3(0.6f), vec3(0.9f), 0.8f, {light});
   const Image rc = render(s, "rc", 4, {{"sh_order", 8}});
-  EXPECT_EQ(rc.stats["sh_order"], 8);
+  EXPECT_EQ(rc.stats["cache"]["sh_order"], 8);  // the order used ("sh_order" echoes the option)
   const double pt = render(s, "pt", 256).mean();
   ASSERT_GT(pt, 0.0);
   expect_ratio(rc.mean() / pt, 0.1, "sh order 8, g 0.8: rc / pt");
@@ -336,7 +336,7 @@ TEST(HardCases, SphericalHarmonicsOfOrderEightAtTheirLimit) {
   // -9 %); beyond what the records resolve, it is path traced whatever cache_max_g asks.
   const Scene f = fog_stage(vec3(0.6f), vec3(0.9f), 0.95f, {light});
   const Image rcf = render(f, "rc", 4, {{"sh_order", 8}, {"cache_max_g", 0.99}});
-  EXPECT_EQ(rcf.stats["sh_order"], 0);
+  EXPECT_EQ(rcf.stats["cache"]["sh_order"], 0);
   const double ptf = render(f, "pt", 256).mean();
   ASSERT_GT(ptf, 0.0);
   expect_ratio(rcf.mean() / ptf, 0.08, "g 0.95 asked cached, path traced: rc / pt");
