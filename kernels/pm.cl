@@ -59,19 +59,22 @@ VRC_FN bool vrc_pm_emit(const vrc_scene* s, vrc_rng* rng, float3* o, float3* d, 
     *power = vrc_f3(l->intensity) * (VRC_PI * area / pmf);
     return true;
   }
-  if (l->type == VRC_LIGHT_DIRECTIONAL) {
+  if (l->type == VRC_LIGHT_DIRECTIONAL || l->type == VRC_LIGHT_CONSTANT) {
     /* Parallel rays through a disc that covers the scene's bounding sphere, started outside it:
-     * irradiance E times the disc's area. */
+     * irradiance E times the disc's area. The constant environment first picks the direction
+     * uniformly (pdf 1 / 4 pi): its irradiance on a plane facing one direction is L per steradian,
+     * so a photon carries L times the disc's area over that pdf. */
     float3 lo = vrc_f3(s->info->bounds_lo), hi = vrc_f3(s->info->bounds_hi);
     float3 centre = 0.5f * (lo + hi);
     float radius = 0.5f * length(hi - lo) * 1.01f + 1e-6f;
-    float3 w = vrc_f3(l->direction), t, b;
+    const int environment = l->type == VRC_LIGHT_CONSTANT;
+    float3 w = environment ? vrc_sample_uniform_sphere(u3, u4) : vrc_f3(l->direction), t, b;
     vrc_basis(w, &t, &b);
     float r = radius * sqrt(u1), phi = 2.0f * VRC_PI * u2;
     *o = centre - w * (2.0f * radius) + t * (r * cos(phi)) + b * (r * sin(phi));
     *d = w;
     *medium = -1;
-    *power = vrc_f3(l->intensity) * (VRC_PI * radius * radius / pmf);
+    *power = vrc_f3(l->intensity) * (VRC_PI * radius * radius / pmf) * (environment ? 1.0f / VRC_ENVIRONMENT_PDF : 1.0f);
     return true;
   }
   /* Point-like: uniform on the sphere (point), on the cutoff cone (spot), cosine-weighted about the

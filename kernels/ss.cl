@@ -43,8 +43,8 @@ VRC_FN_INLINE float vrc_ss_importance(const vrc_scene* s, __global const vrc_lig
  * visibility probes see exactly the connections the estimate used. */
 typedef struct {
   __global const vrc_light* light;
-  float3 y;  /* light point (unused for directional lights) */
-  float pdf; /* of choosing the light and the point (area measure for area lights) */
+  float3 y;  /* light point (unused for directional lights; the environment: the unit direction) */
+  float pdf; /* of choosing the light and the point (area measure for area lights, solid angle for the environment) */
 } vrc_ss_choice;
 
 VRC_FN_INLINE int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float total, int i, int k, int samples, uint seed,
@@ -70,6 +70,9 @@ VRC_FN_INLINE int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float
     float3 e1 = vrc_f3(tri->e1), e2 = vrc_f3(tri->e2);
     out->y = vrc_sample_triangle(u1, u2, vrc_f3(tri->v0), e1, e2);
     out->pdf /= 0.5f * length(cross(e1, e2));
+  } else if (out->light->type == VRC_LIGHT_CONSTANT) {
+    out->y = vrc_sample_uniform_sphere(u1, u2); /* stratified directions that stay put when x moves */
+    out->pdf *= VRC_ENVIRONMENT_PDF;
   }
   return 1;
 }
@@ -132,9 +135,9 @@ VRC_KERNEL void vrc_single_scatter(VRC_SCENE_PARAMS,
       float3 wi;
       float r;
       vrc_dual f;
-      int infinite = l->type == VRC_LIGHT_DIRECTIONAL, area_light = l->type == VRC_LIGHT_AREA;
+      int infinite = l->type == VRC_LIGHT_DIRECTIONAL || l->type == VRC_LIGHT_CONSTANT, area_light = l->type == VRC_LIGHT_AREA;
       if (infinite) {
-        wi = -vrc_f3(l->direction);
+        wi = l->type == VRC_LIGHT_CONSTANT ? ch.y : -vrc_f3(l->direction);
         r = INFINITY;
         f = vrc_phase_term(q.omega, wi, 1.0f, q.g, q.isotropic, 1, q.eye_distance);
       } else {
@@ -170,8 +173,9 @@ VRC_KERNEL void vrc_single_scatter(VRC_SCENE_PARAMS,
 VRC_FN int vrc_ss_lit(const vrc_scene* s, float3 p, const vrc_ss_choice* ch, int medium) {
   __global const vrc_light* l = ch->light;
   float3 tau, dtau[3];
-  if (l->type == VRC_LIGHT_DIRECTIONAL)
-    return vrc_optical_depth(s, p, -vrc_f3(l->direction), INFINITY, 1, 0.0f, medium, &tau, dtau);
+  if (l->type == VRC_LIGHT_DIRECTIONAL || l->type == VRC_LIGHT_CONSTANT)
+    return vrc_optical_depth(s, p, l->type == VRC_LIGHT_CONSTANT ? ch->y : -vrc_f3(l->direction), INFINITY, 1, 0.0f,
+                             medium, &tau, dtau);
   float3 v = ch->y - p;
   float r = fmax(length(v), s->info->ray_epsilon);
   float3 wi = v / r;
@@ -189,7 +193,7 @@ VRC_FN int vrc_ss_lit(const vrc_scene* s, float3 p, const vrc_ss_choice* ch, int
  * beam cones, the cosine light's plane, an area light's plane (one-sided); infinite for point and
  * directional lights. Exact, where probes are not: a far, thin spot cone slips between probes. */
 VRC_FN float vrc_emission_support_distance(const vrc_scene* s, __global const vrc_light* l, float3 x) {
-  if (l->type == VRC_LIGHT_POINT || l->type == VRC_LIGHT_DIRECTIONAL) return INFINITY;
+  if (l->type == VRC_LIGHT_POINT || l->type == VRC_LIGHT_DIRECTIONAL || l->type == VRC_LIGHT_CONSTANT) return INFINITY;
   if (l->type == VRC_LIGHT_AREA) {
     __global const vrc_triangle* tri = &s->tris[l->triangle];
     return fabs(dot(x - vrc_f3(tri->v0), vrc_triangle_normal(tri)));
@@ -243,7 +247,7 @@ VRC_KERNEL void vrc_visibility_radius(VRC_SCENE_PARAMS,
     if (!vrc_ss_choose(&s, x, sigma, total, i, k, samples_x, seed, uniform, importance, &ch[k])) continue;
     /* Connections to one point-like or directional light are all the same ray: probe it once. */
     int repeat = 0;
-    for (int j = 0; j < k && ch[k].light->type != VRC_LIGHT_AREA; ++j)
+    for (int j = 0; j < k && ch[k].light->type != VRC_LIGHT_AREA && ch[k].light->type != VRC_LIGHT_CONSTANT; ++j)
       repeat |= ((valid >> j) & 1u) && ch[j].light == ch[k].light;
     if (repeat) continue;
     valid |= 1u << k;

@@ -38,7 +38,7 @@ DEFAULT_SPP = 32768
 # The validation scenes (tests/scenes holds other engineers' scenes too; --all renders every one).
 VALIDATION_SCENES = ["fog_point", "spot_sphere", "cornell_aniso", "camera_in_fog",
                      "area_outside", "spot_fog_floor", "dense_block", "many_lights_fog", "cornell_box_g07",
-                     "smoke_point", "smoke_box_area", "backscatter_fog", "spot_forward_fog"]
+                     "smoke_point", "smoke_box_area", "backscatter_fog", "spot_forward_fog", "env_fog"]
 # Default spp of scenes that need more samples than DEFAULT_SPP (point lights in fog); --spp overrides.
 SCENE_SPP = {"many_lights_fog": 131072}
 # Scenes whose correct image is known exactly, so they get no Mitsuba reference (--all skips them).

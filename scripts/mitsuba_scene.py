@@ -259,7 +259,8 @@ def parse_vrc_scene(data, base_dir="."):
         keys = {"point": {"position", "intensity"},
                 "cosine": {"position", "direction", "target", "intensity"},
                 "spot": {"position", "direction", "target", "intensity", "cutoff_angle", "beam_width"},
-                "directional": {"direction", "irradiance"}}
+                "directional": {"direction", "irradiance"},
+                "constant": {"radiance"}}
         if t not in keys:
             raise SceneError(f"{where}: unknown light type '{t}'")
         _check_keys(l, keys[t] | {"type"}, where)
@@ -282,6 +283,8 @@ def parse_vrc_scene(data, base_dir="."):
         if t == "directional":
             L["direction"] = _normalize(_vec3(l.get("direction", [0, -1, 0]), where + ".direction"))
             L["irradiance"] = _colour(l.get("irradiance", 1.0), where + ".irradiance")
+        if t == "constant":
+            L["radiance"] = _colour(l.get("radiance", 1.0), where + ".radiance")
         lights.append(L)
     return {"camera": cam, "shapes": shapes, "media": media, "lights": lights}
 
@@ -623,6 +626,8 @@ def to_mitsuba_dict(scene, spp=64, max_depth=-1, rr_depth=5, two_sided=True, see
         elif t == "directional":
             e = {"type": "directional", "direction": L["direction"].tolist(),
                  "irradiance": _rgb(L["irradiance"])}
+        elif t == "constant":
+            e = {"type": "constant", "radiance": _rgb(L["radiance"])}
         else:
             raise SceneError(f"lights[{i}]: Mitsuba 3 has no '{t}' light (I*max(0,cos)); "
                              "this scene cannot be converted")

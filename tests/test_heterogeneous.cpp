@@ -93,8 +93,7 @@ TEST(DensityGrid, ReadsBackWhatWasWrittenTrilinearBetweenVoxelCentres) {
   EXPECT_NEAR(g->bound_hi.z, n - 0.5f, 1e-6f);
   // The placement applies after the grid's own transform.
   GridPlacement place;
-  place.scale = vec3(2.0f);
-  place.translate = vec3(1, 0, 0);
+  place.to_world = Transform::scaling(dvec3(2.0)).then(Transform::translation(dvec3(1, 0, 0)));
   auto moved = load_density_grid(file.string(), "density", place);
   EXPECT_NEAR(sample_density(*moved, centre(3, 4, 5) * 2.0f + vec3(1, 0, 0)), at(3, 4, 5), 1e-5f);
   // Every block majorant bounds every sample in its block.

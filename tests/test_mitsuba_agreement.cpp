@@ -1,7 +1,7 @@
 // The reference path tracer against Mitsuba 3 (volpath) on the validation scenes (tests/data/README.md
 // lists them: the first four, and five of the kinds users write — a floor lit through a fog box, a
 // dense block, 16 lights in thin fog around the camera, a closed box with a g = 0.7 medium, an area
-// light outside a medium).
+// light outside a medium; a fog box and a sphere on a floor under a constant environment, env_fog).
 // References: tests/data/<scene>.exr, made by scripts/make_references.py (see tests/data/README.md).
 //
 // Thresholds, derived from the sample counts. pt renders the scene as two independent halves
@@ -82,7 +82,8 @@ INSTANTIATE_TEST_SUITE_P(Scenes, MitsubaAgreement,
                                            Case{"dense_block", 128}, Case{"many_lights_fog", 128},
                                            Case{"cornell_box_g07", 128}, Case{"area_outside", 256},
                                            Case{"smoke_point", 256}, Case{"smoke_box_area", 256},
-                                           Case{"backscatter_fog", 256}, Case{"spot_forward_fog", 256}),
+                                           Case{"backscatter_fog", 256}, Case{"spot_forward_fog", 256},
+                                           Case{"env_fog", 256}),
                          [](const ::testing::TestParamInfo<Case>& info) { return std::string(info.param.scene); });
 
 }  // namespace

@@ -3,6 +3,7 @@
 #define VRC_DEVICE_LIGHTS_H
 #include "device/sampling.h"
 #include "device/bvh.h"
+#include "device/path.h"
 #include "shared/light_terms.h"
 
 /* Light index with probability pmf (binary search over the cumulative pmf). */
@@ -50,6 +51,21 @@ VRC_FN float vrc_point_light_clearance(float3 x, float3 y, float r) {
   return fmin(VRC_POINT_LIGHT_CLEARANCE * VRC_ULP * fmax(vrc_mag3(x), vrc_mag3(y)), 0.5f * r);
 }
 
+/* ---- The constant environment (VRC_LIGHT_CONSTANT): every function that knows it is here. ---- */
+
+/* Sampled uniformly over the sphere of directions: one technique for surfaces and media alike
+ * (cosine sampling would suit surfaces only; the MIS against BSDF and phase sampling recovers it). */
+#define VRC_ENVIRONMENT_PDF VRC_INV_4PI
+
+/* The radiance a ray that leaves the scene picks up from the scene's environment (info->environment
+ * >= 0), MIS-weighted (balance heuristic) against NEE's choice of it when the direction was sampled
+ * with solid-angle density prev_pdf (0: the first ray, no NEE competed). */
+VRC_FN float3 vrc_environment_escape(const vrc_scene* s, float prev_pdf) {
+  __global const vrc_light* l = &s->lights[s->info->environment];
+  float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, l->pmf * VRC_ENVIRONMENT_PDF) : 1.0f;
+  return vrc_f3(l->intensity) * w;
+}
+
 typedef struct {
   float3 wi;    /* unit direction from the shading point toward the light */
   float dist;   /* distance to the light sample (INFINITY: directional) */
@@ -66,6 +82,13 @@ VRC_FN vrc_light_sample vrc_sample_light(const vrc_scene* s, __global const vrc_
     ls.wi = -vrc_f3(l->direction);
     ls.dist = INFINITY;
     ls.L = vrc_f3(l->intensity);
+    return ls;
+  }
+  if (l->type == VRC_LIGHT_CONSTANT) {
+    ls.wi = vrc_sample_uniform_sphere(u1, u2);
+    ls.dist = INFINITY;
+    ls.pdf = VRC_ENVIRONMENT_PDF;
+    ls.L = vrc_f3(l->intensity) * (1.0f / VRC_ENVIRONMENT_PDF);
     return ls;
   }
   if (l->type == VRC_LIGHT_AREA) {
@@ -107,9 +130,9 @@ VRC_FN float vrc_area_light_pdf(const vrc_scene* s, __global const vrc_triangle*
 
 /* Length of the shadow ray of light sample ls taken at x: short of an area light's own plane by that
  * plane's rounding (vrc_leave_tmin), short of a point-like light by its clearance; infinite for a
- * directional light. */
+ * directional light and the environment. */
 VRC_FN float vrc_shadow_length(const vrc_scene* s, __global const vrc_light* l, const vrc_light_sample* ls, float3 x) {
-  if (l->type == VRC_LIGHT_DIRECTIONAL) return ls->dist;
+  if (l->type == VRC_LIGHT_DIRECTIONAL || l->type == VRC_LIGHT_CONSTANT) return ls->dist;
   if (l->type == VRC_LIGHT_AREA) return ls->dist - vrc_leave_tmin(&s->tris[l->triangle], ls->wi);
   return ls->dist - vrc_point_light_clearance(x, vrc_f3(l->position), ls->dist);
 }

@@ -47,7 +47,8 @@ VRC_FN void vrc_medium_nee(const vrc_scene* s, __global const vrc_light* l, floa
 /* NEE from a medium point p reached along d (phase asymmetry g) to light l chosen with probability
  * pmf, with its derivative with respect to p: returns the contribution (before any weight) and its
  * gradient per channel in grad[3]; 0 when the light does not reach p. u1, u2: the point on an area
- * light (uniform in area, so it stays put when p moves). Area lights are MIS-weighted against phase
+ * light (uniform in area, so it stays put when p moves; the environment's direction). Area lights and
+ * the environment are MIS-weighted against phase
  * sampling as in vrc_medium_nee; in terms of q = p(d . wi) cos' / r^2 and c = pmf / area, the
  * weighted contribution is Le Tr q / (c + q), differentiated by the chain rule. Tr = exp(-tau) with
  * vrc_optical_depth's gradient. Within the float32 resolution of the points the light distance is
@@ -61,8 +62,18 @@ VRC_FN float3 vrc_medium_nee_gradient(const vrc_scene* s, __global const vrc_lig
   vrc_dual f;
   float scale = 1.0f / pmf;
   int clamped = 0;
-  int infinite = l->type == VRC_LIGHT_DIRECTIONAL, area_light = l->type == VRC_LIGHT_AREA;
-  if (infinite) {
+  int environment = l->type == VRC_LIGHT_CONSTANT;
+  int infinite = l->type == VRC_LIGHT_DIRECTIONAL || environment, area_light = l->type == VRC_LIGHT_AREA;
+  if (environment) {
+    /* A uniform direction (it stays put when p moves), MIS-weighted against phase sampling as the
+     * walk's escapes are: Le Tr q / (c + q) with q = p(d . wi), c = pmf / (4 pi); only Tr varies. */
+    wi = vrc_sample_uniform_sphere(u1, u2);
+    r = INFINITY;
+    f = vrc_phase_term(d, wi, 1.0f, g, isotropic, 1, 0.0f);
+    float c = pmf * VRC_ENVIRONMENT_PDF, den = c + f.v;
+    f = vrc_dual_chain(f, f.v / den, c / (den * den), -2.0f * c / (den * den * den));
+    scale = 1.0f;
+  } else if (infinite) {
     wi = -vrc_f3(l->direction);
     r = INFINITY;
     f = vrc_phase_term(d, wi, 1.0f, g, isotropic, 1, 0.0f);

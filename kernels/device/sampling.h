@@ -12,6 +12,12 @@ VRC_FN float3 vrc_sample_cosine_hemisphere(float u1, float u2, float3 n) {
   return vrc_from_local(h, n);
 }
 
+/* Uniform direction on the unit sphere; pdf = 1 / (4 pi). */
+VRC_FN float3 vrc_sample_uniform_sphere(float u1, float u2) {
+  float c = 1.0f - 2.0f * u1, sn = sqrt(fmax(0.0f, 1.0f - c * c)), phi = 2.0f * VRC_PI * u2;
+  return (float3)(sn * cos(phi), sn * sin(phi), c);
+}
+
 /* Uniform point on a triangle (v0, v0+e1, v0+e2); pdf = 1 / area. */
 VRC_FN float3 vrc_sample_triangle(float u1, float u2, float3 v0, float3 e1, float3 e2) {
   float su = sqrt(u1);

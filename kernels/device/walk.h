@@ -12,7 +12,8 @@
  *    derivatives (below), plain NEE from the distance-sampled point, or for the value with
  *    `equiangular` the same two-technique estimator.
  * Surfaces are diffuse: NEE (vrc_diffuse_nee, MIS for area lights) plus cosine-weighted
- * continuation; emitters hit by a sampled direction are MIS-weighted against NEE. Index-matched
+ * continuation; emitters hit by a sampled direction, and the constant environment reached by a ray
+ * that leaves the scene, are MIS-weighted against NEE. Index-matched
  * medium boundaries are crossed (vrc_cross_boundary); Russian roulette on the throughput from
  * rr_depth interactions on.
  *
@@ -222,7 +223,13 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
       }
     }
 
-    if (hit.tri < 0) break;
+    /* Emitters hit (and the environment reached) count by the filter's rule for the light's last leg. */
+    const bool counted = lim.paths == VRC_PATHS_ALL ||
+                         (depth > 0 && !(lim.paths == VRC_PATHS_MULTIPLE && depth == 1 && surface_v1));
+    if (hit.tri < 0) {
+      if (counted && s->info->environment >= 0) L += beta * vrc_environment_escape(s, prev_pdf);
+      break;
+    }
     __global const vrc_triangle* tri = &s->tris[hit.tri];
     float3 x = vrc_hit_point(tri, o, d, hit);
     if (tri->medium >= 0) { /* index-matched boundary: only the medium changes */
@@ -237,8 +244,6 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
     float3 n = vrc_triangle_normal(tri);
     bool front = dot(d, n) < 0.0f;
     __global const vrc_material* mat = &s->materials[tri->material];
-    const bool counted = lim.paths == VRC_PATHS_ALL ||
-                         (depth > 0 && !(lim.paths == VRC_PATHS_MULTIPLE && depth == 1 && surface_v1));
     if (tri->light >= 0 && front && counted) {
       float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(s, tri, d, travelled + hit.t)) : 1.0f;
       L += beta * vrc_f3(mat->emission) * w;

@@ -170,6 +170,9 @@ VRC_FN_INLINE vrc_real vrc_light_importance(int type, vrc_real luminance, vrc_re
                                      vrc_real cutoff, vrc_real beam, vrc_real inv_transition,
                                      vrc_real area, vrc_real3 x, vrc_real sigma, vrc_real r_min) {
   if (type == VRC_LIGHT_DIRECTIONAL) return luminance;
+  /* The constant environment in-scatters its radiance from the whole sphere: 4 pi times it on the
+   * point lights' scale (theirs leaves out the phase function's 1 / 4 pi), unattenuated. */
+  if (type == VRC_LIGHT_CONSTANT) return 4 * VRC_PI * luminance;
   vrc_real3 v = position - x;
   vrc_real r = fmax(length(v), r_min);
   vrc_real3 wi = v * (1 / r);

@@ -79,6 +79,7 @@ typedef struct {
 #define VRC_LIGHT_SPOT 2
 #define VRC_LIGHT_DIRECTIONAL 3
 #define VRC_LIGHT_AREA 4
+#define VRC_LIGHT_CONSTANT 5 /* the constant environment: radiance `intensity` from every direction at infinity */
 #define VRC_LIGHT_ON_BOUNDARY (-2) /* vrc_light.medium of a point-like light on a medium boundary */
 /* How far off a medium boundary, in ray epsilons, a point is taken to tell which side it is on: the
  * host's probes of media nesting and of lights on boundaries, and a photon leaving such a light. */
@@ -117,7 +118,8 @@ typedef struct {
    * any; use_light_volumes: set per launch by the integrators that read them (rc), 0 for pt. */
   int light_volumes;
   int use_light_volumes;
-  int pad_info[2];
+  int environment; /* index into the lights of the constant environment, -1: none */
+  int pad_info[1];
 } vrc_scene_info;
 
 /* A light transmittance volume: the density integral D(p) from every node p of a lattice over a

@@ -124,6 +124,9 @@ std::vector<LightReach> light_reach(const DeviceScene& dscene, int walks, int bo
       case LightType::Cosine: r.label = "cosine"; break;
       case LightType::Spot: r.label = "spot"; break;
       case LightType::Directional: r.label = "directional"; r.tested = false; break;
+      // Light from every direction at infinity: shut in only if the camera is, which the walks of
+      // the other lights cannot tell from here; kept.
+      case LightType::Constant: r.label = "constant"; r.tested = false; break;
     }
     if (r.tested) {
       const float cos_cut = std::cos(l.cutoff_angle * 3.14159265f / 180.0f);

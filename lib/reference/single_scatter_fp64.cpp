@@ -177,8 +177,15 @@ void single_scatter_fp64(const DeviceScene& scene, const InScatterBatch& batch, 
         vrc_real3 wi;
         double r;
         vrc_dual f;
-        bool infinite = l.type == VRC_LIGHT_DIRECTIONAL, area_light = l.type == VRC_LIGHT_AREA;
-        if (infinite) {
+        bool infinite = l.type == VRC_LIGHT_DIRECTIONAL || l.type == VRC_LIGHT_CONSTANT,
+             area_light = l.type == VRC_LIGHT_AREA;
+        if (l.type == VRC_LIGHT_CONSTANT) {  // vrc_sample_uniform_sphere, pdf 1 / 4 pi
+          const double c = 1 - 2 * u1, sn = std::sqrt(std::fmax(0.0, 1 - c * c)), phi = 2 * M_PI * u2;
+          wi = vrc_real3{sn * std::cos(phi), sn * std::sin(phi), c};
+          pdf /= 4 * M_PI;
+          r = kInf;
+          f = vrc_phase_term(omega, wi, 1.0, g, isotropic, 1, eye_distance);
+        } else if (infinite) {
           wi = -from_cl(l.direction);
           r = kInf;
           f = vrc_phase_term(omega, wi, 1.0, g, isotropic, 1, eye_distance);

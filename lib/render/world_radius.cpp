@@ -53,7 +53,7 @@ float distance_to_geometry(const DeviceScene& scene, const vec3& x, float up_to,
 float distance_to_lights(const DeviceScene& scene, const vec3& x) {
   float best = std::numeric_limits<float>::infinity();
   for (const vrc_light& l : scene.lights) {
-    if (l.type == VRC_LIGHT_DIRECTIONAL) continue;
+    if (l.type == VRC_LIGHT_DIRECTIONAL || l.type == VRC_LIGHT_CONSTANT) continue;
     if (l.type == VRC_LIGHT_AREA) {
       const vrc_triangle& t = scene.triangles[size_t(l.triangle)];
       const vec3 a = v3(t.v0);

@@ -53,13 +53,13 @@ void check_value(float v, const std::string& label) {
 
 Affine affine_from(const openvdb::math::Mat4d& m, const GridPlacement& place) {
   // OpenVDB maps row vectors: world = index * M (M's last row the translation).
+  Transform grid;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) grid.m[r][c] = m(c, r);
+  const Transform world = grid.then(place.to_world);
   Affine index_to_world{};
-  const double s[3] = {place.scale.x, place.scale.y, place.scale.z};
-  const double t[3] = {place.translate.x, place.translate.y, place.translate.z};
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) index_to_world[4 * r + c] = float(s[r] * m(c, r));
-    index_to_world[4 * r + 3] = float(s[r] * m(3, r) + t[r]);
-  }
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) index_to_world[4 * r + c] = float(world.m[r][c]);
   return index_to_world;
 }
 
@@ -216,11 +216,17 @@ std::shared_ptr<const DensityGrid> load_density_grid_shared(const std::string& p
   struct stat st {};
   std::string key;
   if (stat(path.c_str(), &st) == 0) {
-    char stamp[96];
-    std::snprintf(stamp, sizeof(stamp), "|%lld.%09ld|%lld|%a,%a,%a|%a,%a,%a|", (long long)st.st_mtim.tv_sec,
-                  (long)st.st_mtim.tv_nsec, (long long)st.st_size, placement.scale.x, placement.scale.y,
-                  placement.scale.z, placement.translate.x, placement.translate.y, placement.translate.z);
-    key = path + stamp + grid_name;
+    char stamp[64];
+    std::snprintf(stamp, sizeof(stamp), "|%lld.%09ld|%lld|", (long long)st.st_mtim.tv_sec, (long)st.st_mtim.tv_nsec,
+                  (long long)st.st_size);
+    key = path + stamp;
+    for (const auto& row : placement.to_world.m)
+      for (double v : row) {
+        char number[32];
+        std::snprintf(number, sizeof(number), "%a,", v);
+        key += number;
+      }
+    key += "|" + grid_name;
     std::lock_guard<std::mutex> lock(mutex);
     if (auto g = loaded[key].lock()) return g;
   }

@@ -12,6 +12,7 @@
 #include <memory>
 #include <string>
 #include <vector>
+#include "math/transform.h"
 #include "math/vec3.h"
 
 namespace vrc {
@@ -41,10 +42,10 @@ struct DensityGrid {
   size_t device_bytes() const { return nanovdb.size() + block_max.size() * sizeof(float); }
 };
 
-// The user's placement applied after the grid's own transform: world = scale * p + translate.
+// The user's placement (the medium's "transform") applied after the grid's own transform:
+// world = to_world(p). Any affine map: the kernels read the grid through a full world-to-index map.
 struct GridPlacement {
-  vec3 scale{1.0f};
-  vec3 translate{0.0f};
+  Transform to_world;
 };
 
 // Reads float grid `grid_name` (empty: the first float grid) from an OpenVDB file. Throws vrc::Error

@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "geometry/device_bvh.h"
 #include "geometry/host_ray.h"
+#include "scene/environment.h"
 #include "scene/light_volumes.h"
 #include "geometry/point_in_mesh.h"
 
@@ -97,7 +98,7 @@ void DeviceScene::build_triangles() {
   lo = min(lo, cam.origin);
   hi = max(hi, cam.origin);
   for (const Light& l : scene_.lights)
-    if (l.type != LightType::Directional) {
+    if (l.type != LightType::Directional && l.type != LightType::Constant) {
       lo = min(lo, l.position);
       hi = max(hi, l.position);
     }
@@ -139,6 +140,7 @@ void DeviceScene::build_lights() {
   vec3 lo(info_.bounds_lo.s[0], info_.bounds_lo.s[1], info_.bounds_lo.s[2]);
   vec3 hi(info_.bounds_hi.s[0], info_.bounds_hi.s[1], info_.bounds_hi.s[2]);
   float scene_radius = 0.5f * length(hi - lo);
+  info_.environment = -1;
   for (const Light& l : scene_.lights) {
     vrc_light d{};
     d.position = f4(l.position);
@@ -163,6 +165,11 @@ void DeviceScene::build_lights() {
       case LightType::Directional:
         d.type = VRC_LIGHT_DIRECTIONAL;
         solid_angle = 3.14159265f * std::max(scene_radius * scene_radius, 1e-6f);
+        break;
+      case LightType::Constant:
+        d.type = VRC_LIGHT_CONSTANT;
+        info_.environment = static_cast<int>(lights.size());
+        solid_angle = environment_power_factor(scene_radius);
         break;
     }
     lights.push_back(d);
@@ -279,7 +286,7 @@ void DeviceScene::build_media() {
   // for the rest, and a first ray from it can miss the crossing at t ~ 0: its photons find their
   // medium per direction (pm.cl).
   for (vrc_light& l : lights) {
-    if (l.type == VRC_LIGHT_AREA || l.type == VRC_LIGHT_DIRECTIONAL) {
+    if (l.type == VRC_LIGHT_AREA || l.type == VRC_LIGHT_DIRECTIONAL || l.type == VRC_LIGHT_CONSTANT) {
       l.medium = -1;
       continue;
     }

@@ -12,6 +12,7 @@
 #include <vector>
 #include <nlohmann/json.hpp>
 #include "core/error.h"
+#include "math/transform.h"
 #include "scene/checks.h"
 #include "scene/scene.h"
 
@@ -269,6 +270,77 @@ void require_finite(const vec3& v, const std::string& label, const char* key) {
   if (!all_finite(v)) bad_value(label, std::string(key) + " = " + fmt(v) + " must be finite");
 }
 
+// ---- transforms ---------------------------------------------------------------------------------
+
+// "transform": {"matrix": [16 numbers, row-major 4 x 4, last row 0 0 0 1], "scale": s or [sx, sy, sz],
+// "rotate": {"axis": [x, y, z], "angle": degrees} or an array of those, "translate": [x, y, z]}, every
+// key optional. A JSON object has no order, so the order is fixed: matrix first, then scale, then the
+// rotations in their array's order, then translate (world = T R_n ... R_1 S M p).
+Transform read_transform(const Fields& t, const std::string& label) {
+  t.allow({"matrix", "scale", "rotate", "translate"}, "transform");
+  Transform out;
+  if (t.has("matrix")) {
+    const json& v = t.raw("matrix");
+    if (!v.is_array() || v.size() != 16) type_error(t.at("matrix"), "an array of 16 numbers (a row-major 4 x 4 matrix)", v);
+    double m[16];
+    for (size_t i = 0; i < 16; ++i) {
+      if (!v[i].is_number()) type_error(element_path(t.at("matrix"), i), "a number", v[i]);
+      m[i] = v[i].get<double>();
+      if (!std::isfinite(m[i])) bad_value(label, "transform matrix element " + std::to_string(i) + " must be finite");
+    }
+    if (m[12] != 0.0 || m[13] != 0.0 || m[14] != 0.0 || m[15] != 1.0)
+      bad_value(label, "transform matrix's last row must be [0, 0, 0, 1] (an affine map, no projection)");
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) out.m[r][c] = m[4 * r + c];
+    if (!(std::fabs(out.determinant()) > 0.0)) bad_value(label, "transform matrix is singular (determinant 0)");
+  }
+  if (t.has("scale")) {
+    vec3 s(1.0f);
+    t.colour("scale", s);
+    if (!all_finite(s) || s.x == 0.0f || s.y == 0.0f || s.z == 0.0f)
+      bad_value(label, "transform scale = " + fmt_colour(s) + " must be finite and non-zero in every component");
+    out = out.then(Transform::scaling(dvec3(s)));
+  }
+  if (t.has("rotate")) {
+    const json& v = t.raw("rotate");
+    const bool many = v.is_array();
+    const size_t n = many ? v.size() : 1;
+    for (size_t i = 0; i < n; ++i) {
+      const std::string at = many ? element_path(t.at("rotate"), i) : t.at("rotate");
+      const Fields r(many ? v[i] : v, at);
+      r.allow({"axis", "angle"}, "rotation");
+      r.need("axis"), r.need("angle");
+      vec3 axis;
+      float angle = 0.0f;
+      r.vector3("axis", axis), r.number("angle", angle);
+      if (!all_finite(axis) || !(length(dvec3(axis)) > 0.0))
+        bad_value(label, at.substr(at.find("rotate")) + " axis = " + fmt(axis) + " must be finite and non-zero");
+      if (!std::isfinite(angle)) bad_value(label, at.substr(at.find("rotate")) + " angle must be finite (degrees)");
+      out = out.then(Transform::rotation(dvec3(axis), r.raw("angle").get<double>()));
+    }
+  }
+  if (t.has("translate")) {
+    vec3 d;
+    t.vector3("translate", d);
+    require_finite(d, label, "transform translate");
+    out = out.then(Transform::translation(dvec3(d)));
+  }
+  return out;
+}
+
+// Applies a shape's transform to its vertices; a mirroring one (negative determinant) would turn
+// the faces inside out, so their winding is restored.
+void transform_mesh(Mesh& mesh, const Transform& t, const std::string& label) {
+  if (t.is_identity()) return;
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    vec3& p = mesh.positions[i];
+    p = vec3(t.point(dvec3(p)));
+    if (!all_finite(p)) bad_value(label, "vertex " + std::to_string(i) + " is not finite after the transform");
+  }
+  if (t.determinant() < 0.0)
+    for (size_t k = 0; k < mesh.triangle_count(); ++k) std::swap(mesh.indices[3 * k + 1], mesh.indices[3 * k + 2]);
+}
+
 // ---- shapes -----------------------------------------------------------------------------------
 
 const char* const kShapeTypes = "rectangle, box, sphere, obj";
@@ -280,8 +352,9 @@ std::filesystem::path resolve(const std::string& file, const std::string& base_d
   return p;
 }
 
-// Reads the geometry of a shape object whose type is known and whose keys have been checked.
-Mesh build_geometry(const Fields& f, const std::string& type, const std::string& label, const std::string& base_dir) {
+// Reads the geometry of a shape object whose type is known and whose keys have been checked,
+// before its "transform".
+Mesh build_primitive(const Fields& f, const std::string& type, const std::string& label, const std::string& base_dir) {
   if (type == "rectangle") {
     vec3 center, u, v;
     f.need("center"), f.need("u"), f.need("v");
@@ -329,6 +402,8 @@ Mesh build_geometry(const Fields& f, const std::string& type, const std::string&
   } catch (const Error& e) {
     fail(e.code, label + ": " + e.what());
   }
+  // The OBJ's own scale and translate (in float, as before transforms existed: the same vertex bits)
+  // come before the shape's transform.
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
     vec3& p = mesh.positions[i];
     p = p * scale + translate;
@@ -340,12 +415,19 @@ Mesh build_geometry(const Fields& f, const std::string& type, const std::string&
   return mesh;
 }
 
+// The shape with its "transform" applied (a rotated box or sphere is exactly its rotated mesh).
+Mesh build_geometry(const Fields& f, const std::string& type, const std::string& label, const std::string& base_dir) {
+  Mesh mesh = build_primitive(f, type, label, base_dir);
+  if (f.has("transform")) transform_mesh(mesh, read_transform(Fields(f.raw("transform"), f.at("transform")), label), label);
+  return mesh;
+}
+
 // Geometry keys of each shape type.
 std::vector<const char*> geometry_keys(const std::string& type) {
-  if (type == "rectangle") return {"type", "center", "u", "v"};
-  if (type == "box") return {"type", "min", "max"};
-  if (type == "sphere") return {"type", "center", "radius", "segments"};
-  return {"type", "file", "translate", "scale"};
+  if (type == "rectangle") return {"type", "center", "u", "v", "transform"};
+  if (type == "box") return {"type", "min", "max", "transform"};
+  if (type == "sphere") return {"type", "center", "radius", "segments", "transform"};
+  return {"type", "file", "translate", "scale", "transform"};
 }
 
 std::string shape_type(const Fields& f) {
@@ -441,21 +523,7 @@ std::shared_ptr<const DensityGrid> load_density(const Fields& f, const std::stri
   if (file.empty() == frames.empty()) bad_value(label, "density needs one of 'file' and 'frames'");
   if (!frames.empty()) file = frame_file(frames, frame, label);
   GridPlacement place;
-  if (f.has("transform")) {
-    const Fields t(f.raw("transform"), f.at("transform"));
-    t.allow({"translate", "scale"}, "transform");
-    t.vector3("translate", place.translate);
-    float uniform = 1.0f;
-    if (t.has("scale") && t.raw("scale").is_number()) {
-      t.number("scale", uniform);
-      place.scale = vec3(uniform);
-    } else {
-      t.vector3("scale", place.scale);
-    }
-    if (!(place.scale.x > 0.0f && place.scale.y > 0.0f && place.scale.z > 0.0f) ||
-        !std::isfinite(place.scale.x * place.scale.y * place.scale.z))
-      bad_value(label, "transform scale must be positive and finite");
-  }
+  if (f.has("transform")) place.to_world = read_transform(Fields(f.raw("transform"), f.at("transform")), label);
   // The grid's own messages name the file; the medium they belong to is named here.
   try {
     return load_density_grid_shared(resolve(file, base_dir).string(), grid, place);
@@ -535,11 +603,23 @@ void load_light(Scene& s, const json& value, const std::string& path) {
   } else if (type == "directional") {
     light.type = LightType::Directional;
     f.allow({"type", "direction", "irradiance"});
+  } else if (type == "constant") {
+    light.type = LightType::Constant;
+    f.allow({"type", "radiance"});
   } else {
     fail(VRC_ERROR_PARSE, f.at("type") + ": unknown light type " + squote(type) +
-                              " (allowed: point, cosine, spot, directional)");
+                              " (allowed: point, cosine, spot, directional, constant)");
   }
   const std::string& label = path;
+  if (light.type == LightType::Constant) {
+    for (const Light& other : s.lights)
+      if (other.type == LightType::Constant)
+        bad_value(label, "a scene has at most one constant environment (add their radiances into one)");
+    f.colour("radiance", light.intensity);
+    scene_detail::check_light(light, label);
+    s.lights.push_back(light);
+    return;
+  }
 
   if (light.type != LightType::Directional) {
     f.need("position");

@@ -40,7 +40,7 @@ void append_light_volumes(const Scene& scene, const std::vector<vrc_medium>& med
   info.light_volumes = -1;
   info.use_light_volumes = 0;
   const size_t M = media.size(), L = lights.size();
-  auto faced = [](const vrc_light& l) { return l.type != VRC_LIGHT_AREA; };
+  auto faced = [](const vrc_light& l) { return l.type != VRC_LIGHT_AREA && l.type != VRC_LIGHT_CONSTANT; };
   bool any = false;
   for (size_t m = 0; m < M; ++m)
     for (size_t l = 0; l < L; ++l) any |= media[m].kind == VRC_MEDIUM_GRID && faced(lights[l]);

@@ -194,13 +194,15 @@ void check_light(const Light& light, const std::string& label) {
     case LightType::Cosine:
     case LightType::Spot:
     case LightType::Directional:
+    case LightType::Constant:
       break;
     default:
       fail(VRC_ERROR_INVALID_ARGUMENT, label + ": unknown light type " + std::to_string(static_cast<int>(light.type)));
   }
   check_finite(light.position, label, "position");
-  check_emission(light.intensity, label, directional ? "irradiance" : "intensity");
-  if (light.type != LightType::Point) {
+  check_emission(light.intensity, label,
+                 directional ? "irradiance" : (light.type == LightType::Constant ? "radiance" : "intensity"));
+  if (light.type != LightType::Point && light.type != LightType::Constant) {
     check_finite(light.direction, label, "direction");
     require(length(dvec3(light.direction)) > 0.0, label + ": direction = " + fmt(light.direction) + " must be non-zero");
   }

@@ -48,14 +48,16 @@ struct Medium {
   int boundary = -1;    // index into Scene::meshes of the closed boundary mesh
 };
 
-enum class LightType { Point, Cosine, Spot, Directional };
+// Constant: an environment of the same radiance from every direction at infinity (at most one).
+enum class LightType { Point, Cosine, Spot, Directional, Constant };
 
-// Delta lights. Area lights are emissive meshes (Material::emission).
+// Delta lights and the constant environment. Area lights are emissive meshes (Material::emission).
 struct Light {
   LightType type = LightType::Point;
   vec3 position{0.0f};
   vec3 direction{0, -1, 0};      // cosine/spot axis, or the direction a directional light travels
-  vec3 intensity{1.0f};          // W/sr (point, cosine on-axis, spot centre); W/m^2 irradiance (directional)
+  vec3 intensity{1.0f};          // W/sr (point, cosine on-axis, spot centre); W/m^2 irradiance (directional);
+                                 // W/(m^2 sr) radiance (constant)
   float cutoff_angle = 20.0f;    // spot: degrees, Mitsuba 3 semantics
   float beam_width = 15.0f;      // spot: degrees (Mitsuba 3 default: 3/4 of cutoff)
 };
