@@ -1,5 +1,6 @@
 // The complete radiance-cache integrator at its defaults against the Mitsuba 3 references of the
-// validation scenes (the first four and five of the kinds users write, tests/data/README.md).
+// validation scenes (the first four and five of the kinds users write, tests/data/README.md; env_fog
+// under Mitsuba's constant emitter).
 //
 // Bound, from the sample counts: rc is rendered as two halves with different seeds; their relMSE is
 // 4 var(full) (see test_mitsuba_agreement.cpp), the reference's variance comes from its JSON. An
@@ -80,7 +81,8 @@ TEST_P(RcMitsubaAgreement, CompleteRadianceCacheMatchesMitsubaVolpath) {
 INSTANTIATE_TEST_SUITE_P(Scenes, RcMitsubaAgreement, ::testing::Values("fog_point", "spot_sphere", "camera_in_fog", "cornell_aniso",
                                                                              "spot_fog_floor", "dense_block", "many_lights_fog",
                                                                              "cornell_box_g07", "area_outside", "smoke_point",
-                                                                             "smoke_box_area", "backscatter_fog", "spot_forward_fog"),
+                                                                             "smoke_box_area", "backscatter_fog", "spot_forward_fog",
+                                                                             "env_fog"),
                          [](const ::testing::TestParamInfo<const char*>& info) { return std::string(info.param); });
 
 }  // namespace
