@@ -51,7 +51,9 @@ VRC_FN float vrc_point_light_clearance(float3 x, float3 y, float r) {
   return fmin(VRC_POINT_LIGHT_CLEARANCE * VRC_ULP * fmax(vrc_mag3(x), vrc_mag3(y)), 0.5f * r);
 }
 
-/* ---- The constant environment (VRC_LIGHT_CONSTANT): every function that knows it is here. ---- */
+/* ---- The constant environment (VRC_LIGHT_CONSTANT): its sampling and its escapes. Besides these,
+ * only its case in vrc_sample_light and vrc_shadow_length below, its photons (pm.cl) and its
+ * differentiated connections (ss.cl, nee.h vrc_medium_nee_gradient) know it. ---- */
 
 /* Sampled uniformly over the sphere of directions: one technique for surfaces and media alike
  * (cosine sampling would suit surfaces only; the MIS against BSDF and phase sampling recovers it). */
@@ -68,7 +70,7 @@ VRC_FN float3 vrc_environment_escape(const vrc_scene* s, float prev_pdf) {
 
 typedef struct {
   float3 wi;    /* unit direction from the shading point toward the light */
-  float dist;   /* distance to the light sample (INFINITY: directional) */
+  float dist;   /* distance to the light sample (INFINITY: directional, environment) */
   float3 L;     /* incident radiance divided by the solid-angle pdf (delta lights: intensity / r^2) */
   float pdf;    /* solid-angle pdf of the sample, 0 for delta lights (no MIS) */
 } vrc_light_sample;
