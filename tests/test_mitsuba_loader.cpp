@@ -352,7 +352,7 @@ TEST(MitsubaLoader, GridVolumeVdbThroughVrcsGridPath) {
           <transform name="to_world"><scale value="2"/></transform></volume></medium></shape>)");
   ASSERT_EQ(s.media.size(), 1u);
   GridPlacement place;
-  place.scale = vec3(2.0f);
+  place.to_world = Transform::scaling(dvec3(2.0));
   const auto grid = load_density_grid(vdb, "", place);
   for (const vec3& p : {vec3(1.0f, 1.0f, 1.0f), vec3(0.7f, 1.2f, 0.9f), vec3(1.5f, 0.6f, 1.3f)})
     EXPECT_FLOAT_EQ(sample_density(*s.media[0].density, p), sample_density(*grid, p));

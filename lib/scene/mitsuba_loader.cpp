@@ -484,8 +484,7 @@ std::shared_ptr<const DensityGrid> read_gridvolume(Node& v, vec3* colour, vec3* 
     // vrc's grid path (not Mitsuba's: it reads only .vol): the file's own transform, then to_world's
     // scale and translation.
     GridPlacement place;
-    place.scale = vec3(size);
-    place.translate = vec3(lo);
+    place.to_world = Transform::scaling(size).then(Transform::translation(lo));
     // Outside its voxels the density is the grid's background, as in JSON: any boundary will do.
     *box_lo = vec3(-INFINITY), *box_hi = vec3(INFINITY);
     return load_density_grid_shared(path, "", place);
@@ -520,8 +519,8 @@ std::shared_ptr<const DensityGrid> read_gridvolume(Node& v, vec3* colour, vec3* 
         padded[size_t(x) + size_t(px) * (size_t(y) + size_t(py) * z)] =
             g.at(clampi(x - 1, g.nx), clampi(y - 1, g.ny), clampi(z - 1, g.nz), ref);
   GridPlacement place;
-  place.scale = vec3(float(size.x / g.nx), float(size.y / g.ny), float(size.z / g.nz));
-  place.translate = vec3(lo);
+  place.to_world = Transform::scaling(dvec3(size.x / g.nx, size.y / g.ny, size.z / g.nz))
+                       .then(Transform::translation(lo));
   return density_grid_from_dense(padded.data(), px, py, pz, vec3(-1.0f), 1.0f, place,
                                  fs::path(path).filename().string());
 }
