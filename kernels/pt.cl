@@ -29,16 +29,15 @@ VRC_FN float3 vrc_camera_dir(__constant const vrc_scene_info* info, int px, int 
 VRC_KERNEL void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
                      __global int* invalid_samples, __global int* counters, uint seed, int sample_begin,
                      int sample_count,
-                     int max_scatter, int max_depth, int rr_depth, int surface_first,
-                     int direct_lights, float cache_max_g) {
+                     int max_scatter, int max_depth, int rr_depth, int split_mode,
+                     int direct_lights, float split_max_g) {
   int pixel = get_global_id(0);
   if (pixel >= info->width * info->height) return;
   vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
   vrc_path_limits lim = vrc_path_limits_make(max_depth, rr_depth);
   lim.max_scatter = max_scatter;
-  lim.surface_first = surface_first;
+  lim.split = vrc_cache_split_make(split_mode, split_max_g);
   lim.direct_lights = direct_lights;
-  lim.cache_max_g = cache_max_g;
   int px = pixel % info->width, py = pixel / info->width;
   float4 sum = accum[pixel];
   for (int k = 0; k < sample_count; ++k) {
@@ -59,16 +58,17 @@ VRC_KERNEL void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
  * Li_rest(x, omega) = E[L(x, wi)] with wi drawn from the phase function about omega (uniform on the
  * sphere without directions or for |g| < VRC_HG_ISOTROPIC_EPS), L path traced as by vrc_pt with
  * emitters hit before the first interaction excluded (that light is single scattering from lights,
- * which the kernels estimate separately). So with surface_first = 1 and max_depth = 1 it is exactly
- * single scattering from surfaces; with surface_first = 0 and a large max_depth it is single
- * scattering from surfaces plus multiple scattering. The signature is that of every point-batch kernel
+ * which the kernels estimate separately). So with split_mode VRC_SPLIT_CAMERA (shared/cache_split.h,
+ * every medium) and max_depth = 1 it is exactly single scattering from surfaces; with
+ * VRC_SPLIT_NONE and a large max_depth it is single scattering from surfaces plus multiple
+ * scattering. The signature is that of every point-batch kernel
  * (lib/render/scene_kernel.h); it estimates no gradient, so out_gradient and out_metric are not
  * written. */
 VRC_KERNEL void vrc_pt_inscatter(VRC_SCENE_PARAMS,
                                __global const float4* points, __global const float4* directions, int has_directions,
                                int count, int samples, uint seed, __global float4* out_value,
                                __global float4* out_gradient, __global float4* out_metric, int max_depth,
-                               int surface_first) {
+                               int split_mode) {
   int i = get_global_id(0);
   if (i >= count) return;
   vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
@@ -80,7 +80,7 @@ VRC_KERNEL void vrc_pt_inscatter(VRC_SCENE_PARAMS,
     float3 omega = has_directions ? normalize(directions[i].xyz) : (float3)(0.0f, 0.0f, 1.0f);
     if (!has_directions) g = 0.0f;
     vrc_path_limits lim = vrc_path_limits_make(max_depth, 5);
-    lim.surface_first = surface_first;
+    lim.split = vrc_cache_split_make(split_mode, VRC_SPLIT_EVERY_MEDIUM);
     lim.paths = VRC_PATHS_SCATTERED;
     for (int k = 0; k < samples; ++k) {
       vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ VRC_STREAM_PT_INSCATTER);

@@ -26,6 +26,7 @@
 #ifndef VRC_DEVICE_WALK_H
 #define VRC_DEVICE_WALK_H
 #include "shared/phase.h"
+#include "shared/cache_split.h"
 #include "device/math.h"
 #include "device/sampling.h"
 #include "device/bvh.h"
@@ -48,21 +49,15 @@ typedef struct {
   int max_scatter;   /* < 0: unlimited */
   int max_depth;     /* interactions (surface bounces + medium scatterings) per path */
   int rr_depth;      /* Russian roulette from this many interactions on */
-  /* 1: the first interaction must be at a surface (media before it only attenuate); 2: also the
-   * segments after that first surface only attenuate in isotropic media (the radiance cache gathers
-   * their in-scattering, lib/render/camera_pass.h); 3: in every medium with |g| <= cache_max_g
-   * (the cache's spherical-harmonic records serve the gather rays there too). */
-  int surface_first;
+  /* The segments the caches own (shared/cache_split.h) only attenuate here: rc's and pm's surface
+   * term leaves their in-scattering to the caches or photons. */
+  vrc_cache_split split;
   int paths; /* VRC_PATHS_* */
-  /* > 0: the segments that surface_first makes only attenuate still collect single scattering from
-   * the lights, with that many light connections per segment (the radiance cache evaluates that
+  /* > 0: the segments the split leaves to the caches still collect single scattering from the
+   * lights, with that many light connections per segment (the radiance cache evaluates that
    * component directly, here, instead of caching it: a light connection costs less than a cache
    * lookup, docs/rc.md). */
   int direct_lights;
-  /* surface_first applies only in media with |g| <= this: in more anisotropic media the radiance
-   * cache does not hold the in-scattered light (its lobe images what lies behind at a scale no
-   * world-space record resolves), so their camera segments are path traced here. */
-  float cache_max_g;
   float start_tmin;  /* tmin of the first ray (a path that starts on a surface: its plane's rounding) */
   int equiangular;   /* with derivatives: point-like lights' value by the two-technique estimator */
 } vrc_path_limits;
@@ -73,10 +68,9 @@ VRC_FN vrc_path_limits vrc_path_limits_make(int max_depth, int rr_depth) {
   lim.max_scatter = -1;
   lim.max_depth = max_depth;
   lim.rr_depth = rr_depth;
-  lim.surface_first = 0;
+  lim.split = vrc_cache_split_make(VRC_SPLIT_NONE, VRC_SPLIT_EVERY_MEDIUM);
   lim.paths = VRC_PATHS_ALL;
   lim.direct_lights = 0;
-  lim.cache_max_g = 2.0f;
   lim.start_tmin = 0.0f;
   lim.equiangular = 1;
   return lim;
@@ -181,9 +175,7 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
       /* A scattering vertex here would be interaction depth + 1: with none left to spend (either
        * limit), the segment only attenuates. */
       bool limited = (lim.max_scatter >= 0 && n_scatter >= lim.max_scatter) || depth >= lim.max_depth;
-      bool filtered = (lim.surface_first >= 1 && depth == 0 && fabs(g) <= lim.cache_max_g) ||
-                      (lim.surface_first >= 2 && depth == 1 &&
-                       (vrc_hg_is_isotropic(g) || (lim.surface_first >= 3 && fabs(g) <= lim.cache_max_g)));
+      bool filtered = vrc_split_owns(lim.split, depth, g);
       if (limited || filtered) {
         if (lim.direct_lights > 0 && !limited && light_count > 0)
           vrc_direct_lights_segment(s, o, d, tmax, medium, g, lim.direct_lights, beta, &L, rng);

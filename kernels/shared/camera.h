@@ -12,4 +12,8 @@ VRC_FN void vrc_camera_plane(int px, int py, int width, int height, float u1, fl
   *sy = 1.0f - 2.0f * ((float)py + u2) / (float)height;
 }
 
+/* The angle one pixel spans at the image centre, in radians: the image plane spans 2 |cam_right|
+ * over `width` pixels at unit distance (screen-space radius limits, the debug views). */
+VRC_FN float vrc_pixel_angle(float right_length, int width) { return 2.0f * right_length / (float)width; }
+
 #endif

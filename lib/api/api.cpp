@@ -13,6 +13,7 @@
 #include "api/handles.h"
 #include "core/quote.h"
 #include "io/image_io.h"
+#include "render/integrators.h"
 #include "render/options.h"
 #include "vrc.h"
 
@@ -37,9 +38,7 @@ std::unique_lock<std::mutex> lock_renderer(VRCRendererImpl* r) {
 // The option table of a named integrator, else VRC_ERROR_INVALID_ARGUMENT naming it.
 const std::vector<OptionSpec>& integrator_options(const char* integrator) {
   require_string(integrator, "integrator");
-  const std::vector<OptionSpec>* table = option_table(integrator);
-  require(table != nullptr, "unknown integrator " + squote(integrator) + " (available: pt, rc, pm)");
-  return *table;
+  return *integrator_entry(integrator).options;
 }
 
 // ---- object lifetime --------------------------------------------------------------------------

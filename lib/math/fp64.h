@@ -45,6 +45,7 @@ using std::sqrt;
 // The shared headers' include guards are still open here (rng, stratify, types were included above
 // outside the namespace; these are only ever included inside it on the host).
 #include "shared/phase.h"
+#include "shared/cache_split.h"
 #include "shared/light_terms.h"
 #include "shared/sh.h"
 #include "shared/sh_phase.h"

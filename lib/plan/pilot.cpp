@@ -116,7 +116,7 @@ Pilot run_pilot(const DeviceScene& scene, const PilotOptions& opt) {
   cp.spp = 1;
   cp.seed = opt.seed ^ VRC_STREAM_PILOT_CAMERA;
   cp.points_per_ray = opt.points_per_ray;
-  cp.max_g = opt.cache_max_g;
+  cp.split = fp64::vrc_cache_split_make(VRC_SPLIT_CAMERA, opt.cache_max_g);
   cp.gather_rays = 0;
   cp.pixel_stride = out.stride;
   std::vector<SurfacePoint> surface_points;

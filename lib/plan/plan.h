@@ -5,6 +5,7 @@
 #include <map>
 #include <string>
 #include <vector>
+#include "render/options.h"  // RcOverride
 
 namespace vrc {
 
@@ -29,8 +30,8 @@ struct Plan {
   double seconds = 0.0;  // time the planner took (reach walks and pilot)
   std::vector<int> dropped_lights;  // indices into Scene::lights
   std::vector<int> dropped_area_meshes;  // indices into Scene::meshes (emissive meshes)
-  // Option values the integrator renders with instead of the renderer's (rc: ms, ss_surfaces, ...).
-  std::map<std::string, double> overrides;
+  // Option values rc renders with instead of the renderer's (ms, ss_surfaces, ...); none for the others.
+  RcOverride rc;
   std::map<std::string, double> numbers;  // the sum of the skipped shares' bounds; the pilot's image mean, times, grid
 
   const Effect* find(const std::string& name) const;

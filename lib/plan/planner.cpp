@@ -8,7 +8,11 @@
 #include "cache/sh_convolution.h"
 #include "plan/light_reach.h"
 #include "plan/pilot.h"
+#include "render/camera_pass.h"  // pixel_angle
+#include "render/integrators.h"
+#include "render/path_tracer.h"  // kDirectAtFirstSurface
 #include "scene/device_scene.h"
+#include "scene/host_medium.h"
 #include "scene/light_volumes.h"
 
 namespace vrc {
@@ -67,7 +71,8 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   // rc's decisions read its options once, typed (render/options.h); unused for the others.
   const RcOptions rco = RcOptions::from(options);
   const bool planner = option("planner", 0) != 0;
-  const bool rc = integrator == "rc";
+  const IntegratorEntry& entry = integrator_entry(integrator);
+  const bool rc = entry.plans_components;
   const uint32_t seed = uint32_t(int(option("seed", 0)));
   const double tol = plan.tolerance;
 
@@ -122,13 +127,15 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   const float cache_max_g = rc ? float(rco.cache_max_g) : 2.0f;
   double max_medium_albedo = 0.0, max_g = 0.0, max_cached_g = 0.0;
   bool scattering = false, path_traced_medium = false;
+  // rc's caches hold the media its split caches (shared/cache_split.h); the others are path traced.
+  const fp64::vrc_cache_split eye = fp64::vrc_cache_split_make(VRC_SPLIT_CAMERA, cache_max_g);
   for (const vrc_medium& m : scene.media) {
     const vec3 st = v3(m.sigma_t), ss = v3(m.sigma_s);
     for (int c = 0; c < 3; ++c)
       if (st[c] > 0.0f) max_medium_albedo = std::max(max_medium_albedo, double(ss[c] / st[c]));
     scattering |= max_component(ss) > 0.0f;
     max_g = std::max(max_g, double(std::fabs(m.g)));
-    if (std::fabs(m.g) > cache_max_g)
+    if (!fp64::vrc_split_caches_medium(eye, m.g))
       path_traced_medium = true;
     else
       max_cached_g = std::max(max_cached_g, double(std::fabs(m.g)));
@@ -143,8 +150,7 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     Effect e;
     e.name = "transmittance";
     e.enabled = media;
-    size_t grids = 0;
-    for (const vrc_medium& m : scene.media) grids += m.kind == VRC_MEDIUM_GRID ? 1 : 0;
+    const int grids = heterogeneous_media(scene);
     e.method = !media ? "none" : grids ? "tracking (grid media) and closed form" : "closed-form";
     e.estimate = 0.0;
     e.numbers["media"] = double(scene.media.size());
@@ -177,13 +183,12 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
       const bool none = !media;
       const bool zero = none || !scattering || !lights || (e.name == "ss_surfaces" && max_surface_albedo <= 0.0);
       e.enabled = !none;
-      e.method = none ? "none" : integrator == "pt" ? "path traced" : "by integrator " + integrator;
+      e.method = none ? "none" : entry.component_method;
       e.estimate = zero ? 0.0 : NAN;
       e.reason = none ? "no media" : !scattering ? "exactly 0: no medium scatters (traced anyway)"
                  : !lights ? "exactly 0: no lights (traced anyway)"
                  : zero ? "exactly 0: black surfaces reflect nothing (traced anyway)"
-                 : integrator == "pt" ? "pt is the unbiased reference: not estimated, never skipped"
-                                      : "not planned for this integrator";
+                                      : entry.component_reason;
       plan.effects.push_back(e);
     }
     plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -223,7 +228,7 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
     l.max_world = float(rco.max_radius);
     l.min_px = float(rco.min_radius_px);
     l.max_px = 1e30f;  // as rc's world-space caches (radiance_cache.cpp)
-    l.pixel_angle = 2.0f * std::sqrt(dot(v3(info.cam_right), v3(info.cam_right))) / float(info.width);
+    l.pixel_angle = pixel_angle(info);
     l.max_world = std::min(l.max_world, 0.1f * max_component(extent));
     po.limits = l;
     l.min_world = std::max(l.min_world, 0.005f * max_component(extent));
@@ -370,20 +375,21 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   plan.numbers["skipped_share_bound"] = bound;
   // What the integrator renders with.
   auto enabled = [&](const char* name) { return plan.find(name)->enabled; };
+  RcOverride& ov = plan.rc;
   if (!enabled("ss_lights")) {
-    plan.overrides["direct_lights"] = 0;
-    plan.overrides["ss_lights"] = 0;
+    ov.direct_lights = 0;
+    ov.ss_lights = 0;
   } else if (direct_lights == 0) {
-    plan.overrides["ss_lights"] = 1;
+    ov.ss_lights = 1;
   }
-  plan.overrides["ss_surfaces"] = enabled("ss_surfaces") ? 1 : 0;
-  plan.overrides["ms"] = enabled("ms") ? 1 : 0;
+  ov.ss_surfaces = enabled("ss_surfaces") ? 1 : 0;
+  ov.ms = enabled("ms") ? 1 : 0;
   if (!enabled("surface_cache")) {
-    plan.overrides["surface_cache"] = 0;
-    plan.overrides["surface_depth"] = 1;  // paths stop after the direct light at the first surface
+    ov.surface_cache = 0;
+    ov.surface_depth = kDirectAtFirstSurface;  // paths stop after the direct light at the first surface
   } else {
-    plan.overrides["surface_cache"] = surface_cached ? 1 : 0;
-    if (surface_cached && rco.surface_depth < 2) plan.overrides["surface_depth"] = 1024;
+    ov.surface_cache = surface_cached ? 1 : 0;
+    if (surface_cached && rco.surface_depth < 2) ov.surface_depth = RcOptions().surface_depth;
   }
   // Samples per record from what the records carry: a component holding a small share of the
   // image needs less accurate records (its noise reaches the image times its share; at a fixed cost
@@ -393,17 +399,17 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
   if (rc && planner && rco.record_samples_auto != 0) {
     struct Samples {
       const char* effect;
-      const char* option;
+      std::optional<int> RcOverride::*option;
       int set;
     };
-    for (const Samples& c : {Samples{"ms", "record_samples_ms", rco.record_samples_ms},
-                             Samples{"ss_surfaces", "record_samples_surfaces", rco.record_samples_surfaces},
-                             Samples{"surface_cache", "record_samples_irradiance", rco.record_samples_irradiance}}) {
+    for (const Samples& c : {Samples{"ms", &RcOverride::record_samples_ms, rco.record_samples_ms},
+                             Samples{"ss_surfaces", &RcOverride::record_samples_surfaces, rco.record_samples_surfaces},
+                             Samples{"surface_cache", &RcOverride::record_samples_irradiance, rco.record_samples_irradiance}}) {
       Effect& e = *std::find_if(plan.effects.begin(), plan.effects.end(), [&](const Effect& x) { return x.name == c.effect; });
       if (!e.enabled || !std::isfinite(e.estimate) || e.estimate <= 0.0) continue;
       if (e.name == "surface_cache" && !surface_cached) continue;
-      const double n = record_samples_for(c.set, e.estimate);
-      plan.overrides[c.option] = n;
+      const int n = record_samples_for(c.set, e.estimate);
+      ov.*c.option = n;
       e.numbers["record_samples"] = n;
       e.reason += "; " + num(n) + " samples per record (option " + std::to_string(c.set) + ")";
     }

@@ -7,7 +7,8 @@
 #include "geometry/host_ray.h"
 #include "math/host_sampling.h"
 #include "scene/device_scene.h"
-#include "math/fp64.h"  // fp64::vrc_hg_is_isotropic
+#include "scene/host_medium.h"
+#include "math/fp64.h"  // fp64::vrc_split_owns
 #include "shared/camera.h"
 #include "shared/rng.h"
 #include "shared/streams.h"
@@ -26,34 +27,50 @@ struct RayEnd {
   vec3 tr{1.0f};
 };
 
-// The density's integral D(s) = int_0^s density from o along d at the nodes s_i = i t / n, the
-// midpoint rule at half a voxel (density constant over each step, so D is piecewise linear).
-std::vector<float> grid_depth(const DensityGrid& g, const vec3& o, const vec3& d, float t) {
-  const int n = std::clamp(int(std::ceil(t / (0.5f * g.min_voxel_world))), 1, 1 << 16);
-  const float h = t / float(n);
-  std::vector<float> D(size_t(n) + 1, 0.0f);
-  for (int i = 0; i < n; ++i) D[size_t(i) + 1] = D[size_t(i)] + sample_density(g, o + d * ((float(i) + 0.5f) * h)) * h;
-  return D;
+// The strata of a medium interval of density integral D (march_ray's comment): its optical depth
+// tau = sigma D in the smallest extinction channel sigma, the share of the interval's scattering
+// 1 - e^(-tau) (or its limit tau for tiny values: then uniform strata), and how many points, from
+// the share of the most scattering channel times the transmittance to the interval, at least one.
+struct Strata {
+  float tau, share;
+  int n;
+};
+Strata strata(float sigma, float sigma_max, float D, int points_per_ray, const vec3& tr) {
+  Strata s;
+  s.tau = sigma * D;
+  s.share = s.tau > 1e-4f ? -std::expm1(-s.tau) : s.tau;
+  const float share_max = -std::expm1(-sigma_max * D);
+  s.n = std::clamp(int(std::ceil(float(points_per_ray) * share_max * max_component(tr))), 1, std::max(points_per_ray, 1));
+  return s;
+}
+
+MarchPoint march_point(const vec3& o, const vec3& d, float s, const vec3& weight, float travelled, int medium,
+                       uint32_t pixel) {
+  MarchPoint mp;
+  mp.position = o + d * s;
+  mp.weight = weight;
+  mp.direction = d;
+  mp.depth = travelled + s;
+  mp.medium = medium;
+  mp.pixel = pixel;
+  return mp;
 }
 
 // The march points of a grid medium's interval [0, t], as march_ray does for a homogeneous one but
-// stratified in the optical depth sigma D(s) of the smallest extinction channel sigma (D: grid_depth).
+// stratified in the optical depth sigma D(s) of the smallest extinction channel sigma (D: the
+// medium's density_integral, scene/host_medium.h).
 // A point at D(s) = target has pdf sigma rho(s) e^(-sigma D) / share, so its weight
 // Tr sigma_s / pdf = e^(-k D) k_s rho share / (sigma rho e^(-sigma D)) needs no division by the
 // density rho: scale * tr * k_s * share * e^(-(k - sigma) D) / (sigma n). Updates tr.
-void march_grid_segment(const DensityGrid& g, const vrc_medium& m, const vec3& o, const vec3& d, float t,
-                        float travelled, int medium, vrc_rng& rng, const vec3& scale, uint32_t pixel,
-                        int points_per_ray, vec3& tr, std::vector<MarchPoint>& out) {
-  const std::vector<float> D = grid_depth(g, o, d, t);
+void march_grid_segment(const HostMedium& m, const vec3& o, const vec3& d, float t, float travelled, int medium,
+                        vrc_rng& rng, const vec3& scale, uint32_t pixel, int points_per_ray, vec3& tr,
+                        std::vector<MarchPoint>& out) {
+  const std::vector<float> D = m.density_integral(o, d, t);
   const float h = t / float(D.size() - 1), total = D.back();
-  const vec3 k = v3(m.sigma_t), ks = v3(m.sigma_s);
+  const vec3 k = m.sigma_t(), ks = m.sigma_s();
   const float sigma = std::min(k.x, std::min(k.y, k.z));
   if (max_component(ks) > 0.0f && total > 0.0f) {
-    const float tau = sigma * total;
-    const float share = tau > 1e-4f ? -std::expm1(-tau) : tau;
-    const float share_max = -std::expm1(-max_component(k) * total);
-    const int n = std::clamp(int(std::ceil(float(points_per_ray) * share_max * max_component(tr))), 1,
-                             std::max(points_per_ray, 1));
+    const auto [tau, share, n] = strata(sigma, max_component(k), total, points_per_ray, tr);
     for (int j = 0; j < n; ++j) {
       const float u = (float(j) + vrc_rng_float(&rng)) / float(n);
       float s, Ds;
@@ -71,22 +88,54 @@ void march_grid_segment(const DensityGrid& g, const vrc_medium& m, const vec3& o
         Ds = D[i] + rho * (s - float(i) * h);
         w = exp_neg(k * Ds) * ks * (rho * t / float(n));
       }
-      MarchPoint mp;
-      mp.position = o + d * s;
-      mp.weight = scale * tr * w;
-      mp.direction = d;
-      mp.depth = travelled + s;
-      mp.medium = medium;
-      mp.pixel = pixel;
-      out.push_back(mp);
+      out.push_back(march_point(o, d, s, scale * tr * w, travelled, medium, pixel));
     }
   }
   tr = tr * exp_neg(k * total);
 }
 
+// The march points of a homogeneous medium's interval [0, t] (march_ray's stratification, the
+// optical depth sigma t inverted in closed form). Updates tr.
+void march_homogeneous_segment(const HostMedium& m, const vec3& o, const vec3& d, float t, float travelled, int medium,
+                               vrc_rng& rng, const vec3& scale, uint32_t pixel, int points_per_ray, vec3& tr,
+                               std::vector<MarchPoint>& out) {
+  const vec3 sigma_t = m.sigma_t(), sigma_s = m.sigma_s();
+  const float sigma = std::min(sigma_t.x, std::min(sigma_t.y, sigma_t.z));
+  if (max_component(sigma_s) > 0.0f) {
+    const auto [tau, share, n] = strata(sigma, max_component(sigma_t), t, points_per_ray, tr);
+    for (int k = 0; k < n; ++k) {
+      const float u = (float(k) + vrc_rng_float(&rng)) / float(n);
+      float tk, inv_pdf;  // distance and 1 / pdf(distance)
+      if (tau > 1e-4f) {
+        tk = std::min(-std::log1p(-u * share) / sigma, t);
+        inv_pdf = share / (sigma * std::exp(-sigma * tk));
+      } else {
+        tk = u * t;
+        inv_pdf = t;
+      }
+      out.push_back(march_point(o, d, tk, scale * tr * exp_neg(sigma_t * tk) * sigma_s * (inv_pdf / float(n)), travelled,
+                                medium, pixel));
+    }
+  }
+  tr = tr * exp_neg(sigma_t * t);
+}
+
+// One medium interval [0, t] of a marched ray: march points where the split owns it, else only its
+// transmittance (e^(-sigma_t D(t)), D = t in a homogeneous medium). Updates tr.
+void march_interval(const HostMedium& m, bool marched, const vec3& o, const vec3& d, float t, float travelled,
+                    int medium, vrc_rng& rng, const vec3& scale, uint32_t pixel, int points_per_ray, vec3& tr,
+                    std::vector<MarchPoint>& out) {
+  if (!marched)
+    tr = tr * exp_neg(m.sigma_t() * m.density_integral(o, d, t).back());
+  else if (m.homogeneous())
+    march_homogeneous_segment(m, o, d, t, travelled, medium, rng, scale, pixel, points_per_ray, tr, out);
+  else
+    march_grid_segment(m, o, d, t, travelled, medium, rng, scale, pixel, points_per_ray, tr, out);
+}
+
 // Follows o + t d through the medium boundaries it crosses, starting in `medium`, and places march
-// points in every medium `marched` accepts, with weight scale * Tr(o -> x) sigma_s / pdf. Stops at the
-// first surface or when the ray leaves.
+// points in every medium whose segments at interaction depth `depth` the split owns, with weight
+// scale * Tr(o -> x) sigma_s / pdf. Stops at the first surface or when the ray leaves.
 //
 // The points of a medium interval [0, t] are stratified in optical depth: with sigma the smallest
 // extinction channel, s_k = -ln(1 - u_k (1 - e^(-sigma t))) / sigma for u_k jittered in N strata, so
@@ -95,56 +144,18 @@ void march_grid_segment(const DensityGrid& g, const vrc_medium& m, const vec3& o
 // toward the eye comes from, and none are wasted where the transmittance is nil. N grows with that
 // share times the transmittance to the interval (points_per_ray for an opaque interval in front),
 // at least one. Unbiased for the interval's integral given exact Li.
-template <class Marched>
 RayEnd march_ray(const DeviceScene& scene, vec3 o, const vec3& d, int medium, vrc_rng& rng, const vec3& scale,
-                 uint32_t pixel, int points_per_ray, Marched&& marched, std::vector<MarchPoint>& out,
-                 float start_tmin = 0.0f) {
+                 uint32_t pixel, int points_per_ray, const fp64::vrc_cache_split& split, int depth,
+                 std::vector<MarchPoint>& out, float start_tmin = 0.0f) {
   RayEnd end;
   float travelled = 0.0f, tmin = start_tmin;
   for (int crossing = 0; crossing < 256; ++crossing) {
     float t = 0.0f;
     int tri = scene.closest_hit(o, d, tmin, t);
     if (tri < 0) return end;  // left the scene (and every medium with it)
-    if (medium >= 0 && scene.media[medium].kind == VRC_MEDIUM_GRID) {
-      const vrc_medium& m = scene.media[medium];
-      if (marched(m)) march_grid_segment(*scene.scene().media[size_t(medium)].density, m, o, d, t, travelled, medium,
-                                         rng, scale, pixel, points_per_ray, end.tr, out);
-      else end.tr = end.tr * exp_neg(v3(m.sigma_t) * grid_depth(*scene.scene().media[size_t(medium)].density, o, d, t).back());
-    } else if (medium >= 0) {
-      const vrc_medium& m = scene.media[medium];
-      const vec3 sigma_t = v3(m.sigma_t), sigma_s = v3(m.sigma_s);
-      const float sigma = std::min(sigma_t.x, std::min(sigma_t.y, sigma_t.z));
-      if (marched(m) && max_component(sigma_s) > 0.0f) {
-        // The share of the interval's scattering: 1 - e^(-sigma t), or its limit sigma t for tiny
-        // values (then uniform strata).
-        const float tau = sigma * t;
-        const float share = tau > 1e-4f ? -std::expm1(-tau) : tau;
-        // How many: from the share of the most scattering channel, at least one.
-        const float share_max = -std::expm1(-max_component(sigma_t) * t);
-        const int n = std::clamp(int(std::ceil(float(points_per_ray) * share_max * max_component(end.tr))), 1,
-                                 std::max(points_per_ray, 1));
-        for (int k = 0; k < n; ++k) {
-          const float u = (float(k) + vrc_rng_float(&rng)) / float(n);
-          float tk, inv_pdf;  // distance and 1 / pdf(distance)
-          if (tau > 1e-4f) {
-            tk = std::min(-std::log1p(-u * share) / sigma, t);
-            inv_pdf = share / (sigma * std::exp(-sigma * tk));
-          } else {
-            tk = u * t;
-            inv_pdf = t;
-          }
-          MarchPoint mp;
-          mp.position = o + d * tk;
-          mp.weight = scale * end.tr * exp_neg(sigma_t * tk) * sigma_s * (inv_pdf / float(n));
-          mp.direction = d;
-          mp.depth = travelled + tk;
-          mp.medium = medium;
-          mp.pixel = pixel;
-          out.push_back(mp);
-        }
-      }
-      end.tr = end.tr * exp_neg(sigma_t * t);
-    }
+    if (medium >= 0)
+      march_interval(HostMedium(scene, medium), fp64::vrc_split_owns(split, depth, scene.media[size_t(medium)].g) != 0,
+                     o, d, t, travelled, medium, rng, scale, pixel, points_per_ray, end.tr, out);
     const vrc_triangle& hit = scene.triangles[tri];
     o = o + d * t;
     travelled += t;
@@ -163,20 +174,17 @@ RayEnd march_ray(const DeviceScene& scene, vec3 o, const vec3& d, int medium, vr
 
 }  // namespace
 
+float pixel_angle(const vrc_scene_info& info) {
+  const vec3 right = v3(info.cam_right);
+  return vrc_pixel_angle(std::sqrt(dot(right, right)), info.width);
+}
+
 std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOptions& opt,
                                     std::vector<SurfacePoint>* surfaces) {
   const vrc_scene_info& info = scene.info();
   const int width = info.width, height = info.height, spp = opt.spp;
   const vec3 origin = v3(info.cam_origin), forward = v3(info.cam_forward), right = v3(info.cam_right),
              up = v3(info.cam_up);
-  const float max_g = opt.max_g;
-  auto cached_media = [max_g](const vrc_medium& m) { return std::fabs(m.g) <= max_g; };
-  // Which media gather rays read: RGB records hold the radiance scattered toward the eye, which
-  // equals the radiance scattered along a gather ray only where the phase function is constant;
-  // spherical-harmonic records (gather_anisotropic) serve any direction in every cached medium.
-  auto gathered = [&](const vrc_medium& m) {
-    return fp64::vrc_hg_is_isotropic(m.g) != 0 || (opt.gather_anisotropic && cached_media(m));
-  };
   std::vector<std::vector<MarchPoint>> per_pixel(size_t(width) * height);
   std::vector<std::vector<SurfacePoint>> surfaces_per_pixel(surfaces ? per_pixel.size() : 0);
 
@@ -193,7 +201,7 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
         vrc_camera_plane(px, py, width, height, u1, u2, &sx, &sy);
         vec3 d = normalize(forward + right * sx + up * sy);
         RayEnd end = march_ray(scene, origin, d, info.camera_medium, rng, vec3(1.0f), uint32_t(pixel),
-                               opt.points_per_ray, cached_media, out);
+                               opt.points_per_ray, opt.split, 0, out);
         if (end.tri < 0 || (opt.gather_rays <= 0 && !surfaces)) continue;
         const vrc_triangle& tri = scene.triangles[end.tri];
         const vec3 albedo = v3(scene.materials[tri.material].albedo);
@@ -214,7 +222,7 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
           // outside a fog box is lit by what the fog scatters onto it).
           // From the surface point itself, past its plane's rounding (as the kernels' rays leave it).
           march_ray(scene, end.position, wi, end.medium, rng, scale, uint32_t(pixel), opt.gather_points_per_ray,
-                    gathered, out, leave_tmin(tri, wi));
+                    opt.split, 1, out, leave_tmin(tri, wi));
           // Distance from the camera, for the screen-space radius limits of records placed here.
           for (size_t i = first; i < out.size(); ++i) out[i].depth = length(out[i].position - origin);
         }

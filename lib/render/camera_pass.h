@@ -3,16 +3,18 @@
 // radiance is needed, each with its quadrature weight Tr(eye -> x) sigma_s(x) dt.
 //
 // Surface gather: where a camera ray ends on a diffuse surface, `gather_rays` cosine-distributed
-// rays leave it and march the isotropic media they cross the same way (with spherical-harmonic
-// records, every cached medium: gather_anisotropic), with weight
+// rays leave it and march the media they cross that the split owns after the first interaction
+// (isotropic media; with spherical-harmonic records, every cached medium), with weight
 // Tr(eye -> s) albedo(s) Tr(s -> x) sigma_s(x) dt / gather_rays (the cosine/pi of the BRDF cancels
 // the pdf). Their points read the same caches: the light the media scatter onto the surfaces the
-// camera sees. The path-traced surface term leaves exactly these segments out (kernels/pt.cl,
-// surface_first = 2, or 3 with gather_anisotropic), so the two add up to the whole surface term.
+// camera sees. The path-traced surface term leaves exactly these segments out (the same split,
+// device/walk.h), so the two add up to the whole surface term.
 #pragma once
 #include <cstdint>
 #include <vector>
+#include "math/fp64.h"  // fp64::vrc_cache_split
 #include "math/vec3.h"
+#include "shared/types.h"
 
 namespace vrc {
 
@@ -35,10 +37,9 @@ struct CameraPassOptions {
   int points_per_ray = 8;
   int gather_rays = 0;              // per camera ray ending on a surface (0: no gather)
   int gather_points_per_ray = 4;    // the same along gather rays
-  float max_g = 2.0f;               // no march points in media with |g| above this (path traced)
-  // Gather rays also march the cached anisotropic media (their records are spherical harmonics,
-  // readable toward any direction); otherwise isotropic media only.
-  bool gather_anisotropic = false;
+  // March points on exactly the segments the caches own (shared/cache_split.h): the eye segments
+  // of the cached media, and the gather rays' segments the split gives them.
+  fp64::vrc_cache_split split = fp64::vrc_cache_split_make(VRC_SPLIT_CAMERA, VRC_SPLIT_EVERY_MEDIUM);
   // Only pixels whose row and column are multiples of this get rays (the planner's pilot, lib/plan).
   int pixel_stride = 1;
 };
@@ -51,6 +52,9 @@ struct SurfacePoint {
   int tri, medium;
   uint32_t pixel;
 };
+
+// The angle one pixel of the scene's camera spans at the image centre (shared/camera.h).
+float pixel_angle(const vrc_scene_info& info);
 
 // All march points of all camera rays, in pixel-major, sample, then ray order (deterministic); with
 // `surfaces`, also every camera ray's first diffuse surface point, in the same order.

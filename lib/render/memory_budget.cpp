@@ -6,6 +6,7 @@
 #include <unistd.h>
 #include "core/error.h"
 #include "device/device.h"
+#include "render/integrators.h"
 #include "render/options.h"
 
 namespace vrc {
@@ -35,7 +36,28 @@ std::string gigabytes(double bytes) {
   return buf;
 }
 
+// rc and pm march camera rays: at least march_points per ray through a medium, spp rays a pixel
+// (gather rays add more). Options the map lacks take the table's defaults (render/options.h).
+void add_march_points(double pixels, int spp, int march_points, MemoryEstimate& e) {
+  e.host_bytes += pixels * double(spp) * double(march_points) * kRcBytesPerMarchPoint;
+}
+
 }  // namespace
+
+void rc_memory(double pixels, const OptionMap& options, MemoryEstimate& e) {
+  const RcOptions opt = RcOptions::from(options);
+  add_march_points(pixels, opt.spp, opt.march_points, e);
+}
+
+void pm_memory(double pixels, const OptionMap& options, MemoryEstimate& e) {
+  const PmOptions opt = PmOptions::from(options);
+  add_march_points(pixels, opt.spp, opt.march_points, e);
+  const double paths = double(opt.photons), launch = std::min(paths, kPmPathsPerLaunch);
+  e.host_bytes += paths * kPmRecordsPerPath * kPmHostBytesPerRecord;
+  const double photons_buffer = launch * kPmRecordsPerPath * kPmDeviceBytesPerRecord;
+  e.device_bytes += photons_buffer + launch * 8;  // the records and the per-path counts and offsets
+  e.largest_buffer = std::max(e.largest_buffer, photons_buffer);
+}
 
 MemoryEstimate estimate_render_memory(const std::string& name, int width, int height,
                                       const OptionMap& options) {
@@ -44,24 +66,8 @@ MemoryEstimate estimate_render_memory(const std::string& name, int width, int he
   // Every integrator runs the path tracer's launch (rc and pm for their surface term).
   e.device_bytes = e.largest_buffer = pixels * kPtDeviceBytesPerPixel;
   e.host_bytes = pixels * kPtHostBytesPerPixel;
-  // rc and pm march camera rays: at least march_points per ray through a medium, spp rays a pixel
-  // (gather rays add more). Options the map lacks take the table's defaults (render/options.h).
-  auto add_march_points = [&](int spp, int march_points) {
-    e.host_bytes += pixels * double(spp) * double(march_points) * kRcBytesPerMarchPoint;
-  };
-  if (name == "rc") {
-    const RcOptions opt = RcOptions::from(options);
-    add_march_points(opt.spp, opt.march_points);
-  }
-  if (name == "pm") {
-    const PmOptions opt = PmOptions::from(options);
-    add_march_points(opt.spp, opt.march_points);
-    const double paths = double(opt.photons), launch = std::min(paths, kPmPathsPerLaunch);
-    e.host_bytes += paths * kPmRecordsPerPath * kPmHostBytesPerRecord;
-    const double photons_buffer = launch * kPmRecordsPerPath * kPmDeviceBytesPerRecord;
-    e.device_bytes += photons_buffer + launch * 8;  // the records and the per-path counts and offsets
-    e.largest_buffer = std::max(e.largest_buffer, photons_buffer);
-  }
+  const IntegratorEntry& entry = integrator_entry(name);
+  if (entry.memory) entry.memory(pixels, options, e);
   return e;
 }
 
@@ -71,7 +77,7 @@ void check_memory_budget(const Device& device, const std::string& name, int widt
   // A CPU device's buffers are host memory too.
   if (device.type() == "cpu") e.host_bytes += e.device_bytes;
   const std::string what = name + ": a " + std::to_string(width) + "x" + std::to_string(height) + " render needs ";
-  const std::string fix = "; render fewer pixels" + std::string(name == "rc" ? ", samples or march points" : " or samples");
+  const std::string fix = std::string("; render ") + integrator_entry(name).fewer;
   const double host_limit = 0.5 * physical_memory();
   if (host_limit > 0 && e.host_bytes > host_limit)
     fail(VRC_ERROR_OUT_OF_MEMORY, what + "at least " + gigabytes(e.host_bytes) + " of host memory, more than half of the " +

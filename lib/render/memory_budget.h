@@ -15,6 +15,11 @@ struct MemoryEstimate {
   double largest_buffer = 0; // the largest single device buffer
 };
 
+// What rc and pm need besides the path tracer's launch, added to e (the integrator registry's
+// `memory`, render/integrators.h): march points, and pm's photons.
+void rc_memory(double pixels, const OptionMap& options, MemoryEstimate& e);
+void pm_memory(double pixels, const OptionMap& options, MemoryEstimate& e);
+
 // What integrator `name` needs for a width x height image with `options` (lower bounds of the
 // per-pixel buffers; the scene's own buffers are allocated at commit and not counted). An option
 // `options` lacks has its default (render/options.h).

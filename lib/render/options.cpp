@@ -7,12 +7,6 @@
 namespace vrc {
 namespace {
 
-#define VRC_OPTION_SPEC(type, name, def, lo, hi, doc) {#name, OptionType::type, double(def), double(lo), double(hi), doc},
-const std::vector<OptionSpec> kPt = {VRC_PT_OPTIONS(VRC_OPTION_SPEC)};
-const std::vector<OptionSpec> kRc = {VRC_RC_OPTIONS(VRC_OPTION_SPEC)};
-const std::vector<OptionSpec> kPm = {VRC_PM_OPTIONS(VRC_OPTION_SPEC)};
-#undef VRC_OPTION_SPEC
-
 // A name the map lacks keeps the struct's default (the table's).
 template <class T>
 void read(const OptionMap& options, const char* name, T& field) {
@@ -21,6 +15,21 @@ void read(const OptionMap& options, const char* name, T& field) {
 }
 
 }  // namespace
+
+#define VRC_OPTION_SPEC(type, name, def, lo, hi, doc) {#name, OptionType::type, double(def), double(lo), double(hi), doc},
+const std::vector<OptionSpec>& pt_option_table() {
+  static const std::vector<OptionSpec> table = {VRC_PT_OPTIONS(VRC_OPTION_SPEC)};
+  return table;
+}
+const std::vector<OptionSpec>& rc_option_table() {
+  static const std::vector<OptionSpec> table = {VRC_RC_OPTIONS(VRC_OPTION_SPEC)};
+  return table;
+}
+const std::vector<OptionSpec>& pm_option_table() {
+  static const std::vector<OptionSpec> table = {VRC_PM_OPTIONS(VRC_OPTION_SPEC)};
+  return table;
+}
+#undef VRC_OPTION_SPEC
 
 #define VRC_OPTION_READ(type, name, def, lo, hi, doc) read(options, #name, o.name);
 PtOptions PtOptions::from(const OptionMap& options) {
@@ -40,17 +49,14 @@ PmOptions PmOptions::from(const OptionMap& options) {
 }
 #undef VRC_OPTION_READ
 
-const std::vector<std::string>& integrator_names() {
-  static const std::vector<std::string> names = {"pt", "rc", "pm"};
-  return names;
-}
-
-const std::vector<OptionSpec>* option_table(const std::string& integrator) {
-  if (integrator == "pt") return &kPt;
-  if (integrator == "rc") return &kRc;
-  if (integrator == "pm") return &kPm;
-  return nullptr;
-}
+#define VRC_OPTION_APPLY(type, name, def, lo, hi, doc) \
+  if (name) options.name = *name;
+void RcOverride::apply(RcOptions& options) const { VRC_RC_OPTIONS(VRC_OPTION_APPLY) }
+#undef VRC_OPTION_APPLY
+#define VRC_OPTION_APPLY(type, name, def, lo, hi, doc) \
+  if (name) options[#name] = double(*name);
+void RcOverride::apply(OptionMap& options) const { VRC_RC_OPTIONS(VRC_OPTION_APPLY) }
+#undef VRC_OPTION_APPLY
 
 std::string range_text(const OptionSpec& spec) {
   char text[64];

@@ -5,6 +5,7 @@
 // the same table declares (PtOptions, RcOptions, PmOptions), instead of looking names up.
 #pragma once
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -103,9 +104,24 @@ struct PmOptions {
   static PmOptions from(const OptionMap& options);
 };
 
-// The integrators that have a table, in the order vrc-render lists them.
+// Options of rc set instead of the renderer's (the planner's decisions, plan/plan.h): one optional
+// field per option of rc's table, of its type; unset fields leave the renderer's value.
+#define VRC_OPTION_OVERRIDE(type, name, def, lo, hi, doc) std::optional<VRC_OPTION_CTYPE_##type> name;
+struct RcOverride {
+  VRC_RC_OPTIONS(VRC_OPTION_OVERRIDE)
+  void apply(RcOptions& options) const;
+  // The same into the map the renderer hands rc (by the table's names).
+  void apply(OptionMap& options) const;
+};
+#undef VRC_OPTION_OVERRIDE
+
+// Each integrator's table (the integrator registry, render/integrators.h, names them).
+const std::vector<OptionSpec>& pt_option_table();
+const std::vector<OptionSpec>& rc_option_table();
+const std::vector<OptionSpec>& pm_option_table();
+// The integrators of the registry, in the order vrc-render lists them (render/integrators.cpp).
 const std::vector<std::string>& integrator_names();
-// The option table of an integrator; null for a name that is not one.
+// The option table of an integrator; null for a name that is not one (render/integrators.cpp).
 const std::vector<OptionSpec>* option_table(const std::string& integrator);
 // Every option of the integrator at its default (the table must exist).
 OptionMap default_options(const std::string& integrator);

@@ -40,9 +40,9 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   const cl_int max_scatter = params.pt.max_scatter;
   const cl_int max_depth = params.pt.max_depth;
   const cl_int rr_depth = params.pt.rr_depth;
-  const cl_int surface_first = params.surface_first;
+  const cl_int split_mode = params.split.mode;
   const cl_int direct_lights = params.direct_lights;
-  const cl_float cache_max_g = cl_float(params.cache_max_g);
+  const cl_float split_max_g = params.split.max_g;
   const size_t pixels = size_t(info.width) * size_t(info.height);
 
   Buffer info_buf(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
@@ -72,9 +72,9 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   set(sizeof(cl_int), &max_scatter);
   set(sizeof(cl_int), &max_depth);
   set(sizeof(cl_int), &rr_depth);
-  set(sizeof(cl_int), &surface_first);
+  set(sizeof(cl_int), &split_mode);
   set(sizeof(cl_int), &direct_lights);
-  set(sizeof(cl_float), &cache_max_g);
+  set(sizeof(cl_float), &split_max_g);
 
   // Launch a growing number of samples per pixel at a time: early feedback, then few launches.
   auto start = std::chrono::steady_clock::now();
@@ -118,23 +118,22 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
 namespace vrc {
 
 PathTraceParams surface_term_params(int spp, int surface_spp, int seed, int rr_depth, int direct_lights, int max_depth,
-                                    int surface_first, double cache_max_g) {
+                                    const fp64::vrc_cache_split& split) {
   PathTraceParams p;
   p.pt.spp = surface_spp > 0 ? surface_spp : 16 * spp;
   p.pt.seed = seed;
   p.pt.max_scatter = -1;
   p.pt.max_depth = max_depth;
   p.pt.rr_depth = rr_depth;
-  p.surface_first = surface_first;
+  p.split = split;
   p.direct_lights = direct_lights;
-  p.cache_max_g = cache_max_g;
   return p;
 }
 
 void inscatter_reference_device(const DeviceScene& scene, const InScatterBatch& batch, int max_depth, bool surface_first,
                                 float* value) {
   run_inscatter_kernel(scene, "pt.cl", "vrc_pt_inscatter", batch, value, nullptr, nullptr,
-                       {cl_int(max_depth), cl_int(surface_first ? 1 : 0)});
+                       {cl_int(max_depth), cl_int(surface_first ? VRC_SPLIT_CAMERA : VRC_SPLIT_NONE)});
 }
 
 }  // namespace vrc

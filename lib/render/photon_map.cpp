@@ -10,6 +10,7 @@
 #include "render/camera_pass.h"
 #include "render/scene_kernel.h"
 #include "scene/device_scene.h"
+#include "scene/host_medium.h"
 #include "shared/streams.h"
 #include "math/fp64.h"  // fp64::vrc_hg_eval
 
@@ -116,6 +117,55 @@ double reflecting_area(const DeviceScene& scene) {
   return a;
 }
 
+// In-scattered radiance at a march point x toward the eye (direction -d of travel d):
+//   L(x, -d) = sum over volume photons p within r of p(d . -w_p) Phi_p / (sigma_s(x) 4/3 pi r^3),
+// photons of x's medium only; Phi_p already carries sigma_s (kernels/pm.cl), which the march
+// weight multiplies back.
+std::vector<vec3> in_scattered_radiance(const DeviceScene& scene, const std::vector<Photon>& photons,
+                                        const BallGrid& grid, float r, const std::vector<MarchPoint>& march) {
+  std::vector<vec3> in_scattered(march.size(), vec3(0.0f));
+  const double ball = 4.0 / 3.0 * M_PI * double(r) * r * r;
+  tbb::parallel_for(size_t(0), march.size(), [&](size_t i) {
+    const MarchPoint& m = march[i];
+    if (photons.empty()) return;
+    const vrc_medium& med = scene.media[size_t(m.medium)];
+    vec3 sum(0.0f);
+    grid.query(m.position, [&](uint32_t id) {
+      const Photon& p = photons[id];
+      if (p.medium == m.medium && length(p.position - m.position) < r)
+        sum = sum + p.power * float(fp64::vrc_hg_eval(-double(dot(m.direction, p.direction)), double(med.g)));
+      return true;
+    });
+    // sigma_s at the query (a grid medium's varies; the march weight carries the same factor).
+    const vec3 sigma_s = v3(med.sigma_s) * HostMedium(scene, m.medium).density(m.position);
+    for (int c = 0; c < 3; ++c) in_scattered[i][c] = sigma_s[c] > 0 ? float(sum[c] / (double(sigma_s[c]) * ball)) : 0.0f;
+  });
+  return in_scattered;
+}
+
+// Reflected radiance at a first surface point, divided by its albedo (the point's weight holds
+// it): E / pi with the irradiance E = sum over surface photons on the same side of the same
+// surface within r of Phi_p / (pi r^2).
+std::vector<vec3> reflected_radiance(const std::vector<Photon>& photons, const BallGrid& grid, float r,
+                                     const std::vector<SurfacePoint>& surface_points) {
+  std::vector<vec3> reflected(surface_points.size(), vec3(0.0f));
+  const double disc = M_PI * double(r) * r;
+  tbb::parallel_for(size_t(0), surface_points.size(), [&](size_t i) {
+    const SurfacePoint& q = surface_points[i];
+    if (photons.empty()) return;
+    vec3 sum(0.0f);
+    grid.query(q.position, [&](uint32_t id) {
+      const Photon& p = photons[id];
+      const vec3 v = p.position - q.position;
+      if (dot(p.normal, q.normal) > 0.9f && length(v) < r && std::fabs(dot(v, q.normal)) < 0.1f * r)
+        sum = sum + p.power;
+      return true;
+    });
+    reflected[i] = sum * float(1.0 / (M_PI * disc));
+  });
+  return reflected;
+}
+
 }  // namespace
 
 PhotonMapIntegrator::PhotonMapIntegrator(Device& device) : device_(device), surface_(device) {}
@@ -136,8 +186,9 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   // at a surface, stopped after the direct light there; the camera segments before it only
   // attenuate and take single scattering from the lights by direct connections, in every medium
   // (photon estimates serve any phase function: none is path traced).
-  const PathTraceParams surface_params =
-      surface_term_params(opt.spp, opt.surface_spp, opt.seed, opt.rr_depth, opt.direct_lights, 1, 1, 2.0);
+  const fp64::vrc_cache_split split = fp64::vrc_cache_split_make(VRC_SPLIT_CAMERA, VRC_SPLIT_EVERY_MEDIUM);
+  const PathTraceParams surface_params = surface_term_params(opt.spp, opt.surface_spp, opt.seed, opt.rr_depth,
+                                                             opt.direct_lights, kDirectAtFirstSurface, split);
   RenderStats surface_stats;
   std::vector<float> surface;
   auto t0 = Clock::now();
@@ -157,7 +208,7 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   cp.spp = spp;
   cp.seed = seed;
   cp.points_per_ray = opt.march_points;
-  cp.max_g = 2.0f;
+  cp.split = split;
   std::vector<SurfacePoint> surface_points;
   std::vector<MarchPoint> march = camera_pass(scene, cp, &surface_points);
   stats.extra["time.camera_pass"] = seconds_since(t0);
@@ -180,47 +231,8 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   for (size_t i = 0; i < maps.volume.size(); ++i) volume_grid.insert(uint32_t(i), maps.volume[i].position, r_volume);
   for (size_t i = 0; i < maps.surface.size(); ++i) surface_grid.insert(uint32_t(i), maps.surface[i].position, r_surface);
 
-  // In-scattered radiance at a march point x toward the eye (direction -d of travel d):
-  //   L(x, -d) = sum over volume photons p within r of p(d . -w_p) Phi_p / (sigma_s(x) 4/3 pi r^3),
-  // photons of x's medium only; Phi_p already carries sigma_s (kernels/pm.cl), which the march
-  // weight multiplies back.
-  std::vector<vec3> in_scattered(march.size(), vec3(0.0f));
-  const double ball = 4.0 / 3.0 * M_PI * double(r_volume) * r_volume * r_volume;
-  tbb::parallel_for(size_t(0), march.size(), [&](size_t i) {
-    const MarchPoint& m = march[i];
-    if (maps.volume.empty()) return;
-    const vrc_medium& med = scene.media[size_t(m.medium)];
-    vec3 sum(0.0f);
-    volume_grid.query(m.position, [&](uint32_t id) {
-      const Photon& p = maps.volume[id];
-      if (p.medium == m.medium && length(p.position - m.position) < r_volume)
-        sum = sum + p.power * float(fp64::vrc_hg_eval(-double(dot(m.direction, p.direction)), double(med.g)));
-      return true;
-    });
-    // sigma_s at the query (a grid medium's varies; the march weight carries the same factor).
-    const vec3 sigma_s = v3(med.sigma_s) * (med.kind == VRC_MEDIUM_GRID
-                                                 ? sample_density(*scene.scene().media[size_t(m.medium)].density, m.position)
-                                                 : 1.0f);
-    for (int c = 0; c < 3; ++c) in_scattered[i][c] = sigma_s[c] > 0 ? float(sum[c] / (double(sigma_s[c]) * ball)) : 0.0f;
-  });
-  // Reflected radiance at a first surface point, divided by its albedo (the point's weight holds
-  // it): E / pi with the irradiance E = sum over surface photons on the same side of the same
-  // surface within r of Phi_p / (pi r^2).
-  std::vector<vec3> reflected(surface_points.size(), vec3(0.0f));
-  const double disc = M_PI * double(r_surface) * r_surface;
-  tbb::parallel_for(size_t(0), surface_points.size(), [&](size_t i) {
-    const SurfacePoint& q = surface_points[i];
-    if (maps.surface.empty()) return;
-    vec3 sum(0.0f);
-    surface_grid.query(q.position, [&](uint32_t id) {
-      const Photon& p = maps.surface[id];
-      const vec3 v = p.position - q.position;
-      if (dot(p.normal, q.normal) > 0.9f && length(v) < r_surface && std::fabs(dot(v, q.normal)) < 0.1f * r_surface)
-        sum = sum + p.power;
-      return true;
-    });
-    reflected[i] = sum * float(1.0 / (M_PI * disc));
-  });
+  const std::vector<vec3> in_scattered = in_scattered_radiance(scene, maps.volume, volume_grid, r_volume, march);
+  const std::vector<vec3> reflected = reflected_radiance(maps.surface, surface_grid, r_surface, surface_points);
   stats.extra["time.estimate"] = seconds_since(t0);
 
   // Pixel = surface term + sum over march points of weight * L + over first surface points of

@@ -7,11 +7,9 @@
 #include "core/error.h"
 #include "core/quote.h"
 #include "device/device.h"
+#include "render/integrators.h"
 #include "render/memory_budget.h"
-#include "render/path_tracer.h"
 #include "render/options.h"
-#include "render/photon_map.h"
-#include "render/radiance_cache.h"
 #include "scene/device_scene.h"
 
 namespace vrc {
@@ -19,17 +17,12 @@ namespace vrc {
 Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator)
     : device_(std::move(device)), integrator_name_(integrator) {
   require(device_ != nullptr, "renderer needs a device");
-  // The options, their types, defaults and ranges: the integrator's table (render/options.h).
-  if (integrator == "pt") {
-    integrator_ = std::make_unique<PathTracer>(*device_);
-  } else if (integrator == "rc") {
-    integrator_ = std::make_unique<RadianceCacheIntegrator>(*device_);
-  } else if (integrator == "pm") {
-    integrator_ = std::make_unique<PhotonMapIntegrator>(*device_);
-  } else {
-    fail(VRC_ERROR_INVALID_ARGUMENT, "unknown integrator " + squote(integrator) + " (available: pt, rc, pm)");
-  }
-  for (const OptionSpec& s : *option_table(integrator)) options_[s.name] = {&s, s.default_value};
+  // The integrator from the registry (render/integrators.h); its options, their types, defaults and
+  // ranges from its table (render/options.h).
+  const IntegratorEntry& entry = integrator_entry(integrator);
+  integrator_ = entry.create(*device_);
+  plans_components_ = entry.plans_components;
+  for (const OptionSpec& s : *entry.options) options_[s.name] = {&s, s.default_value};
 }
 
 Renderer::Option& Renderer::option(const std::string& name) {
@@ -98,7 +91,7 @@ void Renderer::set_force(const std::string& effect, Force force) {
   int light = -1;
   require(parse_effect_name(effect, light),
           "unknown effect '" + effect + "' (ss_lights, ss_surfaces, ms, surface_cache or light:N)");
-  require(integrator_name_ == "rc" || light >= 0,
+  require(plans_components_ || light >= 0,
           "effect '" + effect + "' cannot be forced for integrator '" + integrator_name_ + "' (only light:N)");
   if (force == Force::Auto)
     forces_.erase(effect);
@@ -132,7 +125,7 @@ void Renderer::render() {
   const PlannedScene& planned_scene = planned(values);
   // The integrator renders what the plan kept: its option values and the scene without dropped lights.
   OptionMap run = values;
-  for (const auto& [name, v] : planned_scene.plan.overrides) run[name] = v;
+  planned_scene.plan.rc.apply(run);
   check_memory_budget(*device_, integrator_name_, scene_->info().width, scene_->info().height, run);
   std::vector<float> rgb;
   RenderStats stats;

@@ -80,6 +80,7 @@ class Renderer {
 
   std::shared_ptr<Device> device_;
   std::string integrator_name_;
+  bool plans_components_ = false;  // the registry's IntegratorEntry::plans_components
   std::unique_ptr<Integrator> integrator_;
   std::map<std::string, Option> options_;
   std::shared_ptr<const DeviceScene> scene_;

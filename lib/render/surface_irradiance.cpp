@@ -8,6 +8,7 @@
 #include "render/scene_kernel.h"
 #include "render/world_radius.h"
 #include "scene/device_scene.h"
+#include "scene/host_medium.h"
 
 namespace vrc {
 
@@ -64,10 +65,9 @@ void surface_radii(const DeviceScene& scene, const std::vector<CacheQuery>& at, 
         // changes: it counts as it is.
         const int entered = scene.medium_after(tri, d);
         if (entered >= 0) {
-          const vrc_medium& m = scene.media[size_t(entered)];
-          // A grid medium's extinction at its densest (its thinnest mean free path).
-          const float sigma = std::max(m.sigma_t.s[0], std::max(m.sigma_t.s[1], m.sigma_t.s[2])) *
-                              (m.kind == VRC_MEDIUM_GRID ? m.density_max : 1.0f);
+          const HostMedium m(scene, entered);
+          // The medium's extinction at its densest (its thinnest mean free path).
+          const float sigma = max_component(m.sigma_t()) * m.density_max();
           t += sigma > 0.0f ? 1.0f / sigma : std::numeric_limits<float>::infinity();
         }
       }

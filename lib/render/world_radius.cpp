@@ -6,6 +6,7 @@
 #include <limits>
 #include "geometry/host_ray.h"
 #include "scene/device_scene.h"
+#include "scene/host_medium.h"
 
 namespace vrc {
 namespace {
@@ -86,10 +87,8 @@ void world_radii(const DeviceScene& scene, const std::vector<CacheQuery>& at, fl
 }
 
 float local_sigma_t(const DeviceScene& scene, int medium, const vec3& x) {
-  const vrc_medium& m = scene.media[size_t(medium)];
-  const float k = max_component(v3(m.sigma_t));
-  if (m.kind != VRC_MEDIUM_GRID) return k;
-  return k * sample_density(*scene.scene().media[size_t(medium)].density, x);
+  const HostMedium m(scene, medium);
+  return max_component(m.sigma_t()) * m.density(x);
 }
 
 float density_ball_radius(const DensityGrid& g, const vec3& x, float radius, float sigma_scale) {
@@ -136,10 +135,11 @@ void cap_radii_in_grids(const DeviceScene& scene, const std::vector<CacheQuery>&
                         std::vector<float>& radii) {
   tbb::parallel_for(size_t(0), at.size(), [&](size_t k) {
     const CacheQuery& q = at[k];
-    if (q.medium < 0 || scene.media[size_t(q.medium)].kind != VRC_MEDIUM_GRID) return;
-    const DensityGrid& g = *scene.scene().media[size_t(q.medium)].density;
-    const float sigma_scale = max_component(v3(scene.media[size_t(q.medium)].sigma_t));
-    radii[k] = clamp_radius(density_ball_radius(g, q.position, radii[k], sigma_scale), limits, q.depth);
+    if (q.medium < 0) return;
+    const HostMedium m(scene, q.medium);
+    if (m.homogeneous()) return;  // nothing varies within the radius
+    radii[k] = clamp_radius(density_ball_radius(*m.grid(), q.position, radii[k], max_component(m.sigma_t())), limits,
+                            q.depth);
   });
 }
 
