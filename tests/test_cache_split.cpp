@@ -1,14 +1,16 @@
 // The one definition of which path segments rc's caches own (kernels/shared/cache_split.h), the
-// host's medium interface (scene/host_medium.h), the integrator registry (render/integrators.h) and
-// the planner's typed override of rc's options (RcOverride).
+// host's medium interface (scene/host_medium.h), the integrator registry (render/integrators.h),
+// the planner's typed override of rc's options (RcOverride) and the launchers' buffer counts.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
 #include "core/error.h"
+#include "device/settled_waits.h"
 #include "render/camera_pass.h"
 #include "render/integrators.h"
 #include "render/options.h"
+#include "render/path_tracer.h"
 #include "scene/device_scene.h"
 #include "scene/host_medium.h"
 #include "scene_builders.h"
@@ -184,4 +186,21 @@ TEST(RcOverride, SetsItsFieldsAndOnlyThoseInTheStructAndTheMap) {
   EXPECT_EQ(typed.tolerance, 0.125);
   EXPECT_EQ(typed.ss_surfaces, defaults.ss_surfaces) << "an unset field keeps the renderer's value";
   EXPECT_EQ(typed.spp, defaults.spp);
+}
+
+// Each launcher counts the buffers its wait settles on (SceneKernel): the path tracer's count typed
+// by hand (1 + 9 of its 10) made its first launch spin out Device::wait's second (a 16x16 pt render
+// took 1.0 s instead of 0.006 s) and vrc stopped waiting for the rest of the process.
+TEST(KernelLaunch, PathTracerWaitsSettleOnTheBuffersItTouched) {
+  ASSERT_FALSE(device_waits_gave_up()) << "a test before this one in the process gave up already";
+  auto scene = box_over_floor(0.0f);
+  PathTracer pt(scene->device());
+  PathTraceParams p;
+  p.pt.spp = 2;
+  std::vector<float> rgb;
+  RenderStats stats;
+  pt.trace(*scene, p, nullptr, rgb, stats);
+  ASSERT_EQ(rgb.size(), size_t(3 * 4 * 4));
+  EXPECT_FALSE(device_waits_gave_up());
+  EXPECT_LT(stats.time_s, 0.9) << "a launch spun out the wait's deadline";
 }

@@ -21,6 +21,7 @@
 
 #include "core/error.h"
 #include "device/embedded_kernels.h"
+#include "device/settled_waits.h"
 
 namespace vrc {
 
@@ -352,6 +353,8 @@ void wait_until_settled(Count count, cl_uint settled) {
 }
 
 }  // namespace
+
+bool device_waits_gave_up() { return slow_release; }
 
 unsigned long long Device::global_memory() const {
   cl_ulong bytes = 0;

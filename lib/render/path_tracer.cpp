@@ -10,15 +10,10 @@
 
 namespace vrc {
 
-PathTracer::PathTracer(Device& device) : device_(device) {
-  cl_int err = CL_SUCCESS;
-  kernel_ = clCreateKernel(device_.program("pt.cl"), "vrc_pt", &err);
-  check_cl(err, "clCreateKernel(vrc_pt)");
-}
+// The program is built (or loaded from the cache) when the integrator is made, not at its first render.
+PathTracer::PathTracer(Device& device) : device_(device) { device_.program("pt.cl"); }
 
-PathTracer::~PathTracer() {
-  if (kernel_) clReleaseKernel(kernel_);
-}
+PathTracer::~PathTracer() = default;
 
 void PathTracer::render(const DeviceScene& scene, const OptionMap& options, const ProgressFn& progress,
                         std::vector<float>& rgb, RenderStats& stats) {
@@ -45,8 +40,6 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   const cl_float split_max_g = params.split.max_g;
   const size_t pixels = size_t(info.width) * size_t(info.height);
 
-  Buffer info_buf(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
-  info_buf.write(device_, &info, sizeof(info));
   Buffer accum(device_, pixels * sizeof(cl_float4));
   accum.fill_zero(device_);
   Buffer invalid(device_, sizeof(cl_int));
@@ -54,40 +47,32 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   Buffer counters(device_, 2 * sizeof(cl_int));  // kernels/device/walk.h, VRC_PT_COUNTERS
   counters.fill_zero(device_);
 
-  int arg = 0;
-  auto set = [&](size_t size, const void* value) { check_cl(clSetKernelArg(kernel_, arg++, size, value), "clSetKernelArg(vrc_pt)"); };
-  set(sizeof(cl_mem), info_buf.arg());
-  set(sizeof(cl_mem), scene.triangles_buf.arg());
-  set(sizeof(cl_mem), scene.bvh_buf.arg());
-  set(sizeof(cl_mem), scene.materials_buf.arg());
-  set(sizeof(cl_mem), scene.media_buf.arg());
-  set(sizeof(cl_mem), scene.lights_buf.arg());
-  set(sizeof(cl_mem), scene.grids_buf.arg());
-  set(sizeof(cl_mem), accum.arg());
-  set(sizeof(cl_mem), invalid.arg());
-  set(sizeof(cl_mem), counters.arg());
-  set(sizeof(cl_uint), &seed);
-  const int sample_begin_arg = arg;
-  arg += 2;
-  set(sizeof(cl_int), &max_scatter);
-  set(sizeof(cl_int), &max_depth);
-  set(sizeof(cl_int), &rr_depth);
-  set(sizeof(cl_int), &split_mode);
-  set(sizeof(cl_int), &direct_lights);
-  set(sizeof(cl_float), &split_max_g);
+  // The scene's arguments, then vrc_pt's own (kernels/pt.cl), in order; SceneKernel counts the
+  // buffers its launch waits for.
+  SceneKernel k(scene, "pt.cl", "vrc_pt", info, "");
+  k.set(sizeof(cl_mem), accum.arg());
+  k.set(sizeof(cl_mem), invalid.arg());
+  k.set(sizeof(cl_mem), counters.arg());
+  k.set(sizeof(cl_uint), &seed);
+  const cl_uint sample_begin_arg = k.next_argument();
+  const cl_int none = 0;
+  k.set(sizeof(cl_int), &none);  // sample_begin and sample_count, set per launch below
+  k.set(sizeof(cl_int), &none);
+  k.set(sizeof(cl_int), &max_scatter);
+  k.set(sizeof(cl_int), &max_depth);
+  k.set(sizeof(cl_int), &rr_depth);
+  k.set(sizeof(cl_int), &split_mode);
+  k.set(sizeof(cl_int), &direct_lights);
+  k.set(sizeof(cl_float), &split_max_g);
 
   // Launch a growing number of samples per pixel at a time: early feedback, then few launches.
   auto start = std::chrono::steady_clock::now();
   int done = 0, batch = 1;
   while (done < spp) {
     cl_int begin = done, count = std::min(batch, spp - done);
-    check_cl(clSetKernelArg(kernel_, sample_begin_arg, sizeof(cl_int), &begin), "clSetKernelArg(vrc_pt)");
-    check_cl(clSetKernelArg(kernel_, sample_begin_arg + 1, sizeof(cl_int), &count), "clSetKernelArg(vrc_pt)");
-    size_t local = device_.local_size(kernel_), global = Device::global_size(pixels, local);
-    cl_event launched = nullptr;
-    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &launched),
-             "clEnqueueNDRangeKernel(vrc_pt)");
-    device_.wait(launched, "vrc_pt", 1 + 9);  // 9 buffers: info, 5 of the scene, accum, invalid, counters
+    k.reset(sample_begin_arg, sizeof(cl_int), &begin);
+    k.reset(sample_begin_arg + 1, sizeof(cl_int), &count);
+    k.run(pixels);
     done += count;
     double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed < 0.5) batch = std::min(batch * 2, 64);

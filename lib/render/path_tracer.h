@@ -31,7 +31,6 @@ class PathTracer : public Integrator {
 
  private:
   Device& device_;
-  cl_kernel kernel_ = nullptr;
 };
 
 // The max_depth of a surface term whose light after the first surface comes from elsewhere (rc's

@@ -18,9 +18,11 @@ class SceneKernel {
   // kernel's light connections read the scene's light transmittance volumes (scene/light_volumes.h).
   SceneKernel(const DeviceScene& scene, const char* file, const char* name, const std::string& options = "",
               bool light_volumes = false)
+      : SceneKernel(scene, file, name, with_light_volumes(scene.info(), light_volumes), options) {}
+  // The same with the scene info the kernel reads given (the path tracer's: the pilot's smaller image).
+  SceneKernel(const DeviceScene& scene, const char* file, const char* name, const vrc_scene_info& info,
+              const std::string& options)
       : device_(scene.device()) {
-    vrc_scene_info info = scene.info();
-    info.use_light_volumes = light_volumes ? 1 : 0;
     info_ = Buffer(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
     info_.write(device_, &info, sizeof(vrc_scene_info));
     cl_int err = CL_SUCCESS;
@@ -37,7 +39,15 @@ class SceneKernel {
     check_cl(clSetKernelArg(kernel_, arg_++, size, value), "clSetKernelArg");
     if (size == sizeof(cl_mem)) ++buffers_;  // at most the buffers (Device::wait's settled count)
   }
+  // The index the next set() gives its argument, and a scalar argument set again between runs.
+  cl_uint next_argument() const { return arg_; }
+  void reset(cl_uint index, size_t size, const void* value) {
+    check_cl(clSetKernelArg(kernel_, index, size, value), "clSetKernelArg");
+  }
   // One work item per point, in groups of Device::local_size (see choose_work_group_size), blocking.
+  // The settled count is the buffers set() counted: a count typed by hand went stale when the
+  // grids joined the scene's buffers (vrc_pt waited for 1 + 9 of its 10, spun out Device::wait's
+  // second and stopped waiting for the whole process).
   void run(size_t n) {
     size_t local = device_.local_size(kernel_), global = Device::global_size(n, local);
     cl_event done = nullptr;
@@ -47,6 +57,11 @@ class SceneKernel {
   }
 
  private:
+  static vrc_scene_info with_light_volumes(vrc_scene_info info, bool light_volumes) {
+    info.use_light_volumes = light_volumes ? 1 : 0;
+    return info;
+  }
+
   Device& device_;
   cl_kernel kernel_ = nullptr;
   Buffer info_;
