@@ -20,3 +20,14 @@ target_compile_options(vrc-bench-rc-vs-pt PRIVATE -Wall -Wextra -Wno-unused-para
 add_executable(vrc-bench-temporal temporal_stability.cpp)
 target_link_libraries(vrc-bench-temporal PRIVATE vrc_static)
 target_compile_options(vrc-bench-temporal PRIVATE -Wall -Wextra -Wno-unused-parameter)
+
+# The seed's street as a generated scene (bench/scenes/make_street.cpp): `cmake --build build --target
+# street-scene` writes its meshes, grid and JSON into build/bench/street (kept out of git).
+add_executable(vrc-make-street scenes/make_street.cpp)
+target_link_libraries(vrc-make-street PRIVATE vrc_static)
+target_compile_options(vrc-make-street PRIVATE -Wall -Wextra -Wno-unused-parameter)
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/street/street.json
+                   COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/street
+                   COMMAND vrc-make-street ${CMAKE_CURRENT_BINARY_DIR}/street
+                   DEPENDS vrc-make-street)
+add_custom_target(street-scene DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/street/street.json)

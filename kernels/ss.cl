@@ -17,6 +17,7 @@
 #include "device/bvh.h"
 #include "device/medium.h"
 #include "device/lights.h"
+#include "device/light_choice.h"
 #include "device/ss_accumulate.h"
 #include "device/ss_query.h"
 
@@ -36,6 +37,17 @@ VRC_FN_INLINE float vrc_ss_importance(const vrc_scene* s, __global const vrc_lig
                               area, x, sigma, s->info->ray_epsilon);
 }
 
+/* Per point, up to this many lights keep their importances in private memory, so choosing a light
+ * for each sample costs O(lights) additions instead of O(lights) importance evaluations. */
+#define VRC_SS_CACHED_LIGHTS 32
+
+/* Beyond VRC_SS_CACHED_LIGHTS lights, with the hierarchy on, the samples choose through it
+ * (device/light_choice.h) instead of by the exact per-light importances below, whose O(lights)
+ * cost per sample would dominate; up to that, every light's importance at x is cheap and exact. */
+VRC_FN_INLINE int vrc_ss_uses_tree(const vrc_scene* s) {
+  return s->info->light_sampler == VRC_LIGHT_SAMPLER_TREE && s->info->light_count > VRC_SS_CACHED_LIGHTS;
+}
+
 /* The light connection of sample k of n at point i: a light chosen with probability proportional
  * to its importance at x (total: their sum; with `uniform`, every light weighs 1; `importance`, if not
  * null, holds them already, else they are recomputed), and a point on it. Returns 0 when the sample
@@ -53,17 +65,24 @@ VRC_FN_INLINE int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float
   vrc_rng rng = vrc_rng_seed((vrc_ulong)i, (vrc_ulong)k, (vrc_ulong)seed ^ VRC_STREAM_SS_LIGHTS);
   float u_light = vrc_stratified(k, samples, key, 0, &rng);
   float u1 = vrc_stratified(k, samples, key, 1, &rng), u2 = vrc_stratified(k, samples, key, 2, &rng);
-  /* Light j with probability importance_j / total. */
-  float target = u_light * total, acc = 0.0f, q = 0.0f;
   int j = 0;
-  for (; j < s->info->light_count; ++j) {
-    q = uniform ? 1.0f : (importance ? importance[j] : vrc_ss_importance(s, &s->lights[j], x, sigma));
-    acc += q;
-    if (target < acc && q > 0.0f) break;
+  if (!uniform && vrc_ss_uses_tree(s)) {
+    /* Many lights: the light hierarchy's choice, O(log lights) per sample. */
+    const vrc_light_query lq = vrc_light_query_point(x, (float3)(0.0f), sigma);
+    j = vrc_light_choose(s, &lq, u_light, &out->pdf);
+    if (j < 0) return 0;
+  } else {
+    /* Light j with probability importance_j / total. */
+    float target = u_light * total, acc = 0.0f, q = 0.0f;
+    for (; j < s->info->light_count; ++j) {
+      q = uniform ? 1.0f : (importance ? importance[j] : vrc_ss_importance(s, &s->lights[j], x, sigma));
+      acc += q;
+      if (target < acc && q > 0.0f) break;
+    }
+    if (j == s->info->light_count) return 0; /* an O(ulp) loss */
+    out->pdf = q / total;
   }
-  if (j == s->info->light_count) return 0; /* an O(ulp) loss */
   out->light = &s->lights[j];
-  out->pdf = q / total;
   out->y = vrc_f3(out->light->position);
   if (out->light->type == VRC_LIGHT_AREA) {
     __global const vrc_triangle* tri = &s->tris[out->light->triangle];
@@ -86,10 +105,6 @@ VRC_FN_INLINE int vrc_ss_sample_count(const vrc_scene* s, float3 x, int samples)
   }
   return samples * boost;
 }
-
-/* Per point, up to this many lights keep their importances in private memory, so choosing a light
- * for each sample costs O(lights) additions instead of O(lights) importance evaluations. */
-#define VRC_SS_CACHED_LIGHTS 32
 
 /* Total light importance at x, in x's medium of mean extinction sigma; the importances themselves go
  * to `importance` when it is not null (light_count <= VRC_SS_CACHED_LIGHTS). */

@@ -15,7 +15,7 @@
  * Sample k of n (stratified over the n samples as in ss.cl: dimensions 0, 1 the direction, 2 the
  * light, 3, 4 the point on it): a direction wi from the phase function about omega (uniform over the
  * sphere when isotropic), the first surface y along it (medium boundaries are walked through), one
- * next-event estimate of L_r(y) (a light chosen by power, vrc_pick_light; a point on it,
+ * next-event estimate of L_r(y) (a light chosen by vrc_light_choose; a point on it,
  * vrc_sample_light; shadow ray through media; no MIS: a single light-sampling estimate is unbiased),
  * and f / pdf_area with f = p L_r Tr cos_y / r^2, pdf_area = pdf_omega(wi) cos_y / r^2 (so the value
  * is p L_r Tr / pdf_omega).
@@ -44,6 +44,7 @@
 #include "device/bvh.h"
 #include "device/medium.h"
 #include "device/lights.h"
+#include "device/light_choice.h"
 #include "device/nee.h"
 #include "device/ss_accumulate.h"
 #include "device/ss_query.h"
@@ -80,8 +81,10 @@ VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_tria
   float3 albedo = vrc_f3(s->materials[tri->material].albedo);
   if (vrc_max3(albedo) <= 0.0f) return (float3)(0.0f);
   float pmf;
-  __global const vrc_light* l = &s->lights[vrc_pick_light(s, u_light, &pmf)];
-  if (pmf <= 0.0f) return (float3)(0.0f);
+  const vrc_light_query q = vrc_light_query_point(y, ns, vrc_light_query_sigma(s, medium));
+  const int chosen = vrc_light_choose(s, &q, u_light, &pmf);
+  if (chosen < 0 || pmf <= 0.0f) return (float3)(0.0f);
+  __global const vrc_light* l = &s->lights[chosen];
   float3 L = (float3)(0.0f);
   vrc_diffuse_nee(s, l, pmf, y, tri, ns, (float3)(1.0f), albedo, medium, u1, u2, 0, &L, rng);
   return L;

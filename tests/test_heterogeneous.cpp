@@ -229,7 +229,8 @@ std::vector<GridProbe> probe_grid(const DeviceScene& scene, const std::vector<cl
   int arg = 0;
   auto set = [&](size_t size, const void* v) { check_cl(clSetKernelArg(k, arg++, size, v), "clSetKernelArg"); };
   const std::vector<const Buffer*> args = {&info, &scene.triangles_buf, &scene.bvh_buf, &scene.materials_buf,
-                                           &scene.media_buf, &scene.lights_buf, &scene.grids_buf, &ob, &db, &out};
+                                           &scene.media_buf, &scene.lights_buf, &scene.grids_buf, &scene.light_nodes_buf,
+                                           &ob, &db, &out};
   for (const Buffer* b : args)
     set(sizeof(cl_mem), b->arg());
   set(sizeof(cl_int), &n);

@@ -64,7 +64,7 @@ VRC_KERNEL void vrc_test_first_hit(__constant const vrc_scene_info* info, __glob
                                  __global const float4* targets, __global int* out_tri, int n) {
   int i = get_global_id(0);
   if (i >= n) return;
-  vrc_scene s = vrc_scene_make(info, tris, nodes, 0, 0, 0, 0);
+  vrc_scene s = vrc_scene_make(info, tris, nodes, 0, 0, 0, 0, 0);
   float3 o = origins[i].xyz;
   vrc_hit h = vrc_intersect(&s, o, normalize(targets[i].xyz - o), 0.0f, INFINITY);
   out_tri[i] = h.tri;

@@ -15,14 +15,15 @@ typedef struct {
   __global const vrc_medium* media;
   __global const vrc_light* lights;
   __global const uchar* grids; /* density grids and their majorants (vrc_medium.grid, .majorants) */
+  __global const vrc_light_node* light_nodes; /* the light hierarchy (device/light_choice.h) */
 } vrc_scene;
 
 /* The scene's arguments, first in every vrc kernel, in this order (lib/render/scene_kernel.h). */
 #define VRC_SCENE_PARAMS                                                                                 \
   __constant const vrc_scene_info *info, __global const vrc_triangle *tris, __global const vrc_bvh_node *nodes, \
       __global const vrc_material *materials, __global const vrc_medium *media, __global const vrc_light *lights, \
-      __global const uchar *grids
-#define VRC_SCENE_ARGS info, tris, nodes, materials, media, lights, grids
+      __global const uchar *grids, __global const vrc_light_node *light_nodes
+#define VRC_SCENE_ARGS info, tris, nodes, materials, media, lights, grids, light_nodes
 
 VRC_FN vrc_scene vrc_scene_make(VRC_SCENE_PARAMS) {
   vrc_scene s;
@@ -33,6 +34,7 @@ VRC_FN vrc_scene vrc_scene_make(VRC_SCENE_PARAMS) {
   s.media = media;
   s.lights = lights;
   s.grids = grids;
+  s.light_nodes = light_nodes;
   return s;
 }
 

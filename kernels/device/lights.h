@@ -5,7 +5,8 @@
 #include "device/bvh.h"
 #include "shared/light_terms.h"
 
-/* Light index with probability pmf (binary search over the cumulative pmf). */
+/* Light index with probability pmf, in proportion to power (binary search over the cumulative pmf);
+ * the estimators choose through vrc_light_choose (device/light_choice.h). */
 VRC_FN int vrc_pick_light(const vrc_scene* s, float u, float* pmf) {
   int lo = 0, hi = s->info->light_count - 1;
   while (lo < hi) {
@@ -97,12 +98,13 @@ VRC_FN vrc_light_sample vrc_sample_light(const vrc_scene* s, __global const vrc_
 }
 
 /* Solid-angle pdf with which NEE would have chosen the point hit on area-light triangle `tri`
- * at distance t along a ray with direction d (used for MIS of BSDF/phase-sampled hits). */
-VRC_FN float vrc_area_light_pdf(const vrc_scene* s, __global const vrc_triangle* tri, float3 d, float t) {
+ * at distance t along a ray with direction d, its light chosen with probability pmf (used for MIS
+ * of BSDF/phase-sampled hits). */
+VRC_FN float vrc_area_light_pdf(__global const vrc_triangle* tri, float pmf, float3 d, float t) {
   float3 n = cross(vrc_f3(tri->e1), vrc_f3(tri->e2));
   float area2 = length(n);
   float cos_l = fabs(dot(n, d)) / area2;
-  return s->lights[tri->light].pmf * t * t / (0.5f * area2 * cos_l);
+  return pmf * t * t / (0.5f * area2 * cos_l);
 }
 
 /* Length of the shadow ray of light sample ls taken at x: short of an area light's own plane by that

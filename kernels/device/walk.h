@@ -5,8 +5,8 @@
  * Per medium segment [0, tmax] of a ray:
  *  - free-flight distance sampling (vrc_sample_free_flight: one RGB channel chosen uniformly, pdf
  *    averaged over channels, delta tracking in grids);
- *  - one light chosen by power, connected to the segment. Without derivatives, a point-like light
- *    (point, cosine, spot) by the distance-sampled point and an equiangular point combined by the
+ *  - one light chosen by vrc_light_choose (device/light_choice.h) for the segment, connected to
+ *    it. Without derivatives, a point-like light (point, cosine, spot) by the distance-sampled point and an equiangular point combined by the
  *    balance heuristic (device/segment_lights.h), an area or directional light from the
  *    distance-sampled point (vrc_medium_nee, MIS against phase sampling for area lights). With
  *    derivatives (below), plain NEE from the distance-sampled point, or for the value with
@@ -31,6 +31,7 @@
 #include "device/bvh.h"
 #include "device/medium.h"
 #include "device/lights.h"
+#include "device/light_choice.h"
 #include "device/path.h"
 #include "device/nee.h"
 #include "device/segment_lights.h"
@@ -95,9 +96,12 @@ VRC_FN vrc_path_limits vrc_path_limits_make(int max_depth, int rr_depth) {
 VRC_FN void vrc_direct_lights_segment(const vrc_scene* s, float3 o, float3 d, float tmax, int medium, float g, int n,
                                       float3 beta, float3* L, vrc_rng* rng) {
   float u_light = vrc_rng_float(rng), u_angle = vrc_rng_float(rng);
+  const vrc_light_query q = vrc_light_query_segment(o, d, tmax, vrc_light_query_sigma(s, medium));
   for (int j = 0; j < n; ++j) {
     float pmf;
-    __global const vrc_light* l = &s->lights[vrc_pick_light(s, fmin(((float)j + u_light) / (float)n, 0.99999994f), &pmf)];
+    const int chosen = vrc_light_choose(s, &q, fmin(((float)j + u_light) / (float)n, 0.99999994f), &pmf);
+    if (chosen < 0) continue;
+    __global const vrc_light* l = &s->lights[chosen];
     /* The equiangular number: a rotated Weyl sequence, well spread for any n. */
     float ul = u_angle + 0.61803399f * (float)j;
     ul -= floor(ul);
@@ -170,6 +174,9 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
   float tmin = lim.start_tmin;
   float prev_pdf = 0.0f;  /* solid-angle pdf of the last sampled direction; 0: first ray, no MIS */
   float travelled = 0.0f; /* distance from the last interaction to the current ray origin */
+  /* The light query of the last vertex's NEE (MIS at an emitter hit needs the pmf that NEE gave the
+   * light hit), and of the current medium segment's. */
+  vrc_light_query nee_q = vrc_light_query_point(o, (float3)(0.0f), 0.0f), segment_q = nee_q;
 
   for (;;) {
     vrc_hit hit = vrc_intersect_tie(s, o, d, tmin, INFINITY, 1);
@@ -192,9 +199,13 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
         vrc_free_flight f = vrc_sample_free_flight(s, medium, o, d, tmax, rng);
         if (light_count > 0) {
           float pmf;
-          __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
+          segment_q = vrc_light_query_segment(o, d, tmax, vrc_light_query_sigma(s, medium));
+          const int chosen = vrc_light_choose(s, &segment_q, vrc_rng_float(rng), &pmf);
+          __global const vrc_light* l = &s->lights[max(chosen, 0)];
           float ul = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
-          if (grad)
+          if (chosen < 0)
+            ; /* no light reaches the segment */
+          else if (grad)
             vrc_segment_nee_gradient(s, l, pmf, o, d, tmax, g, medium, &f, ul, u2, lim.equiangular, beta, translating,
                                      &L, grad, rng);
           else if (vrc_light_is_point_like(l->type))
@@ -204,6 +215,7 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
         }
 
         if (f.scatter) {
+          nee_q = segment_q; /* the scattering vertex's NEE chose its light for this segment */
           beta *= f.tr * f.sigma_s / f.pdf;
           o += f.t * d;
           ++n_scatter;
@@ -240,7 +252,9 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
     const bool counted = lim.paths == VRC_PATHS_ALL ||
                          (depth > 0 && !(lim.paths == VRC_PATHS_MULTIPLE && depth == 1 && surface_v1));
     if (tri->light >= 0 && front && counted) {
-      float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(s, tri, d, travelled + hit.t)) : 1.0f;
+      float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(tri, vrc_light_pmf(s, &nee_q, tri->light), d,
+                                                                         travelled + hit.t))
+                                : 1.0f;
       L += beta * vrc_f3(mat->emission) * w;
     }
     float3 albedo = vrc_f3(mat->albedo);
@@ -256,10 +270,11 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
 
     if (light_count > 0) {
       float pmf;
-      __global const vrc_light* l = &s->lights[vrc_pick_light(s, vrc_rng_float(rng), &pmf)];
+      nee_q = vrc_light_query_point(x, ns, vrc_light_query_sigma(s, medium));
+      const int chosen = vrc_light_choose(s, &nee_q, vrc_rng_float(rng), &pmf);
       float u1 = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
-      if (!(lim.paths == VRC_PATHS_MULTIPLE && depth == 1))
-        vrc_diffuse_nee(s, l, pmf, x, tri, ns, beta, albedo, medium, u1, u2, 1, &L, rng);
+      if (chosen >= 0 && !(lim.paths == VRC_PATHS_MULTIPLE && depth == 1))
+        vrc_diffuse_nee(s, &s->lights[chosen], pmf, x, tri, ns, beta, albedo, medium, u1, u2, 1, &L, rng);
     }
 
     float3 nd = vrc_sample_cosine_hemisphere(vrc_rng_float(rng), vrc_rng_float(rng), ns);

@@ -95,9 +95,32 @@ typedef struct {
   int medium;           /* point-like: the medium the light sits in (-1: vacuum), found with the media;
                            VRC_LIGHT_ON_BOUNDARY: on a medium boundary, in one medium or another by direction */
   float inv_transition; /* spot: 1 / (cutoff - beam_width), radians */
-  float pmf;            /* probability of choosing this light */
+  float pmf;            /* probability of choosing this light by power */
   float cdf;            /* sum of pmf up to and including this light */
+  int leaf;             /* its node in the light hierarchy (vrc_light_node) */
+  int pad_light[3];
 } vrc_light;
+
+/* How the kernels choose a light (vrc_scene_info.light_sampler). */
+#define VRC_LIGHT_SAMPLER_POWER 0
+#define VRC_LIGHT_SAMPLER_TREE 1
+
+/* A node of the light hierarchy (lib/scene/light_tree.h builds it, device/light_choice.h walks it):
+ * the lights below it lie in the box [lo, hi], emit phi in all (luminance-weighted watts), and emit
+ * only in directions within theta_o of `axis`, each with a spread of theta_e beyond that (Conty
+ * Estevez & Kulla 2018). Depth-first order: an inner node's first child is the next node, its
+ * second child node `second`. The first info.light_infinite_count nodes are not in the tree: they
+ * are leaves of the infinite (directional) lights, chosen apart with their own probability; the
+ * tree's root follows them. */
+typedef struct {
+  vrc_float4 lo;   /* w: phi */
+  vrc_float4 hi;   /* w: theta_o, radians */
+  vrc_float4 axis; /* unit; w: theta_e, radians */
+  int second;      /* inner: the second child; leaf: -1 */
+  int light;       /* leaf: the light's index; inner: -1 */
+  int parent;      /* -1: the root (or an infinite light's leaf) */
+  int pad;
+} vrc_light_node;
 
 typedef struct {
   vrc_float4 cam_origin;
@@ -117,7 +140,8 @@ typedef struct {
    * any; use_light_volumes: set per launch by the integrators that read them (rc), 0 for pt. */
   int light_volumes;
   int use_light_volumes;
-  int pad_info[2];
+  int light_sampler;        /* VRC_LIGHT_SAMPLER_*: set per launch from the renderer's light_sampler */
+  int light_infinite_count; /* directional lights: the first nodes of the light hierarchy's buffer */
 } vrc_scene_info;
 
 /* A light transmittance volume: the density integral D(p) from every node p of a lattice over a

@@ -33,6 +33,8 @@ inline vrc_real3 cross(vrc_real3 a, vrc_real3 b) {
 inline double length(vrc_real3 a) { return std::sqrt(dot(a, a)); }
 inline vrc_real3 normalize(vrc_real3 a) { return a / length(a); }
 using std::acos;
+using std::asin;
+using std::atan;
 using std::atan2;
 using std::cos;
 using std::exp;
@@ -46,6 +48,7 @@ using std::sqrt;
 // outside the namespace; these are only ever included inside it on the host).
 #include "shared/phase.h"
 #include "shared/light_terms.h"
+#include "shared/light_bounds.h"
 #include "shared/sh.h"
 #include "shared/sh_phase.h"
 

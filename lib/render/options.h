@@ -34,6 +34,7 @@ struct OptionSpec {
   X(Int, max_depth, 1024, 1, 1 << 20, "most interactions (surface bounces and medium scatterings) per path")     \
   X(Int, rr_depth, 5, 1, 1 << 20, "Russian roulette starts after this many interactions")                        \
   X(Int, planner, 1, 0, 1, "the effects planner (docs/plan.md) drops lights shut in away from the camera; 0: none") \
+  X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power") \
   X(Float, plan_tolerance, 0.01, 1e-6, 1, "share of the image below which the planner skips an effect")
 
 #define VRC_RC_OPTIONS(X)                                                                                        \
@@ -70,7 +71,8 @@ struct OptionSpec {
   X(Int, planner, 1, 0, 1, "the effects planner (docs/plan.md) skips components and lights that do not matter")  \
   X(Float, plan_tolerance, 0.01, 1e-6, 1, "share of the image below which the planner skips an effect")          \
   X(Int, reuse_cache, 1, 0, 1, "keep the records for the next render of the same content (a camera move)")     \
-  X(Int, light_volumes, 1, 0, 1, "connections to point-like and directional lights cross grids by their transmittance volumes (0: ratio tracking)")
+  X(Int, light_volumes, 1, 0, 1, "connections to point-like and directional lights cross grids by their transmittance volumes (0: ratio tracking)") \
+  X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power")
 
 #define VRC_PM_OPTIONS(X)                                                                                        \
   X(Int, spp, 2, 1, 1 << 16, "camera rays per pixel, each marched through the volume photon map")                \
@@ -82,7 +84,8 @@ struct OptionSpec {
   X(Int, direct_lights, 2, 0, 64, "light connections per camera segment for single scattering from lights")      \
   X(Int, surface_spp, 0, 0, 1 << 20, "paths per pixel of the surface term (0: 16 x spp)")                        \
   X(Int, max_depth, 1024, 1, 1 << 20, "interactions per photon path")                                            \
-  X(Int, rr_depth, 5, 1, 1 << 20, "Russian roulette depth of the photon paths and the surface term")
+  X(Int, rr_depth, 5, 1, 1 << 20, "Russian roulette depth of the photon paths and the surface term")         \
+  X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power")
 
 // The typed struct of an integrator: one field per option, of the option's type (float options are
 // kept as the double the renderer holds), initialised to the table's default.

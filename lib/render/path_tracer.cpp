@@ -31,6 +31,7 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
                        std::vector<float>& rgb, RenderStats& stats) {
   vrc_scene_info info = scene.info();
   info.use_light_volumes = params.light_volumes ? 1 : 0;
+  info.light_sampler = scene.light_sampler();
   if (params.image_downscale > 1) {
     info.width = std::max(1, int(info.width / double(params.image_downscale)));
     info.height = std::max(1, int(info.height / double(params.image_downscale)));
@@ -63,6 +64,7 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   set(sizeof(cl_mem), scene.media_buf.arg());
   set(sizeof(cl_mem), scene.lights_buf.arg());
   set(sizeof(cl_mem), scene.grids_buf.arg());
+  set(sizeof(cl_mem), scene.light_nodes_buf.arg());
   set(sizeof(cl_mem), accum.arg());
   set(sizeof(cl_mem), invalid.arg());
   set(sizeof(cl_mem), counters.arg());
@@ -87,7 +89,7 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
     cl_event launched = nullptr;
     check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &launched),
              "clEnqueueNDRangeKernel(vrc_pt)");
-    device_.wait(launched, "vrc_pt", 1 + 9);  // 9 buffers: info, 5 of the scene, accum, invalid, counters
+    device_.wait(launched, "vrc_pt", 1 + 10);  // as before, plus the light hierarchy
     done += count;
     double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed < 0.5) batch = std::min(batch * 2, 64);

@@ -136,6 +136,8 @@ void Renderer::render() {
   check_memory_budget(*device_, integrator_name_, scene_->info().width, scene_->info().height, run);
   std::vector<float> rgb;
   RenderStats stats;
+  if (auto sampler = run.find("light_sampler"); sampler != run.end())
+    planned_scene.scene->set_light_sampler(int(sampler->second));
   integrator_->render(*planned_scene.scene, run, progress_, rgb, stats);
   require_finite_render(integrator_name_, rgb, scene_->info().width, stats);
   rgb_.swap(rgb);

@@ -11,7 +11,7 @@
 namespace vrc {
 
 // A kernel whose first arguments are the scene (info and buffers, in the order of every vrc kernel:
-// info, triangles, BVH nodes, materials, media, lights, grids: VRC_SCENE_PARAMS), then its own, set in order with set().
+// info, triangles, BVH nodes, materials, media, lights, grids, light hierarchy: VRC_SCENE_PARAMS), then its own, set in order with set().
 class SceneKernel {
  public:
   // `options`: build options of the program (defines), "" for the plain build. light_volumes: the
@@ -21,13 +21,15 @@ class SceneKernel {
       : device_(scene.device()) {
     vrc_scene_info info = scene.info();
     info.use_light_volumes = light_volumes ? 1 : 0;
+    info.light_sampler = scene.light_sampler();
     info_ = Buffer(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
     info_.write(device_, &info, sizeof(vrc_scene_info));
     cl_int err = CL_SUCCESS;
     kernel_ = clCreateKernel(device_.program(file, options), name, &err);
     check_cl(err, name);
     for (const Buffer* b : {static_cast<const Buffer*>(&info_), &scene.triangles_buf, &scene.bvh_buf,
-                            &scene.materials_buf, &scene.media_buf, &scene.lights_buf, &scene.grids_buf})
+                            &scene.materials_buf, &scene.media_buf, &scene.lights_buf, &scene.grids_buf,
+                            &scene.light_nodes_buf})
       set(sizeof(cl_mem), b->arg());
   }
   ~SceneKernel() { clReleaseKernel(kernel_); }

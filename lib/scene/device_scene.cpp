@@ -2,12 +2,14 @@
 
 #include <embree3/rtcore.h>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include "core/error.h"
 #include "geometry/device_bvh.h"
 #include "geometry/host_ray.h"
+#include "scene/light_tree.h"
 #include "scene/light_volumes.h"
 #include "geometry/point_in_mesh.h"
 
@@ -34,12 +36,26 @@ DeviceScene::DeviceScene(std::shared_ptr<Device> device, const Scene& scene) : d
   rtc_device_ = rtcNewDevice("threads=0");
   if (!rtc_device_) fail(VRC_ERROR_UNKNOWN, "Embree device creation failed");
   try {
+    using clock = std::chrono::steady_clock;
+    const auto start = clock::now();
+    auto stage = [&, last = start](double& seconds) mutable {
+      const auto now = clock::now();
+      seconds = std::chrono::duration<double>(now - last).count();
+      last = now;
+    };
+    CommitStats& cs = commit_stats_;
     build_triangles();
+    stage(cs.triangles_s);
     build_bvh();
+    stage(cs.bvh_s);
     build_lights();
+    stage(cs.lights_s);
     build_media();
+    stage(cs.media_s);
     build_light_volumes();
+    stage(cs.light_volumes_s);
     build_embree();
+    stage(cs.embree_s);
     Device& d = *device_;
     triangles_buf = Buffer::upload(d, triangles);
     bvh_buf = Buffer::upload(d, bvh_nodes);
@@ -47,6 +63,14 @@ DeviceScene::DeviceScene(std::shared_ptr<Device> device, const Scene& scene) : d
     media_buf = Buffer::upload(d, media);
     lights_buf = Buffer::upload(d, lights);
     grids_buf = Buffer::upload(d, grids);
+    light_nodes_buf = Buffer::upload(d, light_nodes);
+    stage(cs.upload_s);
+    cs.total_s = std::chrono::duration<double>(clock::now() - start).count();
+    cs.triangle_bytes = triangles.size() * sizeof(vrc_triangle);
+    cs.bvh_bytes = bvh_nodes.size() * sizeof(vrc_bvh_node);
+    cs.light_bytes = lights.size() * sizeof(vrc_light);
+    cs.light_tree_bytes = light_nodes.size() * sizeof(vrc_light_node);
+    cs.grid_bytes = grids.size();
     // FNV-1a over the uploaded content (not the camera fields of info_).
     uint64_t h = 1469598103934665603ull;
     auto mix = [&](const void* data, size_t bytes) {
@@ -194,6 +218,10 @@ void DeviceScene::build_lights() {
     lights[i].cdf = i + 1 == lights.size() ? 1.0f : static_cast<float>(cdf);
   }
   info_.light_count = static_cast<int>(lights.size());
+  const auto tree_start = std::chrono::steady_clock::now();
+  info_.light_sampler = VRC_LIGHT_SAMPLER_TREE;
+  info_.light_infinite_count = build_light_tree(lights, triangles, power, light_nodes);
+  commit_stats_.light_tree_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tree_start).count();
 }
 
 void DeviceScene::build_light_volumes() {

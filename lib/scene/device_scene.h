@@ -25,6 +25,18 @@ class DeviceScene {
   const Scene& scene() const { return scene_; }
   Device& device() const { return *device_; }
   const vrc_scene_info& info() const { return info_; }
+  // How the kernels choose lights (VRC_LIGHT_SAMPLER_*; the hierarchy unless set): the renderers'
+  // light_sampler option, set by each render before it launches (renders of one scene run one at a
+  // time); the launchers copy it into their info (SceneKernel, PathTracer).
+  int light_sampler() const { return light_sampler_; }
+  void set_light_sampler(int sampler) const { light_sampler_ = sampler; }
+  // Where the commit's time went, and the size of what it built.
+  struct CommitStats {
+    double triangles_s = 0, bvh_s = 0, lights_s = 0, light_tree_s = 0, media_s = 0, light_volumes_s = 0,
+           embree_s = 0, upload_s = 0, total_s = 0;
+    size_t triangle_bytes = 0, bvh_bytes = 0, light_bytes = 0, light_tree_bytes = 0, grid_bytes = 0;
+  };
+  const CommitStats& commit_stats() const { return commit_stats_; }
   // A hash of everything the light transport depends on except the camera: triangles, materials,
   // media and their grids, lights. Two frames with equal hashes differ at most in the camera.
   uint64_t content_hash() const { return content_hash_; }
@@ -54,11 +66,13 @@ class DeviceScene {
   std::vector<vrc_material> materials;
   std::vector<vrc_medium> media;
   std::vector<vrc_light> lights;
+  // The light hierarchy (scene/light_tree.h): the directional lights' leaves, then the tree.
+  std::vector<vrc_light_node> light_nodes;
   // The media's density grids and majorants, 32-byte aligned (vrc_medium.grid, .majorants); a
   // scene without grids holds one empty block (OpenCL has no empty buffers).
   std::vector<uint8_t> grids;
 
-  Buffer triangles_buf, bvh_buf, materials_buf, media_buf, lights_buf, grids_buf;
+  Buffer triangles_buf, bvh_buf, materials_buf, media_buf, lights_buf, grids_buf, light_nodes_buf;
 
  private:
   void build_triangles();
@@ -71,6 +85,8 @@ class DeviceScene {
   std::shared_ptr<Device> device_;
   Scene scene_;
   vrc_scene_info info_{};
+  mutable int light_sampler_ = VRC_LIGHT_SAMPLER_TREE;
+  CommitStats commit_stats_;
   uint64_t content_hash_ = 0;
   RTCDevice rtc_device_ = nullptr;
   RTCScene rtc_scene_ = nullptr;

@@ -1,0 +1,112 @@
+/* Choosing the light of a light connection: the one place every estimator asks (pt's NEE and
+ * segment estimators, rc's direct part, the ss kernels, MIS at emitter hits). Either by power (the
+ * cumulative pmf of vrc_pick_light) or by the light hierarchy (info->light_sampler): from the root,
+ * each step goes to a child with probability proportional to its importance for the query
+ * (shared/light_bounds.h), so a light's pmf is the product of those probabilities on its path, which
+ * vrc_light_pmf recomputes from the leaf up -- exact, for MIS. Infinite (directional) lights are not
+ * in the tree: each is chosen with probability 1 / (infinite lights + 1 if the tree has lights). */
+#ifndef VRC_DEVICE_LIGHT_CHOICE_H
+#define VRC_DEVICE_LIGHT_CHOICE_H
+#include "shared/light_bounds.h"
+#include "device/lights.h"
+
+/* Where the light is for: a point p (tmax = 0; n its surface normal on the side lit, 0 in a medium),
+ * or the medium segment p + t d, t in [0, tmax]; sigma the medium's extinction around it (0: none
+ * or not homogeneous). */
+typedef struct {
+  float3 p, d, n;
+  float tmax, sigma;
+} vrc_light_query;
+
+VRC_FN vrc_light_query vrc_light_query_point(float3 p, float3 n, float sigma) {
+  vrc_light_query q;
+  q.p = p;
+  q.d = (float3)(0.0f);
+  q.n = n;
+  q.tmax = 0.0f;
+  q.sigma = sigma;
+  return q;
+}
+
+VRC_FN vrc_light_query vrc_light_query_segment(float3 o, float3 d, float tmax, float sigma) {
+  vrc_light_query q;
+  q.p = o;
+  q.d = d;
+  q.n = (float3)(0.0f);
+  q.tmax = tmax;
+  q.sigma = sigma;
+  return q;
+}
+
+/* The extinction that light queries in medium m assume: a homogeneous medium's mean sigma_t; 0 in
+ * vacuum and in grids (their density at one point says nothing about the way to a light). */
+VRC_FN float vrc_light_query_sigma(const vrc_scene* s, int medium) {
+  if (medium < 0 || s->media[medium].kind != VRC_MEDIUM_HOMOGENEOUS) return 0.0f;
+  return vrc_mean3(vrc_f3(s->media[medium].sigma_t));
+}
+
+VRC_FN float vrc_light_node_importance(const vrc_scene* s, int node, const vrc_light_query* q) {
+  __global const vrc_light_node* k = &s->light_nodes[node];
+  return vrc_light_bounds_importance(k->lo.xyz, k->hi.xyz, k->lo.w, k->axis.xyz, k->hi.w, k->axis.w, q->p, q->d,
+                                     q->tmax, q->n, q->sigma);
+}
+
+/* Probability of choosing an infinite light, each of them, and of entering the tree. */
+VRC_FN float vrc_light_infinite_pmf(const vrc_scene* s) {
+  int n_inf = s->info->light_infinite_count;
+  return 1.0f / (float)(n_inf + (s->info->light_count > n_inf ? 1 : 0));
+}
+
+/* A light for query q with probability *pmf, u uniform in [0, 1); -1 when no light can reach q
+ * (every importance 0: nothing is lost). */
+VRC_FN int vrc_light_choose(const vrc_scene* s, const vrc_light_query* q, float u, float* pmf) {
+  if (s->info->light_sampler == VRC_LIGHT_SAMPLER_POWER) return vrc_pick_light(s, u, pmf);
+  const int n_inf = s->info->light_infinite_count;
+  float p = 1.0f;
+  if (n_inf > 0) {
+    const float each = vrc_light_infinite_pmf(s);
+    const int k = (int)(u / each);
+    if (k < n_inf) {
+      *pmf = each;
+      return s->light_nodes[k].light;
+    }
+    p = 1.0f - (float)n_inf * each;
+    u = fmin((u - (float)n_inf * each) / p, 0.99999994f);
+  }
+  int node = n_inf;
+  while (s->light_nodes[node].light < 0) {
+    const int a = node + 1, b = s->light_nodes[node].second;
+    const float ia = vrc_light_node_importance(s, a, q), ib = vrc_light_node_importance(s, b, q);
+    if (!(ia + ib > 0.0f)) return -1;
+    const float pa = ia / (ia + ib);
+    if (u < pa) {
+      u = fmin(u / pa, 0.99999994f);
+      p *= pa;
+      node = a;
+    } else {
+      u = fmin((u - pa) / (1.0f - pa), 0.99999994f);
+      p *= ib / (ia + ib);
+      node = b;
+    }
+  }
+  *pmf = p;
+  return s->light_nodes[node].light;
+}
+
+/* The probability with which vrc_light_choose(s, q, ...) returns light `light`. */
+VRC_FN float vrc_light_pmf(const vrc_scene* s, const vrc_light_query* q, int light) {
+  if (s->info->light_sampler == VRC_LIGHT_SAMPLER_POWER) return s->lights[light].pmf;
+  const int n_inf = s->info->light_infinite_count;
+  int node = s->lights[light].leaf;
+  if (node < n_inf) return vrc_light_infinite_pmf(s);
+  float p = 1.0f - (float)n_inf * (n_inf > 0 ? vrc_light_infinite_pmf(s) : 0.0f);
+  for (int parent = s->light_nodes[node].parent; parent >= 0; node = parent, parent = s->light_nodes[node].parent) {
+    const int a = parent + 1, b = s->light_nodes[parent].second;
+    const float ia = vrc_light_node_importance(s, a, q), ib = vrc_light_node_importance(s, b, q);
+    if (!(ia + ib > 0.0f)) return 0.0f;
+    p *= (node == a ? ia : ib) / (ia + ib);
+  }
+  return p;
+}
+
+#endif
