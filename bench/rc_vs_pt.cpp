@@ -1,7 +1,7 @@
 // Time for rc against time for the path tracer to reach the same relMSE on one scene, measured in
 // this one process:
 //   vrc-bench-rc-vs-pt [SCENE.json] [--reference-spp N] [--rc-spp N] [--tolerance E] [--full] [--width W]
-//                      [--rc-option NAME=VALUE ...]
+//                      [--rc-option NAME=VALUE ...] [--pt-option NAME=VALUE ...] [--light-samplers [--pt-spp N]]
 // Default: rc caching single scattering from lights only, against pt restricted to the same light
 // paths (max_depth 1), reference pt at --reference-spp. --full: rc with every component (single
 // scattering from lights and surfaces, multiple scattering, path-traced surface term) against full
@@ -16,6 +16,9 @@
 // not rc's bias, so the native figure is the one a user sees). With --full it also measures rc's
 // error split (a second seed: noise = relMSE(rc1, rc2) / 2, bias = the rest), pm at its defaults
 // (time, relMSE), and with --save the error images rc - ref and pt - ref at rc's time.
+// --pt-option sets an option of every pt render (reference included). --light-samplers compares pt
+// with itself instead: the light hierarchy (light_sampler 1) at --pt-spp N (default 16) against
+// choice by power (light_sampler 0) at 1, 2, 4, ... spp, time to the hierarchy's relMSE.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -44,7 +47,14 @@ struct Run {
 };
 
 // Extra rc options from the command line (--rc-option NAME=VALUE), set as floats or ints by their type.
-std::vector<std::pair<std::string, double>> rc_options;
+std::vector<std::pair<std::string, double>> rc_options, pt_options;
+
+void set_options(Renderer& r, const std::vector<std::pair<std::string, double>>& options) {
+  for (const auto& [name, value] : options) {
+    if (r.is_int_option(name)) r.set_int(name, int(value));
+    else r.set_float(name, float(value));
+  }
+}
 
 Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> scene, const std::string& integrator,
            int spp, int seed, float tolerance, bool full) {
@@ -52,6 +62,7 @@ Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> sc
   if (spp > 0) r.set_int("spp", spp);  // rc: 0 keeps its default
   r.set_int("seed", seed);
   if (integrator == "pt" && !full) r.set_int("max_depth", 1);
+  if (integrator == "pt") set_options(r, pt_options);
   if (integrator == "rc") {
     r.set_float("tolerance", tolerance);
     if (!full) {
@@ -59,10 +70,7 @@ Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> sc
       r.set_int("ms", 0);
       r.set_int("surface_depth", 1);
     }
-    for (const auto& [name, value] : rc_options) {
-      if (r.is_int_option(name)) r.set_int(name, int(value));
-      else r.set_float(name, float(value));
-    }
+    set_options(r, rc_options);
   }
   r.set_scene(scene);
   auto t0 = std::chrono::steady_clock::now();
@@ -79,7 +87,8 @@ int main(int argc, char** argv) {
   std::string save_dir;  // --save DIR: the compared images (filtered) as EXR, for FLIP and crops
   float tolerance = 0.05f;
   bool full = false;
-  int width = 0;
+  int width = 0, pt_spp = 16;
+  bool light_samplers = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--full")) {
       full = true;
@@ -92,14 +101,17 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--downsample") && i + 1 < argc) downsample = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--box") && i + 1 < argc) box_also = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--save") && i + 1 < argc) save_dir = argv[++i];
-    else if (!std::strcmp(argv[i], "--rc-option") && i + 1 < argc) {
+    else if (!std::strcmp(argv[i], "--light-samplers")) light_samplers = true;
+    else if (!std::strcmp(argv[i], "--pt-spp") && i + 1 < argc) pt_spp = std::max(1, std::atoi(argv[++i]));
+    else if ((!std::strcmp(argv[i], "--rc-option") || !std::strcmp(argv[i], "--pt-option")) && i + 1 < argc) {
+      const bool rc_option = !std::strcmp(argv[i], "--rc-option");
       std::string kv = argv[++i];
       size_t eq = kv.find('=');
       if (eq == std::string::npos) {
-        std::fprintf(stderr, "vrc-bench-rc-vs-pt: --rc-option wants NAME=VALUE, got %s\n", kv.c_str());
+        std::fprintf(stderr, "vrc-bench-rc-vs-pt: %s wants NAME=VALUE, got %s\n", argv[i - 1], kv.c_str());
         return 1;
       }
-      rc_options.emplace_back(kv.substr(0, eq), std::atof(kv.c_str() + eq + 1));
+      (rc_option ? rc_options : pt_options).emplace_back(kv.substr(0, eq), std::atof(kv.c_str() + eq + 1));
     }
     else scene_path = argv[i];
   }
@@ -114,7 +126,7 @@ int main(int argc, char** argv) {
     auto scene = std::make_shared<DeviceScene>(device, s);
     // Warm-up: kernels compiled and cached before anything is timed.
     render(device, scene, "pt", 1, 99, tolerance, full);
-    render(device, scene, "rc", 1, 99, tolerance, full);
+    if (!light_samplers) render(device, scene, "rc", 1, 99, tolerance, full);
     Run ref;
     std::string reference = "pt max_depth 1, " + std::to_string(reference_spp) + " spp";
     const std::string base = scene_path.substr(scene_path.find_last_of('/') + 1);
@@ -154,6 +166,51 @@ int main(int argc, char** argv) {
     if (downsample > 1 && !half_a.empty()) var_ref = rel_mse(box(half_a), box(half_b)) / 4.0;
     const std::vector<float> ref_box = box(ref.image);
     auto error = [&](const std::vector<float>& image) { return std::max(rel_mse(box(image), ref_box) - var_ref, 1e-12); };
+    // log-log interpolation between two points of pt's error against time
+    auto at_error = [](double t0, double e0, double t1, double e1, double e) {
+      return std::exp(std::log(t0) + (std::log(e) - std::log(e0)) * (std::log(t1) - std::log(t0)) / (std::log(e1) - std::log(e0)));
+    };
+    if (light_samplers) {
+      // pt against itself: the hierarchy (the pt_options' light_sampler overridden) against power.
+      auto pt_with = [&](int sampler, int spp) {
+        pt_options.emplace_back("light_sampler", sampler);
+        Run r = render(device, scene, "pt", spp, 7, tolerance, full);
+        pt_options.pop_back();
+        return r;
+      };
+      const Run tree = pt_with(1, pt_spp);
+      const double e_tree = error(tree.image);
+      std::fprintf(stderr, "reference: %s\npt, hierarchy: %d spp: %.3f s, relMSE %.3g\n", reference.c_str(), pt_spp,
+                   tree.seconds, e_tree);
+      double t_prev = 0, e_prev = 0, t_power = -1, mean_tree = 0, mean_ref = 0;
+      int reached = 0;
+      for (int spp = 1; spp <= reference_spp / 4; spp *= 2) {
+        const Run power = pt_with(0, spp);
+        const double e = error(power.image);
+        std::fprintf(stderr, "pt, power: %5d spp: %.3f s, relMSE %.3g\n", spp, power.seconds, e);
+        if (e <= e_tree) {
+          t_power = spp == 1 ? power.seconds : at_error(t_prev, e_prev, power.seconds, e, e_tree);
+          reached = spp;
+          break;
+        }
+        t_prev = power.seconds;
+        e_prev = e;
+      }
+      const bool extrapolated = t_power < 0;
+      if (extrapolated) t_power = t_prev * e_prev / e_tree;
+      for (size_t i = 0; i < tree.image.size(); ++i) {
+        mean_tree += tree.image[i];
+        mean_ref += ref.image[i];
+      }
+      std::printf("{\"scene\": \"%s\", \"mode\": \"light samplers, %s\", \"width\": %d, \"device\": \"%s\", "
+                  "\"tree_spp\": %d, \"tree_seconds\": %.4f, \"tree_relmse\": %.4g, \"power_seconds_at_tree_relmse\": %.4f, "
+                  "\"power_spp_reached\": %d, \"power_extrapolated\": %s, \"speedup_tree_over_power\": %.2f, "
+                  "\"tree_mean_over_ref\": %.4f}\n",
+                  scene_path.c_str(), full ? "full" : "max_depth 1", s.camera.width, device->name().c_str(), pt_spp,
+                  tree.seconds, e_tree, t_power, reached, extrapolated ? "true" : "false", t_power / tree.seconds,
+                  mean_ref > 0 ? mean_tree / mean_ref : 0.0);
+      return 0;
+    }
     Run rc = render(device, scene, "rc", rc_spp, 1, tolerance, full);
     double e_rc = error(rc.image);
     // The second column: every image box-filtered by box_also (its own reference noise).
@@ -193,10 +250,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "rc: %d spp, tolerance %g: %.3f s, relMSE %.3g\n", rc_spp, tolerance, rc.seconds, e_rc);
     double t_prev = 0, e_prev = 0, t_pt = -1, t_box = -1, tb_prev = 0, eb_prev = 0, closest = 1e30;
     int spp_reached = 0;
-    // log-log interpolation between two points of pt's error against time
-    auto at_error = [](double t0, double e0, double t1, double e1, double e) {
-      return std::exp(std::log(t0) + (std::log(e) - std::log(e0)) * (std::log(t1) - std::log(t0)) / (std::log(e1) - std::log(e0)));
-    };
     for (int spp = 1; spp <= reference_spp / 4; spp *= 2) {
       Run pt = render(device, scene, "pt", spp, 7, tolerance, full);
       double e = error(pt.image);

@@ -137,7 +137,7 @@ std::string json_vec(const vec3& p) {
 int main(int argc, char** argv) {
   std::string dir = ".";
   float length = 600;  // metres of street, along z
-  int car_detail = 40;  // quads per cube-face edge of a car: 6 n^2 quads, 12 n^2 triangles
+  int car_detail = 30;  // quads per cube-face edge of a car: 6 n^2 quads, 12 n^2 triangles
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--length") && i + 1 < argc) length = float(std::atof(argv[++i]));
     else if (!std::strcmp(argv[i], "--car-detail") && i + 1 < argc) car_detail = std::atoi(argv[++i]);
@@ -187,11 +187,11 @@ int main(int argc, char** argv) {
     }
   }
 
-  // Street lamps every 6 m on both sides, staggered: poles of 5.5 m with an arm; odd ones spots
+  // Street lamps every 5.5 m on both sides, staggered: poles of 5.5 m with an arm; odd ones spots
   // aimed down at the road, even ones points (globes).
   int lamp_index = 0;
   for (int side = -1; side <= 1; side += 2)
-    for (float z = z0 + 4 + (side > 0 ? 3 : 0); z < z1 - 4; z += 6, ++lamp_index) {
+    for (float z = z0 + 4 + (side > 0 ? 2.75f : 0); z < z1 - 4; z += 5.5f, ++lamp_index) {
       const float x = side * (road + 1.2f);
       lamps.cylinder(x, z, 0.08f, 0, 5.6f, 12);
       lamps.box({std::min(x, x - side * 1.2f), 5.5f, z - 0.05f}, {std::max(x, x - side * 1.2f), 5.6f, z + 0.05f});

@@ -29,13 +29,17 @@
 
 #define VRC_LIGHT_BOUNDS_PI 3.14159265358979323846
 
-/* The angle between unit vectors a and b, for |a.b| up to rounding beyond 1. */
-VRC_FN_INLINE vrc_real vrc_unit_angle(vrc_real3 a, vrc_real3 b) {
-  return acos(fmin((vrc_real)1, fmax((vrc_real)-1, dot(a, b))));
+VRC_FN_INLINE vrc_real vrc_sqrt_clamped(vrc_real x) { return sqrt(fmax((vrc_real)0, x)); }
+
+/* cos(max(0, a - b)) for angles a, b in [0, pi] given by their cosines and sines. */
+VRC_FN_INLINE vrc_real vrc_cos_minus_clamped(vrc_real cos_a, vrc_real sin_a, vrc_real cos_b, vrc_real sin_b) {
+  return cos_a >= cos_b ? 1 : cos_a * cos_b + sin_a * sin_b;
 }
 
+/* cos_o, cos_e: the cosines of theta_o and theta_e (the node stores them, so the walk needs no
+ * inverse trigonometry: every angle difference is formed from cosines and sines). */
 VRC_FN_INLINE vrc_real vrc_light_bounds_importance(vrc_real3 lo, vrc_real3 hi, vrc_real phi, vrc_real3 axis,
-                                                   vrc_real theta_o, vrc_real theta_e, vrc_real3 p, vrc_real3 d,
+                                                   vrc_real cos_o, vrc_real cos_e, vrc_real3 p, vrc_real3 d,
                                                    vrc_real tmax, vrc_real3 n, vrc_real sigma) {
   if (!(phi > 0)) return 0;
   const vrc_real3 c = (lo + hi) * (vrc_real)0.5;
@@ -48,13 +52,20 @@ VRC_FN_INLINE vrc_real vrc_light_bounds_importance(vrc_real3 lo, vrc_real3 hi, v
   const vrc_real dist = length(v);
   const vrc_real reach = R + Rq;
   const int inside = dist <= reach;
-  const vrc_real theta_b = inside ? (vrc_real)VRC_LIGHT_BOUNDS_PI : asin(reach / dist);
-  vrc_real cos_term = 1;
+  vrc_real cos_term = 1, cos_b = -1, sin_b = 0;
   if (!inside) {
-    const vrc_real theta_w = vrc_unit_angle(axis, v * (1 / dist));
-    const vrc_real theta = fmax((vrc_real)0, theta_w - theta_o - theta_b);
-    if (theta > theta_e) return 0;
-    cos_term = cos(fmin(theta, (vrc_real)(0.5 * VRC_LIGHT_BOUNDS_PI)));
+    sin_b = reach / dist;
+    cos_b = vrc_sqrt_clamped(1 - sin_b * sin_b);
+    const vrc_real cos_w = dot(axis, v) / dist, sin_w = vrc_sqrt_clamped(1 - cos_w * cos_w);
+    const vrc_real sin_o = vrc_sqrt_clamped(1 - cos_o * cos_o);
+    /* theta_x = max(0, theta_w - theta_o), then theta' = max(0, theta_x - theta_b). */
+    const vrc_real cos_x = vrc_cos_minus_clamped(cos_w, sin_w, cos_o, sin_o);
+    const vrc_real sin_x = cos_w >= cos_o ? 0 : sin_w * cos_o - cos_w * sin_o;
+    cos_term = vrc_cos_minus_clamped(cos_x, sin_x, cos_b, sin_b);
+    /* Nothing reaches the region when theta' > theta_e; the margin keeps a light whose cone edge
+     * the query touches within rounding. */
+    if (cos_term + (vrc_real)1e-6 < cos_e) return 0;
+    cos_term = fmax(cos_term, (vrc_real)0);
   }
   vrc_real geometric, dmin;
   if (segment) {
@@ -69,13 +80,16 @@ VRC_FN_INLINE vrc_real vrc_light_bounds_importance(vrc_real3 lo, vrc_real3 hi, v
     geometric = 1 / fmax(fmax(d2, R * R), (vrc_real)1e-24);
     dmin = fmax((vrc_real)0, dist - R);
     if (dot(n, n) > 0 && !inside) {
-      const vrc_real theta_i = vrc_unit_angle(n, v * (-1 / dist));
-      const vrc_real t = fmax((vrc_real)0, theta_i - theta_b);
-      if (t >= (vrc_real)(0.5 * VRC_LIGHT_BOUNDS_PI)) return 0;
-      cos_term *= cos(t);
+      /* theta_i: between n and the direction to the node's centre; the node may reach up to
+       * theta_b nearer the normal. */
+      const vrc_real cos_i = -dot(n, v) / dist, sin_i = vrc_sqrt_clamped(1 - cos_i * cos_i);
+      const vrc_real cos_t = vrc_cos_minus_clamped(cos_i, sin_i, cos_b, sin_b);
+      if (cos_t <= 0) return 0;
+      cos_term *= cos_t;
     }
   }
-  return phi * cos_term * geometric * exp(-fmin(sigma * dmin, (vrc_real)40));
+  /* Not underflowing to 0: every light that reaches keeps a chance. */
+  return fmax(phi * cos_term * geometric * exp(-fmin(sigma * dmin, (vrc_real)40)), (vrc_real)1e-30);
 }
 
 #endif

@@ -114,8 +114,8 @@ typedef struct {
  * tree's root follows them. */
 typedef struct {
   vrc_float4 lo;   /* w: phi */
-  vrc_float4 hi;   /* w: theta_o, radians */
-  vrc_float4 axis; /* unit; w: theta_e, radians */
+  vrc_float4 hi;   /* w: cos(theta_o) */
+  vrc_float4 axis; /* unit; w: cos(theta_e) */
   int second;      /* inner: the second child; leaf: -1 */
   int light;       /* leaf: the light's index; inner: -1 */
   int parent;      /* -1: the root (or an infinite light's leaf) */

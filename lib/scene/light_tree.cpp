@@ -116,8 +116,8 @@ struct Builder {
     const int index = int(nodes.size());
     vrc_light_node node{};
     node.lo = f4(all.lo, all.phi);
-    node.hi = f4(all.hi, all.theta_o);
-    node.axis = f4(all.axis, all.theta_e);
+    node.hi = f4(all.hi, std::cos(all.theta_o));
+    node.axis = f4(all.axis, std::cos(all.theta_e));
     node.parent = parent;
     node.second = -1;
     node.light = -1;
