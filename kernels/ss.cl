@@ -68,7 +68,7 @@ VRC_FN_INLINE int vrc_ss_choose(const vrc_scene* s, float3 x, float sigma, float
   int j = 0;
   if (!uniform && vrc_ss_uses_tree(s)) {
     /* Many lights: the light hierarchy's choice, O(log lights) per sample. */
-    const vrc_light_query lq = vrc_light_query_point(x, (float3)(0.0f), sigma);
+    const vrc_light_query lq = vrc_light_query_point(x, (float3)(0.0f));
     j = vrc_light_choose(s, &lq, u_light, &out->pdf);
     if (j < 0) return 0;
   } else {

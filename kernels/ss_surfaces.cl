@@ -81,7 +81,7 @@ VRC_FN float3 vrc_reflected_radiance(const vrc_scene* s, __global const vrc_tria
   float3 albedo = vrc_f3(s->materials[tri->material].albedo);
   if (vrc_max3(albedo) <= 0.0f) return (float3)(0.0f);
   float pmf;
-  const vrc_light_query q = vrc_light_query_point(y, ns, vrc_light_query_sigma(s, medium));
+  const vrc_light_query q = vrc_light_query_point(y, ns);
   const int chosen = vrc_light_choose(s, &q, u_light, &pmf);
   if (chosen < 0 || pmf <= 0.0f) return (float3)(0.0f);
   __global const vrc_light* l = &s->lights[chosen];

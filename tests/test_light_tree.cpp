@@ -56,8 +56,8 @@ VRC_KERNEL void vrc_test_light_choice(VRC_SCENE_PARAMS, __global const float4* p
   int i = get_global_id(0);
   if (i >= queries) return;
   vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
-  vrc_light_query q = d[i].w > 0.0f ? vrc_light_query_segment(p[i].xyz, d[i].xyz, d[i].w, p[i].w)
-                                    : vrc_light_query_point(p[i].xyz, n[i].xyz, p[i].w);
+  vrc_light_query q = d[i].w > 0.0f ? vrc_light_query_segment(p[i].xyz, d[i].xyz, d[i].w)
+                                    : vrc_light_query_point(p[i].xyz, n[i].xyz);
   for (int l = 0; l < info->light_count; ++l) pmfs[i * info->light_count + l] = vrc_light_pmf(&s, &q, l);
   for (int k = 0; k < samples; ++k) {
     float pmf = 0.0f;
@@ -86,7 +86,7 @@ Choices run_choices(const DeviceScene& scene, const std::vector<LightQuery>& q, 
   ib.write(dev, &info, sizeof(info));
   std::vector<cl_float4> p, d, n;
   for (const LightQuery& x : q) {
-    p.push_back({{float(x.p.x), float(x.p.y), float(x.p.z), float(x.sigma)}});
+    p.push_back({{float(x.p.x), float(x.p.y), float(x.p.z), 0.0f}});
     d.push_back({{float(x.d.x), float(x.d.y), float(x.d.z), float(x.tmax)}});
     n.push_back({{float(x.n.x), float(x.n.y), float(x.n.z), 0.0f}});
   }
@@ -121,7 +121,7 @@ Choices run_choices(const DeviceScene& scene, const std::vector<LightQuery>& q, 
   return c;
 }
 
-// Random point queries (half of them on a surface with a random normal, some in fog) and segments.
+// Random point queries (a quarter of them on a surface with a random normal) and segments.
 std::vector<LightQuery> random_queries(int count, uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(-25, 25), u01(0, 1);
@@ -129,7 +129,6 @@ std::vector<LightQuery> random_queries(int count, uint32_t seed) {
   for (int i = 0; i < count; ++i) {
     LightQuery& x = q[size_t(i)];
     x.p = {U(rng), U(rng), U(rng)};
-    x.sigma = i % 3 == 0 ? 0.05 : 0.0;
     Vec3<double> r(U(rng), U(rng), U(rng));
     r = normalize(r);
     if (i % 4 == 1) x.n = r;
@@ -236,7 +235,6 @@ TEST(LightTree, EveryLightIsReachableAndNeverZeroWhereItShines) {
     LightQuery q;
     q.p = {U(rng), U(rng), U(rng)};
     if (trial % 2) q.n = normalize(Vec3<double>(U(rng), U(rng), U(rng)));
-    q.sigma = trial % 3 == 0 ? 0.1 : 0.0;
     for (size_t l = 0; l < scene->lights.size(); ++l) {
       if (!shines(scene->lights[l], q.p, q.n)) continue;
       ++checked;

@@ -11,44 +11,34 @@
 #include "device/lights.h"
 
 /* Where the light is for: a point p (tmax = 0; n its surface normal on the side lit, 0 in a medium),
- * or the medium segment p + t d, t in [0, tmax]; sigma the medium's extinction around it (0: none
- * or not homogeneous). */
+ * or the medium segment p + t d, t in [0, tmax]. */
 typedef struct {
   float3 p, d, n;
-  float tmax, sigma;
+  float tmax;
 } vrc_light_query;
 
-VRC_FN vrc_light_query vrc_light_query_point(float3 p, float3 n, float sigma) {
+VRC_FN vrc_light_query vrc_light_query_point(float3 p, float3 n) {
   vrc_light_query q;
   q.p = p;
   q.d = (float3)(0.0f);
   q.n = n;
   q.tmax = 0.0f;
-  q.sigma = sigma;
   return q;
 }
 
-VRC_FN vrc_light_query vrc_light_query_segment(float3 o, float3 d, float tmax, float sigma) {
+VRC_FN vrc_light_query vrc_light_query_segment(float3 o, float3 d, float tmax) {
   vrc_light_query q;
   q.p = o;
   q.d = d;
   q.n = (float3)(0.0f);
   q.tmax = tmax;
-  q.sigma = sigma;
   return q;
-}
-
-/* The extinction that light queries in medium m assume: a homogeneous medium's mean sigma_t; 0 in
- * vacuum and in grids (their density at one point says nothing about the way to a light). */
-VRC_FN float vrc_light_query_sigma(const vrc_scene* s, int medium) {
-  if (medium < 0 || s->media[medium].kind != VRC_MEDIUM_HOMOGENEOUS) return 0.0f;
-  return vrc_mean3(vrc_f3(s->media[medium].sigma_t));
 }
 
 VRC_FN float vrc_light_node_importance(const vrc_scene* s, int node, const vrc_light_query* q) {
   __global const vrc_light_node* k = &s->light_nodes[node];
   return vrc_light_bounds_importance(k->lo.xyz, k->hi.xyz, k->lo.w, k->axis.xyz, k->hi.w, k->axis.w, q->p, q->d,
-                                     q->tmax, q->n, q->sigma);
+                                     q->tmax, q->n);
 }
 
 /* Probability of choosing an infinite light, each of them, and of entering the tree. */
@@ -57,10 +47,10 @@ VRC_FN float vrc_light_infinite_pmf(const vrc_scene* s) {
   return 1.0f / (float)(n_inf + (s->info->light_count > n_inf ? 1 : 0));
 }
 
-/* A light for query q with probability *pmf, u uniform in [0, 1); -1 when no light can reach q
- * (every importance 0: nothing is lost). */
-VRC_FN int vrc_light_choose(const vrc_scene* s, const vrc_light_query* q, float u, float* pmf) {
-  if (s->info->light_sampler == VRC_LIGHT_SAMPLER_POWER) return vrc_pick_light(s, u, pmf);
+/* A light for query q with probability *pmf, u uniform in [0, 1), by `sampler` (VRC_LIGHT_SAMPLER_*);
+ * -1 when no light can reach q (every importance 0: nothing is lost). */
+VRC_FN int vrc_light_choose_by(const vrc_scene* s, int sampler, const vrc_light_query* q, float u, float* pmf) {
+  if (sampler == VRC_LIGHT_SAMPLER_POWER) return vrc_pick_light(s, u, pmf);
   const int n_inf = s->info->light_infinite_count;
   float p = 1.0f;
   if (n_inf > 0) {
@@ -93,9 +83,9 @@ VRC_FN int vrc_light_choose(const vrc_scene* s, const vrc_light_query* q, float 
   return s->light_nodes[node].light;
 }
 
-/* The probability with which vrc_light_choose(s, q, ...) returns light `light`. */
-VRC_FN float vrc_light_pmf(const vrc_scene* s, const vrc_light_query* q, int light) {
-  if (s->info->light_sampler == VRC_LIGHT_SAMPLER_POWER) return s->lights[light].pmf;
+/* The probability with which vrc_light_choose_by(s, sampler, q, ...) returns light `light`. */
+VRC_FN float vrc_light_pmf_by(const vrc_scene* s, int sampler, const vrc_light_query* q, int light) {
+  if (sampler == VRC_LIGHT_SAMPLER_POWER) return s->lights[light].pmf;
   const int n_inf = s->info->light_infinite_count;
   int node = s->lights[light].leaf;
   if (node < n_inf) return vrc_light_infinite_pmf(s);
@@ -107,6 +97,14 @@ VRC_FN float vrc_light_pmf(const vrc_scene* s, const vrc_light_query* q, int lig
     p *= (node == a ? ia : ib) / (ia + ib);
   }
   return p;
+}
+
+/* The choice and its pmf by the launch's sampler (info->light_sampler). */
+VRC_FN int vrc_light_choose(const vrc_scene* s, const vrc_light_query* q, float u, float* pmf) {
+  return vrc_light_choose_by(s, s->info->light_sampler, q, u, pmf);
+}
+VRC_FN float vrc_light_pmf(const vrc_scene* s, const vrc_light_query* q, int light) {
+  return vrc_light_pmf_by(s, s->info->light_sampler, q, light);
 }
 
 #endif

@@ -96,7 +96,7 @@ VRC_FN vrc_path_limits vrc_path_limits_make(int max_depth, int rr_depth) {
 VRC_FN void vrc_direct_lights_segment(const vrc_scene* s, float3 o, float3 d, float tmax, int medium, float g, int n,
                                       float3 beta, float3* L, vrc_rng* rng) {
   float u_light = vrc_rng_float(rng), u_angle = vrc_rng_float(rng);
-  const vrc_light_query q = vrc_light_query_segment(o, d, tmax, vrc_light_query_sigma(s, medium));
+  const vrc_light_query q = vrc_light_query_segment(o, d, tmax);
   for (int j = 0; j < n; ++j) {
     float pmf;
     const int chosen = vrc_light_choose(s, &q, fmin(((float)j + u_light) / (float)n, 0.99999994f), &pmf);
@@ -176,7 +176,11 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
   float travelled = 0.0f; /* distance from the last interaction to the current ray origin */
   /* The light query of the last vertex's NEE (MIS at an emitter hit needs the pmf that NEE gave the
    * light hit), and of the current medium segment's. */
-  vrc_light_query nee_q = vrc_light_query_point(o, (float3)(0.0f), 0.0f), segment_q = nee_q;
+  vrc_light_query nee_q = vrc_light_query_point(o, (float3)(0.0f)), segment_q = nee_q;
+  /* Derivative walks (ms records) choose by power: with the hierarchy the dense high-albedo box's
+   * walks had heavier tails (MultipleScatter.DenseHighAlbedoBoxIsFiniteConvergesAndFinishes: the
+   * seed spread fell 1.37x, not ~2x, from 16 to 64 walks; 1.59x by power), not yet understood. */
+  const int sampler = grad ? VRC_LIGHT_SAMPLER_POWER : s->info->light_sampler;
 
   for (;;) {
     vrc_hit hit = vrc_intersect_tie(s, o, d, tmin, INFINITY, 1);
@@ -199,8 +203,8 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
         vrc_free_flight f = vrc_sample_free_flight(s, medium, o, d, tmax, rng);
         if (light_count > 0) {
           float pmf;
-          segment_q = vrc_light_query_segment(o, d, tmax, vrc_light_query_sigma(s, medium));
-          const int chosen = vrc_light_choose(s, &segment_q, vrc_rng_float(rng), &pmf);
+          segment_q = vrc_light_query_segment(o, d, tmax);
+          const int chosen = vrc_light_choose_by(s, sampler, &segment_q, vrc_rng_float(rng), &pmf);
           __global const vrc_light* l = &s->lights[max(chosen, 0)];
           float ul = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
           if (chosen < 0)
@@ -252,7 +256,7 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
     const bool counted = lim.paths == VRC_PATHS_ALL ||
                          (depth > 0 && !(lim.paths == VRC_PATHS_MULTIPLE && depth == 1 && surface_v1));
     if (tri->light >= 0 && front && counted) {
-      float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(tri, vrc_light_pmf(s, &nee_q, tri->light), d,
+      float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(tri, vrc_light_pmf_by(s, sampler, &nee_q, tri->light), d,
                                                                          travelled + hit.t))
                                 : 1.0f;
       L += beta * vrc_f3(mat->emission) * w;
@@ -270,8 +274,8 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
 
     if (light_count > 0) {
       float pmf;
-      nee_q = vrc_light_query_point(x, ns, vrc_light_query_sigma(s, medium));
-      const int chosen = vrc_light_choose(s, &nee_q, vrc_rng_float(rng), &pmf);
+      nee_q = vrc_light_query_point(x, ns);
+      const int chosen = vrc_light_choose_by(s, sampler, &nee_q, vrc_rng_float(rng), &pmf);
       float u1 = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
       if (chosen >= 0 && !(lim.paths == VRC_PATHS_MULTIPLE && depth == 1))
         vrc_diffuse_nee(s, &s->lights[chosen], pmf, x, tri, ns, beta, albedo, medium, u1, u2, 1, &L, rng);

@@ -18,8 +18,9 @@
  *     (atan((tmax - t0) / h) + atan(t0 / h)) / h, with t0 the foot of c on the line and h its
  *     distance (kept >= R) -- the normalisation of equiangular sampling, so for one point light it is
  *     exactly the segment integral of its unoccluded, unattenuated 1 / r^2;
- * times exp(-sigma dmin) for a medium of extinction sigma around the query (0: none), dmin the
- * distance from the query to the node's sphere (capped so it never underflows to 0).
+ * No attenuation by the media: the extinction around the query says nothing of the way to a light
+ * beyond a medium's boundary (a factor exp(-sigma d) would rank a light just outside a dense box as
+ * if the whole way were medium), and 1 / r^2 already ranks the far lights low.
  * The cone factors are bounds: a node whose lights can reach the query always has importance > 0, so
  * the choice stays unbiased; the distance factors are those of the node's centre, not bounds. */
 #ifndef VRC_SHARED_LIGHT_BOUNDS_H
@@ -40,7 +41,7 @@ VRC_FN_INLINE vrc_real vrc_cos_minus_clamped(vrc_real cos_a, vrc_real sin_a, vrc
  * inverse trigonometry: every angle difference is formed from cosines and sines). */
 VRC_FN_INLINE vrc_real vrc_light_bounds_importance(vrc_real3 lo, vrc_real3 hi, vrc_real phi, vrc_real3 axis,
                                                    vrc_real cos_o, vrc_real cos_e, vrc_real3 p, vrc_real3 d,
-                                                   vrc_real tmax, vrc_real3 n, vrc_real sigma) {
+                                                   vrc_real tmax, vrc_real3 n) {
   if (!(phi > 0)) return 0;
   const vrc_real3 c = (lo + hi) * (vrc_real)0.5;
   const vrc_real R = (vrc_real)0.5 * length(hi - lo);
@@ -67,18 +68,15 @@ VRC_FN_INLINE vrc_real vrc_light_bounds_importance(vrc_real3 lo, vrc_real3 hi, v
     if (cos_term + (vrc_real)1e-6 < cos_e) return 0;
     cos_term = fmax(cos_term, (vrc_real)0);
   }
-  vrc_real geometric, dmin;
+  vrc_real geometric;
   if (segment) {
     const vrc_real t0 = dot(c - p, d);
     const vrc_real3 foot = p + d * t0;
     const vrc_real h = fmax(fmax(length(c - foot), R), (vrc_real)1e-6 * (tmax + fabs(t0)) + (vrc_real)1e-12);
     geometric = (atan((tmax - t0) / h) + atan(t0 / h)) / h;
-    const vrc_real tc = fmin(tmax, fmax((vrc_real)0, t0));
-    dmin = fmax((vrc_real)0, length(c - (p + d * tc)) - R);
   } else {
     const vrc_real d2 = dot(v, v);
     geometric = 1 / fmax(fmax(d2, R * R), (vrc_real)1e-24);
-    dmin = fmax((vrc_real)0, dist - R);
     if (dot(n, n) > 0 && !inside) {
       /* theta_i: between n and the direction to the node's centre; the node may reach up to
        * theta_b nearer the normal. */
@@ -89,7 +87,7 @@ VRC_FN_INLINE vrc_real vrc_light_bounds_importance(vrc_real3 lo, vrc_real3 hi, v
     }
   }
   /* Not underflowing to 0: every light that reaches keeps a chance. */
-  return fmax(phi * cos_term * geometric * exp(-fmin(sigma * dmin, (vrc_real)40)), (vrc_real)1e-30);
+  return fmax(phi * cos_term * geometric, (vrc_real)1e-30);
 }
 
 #endif

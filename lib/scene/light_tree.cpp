@@ -216,7 +216,7 @@ double light_tree_pmf(const std::vector<vrc_light_node>& nodes, int infinite_cou
     using fp64::from_cl;
     return fp64::vrc_light_bounds_importance(from_cl(n.lo), from_cl(n.hi), n.lo.s[3], from_cl(n.axis), n.hi.s[3],
                                              n.axis.s[3], {q.p.x, q.p.y, q.p.z}, {q.d.x, q.d.y, q.d.z}, q.tmax,
-                                             {q.n.x, q.n.y, q.n.z}, q.sigma);
+                                             {q.n.x, q.n.y, q.n.z});
   };
   double p = 1 - infinite_count * (infinite_count > 0 ? each_infinite : 0.0);
   for (int parent = nodes[size_t(node)].parent; parent >= 0; node = parent, parent = nodes[size_t(node)].parent) {

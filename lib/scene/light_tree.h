@@ -17,10 +17,10 @@ int build_light_tree(std::vector<vrc_light>& lights, const std::vector<vrc_trian
                      const std::vector<float>& power, std::vector<vrc_light_node>& nodes);
 
 // What a light choice is for, on the host (the kernels' vrc_light_query): the point p (tmax = 0;
-// n its surface normal, 0 in a medium) or the segment p + t d, t in [0, tmax]; sigma the extinction.
+// n its surface normal, 0 in a medium) or the segment p + t d, t in [0, tmax].
 struct LightQuery {
   Vec3<double> p, d, n;
-  double tmax = 0, sigma = 0;
+  double tmax = 0;
 };
 
 // The probability, in double, that the kernels' vrc_light_choose picks `light` for q: the FP64
