@@ -124,6 +124,18 @@ int main(int argc, char** argv) {
       s.camera.width = width;
     }
     auto scene = std::make_shared<DeviceScene>(device, s);
+    {
+      // Where the commit's time and memory went (scale figures for large scenes).
+      const DeviceScene::CommitStats& c = scene->commit_stats();
+      std::fprintf(stderr,
+                   "commit: %.2f s (triangles %.2f, bvh %.2f, lights %.3f of which hierarchy %.3f, media %.2f, "
+                   "light volumes %.2f, embree %.2f, upload %.2f); %zu triangles %.1f MB, bvh %.1f MB, lights %zu "
+                   "%.3f MB, hierarchy %zu nodes %.3f MB, grids %.1f MB\n",
+                   c.total_s, c.triangles_s, c.bvh_s, c.lights_s, c.light_tree_s, c.media_s, c.light_volumes_s,
+                   c.embree_s, c.upload_s, scene->triangles.size(), c.triangle_bytes / 1e6, c.bvh_bytes / 1e6,
+                   scene->lights.size(), c.light_bytes / 1e6, scene->light_nodes.size(), c.light_tree_bytes / 1e6,
+                   c.grid_bytes / 1e6);
+    }
     // Warm-up: kernels compiled and cached before anything is timed.
     render(device, scene, "pt", 1, 99, tolerance, full);
     if (!light_samplers) render(device, scene, "rc", 1, 99, tolerance, full);
