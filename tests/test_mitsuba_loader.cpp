@@ -248,14 +248,17 @@ TEST(MitsubaLoader, AreaEmitterOnDiffuseShape) {
   expect_near(normal_of(s.meshes.at(0), 0), vec3(0, 0, 1));  // emits toward +z, Mitsuba's rectangle normal
 }
 
-TEST(MitsubaLoader, PointSpotDirectionalEmitters) {
+TEST(MitsubaLoader, PointSpotDirectionalConstantEmitters) {
   Folder f;
   const Scene s = load(f, R"(
     <emitter type="point"><transform name="to_world"><translate x="1" y="2" z="3"/></transform></emitter>
     <emitter type="spot"><transform name="to_world"><lookat origin="0, 3, 0" target="0, 0, 0" up="0, 0, 1"/></transform>
       <rgb name="intensity" value="7"/><float name="cutoff_angle" value="30"/></emitter>
-    <emitter type="directional"><vector name="direction" x="0" y="-2" z="0"/><rgb name="irradiance" value="3"/></emitter>)");
-  ASSERT_EQ(s.lights.size(), 3u);
+    <emitter type="directional"><vector name="direction" x="0" y="-2" z="0"/><rgb name="irradiance" value="3"/></emitter>
+    <emitter type="constant"><rgb name="radiance" value="0.5, 0.25, 2"/></emitter>)");
+  ASSERT_EQ(s.lights.size(), 4u);
+  EXPECT_EQ(s.lights[3].type, LightType::Constant);
+  expect_near(s.lights[3].intensity, vec3(0.5f, 0.25f, 2.0f));
   EXPECT_EQ(s.lights[0].type, LightType::Point);
   expect_near(s.lights[0].position, vec3(1, 2, 3));
   expect_near(s.lights[0].intensity, vec3(1.0f));
@@ -389,7 +392,7 @@ TEST(MitsubaLoader, RefusalsNameTheElementAndLine) {
   Folder f;
   const std::vector<RefusalCase> cases = {
       {"envmap", "\n<emitter type=\"envmap\"><string name=\"filename\" value=\"sky.exr\"/></emitter>", "<emitter type=\"envmap\">"},
-      {"constant", "\n\n<emitter type=\"constant\"/>", "<emitter type=\"constant\">"},
+      {"second constant", "<emitter type=\"constant\"></emitter>\n\n<emitter type=\"constant\"/>", "<emitter type=\"constant\"/>"},
       {"conductor", "\n<shape type=\"cube\">\n<bsdf type=\"roughconductor\"/></shape>", "<bsdf type=\"roughconductor\">"},
       {"texture", "\n<shape type=\"cube\"><bsdf type=\"diffuse\">\n<texture type=\"bitmap\" name=\"reflectance\"/></bsdf></shape>",
        "<texture type=\"bitmap\">"},

@@ -597,8 +597,15 @@ void read_emitter(Context& c, Node& e) {
     if (!(length(d) > 0)) e.refuse("direction must be non-zero");
     light.direction = vec3(normalize(d));
     light.intensity = e.colour("irradiance", vec3(1.0f));
-  } else if (e.type == "constant" || e.type == "envmap") {
-    e.refuse("environment emitters are not supported yet (vrc has no light at infinity but 'directional')");
+  } else if (e.type == "constant") {
+    // vrc's constant environment: the same radiance from every direction (at most one per scene).
+    light.type = LightType::Constant;
+    light.intensity = e.colour("radiance", vec3(1.0f));
+    for (const Light& other : c.scene.lights)
+      if (other.type == LightType::Constant)
+        e.refuse("a scene has at most one constant environment (add their radiances into one)");
+  } else if (e.type == "envmap") {
+    e.refuse("an environment map is not supported (a 'constant' emitter is)");
   } else if (e.type == "area") {
     e.refuse("an area emitter belongs inside a <shape>");
   } else {
