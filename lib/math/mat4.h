@@ -2,6 +2,7 @@
 // files that place shapes by matrices (Mitsuba's to_world).
 #pragma once
 #include <cmath>
+#include "math/transform.h"
 #include "math/vec3.h"
 
 namespace vrc {
@@ -46,28 +47,17 @@ inline Mat4 operator*(const Mat4& a, const Mat4& b) {
   return r;
 }
 
-inline Mat4 translation(const dvec3& t) {
+// The affine builders are Transform's (math/transform.h), with the projective row (0, 0, 0, 1).
+inline Mat4 from_affine(const Transform& t) {
   Mat4 r;
-  r.m[0][3] = t.x, r.m[1][3] = t.y, r.m[2][3] = t.z;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 4; ++j) r.m[i][j] = t.m[i][j];
   return r;
 }
-
-inline Mat4 scaling(const dvec3& s) {
-  Mat4 r;
-  r.m[0][0] = s.x, r.m[1][1] = s.y, r.m[2][2] = s.z;
-  return r;
-}
-
-// Right-handed rotation by `degrees` about `axis` (Rodrigues' formula; axis non-zero).
-inline Mat4 rotation(const dvec3& axis, double degrees) {
-  const dvec3 a = normalize(axis);
-  const double t = degrees * (3.14159265358979323846 / 180.0), c = std::cos(t), s = std::sin(t), k = 1.0 - c;
-  Mat4 r;
-  r.m[0][0] = c + a.x * a.x * k, r.m[0][1] = a.x * a.y * k - a.z * s, r.m[0][2] = a.x * a.z * k + a.y * s;
-  r.m[1][0] = a.y * a.x * k + a.z * s, r.m[1][1] = c + a.y * a.y * k, r.m[1][2] = a.y * a.z * k - a.x * s;
-  r.m[2][0] = a.z * a.x * k - a.y * s, r.m[2][1] = a.z * a.y * k + a.x * s, r.m[2][2] = c + a.z * a.z * k;
-  return r;
-}
+inline Mat4 translation(const dvec3& t) { return from_affine(Transform::translation(t)); }
+inline Mat4 scaling(const dvec3& s) { return from_affine(Transform::scaling(s)); }
+// Right-handed rotation by `degrees` about `axis` (axis non-zero).
+inline Mat4 rotation(const dvec3& axis, double degrees) { return from_affine(Transform::rotation(axis, degrees)); }
 
 // The camera-to-world frame looking from `origin` at `target` (columns: left, up, forward, origin),
 // Mitsuba's look_at; `up` must not be parallel to the view direction.
