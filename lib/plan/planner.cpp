@@ -124,7 +124,9 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
 
   // ---- what the scene holds ----------------------------------------------------------------
   const bool lights = scene.info().light_count > 0;
-  const float cache_max_g = rc ? float(rco.cache_max_g) : 2.0f;
+  // What rc caches: cache_max_g lowered to what its records resolve (cache/sh_convolution.h).
+  const double cacheable_g = rc ? cacheable_max_g(rco.cache_max_g, rco.sh_order, rco.tolerance) : 2.0;
+  const float cache_max_g = float(cacheable_g);
   double max_medium_albedo = 0.0, max_g = 0.0, max_cached_g = 0.0;
   bool scattering = false, path_traced_medium = false;
   // rc's caches hold the media its split caches (shared/cache_split.h); the others are path traced.
@@ -437,8 +439,8 @@ PlannedScene make_plan(const std::shared_ptr<Device>& device, const std::shared_
                            : "sh_order = -1: RGB records for the camera direction in anisotropic media";
     if (path_traced_medium) {
       e.reason += "; |g| > " + num(cache_max_g) + " path traced";
-      const double asked = option("cache_max_g", cache_max_g);
-      if (cache_max_g < asked)
+      const double asked = rco.cache_max_g;
+      if (cacheable_g < asked)
         e.reason += " (cache_max_g " + num(asked) + " lowered: " +
                     (rco.sh_order > 0 ? "order-" + std::to_string(rco.sh_order) : "the largest, order-" + std::to_string(ShConvolution::kMaxOrder) + ",") +
                     " records resolve |g| <= " + num(cache_max_g) + " at tolerance " + num(rco.tolerance) + ")";

@@ -2,7 +2,6 @@
 
 #include <cstdio>
 
-#include "cache/sh_convolution.h"
 #include "core/error.h"
 
 namespace vrc {
@@ -41,9 +40,6 @@ PtOptions PtOptions::from(const OptionMap& options) {
 RcOptions RcOptions::from(const OptionMap& options) {
   RcOptions o;
   VRC_RC_OPTIONS(VRC_OPTION_READ)
-  // Media more anisotropic than the records resolve are path traced whatever cache_max_g asks
-  // (cache/sh_convolution.h); the planner reports the lowering.
-  o.cache_max_g = cacheable_max_g(o.cache_max_g, o.sh_order, o.tolerance);
   return o;
 }
 PmOptions PmOptions::from(const OptionMap& options) {

@@ -1,6 +1,7 @@
 #include "render/rc_frame.h"
 
 #include <cmath>
+#include "cache/sh_convolution.h"
 #include "render/camera_pass.h"  // pixel_angle
 #include "render/path_tracer.h"  // kDirectAtFirstSurface
 #include "scene/device_scene.h"
@@ -45,7 +46,8 @@ std::vector<MediumCache> medium_caches(const RcOptions& opt) {
 RcFrame::RcFrame(const DeviceScene& s, const RcOptions& options) : scene(s), opt(options) {
   const vrc_scene_info& info = scene.info();
   pixels = size_t(info.width) * info.height;
-  const float cache_max_g = float(opt.cache_max_g);
+  // Media more anisotropic than the records resolve are path traced whatever cache_max_g asks.
+  const float cache_max_g = float(cacheable_max_g(opt.cache_max_g, opt.sh_order, opt.tolerance));
   // Every medium cached (none path traced): the eye segments' split asks.
   const fp64::vrc_cache_split eye = fp64::vrc_cache_split_make(VRC_SPLIT_CAMERA, cache_max_g);
   surface_cache = opt.surface_cache != 0 && opt.surface_depth >= 2;
