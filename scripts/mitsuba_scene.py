@@ -758,6 +758,8 @@ def to_mitsuba_xml(scene, out_path, max_depth=-1):
         elif t == "directional":
             L.append(f'  <emitter type="directional"><vector name="direction" value="{_xml_vec(l["direction"])}"/>'
                      f'{_xml_rgb("irradiance", l["irradiance"])}</emitter>')
+        elif t == "constant":
+            L.append(f'  <emitter type="constant">{_xml_rgb("radiance", l["radiance"])}</emitter>')
         else:
             raise SceneError(f"lights[{i}]: Mitsuba 3 has no '{t}' light (I*max(0,cos)); this scene cannot be converted")
     L.append("</scene>")
