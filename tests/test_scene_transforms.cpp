@@ -199,6 +199,6 @@ TEST(SceneTransforms, BadTransformsAreRefusedNamingTheKey) {
   const std::string m = load_error(R"({"media": [{"name": "fog", "shape": {"type": "sphere", "center": [0, 0, 0], "radius": 1,
                                       "transform": {"rotate": {"axis": [0, 0, 0], "angle": 10}}}}]})");
   EXPECT_NE(m.find("media[0] 'fog' shape: rotate axis"), std::string::npos) << m;
-  for (const std::string& t : {R"({"rotate": {"axis": [0, 0, 0], "angle": 10}})", R"({"matrix": [1, 0, 0]})"})
+  for (const char* t : {R"({"rotate": {"axis": [0, 0, 0], "angle": 10}})", R"({"matrix": [1, 0, 0]})"})
     EXPECT_EQ(load_error(box(t)).find('\n'), std::string::npos);
 }
