@@ -89,29 +89,10 @@ Affine inverse(const Affine& a, const std::string& label) {
   return out;
 }
 
-// Splats value v over every block of `level` whose samples can read the index box [lo, hi]
-// (inclusive): a sample at position p reads voxels floor(p) and floor(p) + 1, so voxel v feeds
-// cells v - 1 and v.
-void splat(MajorantLevel& level, const openvdb::Coord& lo, const openvdb::Coord& hi, float v) {
-  int b0[3], b1[3];
-  for (int a = 0; a < 3; ++a) {
-    const int l = std::max(lo[a] - 1 - level.origin[a], 0);
-    const int h = std::min(hi[a] - level.origin[a], level.dims[a] * level.block - 1);
-    if (l > h) return;
-    b0[a] = l / level.block;
-    b1[a] = h / level.block;
-  }
-  for (int z = b0[2]; z <= b1[2]; ++z)
-    for (int y = b0[1]; y <= b1[1]; ++y)
-      for (int x = b0[0]; x <= b1[0]; ++x) {
-        float& m = level.max[size_t(x) + size_t(level.dims[0]) * (size_t(y) + size_t(level.dims[1]) * z)];
-        m = std::max(m, v);
-      }
-}
-
-// Adds dv times the share of each block of `level` that the index box [lo, hi] (inclusive) fills
-// to the block's mean.
-void add_to_mean(MajorantLevel& level, const openvdb::Coord& lo, const openvdb::Coord& hi, float dv) {
+// Calls f(block, voxels) for each block of `level` that the index box [lo, hi] (inclusive)
+// overlaps, with the number of the box's voxels inside it.
+template <class F>
+void for_each_block(const MajorantLevel& level, const openvdb::Coord& lo, const openvdb::Coord& hi, F f) {
   int b0[3], b1[3], l[3], h[3];
   for (int a = 0; a < 3; ++a) {
     l[a] = std::max(lo[a] - level.origin[a], 0);
@@ -120,15 +101,26 @@ void add_to_mean(MajorantLevel& level, const openvdb::Coord& lo, const openvdb::
     b0[a] = l[a] / level.block;
     b1[a] = h[a] / level.block;
   }
-  const double volume = double(level.block) * level.block * level.block;
   auto overlap = [&](int a, int b) {
     return double(std::min(h[a], (b + 1) * level.block - 1) - std::max(l[a], b * level.block) + 1);
   };
   for (int z = b0[2]; z <= b1[2]; ++z)
     for (int y = b0[1]; y <= b1[1]; ++y)
       for (int x = b0[0]; x <= b1[0]; ++x)
-        level.mean[size_t(x) + size_t(level.dims[0]) * (size_t(y) + size_t(level.dims[1]) * z)] +=
-            float(double(dv) * overlap(0, x) * overlap(1, y) * overlap(2, z) / volume);
+        f(size_t(x) + size_t(level.dims[0]) * (size_t(y) + size_t(level.dims[1]) * z),
+          overlap(0, x) * overlap(1, y) * overlap(2, z));
+}
+
+// Splats value v over every block whose samples can read the index box [lo, hi]: a sample at
+// position p reads voxels floor(p) and floor(p) + 1, so voxel v feeds cells v - 1 and v.
+void splat(MajorantLevel& level, const openvdb::Coord& lo, const openvdb::Coord& hi, float v) {
+  for_each_block(level, lo.offsetBy(-1), hi, [&](size_t b, double) { level.max[b] = std::max(level.max[b], v); });
+}
+
+// Adds dv times the share of each block that the index box [lo, hi] fills to the block's mean.
+void add_to_mean(MajorantLevel& level, const openvdb::Coord& lo, const openvdb::Coord& hi, float dv) {
+  const double volume = double(level.block) * level.block * level.block;
+  for_each_block(level, lo, hi, [&](size_t b, double voxels) { level.mean[b] += float(double(dv) * voxels / volume); });
 }
 
 // Validates `grid` and builds the device layout. `dense_box`: the boundary for a caller's array
