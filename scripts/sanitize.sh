@@ -28,5 +28,27 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export VRC_ASAN_RUNTIME="$(clang -print-file-name=libclang_rt.asan-x86_64.so)"
 cd build-asan
 start=$(date +%s)
-ctest -j"$JOBS" --output-on-failure -E '^install\.consumer$' "$@"
+status=0
+ctest -j"$JOBS" --output-on-failure -E '^install\.consumer$' "$@" || status=$?
+if (( status != 0 )) && [[ -s Testing/Temporary/LastTestsFailed.log ]]; then
+  # LeakSanitizer's stop-the-world tracer can itself crash at a process's exit ("LeakSanitizer has
+  # encountered a fatal error": a sanitizer failure, not a report; google/sanitizers#1353). A test
+  # whose only failure is that, with no ASan, LSan or UBSan report in its output, runs once more;
+  # any other failure stands.
+  only_tracer=1
+  while IFS=: read -r _ name; do
+    out=$(awk -v t="$name" 'substr($0, index($0, " Testing: ") + 10) == t {on = 1} on {print}
+                            on && index($0, "\"" t "\" end time") == 1 {exit}' Testing/Temporary/LastTest.log)
+    if ! grep -q 'LeakSanitizer has encountered a fatal error' <<<"$out" ||
+       grep -qE 'ERROR: (AddressSanitizer|LeakSanitizer): |runtime error: |\[  FAILED  \]' <<<"$out"; then
+      only_tracer=0
+    fi
+  done < Testing/Temporary/LastTestsFailed.log
+  if (( only_tracer )); then
+    echo "sanitize.sh: every failure above was LeakSanitizer's tracer crashing at exit; running them again"
+    status=0
+    ctest --output-on-failure --rerun-failed || status=$?
+  fi
+fi
 echo "sanitize.sh: the suite ran $(( $(date +%s) - start )) s under ASan + UBSan"
+exit "$status"
