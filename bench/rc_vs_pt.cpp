@@ -1,7 +1,8 @@
 // Time for rc against time for the path tracer to reach the same relMSE on one scene, measured in
 // this one process:
 //   vrc-bench-rc-vs-pt [SCENE.json] [--reference-spp N] [--rc-spp N] [--tolerance E] [--full] [--width W]
-//                      [--rc-option NAME=VALUE ...] [--pt-option NAME=VALUE ...] [--light-samplers [--pt-spp N]]
+//                      [--rc-option NAME=VALUE ...] [--pt-option NAME=VALUE ...] [--light-samplers [--pt-spp N] [--repeat K]]
+//                      [--pm-equal-time] [--save DIR]
 // Default: rc caching single scattering from lights only, against pt restricted to the same light
 // paths (max_depth 1), reference pt at --reference-spp. --full: rc with every component (single
 // scattering from lights and surfaces, multiple scattering, path-traced surface term) against full
@@ -15,10 +16,15 @@
 // the speed-up with every image box-filtered by F x F (box-filtering averages pt's noise away but
 // not rc's bias, so the native figure is the one a user sees). With --full it also measures rc's
 // error split (a second seed: noise = relMSE(rc1, rc2) / 2, bias = the rest), pm at its defaults
-// (time, relMSE), and with --save the error images rc - ref and pt - ref at rc's time.
+// (time, relMSE; with --pm-equal-time again with its photon count scaled to rc's time, which it
+// then reports), and with --save the error images rc - ref and pt - ref at rc's time.
 // --pt-option sets an option of every pt render (reference included). --light-samplers compares pt
 // with itself instead: the light hierarchy (light_sampler 1) at --pt-spp N (default 16) against
-// choice by power (light_sampler 0) at 1, 2, 4, ... spp, time to the hierarchy's relMSE.
+// choice by power (light_sampler 0) at 1, 2, 4, ... spp, time to the hierarchy's relMSE. With
+// --repeat K instead: both at --pt-spp, K times each, alternating (seeds 7, 8, ...: the same for
+// both), and the ratio of their costs to equal relMSE, (median time x mean relMSE) by power over
+// the same by the hierarchy (relMSE of an unbiased estimator falls as 1 / time) -- the figure for
+// scenes of one or few lights, where the two choose alike and only the time can differ.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -57,12 +63,14 @@ void set_options(Renderer& r, const std::vector<std::pair<std::string, double>>&
 }
 
 Run render(std::shared_ptr<Device> device, std::shared_ptr<const DeviceScene> scene, const std::string& integrator,
-           int spp, int seed, float tolerance, bool full) {
+           int spp, int seed, float tolerance, bool full,
+           const std::vector<std::pair<std::string, double>>* pm_extra = nullptr) {
   Renderer r(device, integrator);
   if (spp > 0) r.set_int("spp", spp);  // rc: 0 keeps its default
   r.set_int("seed", seed);
   if (integrator == "pt" && !full) r.set_int("max_depth", 1);
   if (integrator == "pt") set_options(r, pt_options);
+  if (integrator == "pm" && pm_extra) set_options(r, *pm_extra);
   if (integrator == "rc") {
     r.set_float("tolerance", tolerance);
     if (!full) {
@@ -89,6 +97,8 @@ int main(int argc, char** argv) {
   bool full = false;
   int width = 0, pt_spp = 16;
   bool light_samplers = false;
+  int repeat = 0;
+  bool pm_equal_time = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--full")) {
       full = true;
@@ -103,6 +113,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--save") && i + 1 < argc) save_dir = argv[++i];
     else if (!std::strcmp(argv[i], "--light-samplers")) light_samplers = true;
     else if (!std::strcmp(argv[i], "--pt-spp") && i + 1 < argc) pt_spp = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--pm-equal-time")) pm_equal_time = true;
+    else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
     else if ((!std::strcmp(argv[i], "--rc-option") || !std::strcmp(argv[i], "--pt-option")) && i + 1 < argc) {
       const bool rc_option = !std::strcmp(argv[i], "--rc-option");
       std::string kv = argv[++i];
@@ -184,12 +196,43 @@ int main(int argc, char** argv) {
     };
     if (light_samplers) {
       // pt against itself: the hierarchy (the pt_options' light_sampler overridden) against power.
-      auto pt_with = [&](int sampler, int spp) {
+      auto pt_with = [&](int sampler, int spp, int seed = 7) {
         pt_options.emplace_back("light_sampler", sampler);
-        Run r = render(device, scene, "pt", spp, 7, tolerance, full);
+        Run r = render(device, scene, "pt", spp, seed, tolerance, full);
         pt_options.pop_back();
         return r;
       };
+      if (repeat > 0) {
+        // Alternating, the order swapped every round, so a change in the machine's load falls on both.
+        std::vector<double> t[2], e[2];
+        for (int k = 0; k < repeat; ++k)
+          for (int j = 0; j < 2; ++j) {
+            const int sampler = (k + j) % 2;
+            const Run r = pt_with(sampler, pt_spp, 7 + k);
+            t[sampler].push_back(r.seconds);
+            e[sampler].push_back(error(r.image));
+            std::fprintf(stderr, "pt, %s: %d spp, seed %d: %.3f s, relMSE %.4g\n", sampler ? "hierarchy" : "power",
+                         pt_spp, 7 + k, r.seconds, e[sampler].back());
+          }
+        auto median = [](std::vector<double> v) {
+          std::sort(v.begin(), v.end());
+          return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+        };
+        auto mean = [](const std::vector<double>& v) {
+          double m = 0;
+          for (double x : v) m += x / double(v.size());
+          return m;
+        };
+        const double tt = median(t[1]), tp = median(t[0]), et = mean(e[1]), ep = mean(e[0]);
+        std::fprintf(stderr, "reference: %s\n", reference.c_str());
+        std::printf("{\"scene\": \"%s\", \"mode\": \"light samplers repeated, %s\", \"width\": %d, \"spp\": %d, "
+                    "\"repeat\": %d, \"reference_relmse\": %.4g, \"tree_seconds_median\": %.4f, \"power_seconds_median\": %.4f, "
+                    "\"tree_relmse\": %.4g, \"power_relmse\": %.4g, \"time_ratio_power_over_tree\": %.3f, "
+                    "\"speedup_tree_over_power\": %.3f}\n",
+                    scene_path.c_str(), full ? "full" : "max_depth 1", s.camera.width, pt_spp, repeat, var_ref, tt, tp, et,
+                    ep, tp / tt, tp * ep / (tt * et));
+        return 0;
+      }
       const Run tree = pt_with(1, pt_spp);
       const double e_tree = error(tree.image);
       std::fprintf(stderr, "reference: %s\npt, hierarchy: %d spp: %.3f s, relMSE %.3g\n", reference.c_str(), pt_spp,
@@ -242,6 +285,15 @@ int main(int argc, char** argv) {
       Run rc2 = render(device, scene, "rc", rc_spp, 2, tolerance, full);
       rc_noise = rel_mse(box(rc.image), box(rc2.image)) / 2.0;
       Run pm = render(device, scene, "pm", 0, 1, tolerance, full);
+      if (pm_equal_time) {
+        // pm at rc's time: the photon count scaled by the time ratio (photon tracing dominates a
+        // pm render of a large scene; the result reports the time it took).
+        const double photons = std::clamp(double(1 << 18) * rc.seconds / pm.seconds, 1024.0, double(1 << 28));
+        const std::vector<std::pair<std::string, double>> scaled = {{"photons", photons}};
+        std::fprintf(stderr, "pm at defaults: %.3f s, relMSE %.3g; again with %.0f photons for rc's %.3f s\n",
+                     pm.seconds, error(pm.image), photons, rc.seconds);
+        pm = render(device, scene, "pm", 0, 1, tolerance, full, &scaled);
+      }
       pm_seconds = pm.seconds;
       pm_relmse = error(pm.image);
       for (float v : pm.image) pm_mean += v;

@@ -107,9 +107,10 @@ TEST(MultipleScatter, MatchesPathTracedReferenceWithSurfacesAndEveryLightKind) {
     for (const Case& c : cases) {
       auto scene = std::make_shared<DeviceScene>(shared_device(), lit_room(dirs_on ? 0.5f : 0.0f, c.inside));
       const std::vector<float>* d = dirs_on ? &dirs : nullptr;
-      // Light selection by power among four kinds makes the variance per point uneven: with the
-      // lights inside the medium, more seeds.
-      const int seeds = c.inside ? 16 : 8;
+      // The light choice (by the hierarchy: a light's pmf changes from segment to segment) among four
+      // kinds makes the variance per point uneven and heavy-tailed, and a standard error from 8 seeds
+      // then too often too small for a 4-se check at 120 comparisons: 16 seeds everywhere.
+      const int seeds = 16;
       SeedStats ms = over_seeds(seeds, floats, [&](uint32_t seed, float* out) {
         multiple_scatter_device(*scene, make_batch(pts, d, 8192, seed), out, nullptr, nullptr, c.depth, c.equiangular);
       });
@@ -134,14 +135,59 @@ TEST(MultipleScatter, MatchesPathTracedReferenceWithSurfacesAndEveryLightKind) {
     }
 }
 
+namespace {
+
+// The spread of the walks' mean over seeds, from 16 to 64 walks per point: the ratio of the pooled
+// standard errors (channel G; the medium is grey), the mean relative standard error at each n
+// (every point weighed alike), and the means over the points with their standard error.
+struct SpreadFall {
+  double ratio, rel16, rel64, mean16, mean64, se_means;
+};
+
+SpreadFall spread_fall(const DeviceScene& scene, const std::vector<float>& pts) {
+  const int seeds = 8, np = int(pts.size() / 3);
+  const size_t floats = pts.size();
+  SeedStats a = over_seeds(seeds, floats, [&](uint32_t seed, float* out) {
+    multiple_scatter_device(scene, make_batch(pts, nullptr, 16, seed), out, nullptr);
+  });
+  SeedStats b = over_seeds(seeds, floats, [&](uint32_t seed, float* out) {
+    multiple_scatter_device(scene, make_batch(pts, nullptr, 64, seed + 100), out, nullptr);
+  });
+  double var_a = 0, var_b = 0;
+  SpreadFall f{};
+  for (int i = 0; i < np; ++i) {
+    size_t k = 3 * size_t(i) + 1;
+    var_a += a.se[k] * a.se[k];
+    var_b += b.se[k] * b.se[k];
+    f.rel16 += a.se[k] / a.mean[k] / np;
+    f.rel64 += b.se[k] / b.mean[k] / np;
+    f.mean16 += a.mean[k] / np;
+    f.mean64 += b.mean[k] / np;
+  }
+  f.ratio = std::sqrt(var_a / var_b);
+  f.se_means = std::sqrt(var_a + var_b) / np;
+  return f;
+}
+
+}  // namespace
+
 TEST(MultipleScatter, DenseHighAlbedoBoxIsFiniteConvergesAndFinishes) {
-  // sigma_t = 10, albedo 0.99 in a 1 m box: walks of ~100 vertices. A point light inside, an area
-  // light outside above the box. 256 points x 64 samples must finish (time printed, not asserted),
-  // every output finite; the per-point standard deviation over seeds must fall as 1/sqrt(n) (from
-  // n = 16 to 64: a factor 2) and the means must agree.
+  // sigma_t = 10, albedo 0.99 in a 1 m box: walks of ~100 vertices. An area light outside above the
+  // box and, in the first check, a point light inside. 256 points x 64 samples must finish (time
+  // printed, not asserted), every output finite.
+  // Convergence is checked on the area light alone: there the per-point standard deviation over
+  // seeds must fall as 1/sqrt(n) (from n = 16 to 64: a factor 2) and the means agree. With the point
+  // light inside, the walks' value is heavy-tailed whichever way the light is chosen: the
+  // equiangular estimate of a segment passing at distance h from the light grows like 1/h while the
+  // segments of a walk that circles the light pass at h with a density ~ h dh, a variance that
+  // diverges logarithmically (the spread falls like sqrt(log n / n), 1.63x from 16 to 64, less as
+  // 8 seeds see it: measured 1.3-1.6x by power and by the hierarchy alike, 1.9x without the point
+  // light). There the check is that the means agree and that the hierarchy spreads no wider than
+  // the choice by power.
   Scene s;
   add_medium(s, make_box(vec3(0), vec3(1)), vec3(10), vec3(0.99f), 0.3f);
   add_surface(s, make_rectangle(vec3(0.5f, 1.3f, 0.5f), vec3(0.3f, 0, 0), vec3(0, 0, 0.3f)), vec3(0), vec3(5));
+  auto area_only = std::make_shared<DeviceScene>(shared_device(), s);
   Light p;
   p.position = vec3(0.4f, 0.45f, 0.55f);
   p.intensity = vec3(2);
@@ -164,37 +210,34 @@ TEST(MultipleScatter, DenseHighAlbedoBoxIsFiniteConvergesAndFinishes) {
     for (float x : g) EXPECT_TRUE(std::isfinite(x));
     for (float x : m) EXPECT_TRUE(std::isfinite(x));
   }
-  const int seeds = 8;
-  const size_t floats = 3 * np;
-  SeedStats a = over_seeds(seeds, floats, [&](uint32_t seed, float* out) {
-    multiple_scatter_device(*scene, make_batch(pts, nullptr, 16, seed), out, nullptr);
-  });
-  SeedStats b = over_seeds(seeds, floats, [&](uint32_t seed, float* out) {
-    multiple_scatter_device(*scene, make_batch(pts, nullptr, 64, seed + 100), out, nullptr);
-  });
-  // Channel G (the medium is grey), pooled over the points: the mean relative standard error of the
-  // seed means, the ratio of the pooled standard errors, and the mean over points.
-  double var_a = 0, var_b = 0, rel_a = 0, rel_b = 0, sum_a = 0, sum_b = 0;
-  for (int i = 0; i < np; ++i) {
-    size_t k = 3 * i + 1;
-    var_a += a.se[k] * a.se[k];
-    var_b += b.se[k] * b.se[k];
-    rel_a += a.se[k] / a.mean[k] / np;
-    rel_b += b.se[k] / b.mean[k] / np;
-    sum_a += a.mean[k] / np;
-    sum_b += b.mean[k] / np;
+  auto print = [](const char* what, const SpreadFall& f) {
+    std::printf("dense box, %s: mean relative std error %.4f at n=16, %.4f at n=64 (std ratio %.2f, "
+                "1/sqrt(n): 2); mean Lm %.5f vs %.5f (se %.5f)\n",
+                what, f.rel16, f.rel64, f.ratio, f.mean16, f.mean64, f.se_means);
+  };
+  {
+    const SpreadFall f = spread_fall(*area_only, pts);
+    print("area light", f);
+    // Each standard error comes from 8 seeds (about 25 % relative error each, more with the tails of
+    // unbiased Russian roulette in an albedo-0.99 medium), so the ratio of two is 2 within about
+    // 2 x 35 % (pooled over the points: less).
+    EXPECT_GT(f.ratio, 1.6);
+    EXPECT_LT(f.ratio, 2.5);
+    EXPECT_LT(f.rel64, 0.35);
+    EXPECT_NEAR(f.mean16, f.mean64, 4 * f.se_means);
   }
-  const double ratio = std::sqrt(var_a / var_b), se_means = std::sqrt(var_a + var_b) / np;
-  std::printf("dense box: mean relative std error %.4f at n=16, %.4f at n=64 (std ratio %.2f, 1/sqrt(n): 2); "
-              "mean Lm %.5f vs %.5f (se %.5f)\n",
-              rel_a, rel_b, ratio, sum_a, sum_b, se_means);
-  // Each standard error comes from 8 seeds (about 25 % relative error each, more with the heavy
-  // tails of unbiased Russian roulette in an albedo-0.99 medium: the walks that used to be cut now
-  // run their course), so the ratio of two is 2 within about 2 x 35 %.
-  EXPECT_GT(ratio, 1.4);
-  EXPECT_LT(ratio, 2.7);
-  EXPECT_LT(rel_b, 0.35);
-  EXPECT_NEAR(sum_a, sum_b, 4 * se_means);
+  SpreadFall by[2];
+  for (int sampler : {VRC_LIGHT_SAMPLER_POWER, VRC_LIGHT_SAMPLER_TREE}) {
+    scene->set_light_sampler(sampler);
+    by[sampler] = spread_fall(*scene, pts);
+    print(sampler ? "point + area, hierarchy" : "point + area, by power", by[sampler]);
+    EXPECT_GT(by[sampler].ratio, 1.15) << "the spread falls, if slower than 1/sqrt(n)";
+    EXPECT_LT(by[sampler].rel64, 0.4);
+    EXPECT_NEAR(by[sampler].mean16, by[sampler].mean64, 4 * by[sampler].se_means);
+  }
+  scene->set_light_sampler(VRC_LIGHT_SAMPLER_TREE);
+  EXPECT_NEAR(by[0].mean64, by[1].mean64, 4 * std::hypot(by[0].se_means, by[1].se_means)) << "the same mean";
+  EXPECT_LT(by[1].rel64, 1.1 * by[0].rel64) << "the hierarchy's walks spread no wider than by power";
 }
 
 TEST(MultipleScatter, GradientIsTheCommonRandomNumberDerivativeOfTheEstimator) {

@@ -172,10 +172,9 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
   /* The light query of the last vertex's NEE (MIS at an emitter hit needs the pmf that NEE gave the
    * light hit), and of the current medium segment's. */
   vrc_light_query nee_q = vrc_light_query_point(o, (float3)(0.0f)), segment_q = nee_q;
-  /* Derivative walks (ms records) choose by power: with the hierarchy the dense high-albedo box's
-   * walks had heavier tails (MultipleScatter.DenseHighAlbedoBoxIsFiniteConvergesAndFinishes: the
-   * seed spread fell 1.37x, not ~2x, from 16 to 64 walks; 1.59x by power), not yet understood. */
-  const int sampler = grad ? VRC_LIGHT_SAMPLER_POWER : s->info->light_sampler;
+  /* Derivative walks (ms records) choose their lights as the others do: the gradient differentiates
+   * f / pmf with the light and its pmf held, and E[grad f / pmf] is the gradient of the sum of f
+   * over the lights whatever the pmf. */
 
   for (;;) {
     vrc_hit hit = vrc_intersect_tie(s, o, d, tmin, INFINITY, 1);
@@ -197,7 +196,7 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
         if (light_count > 0) {
           float pmf;
           segment_q = vrc_light_query_segment(o, d, tmax);
-          const int chosen = vrc_light_choose_by(s, sampler, &segment_q, vrc_rng_float(rng), &pmf);
+          const int chosen = vrc_light_choose(s, &segment_q, vrc_rng_float(rng), &pmf);
           __global const vrc_light* l = &s->lights[max(chosen, 0)];
           float ul = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
           if (chosen < 0)
@@ -236,7 +235,7 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
                          (depth > 0 && !(lim.paths == VRC_PATHS_MULTIPLE && depth == 1 && surface_v1));
     if (hit.tri < 0) {
       if (counted && s->info->environment >= 0)
-        L += beta * vrc_environment_escape(s, prev_pdf, vrc_light_pmf_by(s, sampler, &nee_q, s->info->environment));
+        L += beta * vrc_environment_escape(s, prev_pdf, vrc_light_pmf(s, &nee_q, s->info->environment));
       break;
     }
     __global const vrc_triangle* tri = &s->tris[hit.tri];
@@ -254,7 +253,7 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
     bool front = dot(d, n) < 0.0f;
     __global const vrc_material* mat = &s->materials[tri->material];
     if (tri->light >= 0 && front && counted) {
-      float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(tri, vrc_light_pmf_by(s, sampler, &nee_q, tri->light), d,
+      float w = prev_pdf > 0.0f ? vrc_balance(prev_pdf, vrc_area_light_pdf(tri, vrc_light_pmf(s, &nee_q, tri->light), d,
                                                                          travelled + hit.t))
                                 : 1.0f;
       L += beta * vrc_f3(mat->emission) * w;
@@ -273,7 +272,7 @@ VRC_FN float3 vrc_walk(const vrc_scene* s, float3 o, float3 d, int medium, vrc_r
     if (light_count > 0) {
       float pmf;
       nee_q = vrc_light_query_point(x, ns);
-      const int chosen = vrc_light_choose_by(s, sampler, &nee_q, vrc_rng_float(rng), &pmf);
+      const int chosen = vrc_light_choose(s, &nee_q, vrc_rng_float(rng), &pmf);
       float u1 = vrc_rng_float(rng), u2 = vrc_rng_float(rng);
       if (chosen >= 0 && !(lim.paths == VRC_PATHS_MULTIPLE && depth == 1))
         vrc_diffuse_nee(s, &s->lights[chosen], pmf, x, tri, ns, beta, albedo, medium, u1, u2, 1, &L, rng);
