@@ -314,3 +314,36 @@ TEST(LightTree, PtMeanMatchesChoiceByPower) {
   // The hierarchy's images are the less noisy ones here.
   EXPECT_LT(var_tree, var_power);
 }
+
+TEST(LightTree, InfiniteLightsAreChosenByPowerAndTheTreeGetsTheRest) {
+  // A sun beside finite lights: each infinite light keeps its power pmf and the tree shares out the
+  // finite lights' part (a fixed 1/2 for the sun, pbrt's rule, halved pt's efficiency on
+  // examples/scenes/fog.json). With one finite light the choice is the power choice exactly.
+  for (int finite : {1, 5}) {
+    Scene s;
+    for (int i = 0; i < finite; ++i) s.lights.push_back(point_light(vec3(float(i), 2, 0), vec3(1 + i)));
+    s.lights.push_back(directional_light(vec3(0.2f, -1, 0.1f), vec3(0.3f)));
+    add_surface(s, make_rectangle(vec3(0, 0, 0), vec3(10, 0, 0), vec3(0, 0, -10)), vec3(0.5f), vec3(0));
+    auto scene = std::make_shared<DeviceScene>(shared_device(), s);
+    const int infinite = scene->info().light_infinite_count;
+    ASSERT_EQ(infinite, 1);
+    std::vector<LightQuery> q = random_queries(16, 21);
+    const Choices c = run_choices(*scene, q, 1024);
+    const size_t L = scene->lights.size();
+    double finite_power = 0;
+    for (const vrc_light& l : scene->lights)
+      if (l.type != VRC_LIGHT_DIRECTIONAL) finite_power += l.pmf;
+    for (size_t i = 0; i < q.size(); ++i) {
+      double sum_finite = 0;
+      for (size_t l = 0; l < L; ++l) {
+        const vrc_light& light = scene->lights[l];
+        if (light.type == VRC_LIGHT_DIRECTIONAL) EXPECT_FLOAT_EQ(c.pmfs[i * L + l], light.pmf) << "query " << i;
+        else sum_finite += c.pmfs[i * L + l];
+        if (finite == 1) EXPECT_NEAR(c.pmfs[i * L + l], light.pmf, 1e-6) << "query " << i << " light " << l;
+        EXPECT_NEAR(c.pmfs[i * L + l],
+                    light_tree_pmf(scene->light_nodes, infinite, scene->lights, q[i], int(l)), 2e-4 * c.pmfs[i * L + l] + 1e-7);
+      }
+      EXPECT_NEAR(sum_finite, finite_power, 1e-5) << "query " << i;
+    }
+  }
+}

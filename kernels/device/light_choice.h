@@ -4,8 +4,8 @@
  * each step goes to a child with probability proportional to its importance for the query
  * (shared/light_bounds.h), so a light's pmf is the product of those probabilities on its path, which
  * vrc_light_pmf recomputes from the leaf up -- exact, for MIS. Infinite lights (directional, the
- * constant environment) are not
- * in the tree: each is chosen with probability 1 / (infinite lights + 1 if the tree has lights). */
+ * constant environment) are not in the tree: each is chosen with its power pmf, the tree with the
+ * rest (vrc_light_tree_share). */
 #ifndef VRC_DEVICE_LIGHT_CHOICE_H
 #define VRC_DEVICE_LIGHT_CHOICE_H
 #include "shared/light_bounds.h"
@@ -42,10 +42,14 @@ VRC_FN float vrc_light_node_importance(const vrc_scene* s, int node, const vrc_l
                                      q->tmax, q->n);
 }
 
-/* Probability of choosing an infinite light, each of them, and of entering the tree. */
-VRC_FN float vrc_light_infinite_pmf(const vrc_scene* s) {
-  int n_inf = s->info->light_infinite_count;
-  return 1.0f / (float)(n_inf + (s->info->light_count > n_inf ? 1 : 0));
+/* Infinite lights (the first light_infinite_count nodes) are chosen by power, as vrc_pick_light
+ * would (their pmf is the power pmf), and the tree gets what is left: the finite lights' share of the
+ * power. (A fixed 1 / (infinite + 1), pbrt's rule, cost examples/scenes/fog.json, a point light and
+ * a sun, half its efficiency against choice by power: docs/light-hierarchy.md.) */
+VRC_FN float vrc_light_tree_share(const vrc_scene* s) {
+  float p = 1.0f;
+  for (int k = 0; k < s->info->light_infinite_count; ++k) p -= s->lights[s->light_nodes[k].light].pmf;
+  return fmax(p, 0.0f);
 }
 
 /* A light for query q with probability *pmf, u uniform in [0, 1), by `sampler` (VRC_LIGHT_SAMPLER_*);
@@ -53,16 +57,23 @@ VRC_FN float vrc_light_infinite_pmf(const vrc_scene* s) {
 VRC_FN int vrc_light_choose_by(const vrc_scene* s, int sampler, const vrc_light_query* q, float u, float* pmf) {
   if (sampler == VRC_LIGHT_SAMPLER_POWER) return vrc_pick_light(s, u, pmf);
   const int n_inf = s->info->light_infinite_count;
+  const int tree = s->info->light_count > n_inf;
   float p = 1.0f;
   if (n_inf > 0) {
-    const float each = vrc_light_infinite_pmf(s);
-    const int k = (int)(u / each);
-    if (k < n_inf) {
-      *pmf = each;
-      return s->light_nodes[k].light;
+    float below = 0.0f;
+    for (int k = 0; k < n_inf; ++k) {
+      const int l = s->light_nodes[k].light;
+      const float pk = s->lights[l].pmf;
+      /* Without a tree the last infinite light takes the rounding's remainder. */
+      if (u < below + pk || (!tree && k == n_inf - 1)) {
+        *pmf = pk;
+        return l;
+      }
+      below += pk;
     }
-    p = 1.0f - (float)n_inf * each;
-    u = fmin((u - (float)n_inf * each) / p, 0.99999994f);
+    p = 1.0f - below;
+    if (!(p > 0.0f)) return -1;
+    u = fmin((u - below) / p, 0.99999994f);
   }
   int node = n_inf;
   while (s->light_nodes[node].light < 0) {
@@ -89,8 +100,8 @@ VRC_FN float vrc_light_pmf_by(const vrc_scene* s, int sampler, const vrc_light_q
   if (sampler == VRC_LIGHT_SAMPLER_POWER) return s->lights[light].pmf;
   const int n_inf = s->info->light_infinite_count;
   int node = s->lights[light].leaf;
-  if (node < n_inf) return vrc_light_infinite_pmf(s);
-  float p = 1.0f - (float)n_inf * (n_inf > 0 ? vrc_light_infinite_pmf(s) : 0.0f);
+  if (node < n_inf) return s->lights[light].pmf;
+  float p = vrc_light_tree_share(s);
   for (int parent = s->light_nodes[node].parent; parent >= 0; node = parent, parent = s->light_nodes[node].parent) {
     const int a = parent + 1, b = s->light_nodes[parent].second;
     const float ia = vrc_light_node_importance(s, a, q), ib = vrc_light_node_importance(s, b, q);

@@ -207,10 +207,11 @@ int build_light_tree(std::vector<vrc_light>& lights, const std::vector<vrc_trian
 
 double light_tree_pmf(const std::vector<vrc_light_node>& nodes, int infinite_count, const std::vector<vrc_light>& lights,
                       const LightQuery& q, int light) {
-  const bool tree = int(lights.size()) > infinite_count;
-  const double each_infinite = 1.0 / double(infinite_count + (tree ? 1 : 0));
   int node = lights[size_t(light)].leaf;
-  if (node < infinite_count) return each_infinite;
+  // Infinite lights by their power pmf, the tree the rest (device/light_choice.h).
+  if (node < infinite_count) return lights[size_t(light)].pmf;
+  double tree_share = 1;
+  for (int k = 0; k < infinite_count; ++k) tree_share -= lights[size_t(nodes[size_t(k)].light)].pmf;
   auto importance = [&](int k) {
     const vrc_light_node& n = nodes[size_t(k)];
     using fp64::from_cl;
@@ -218,7 +219,7 @@ double light_tree_pmf(const std::vector<vrc_light_node>& nodes, int infinite_cou
                                              n.axis.s[3], {q.p.x, q.p.y, q.p.z}, {q.d.x, q.d.y, q.d.z}, q.tmax,
                                              {q.n.x, q.n.y, q.n.z});
   };
-  double p = 1 - infinite_count * (infinite_count > 0 ? each_infinite : 0.0);
+  double p = std::max(tree_share, 0.0);
   for (int parent = nodes[size_t(node)].parent; parent >= 0; node = parent, parent = nodes[size_t(node)].parent) {
     const int a = parent + 1, b = nodes[size_t(parent)].second;
     const double ia = importance(a), ib = importance(b);
