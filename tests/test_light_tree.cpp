@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 #include "device/device.h"
+#include "math/fp64.h"  // shared/light_bounds.h: VRC_LIGHT_TREE_BY_POWER
 #include "render_image.h"
 #include "scene/light_tree.h"
 #include "scene_builders.h"
@@ -345,5 +346,38 @@ TEST(LightTree, InfiniteLightsAreChosenByPowerAndTheTreeGetsTheRest) {
       }
       EXPECT_NEAR(sum_finite, finite_power, 1e-5) << "query " << i;
     }
+  }
+}
+
+TEST(LightTree, OneRectangularAreaLightIsChosenByPower) {
+  // An emissive rectangle is two triangle lights: the hierarchy's two importances per choice and per
+  // MIS weight cost the Cornell boxes 25-36 % of pt's time for nearly the power choice, so such a
+  // tree chooses by power (exactly, cheaply). Two rectangles, or a tilted second triangle, keep it.
+  auto build = [](bool second_rectangle, bool tilted) {
+    Scene s;
+    add_surface(s, make_rectangle(vec3(0, 0, 0), vec3(5, 0, 0), vec3(0, 0, -5)), vec3(0.5f), vec3(0));
+    add_surface(s, make_rectangle(vec3(0, 3, 0), vec3(0.5f, 0, 0), vec3(0, 0, 0.5f)), vec3(0), vec3(4));
+    if (second_rectangle) add_surface(s, make_rectangle(vec3(2, 3, 0), vec3(0.5f, 0, 0), vec3(0, 0, 0.5f)), vec3(0), vec3(4));
+    if (tilted) {
+      s = Scene();
+      add_surface(s, make_triangle(vec3(0, 3, 0), vec3(1, 3, 0), vec3(0, 3, 1)), vec3(0), vec3(4));
+      add_surface(s, make_triangle(vec3(1, 3, 0), vec3(1, 4, 1), vec3(0, 3, 1)), vec3(0), vec3(4));
+    }
+    return std::make_shared<DeviceScene>(shared_device(), s);
+  };
+  std::vector<LightQuery> q = random_queries(32, 31);
+  for (int c = 0; c < 3; ++c) {
+    auto scene = build(c == 1, c == 2);
+    const int infinite = scene->info().light_infinite_count;
+    const bool by_power = scene->light_nodes[size_t(infinite)].parent == VRC_LIGHT_TREE_BY_POWER;
+    EXPECT_EQ(by_power, c == 0) << "case " << c;
+    const Choices ch = run_choices(*scene, q, 256);
+    const size_t L = scene->lights.size();
+    for (size_t i = 0; i < q.size(); ++i)
+      for (size_t l = 0; l < L; ++l) {
+        const double host = light_tree_pmf(scene->light_nodes, infinite, scene->lights, q[i], int(l));
+        EXPECT_NEAR(ch.pmfs[i * L + l], host, 2e-4 * host + 1e-7) << "case " << c << " query " << i;
+        if (c == 0) EXPECT_EQ(ch.pmfs[i * L + l], scene->lights[l].pmf);
+      }
   }
 }

@@ -52,10 +52,17 @@ VRC_FN float vrc_light_tree_share(const vrc_scene* s) {
   return fmax(p, 0.0f);
 }
 
+/* The tree holds one flat emitter (shared/light_bounds.h VRC_LIGHT_TREE_BY_POWER). */
+VRC_FN int vrc_light_tree_by_power(const vrc_scene* s) {
+  const int n_inf = s->info->light_infinite_count;
+  return s->info->light_count > n_inf && s->light_nodes[n_inf].parent == VRC_LIGHT_TREE_BY_POWER;
+}
+
 /* A light for query q with probability *pmf, u uniform in [0, 1), by `sampler` (VRC_LIGHT_SAMPLER_*);
  * -1 when no light can reach q (every importance 0: nothing is lost). */
 VRC_FN int vrc_light_choose_by(const vrc_scene* s, int sampler, const vrc_light_query* q, float u, float* pmf) {
-  if (sampler == VRC_LIGHT_SAMPLER_POWER) return vrc_pick_light(s, u, pmf);
+  /* One flat emitter (plus infinite lights, by power either way): the power choice, as cheaply. */
+  if (sampler == VRC_LIGHT_SAMPLER_POWER || vrc_light_tree_by_power(s)) return vrc_pick_light(s, u, pmf);
   const int n_inf = s->info->light_infinite_count;
   const int tree = s->info->light_count > n_inf;
   float p = 1.0f;
@@ -97,8 +104,8 @@ VRC_FN int vrc_light_choose_by(const vrc_scene* s, int sampler, const vrc_light_
 
 /* The probability with which vrc_light_choose_by(s, sampler, q, ...) returns light `light`. */
 VRC_FN float vrc_light_pmf_by(const vrc_scene* s, int sampler, const vrc_light_query* q, int light) {
-  if (sampler == VRC_LIGHT_SAMPLER_POWER) return s->lights[light].pmf;
   const int n_inf = s->info->light_infinite_count;
+  if (sampler == VRC_LIGHT_SAMPLER_POWER || vrc_light_tree_by_power(s)) return s->lights[light].pmf;
   int node = s->lights[light].leaf;
   if (node < n_inf) return s->lights[light].pmf;
   float p = vrc_light_tree_share(s);

@@ -30,6 +30,10 @@
 
 #define VRC_LIGHT_BOUNDS_PI 3.14159265358979323846
 
+/* The tree root's `parent` when the finite lights are one flat emitter (an emissive rectangle's two
+ * triangles, lib/scene/light_tree.cpp): the hierarchy then chooses by power, as cheaply. */
+#define VRC_LIGHT_TREE_BY_POWER (-2)
+
 VRC_FN_INLINE vrc_real vrc_sqrt_clamped(vrc_real x) { return sqrt(fmax((vrc_real)0, x)); }
 
 /* cos(max(0, a - b)) for angles a, b in [0, pi] given by their cosines and sines. */

@@ -176,6 +176,24 @@ struct Builder {
   }
 };
 
+// The finite lights are one flat emitter the user placed as one light: the two triangles of an
+// emissive rectangle (or a lone triangle), of one material, in one plane. Its halves' importances
+// differ only by where the query sits over the rectangle, so the tree's choice is nearly the power
+// choice, at two importances per choice and per MIS weight: 25-36 % of pt's time on the Cornell
+// boxes (docs/light-hierarchy.md). Such a tree chooses by power.
+bool is_one_flat_emitter(const std::vector<vrc_light>& lights, const std::vector<vrc_triangle>& triangles,
+                         const std::vector<int>& finite) {
+  if (finite.size() != 2) return false;
+  const vrc_light &a = lights[size_t(finite[0])], &b = lights[size_t(finite[1])];
+  if (a.type != VRC_LIGHT_AREA || b.type != VRC_LIGHT_AREA) return false;
+  const vrc_triangle &ta = triangles[size_t(a.triangle)], &tb = triangles[size_t(b.triangle)];
+  if (ta.material != tb.material) return false;
+  auto v = [](const cl_float4& x) { return Vec3<double>(x.s[0], x.s[1], x.s[2]); };
+  const Vec3<double> na = normalize(cross(v(ta.e1), v(ta.e2))), nb = normalize(cross(v(tb.e1), v(tb.e2)));
+  const double size = std::sqrt(length(cross(v(ta.e1), v(ta.e2))));
+  return dot(na, nb) > 1 - 1e-6 && std::fabs(dot(na, v(tb.v0) - v(ta.v0))) <= 1e-5 * size;
+}
+
 }  // namespace
 
 int build_light_tree(std::vector<vrc_light>& lights, const std::vector<vrc_triangle>& triangles,
@@ -200,6 +218,7 @@ int build_light_tree(std::vector<vrc_light>& lights, const std::vector<vrc_trian
   if (!finite.empty()) {
     Builder b{bounds, finite, nodes, lights};
     b.build(0, finite.size(), -1);
+    if (is_one_flat_emitter(lights, triangles, finite)) nodes[size_t(infinite)].parent = VRC_LIGHT_TREE_BY_POWER;
   }
   if (nodes.empty()) nodes.push_back(vrc_light_node{});  // OpenCL has no empty buffers
   return infinite;
@@ -208,8 +227,11 @@ int build_light_tree(std::vector<vrc_light>& lights, const std::vector<vrc_trian
 double light_tree_pmf(const std::vector<vrc_light_node>& nodes, int infinite_count, const std::vector<vrc_light>& lights,
                       const LightQuery& q, int light) {
   int node = lights[size_t(light)].leaf;
-  // Infinite lights by their power pmf, the tree the rest (device/light_choice.h).
-  if (node < infinite_count) return lights[size_t(light)].pmf;
+  // Infinite lights by their power pmf, the tree the rest (device/light_choice.h); a tree of one
+  // flat emitter by power too.
+  const bool by_power = int(lights.size()) > infinite_count && nodes[size_t(infinite_count)].parent == VRC_LIGHT_TREE_BY_POWER;
+  if (node < infinite_count || by_power)
+    return lights[size_t(light)].pmf;
   double tree_share = 1;
   for (int k = 0; k < infinite_count; ++k) tree_share -= lights[size_t(nodes[size_t(k)].light)].pmf;
   auto importance = [&](int k) {
