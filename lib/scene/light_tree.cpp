@@ -177,10 +177,10 @@ struct Builder {
 };
 
 // The finite lights are one flat emitter the user placed as one light: the two triangles of an
-// emissive rectangle (or a lone triangle), of one material, in one plane. Its halves' importances
-// differ only by where the query sits over the rectangle, so the tree's choice is nearly the power
-// choice, at two importances per choice and per MIS weight: 25-36 % of pt's time on the Cornell
-// boxes (docs/light-hierarchy.md). Such a tree chooses by power.
+// emissive rectangle, of one material, in one plane (a lone light is a leaf: no walk). Its halves'
+// importances differ only by where the query sits over the rectangle, so the tree's choice is nearly
+// the power choice, at two importances per choice and per MIS weight: 25-36 % of pt's time on the
+// Cornell boxes (docs/light-hierarchy.md). Such a tree chooses by power.
 bool is_one_flat_emitter(const std::vector<vrc_light>& lights, const std::vector<vrc_triangle>& triangles,
                          const std::vector<int>& finite) {
   if (finite.size() != 2) return false;
