@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 #include "device/device.h"
+#include "math/fp64.h"  // shared/light_bounds.h: VRC_LIGHT_TREE_BY_POWER
 #include "render_image.h"
 #include "scene/light_tree.h"
 #include "scene_builders.h"
@@ -313,4 +314,70 @@ TEST(LightTree, PtMeanMatchesChoiceByPower) {
       << "tree " << tree << " +- " << std::sqrt(var_tree) << ", power " << power << " +- " << std::sqrt(var_power);
   // The hierarchy's images are the less noisy ones here.
   EXPECT_LT(var_tree, var_power);
+}
+
+TEST(LightTree, InfiniteLightsAreChosenByPowerAndTheTreeGetsTheRest) {
+  // A sun beside finite lights: each infinite light keeps its power pmf and the tree shares out the
+  // finite lights' part (a fixed 1/2 for the sun, pbrt's rule, halved pt's efficiency on
+  // examples/scenes/fog.json). With one finite light the choice is the power choice exactly.
+  for (int finite : {1, 5}) {
+    Scene s;
+    for (int i = 0; i < finite; ++i) s.lights.push_back(point_light(vec3(float(i), 2, 0), vec3(1 + i)));
+    s.lights.push_back(directional_light(vec3(0.2f, -1, 0.1f), vec3(0.3f)));
+    add_surface(s, make_rectangle(vec3(0, 0, 0), vec3(10, 0, 0), vec3(0, 0, -10)), vec3(0.5f), vec3(0));
+    auto scene = std::make_shared<DeviceScene>(shared_device(), s);
+    const int infinite = scene->info().light_infinite_count;
+    ASSERT_EQ(infinite, 1);
+    std::vector<LightQuery> q = random_queries(16, 21);
+    const Choices c = run_choices(*scene, q, 1024);
+    const size_t L = scene->lights.size();
+    double finite_power = 0;
+    for (const vrc_light& l : scene->lights)
+      if (l.type != VRC_LIGHT_DIRECTIONAL) finite_power += l.pmf;
+    for (size_t i = 0; i < q.size(); ++i) {
+      double sum_finite = 0;
+      for (size_t l = 0; l < L; ++l) {
+        const vrc_light& light = scene->lights[l];
+        if (light.type == VRC_LIGHT_DIRECTIONAL) EXPECT_FLOAT_EQ(c.pmfs[i * L + l], light.pmf) << "query " << i;
+        else sum_finite += c.pmfs[i * L + l];
+        if (finite == 1) EXPECT_NEAR(c.pmfs[i * L + l], light.pmf, 1e-6) << "query " << i << " light " << l;
+        EXPECT_NEAR(c.pmfs[i * L + l],
+                    light_tree_pmf(scene->light_nodes, infinite, scene->lights, q[i], int(l)), 2e-4 * c.pmfs[i * L + l] + 1e-7);
+      }
+      EXPECT_NEAR(sum_finite, finite_power, 1e-5) << "query " << i;
+    }
+  }
+}
+
+TEST(LightTree, OneRectangularAreaLightIsChosenByPower) {
+  // An emissive rectangle is two triangle lights: the hierarchy's two importances per choice and per
+  // MIS weight cost the Cornell boxes 25-36 % of pt's time for nearly the power choice, so such a
+  // tree chooses by power (exactly, cheaply). Two rectangles, or a tilted second triangle, keep it.
+  auto build = [](bool second_rectangle, bool tilted) {
+    Scene s;
+    add_surface(s, make_rectangle(vec3(0, 0, 0), vec3(5, 0, 0), vec3(0, 0, -5)), vec3(0.5f), vec3(0));
+    add_surface(s, make_rectangle(vec3(0, 3, 0), vec3(0.5f, 0, 0), vec3(0, 0, 0.5f)), vec3(0), vec3(4));
+    if (second_rectangle) add_surface(s, make_rectangle(vec3(2, 3, 0), vec3(0.5f, 0, 0), vec3(0, 0, 0.5f)), vec3(0), vec3(4));
+    if (tilted) {
+      s = Scene();
+      add_surface(s, make_triangle(vec3(0, 3, 0), vec3(1, 3, 0), vec3(0, 3, 1)), vec3(0), vec3(4));
+      add_surface(s, make_triangle(vec3(1, 3, 0), vec3(1, 4, 1), vec3(0, 3, 1)), vec3(0), vec3(4));
+    }
+    return std::make_shared<DeviceScene>(shared_device(), s);
+  };
+  std::vector<LightQuery> q = random_queries(32, 31);
+  for (int c = 0; c < 3; ++c) {
+    auto scene = build(c == 1, c == 2);
+    const int infinite = scene->info().light_infinite_count;
+    const bool by_power = scene->light_nodes[size_t(infinite)].parent == VRC_LIGHT_TREE_BY_POWER;
+    EXPECT_EQ(by_power, c == 0) << "case " << c;
+    const Choices ch = run_choices(*scene, q, 256);
+    const size_t L = scene->lights.size();
+    for (size_t i = 0; i < q.size(); ++i)
+      for (size_t l = 0; l < L; ++l) {
+        const double host = light_tree_pmf(scene->light_nodes, infinite, scene->lights, q[i], int(l));
+        EXPECT_NEAR(ch.pmfs[i * L + l], host, 2e-4 * host + 1e-7) << "case " << c << " query " << i;
+        if (c == 0) EXPECT_EQ(ch.pmfs[i * L + l], scene->lights[l].pmf);
+      }
+  }
 }
