@@ -61,6 +61,10 @@ struct _cl_mem;
 typedef void (*VRCErrorFunction)(void* user, VRCError code, const char* message);
 /* Called with progress in [0,1]; return false to cancel (the call then returns VRC_ERROR_CANCELLED). */
 typedef bool (*VRCProgressFunction)(void* user, double progress);
+/* Called after each pass of a progressive render (options target_error, time_limit): the pass's
+ * index from 0, the error estimate so far (relMSE; -1 before the second pass) and the image so far
+ * (3*width*height linear RGB floats, valid during the call only); return false to cancel. */
+typedef bool (*VRCPassFunction)(void* user, int pass, double error_estimate, const float* rgb, int width, int height);
 
 /* ---- library ---------------------------------------------------------------------------- */
 
@@ -227,6 +231,8 @@ VRC_API VRCError vrcSetRenderer1f(VRCRenderer renderer, const char* name, float 
 VRC_API VRCError vrcGetRenderer1i(VRCRenderer renderer, const char* name, int* value);
 VRC_API VRCError vrcGetRenderer1f(VRCRenderer renderer, const char* name, float* value);
 VRC_API VRCError vrcSetRendererProgressFunction(VRCRenderer renderer, VRCProgressFunction f, void* user);
+/* The function called after each pass of a progressive render (NULL removes it). */
+VRC_API VRCError vrcSetRendererPassFunction(VRCRenderer renderer, VRCPassFunction f, void* user);
 /* Renders the whole image (blocking). */
 VRC_API VRCError vrcRender(VRCRenderer renderer);
 /* Image size of the last render. */
@@ -237,7 +243,9 @@ VRC_API VRCError vrcGetFramebuffer(VRCRenderer renderer, float* rgb, size_t floa
  * "records" (record centres and valid radii projected into the image) and "heatmap" (records
  * covering each pixel's march points, blue = none to red = the maximum, cache.heatmap_max in the stats). */
 VRC_API VRCError vrcGetRendererImage(VRCRenderer renderer, const char* name, float* rgb, size_t float_count);
-/* Statistics of the last render as a JSON object (NUL-terminated, valid until the next render). */
+/* Statistics of the last render as a JSON object (NUL-terminated, valid until the next render);
+ * "passes", "error_estimate" (the estimated relMSE, null for one pass) and "stop_reason" say how a
+ * progressive render ended (docs/c-api.md). */
 VRC_API const char* vrcGetRendererStats(VRCRenderer renderer);
 /* The effects plan for the renderer's scene and current options, as JSON text
  * ({"effects": [{"name", "enabled", "method", "estimate", "reason", "numbers"}], "tolerance", ...};

@@ -4,6 +4,7 @@
 //              [--size WxH | --width W --height H] [--exposure E]
 //              [--max-scatter K] [--max-depth D] [--stats STATS.json] [--list-devices] [--quiet]
 //              [--plan] [--plan-json PLAN.json] [--force EFFECT=on|off ...] [--option NAME=VALUE ...]
+//              [--target-error E] [--time-limit S] [--preview-every S]
 //   vrc-render --options [--integrator pt|rc|pm]   (the integrator's renderer options, from the library's table)
 //
 // With --plan or --plan-json and no -o, it prints / writes the effects plan and renders nothing.
@@ -154,9 +155,20 @@ class ProgressBar {
     char eta[32] = "";
     if (progress >= 0.01 && progress < 1.0 && elapsed >= 0.5)
       std::snprintf(eta, sizeof eta, ", ETA %6.1f s", elapsed * (1.0 - progress) / progress);
-    std::fprintf(stderr, "\r[%s] %3d%% %6.1f s%s\033[K", bar.c_str(), percent, elapsed, eta);
+    char estimate[64] = "";
+    if (passes_ > 0)
+      std::snprintf(estimate, sizeof estimate, estimate_ >= 0 ? ", pass %d, relMSE ~%.2e" : ", pass %d", passes_,
+                    estimate_);
+    std::fprintf(stderr, "\r[%s] %3d%% %6.1f s%s%s\033[K", bar.c_str(), percent, elapsed, eta, estimate);
     std::fflush(stderr);
     drawn_ = true;
+  }
+
+  // A progressive render's passes so far and error estimate (-1: none yet), shown after the bar.
+  void set_estimate(int passes, double estimate) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    passes_ = passes;
+    estimate_ = estimate;
   }
 
   // After a successful render: a full bar and the newline that ends it.
@@ -182,6 +194,31 @@ class ProgressBar {
   std::chrono::steady_clock::time_point start_, last_draw_;
   int last_percent_ = -1;
   bool drawn_ = false;
+  int passes_ = 0;
+  double estimate_ = -1;
+};
+
+// After each pass of a progressive render: the estimate onto the progress line and, every
+// --preview-every seconds, the image so far to the output path.
+struct PassWatcher {
+  ProgressBar* progress = nullptr;
+  std::string preview_path;
+  double preview_every = 0;  // seconds; 0: no previews
+  std::chrono::steady_clock::time_point last_preview = std::chrono::steady_clock::now();
+  int previews = 0;
+
+  static bool callback(void* user, int pass, double estimate, const float* rgb, int width, int height) {
+    auto* w = static_cast<PassWatcher*>(user);
+    w->progress->set_estimate(pass + 1, estimate);
+    const auto now = std::chrono::steady_clock::now();
+    if (w->preview_every > 0 && std::chrono::duration<double>(now - w->last_preview).count() >= w->preview_every) {
+      // A failed preview is not worth the render: the final write reports the folder's problem.
+      if (vrcWriteImage(w->preview_path.c_str(), rgb, width, height) == VRC_ERROR_NONE) ++w->previews;
+      vrcGetError(nullptr, nullptr);
+      w->last_preview = now;
+    }
+    return g_interrupted == 0;
+  }
 };
 
 struct Args {
@@ -203,7 +240,19 @@ struct Args {
   bool plan = false;                             // print the effects plan
   std::string plan_json;                         // write it as JSON here
   std::vector<std::string> forces;               // --force EFFECT=on|off
+  double target_error = 0, time_limit = 0, preview_every = 0;  // 0: off
+  bool target_error_set = false, time_limit_set = false, preview_every_set = false;
 };
+
+// --target-error, --time-limit, --preview-every: a finite number >= 0 (the library checks its own
+// upper bounds).
+void check_nonnegative(const char* flag, double value, const char* what) {
+  if (!std::isfinite(value) || value < 0) {
+    char shown[64];
+    std::snprintf(shown, sizeof shown, "%g", value);
+    fail(std::string(flag) + " must be " + what + " >= 0 (0: off), got " + shown);
+  }
+}
 
 // The renderer options of an integrator, from the library's table (vrcGetIntegratorOption).
 std::vector<VRCOptionInfo> option_table(const std::string& integrator) {
@@ -464,6 +513,13 @@ int render(const Args& args, ProgressBar& progress) {
   if (args.spp_set && args.spp < 1) fail("--spp must be at least 1, got " + std::to_string(args.spp));
   if (!std::isfinite(args.exposure) || std::fabs(args.exposure) > 64)
     fail("--exposure must be a number of stops in [-64, 64], got " + std::to_string(args.exposure));
+  if (args.target_error_set) check_nonnegative("--target-error", args.target_error, "a relMSE");
+  if (args.time_limit_set) check_nonnegative("--time-limit", args.time_limit, "a number of seconds");
+  if (args.preview_every_set) {
+    check_nonnegative("--preview-every", args.preview_every, "a number of seconds");
+    if (args.target_error <= 0 && args.time_limit <= 0)
+      fail("--preview-every needs --target-error or --time-limit (a render of one pass has no image before its end)");
+  }
   (void)resolution(args, 1, 1);  // a bad --size fails before the scene loads
   const std::vector<VRCOptionInfo> table = option_table(args.integrator);
   for (const auto& [flag, name] : args.option_flags) check_option_belongs(table, args.integrator, flag, name);
@@ -553,6 +609,14 @@ int render(const Args& args, ProgressBar& progress) {
       fail("--metric must be 'first' or 'second', got '" + args.metric + "'");
     check(vrcSetRenderer1i(h.renderer, "metric", args.metric == "first" ? 1 : 2), h.device, "setting metric");
   }
+  if (args.target_error_set)
+    check(vrcSetRenderer1f(h.renderer, "target_error", float(args.target_error)), h.device, "setting --target-error");
+  if (args.time_limit_set)
+    check(vrcSetRenderer1f(h.renderer, "time_limit", float(args.time_limit)), h.device, "setting --time-limit");
+  PassWatcher watcher;
+  watcher.progress = &progress;
+  watcher.preview_every = args.preview_every;
+  check(vrcSetRendererPassFunction(h.renderer, &PassWatcher::callback, &watcher), h.device, "setting the pass function");
   for (const auto& [effect, value] : forces)
     check(vrcSetRendererForce(h.renderer, effect.c_str(), value.c_str()), h.device, ("forcing " + effect).c_str());
   check(vrcSetRendererProgressFunction(h.renderer, &ProgressBar::callback, &progress), h.device,
@@ -599,6 +663,8 @@ int render(const Args& args, ProgressBar& progress) {
   const std::string output = sequence ? frame_path(args.output, frame) : args.output;
   const std::string png = output.substr(0, output.size() - 4) + ".png";
   const std::string stats_path = sequence && !args.stats.empty() ? frame_path(args.stats, frame) : args.stats;
+  watcher.preview_path = output;
+  watcher.last_preview = std::chrono::steady_clock::now();
   const auto start = std::chrono::steady_clock::now();
   check(vrcRender(h.renderer), h.device, "rendering");
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -682,8 +748,23 @@ int render(const Args& args, ProgressBar& progress) {
         work += "; " + si(records) + " cache records";
       }
     }
-    std::printf("rendered %dx%d, %d spp in %s s (%s) on %s -> %s\n", width, height, spp, time_buf, work.c_str(),
-                device_name.c_str(), output.c_str());
+    const int passes = stats.value("passes", 1);
+    if (passes > 1 || stats.value("stop_reason", std::string("single")) != "single") {
+      // A progressive render: its passes, their samples, the estimate and why it stopped.
+      char buf[160];
+      const double total = stats.value("spp_total", double(spp));
+      if (stats["error_estimate"].is_number())
+        std::snprintf(buf, sizeof buf, "%d passes, %.0f spp, relMSE estimate %.3g, stopped by %s", passes, total,
+                      stats["error_estimate"].get<double>(), stats.value("stop_reason", std::string("?")).c_str());
+      else
+        std::snprintf(buf, sizeof buf, "%d pass, %.0f spp, no error estimate (one pass), stopped by %s", passes, total,
+                      stats.value("stop_reason", std::string("?")).c_str());
+      std::printf("rendered %dx%d, %s in %s s (%s) on %s -> %s\n", width, height, buf, time_buf, work.c_str(),
+                  device_name.c_str(), output.c_str());
+    } else {
+      std::printf("rendered %dx%d, %d spp in %s s (%s) on %s -> %s\n", width, height, spp, time_buf, work.c_str(),
+                  device_name.c_str(), output.c_str());
+    }
   }
   }
   return 0;
@@ -740,6 +821,11 @@ int main(int argc, char** argv) {
                  "any renderer option by name, NAME=VALUE (repeatable; e.g. --option ms=0; the list below, --options)");
   app.add_option("--debug-records", args.debug_records, "rc: write the record positions/radii view here (.exr/.png)");
   app.add_option("--debug-heatmap", args.debug_heatmap, "rc: write the records-per-pixel heat map here (.exr/.png)");
+  auto* target_error = app.add_option("--target-error", args.target_error,
+                                      "render passes until the estimated relMSE is at most E (docs/accuracy.md)");
+  auto* time_limit = app.add_option("--time-limit", args.time_limit, "render passes for at most S seconds");
+  auto* preview_every = app.add_option("--preview-every", args.preview_every,
+                                       "with --target-error or --time-limit: write the image so far to -o every S seconds");
   app.add_flag("--plan", args.plan, "print the effects plan (docs/plan.md); without -o, render nothing");
   app.add_option("--plan-json", args.plan_json, "write the effects plan as JSON to this file");
   app.add_option("--force", args.forces,
@@ -765,6 +851,9 @@ int main(int argc, char** argv) {
     args.seed_set = seed->count() > 0;
     args.max_scatter_set = max_scatter->count() > 0;
     args.max_depth_set = max_depth->count() > 0;
+    args.target_error_set = target_error->count() > 0;
+    args.time_limit_set = time_limit->count() > 0;
+    args.preview_every_set = preview_every->count() > 0;
     for (size_t i = 0; i < float_opts.size(); ++i)
       if (float_opts[i].first->count() > 0) args.float_options[float_opts[i].second] = float_values[i];
     if (samples_opt->count() > 0) args.int_options["record_samples"] = samples;

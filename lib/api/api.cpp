@@ -465,6 +465,19 @@ VRC_API VRCError vrcSetRendererProgressFunction(VRCRenderer renderer, VRCProgres
   });
 }
 
+VRC_API VRCError vrcSetRendererPassFunction(VRCRenderer renderer, VRCPassFunction f, void* user) {
+  return guard_code(__func__, [&](Call& call) {
+    VRCRendererImpl* r = get_renderer(call, renderer);
+    auto lock = lock_renderer(r);
+    if (!f) {
+      r->renderer.set_pass_function(PassFn());
+      return;
+    }
+    r->renderer.set_pass_function([f, user](int pass, double estimate, const std::vector<float>& rgb, int width,
+                                            int height) { return f(user, pass, estimate, rgb.data(), width, height); });
+  });
+}
+
 VRC_API VRCError vrcRender(VRCRenderer renderer) {
   return guard_code(__func__, [&](Call& call) {
     VRCRendererImpl* r = get_renderer(call, renderer);

@@ -28,6 +28,12 @@ struct OptionSpec {
 #define VRC_SEED_OPTION(X, what) \
   X(Int, seed, 0, -2147483648.0, 2147483647.0, "random seed: the same seed, scene and options give the same " what)
 
+// Every integrator's: the progressive render's stop rules (render/progressive.h); both 0 render
+// one pass, as without them.
+#define VRC_PROGRESSIVE_OPTIONS(X)                                                                               \
+  X(Float, target_error, 0, 0, 1e6, "render passes until the estimated relMSE is at most this (0: off)")        \
+  X(Float, time_limit, 0, 0, 1e7, "render passes for at most this many seconds (0: off)")
+
 #define VRC_PT_OPTIONS(X)                                                                                        \
   X(Int, spp, 16, 1, 1 << 24, "camera samples (paths) per pixel")                                                \
   VRC_SEED_OPTION(X, "image bits on the same device")                                                           \
@@ -36,7 +42,8 @@ struct OptionSpec {
   X(Int, rr_depth, 5, 1, 1 << 20, "Russian roulette starts after this many interactions")                        \
   X(Int, planner, 1, 0, 1, "the effects planner (docs/plan.md) drops lights shut in away from the camera; 0: none") \
   X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power") \
-  X(Float, plan_tolerance, 0.01, 1e-6, 1, "share of the image below which the planner skips an effect")
+  X(Float, plan_tolerance, 0.01, 1e-6, 1, "share of the image below which the planner skips an effect") \
+  VRC_PROGRESSIVE_OPTIONS(X)
 
 #define VRC_RC_OPTIONS(X)                                                                                        \
   X(Int, spp, 2, 1, 1 << 16, "camera rays per pixel, each marched through the media and the caches")             \
@@ -73,7 +80,8 @@ struct OptionSpec {
   X(Float, plan_tolerance, 0.01, 1e-6, 1, "share of the image below which the planner skips an effect")          \
   X(Int, reuse_cache, 1, 0, 1, "keep the records for the next render of the same content (a camera move)")     \
   X(Int, light_volumes, 1, 0, 1, "connections to point-like and directional lights cross grids by their transmittance volumes (0: ratio tracking)") \
-  X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power")
+  X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power") \
+  VRC_PROGRESSIVE_OPTIONS(X)
 
 #define VRC_PM_OPTIONS(X)                                                                                        \
   X(Int, spp, 2, 1, 1 << 16, "camera rays per pixel, each marched through the volume photon map")                \
@@ -86,7 +94,8 @@ struct OptionSpec {
   X(Int, surface_spp, 0, 0, 1 << 20, "paths per pixel of the surface term (0: 16 x spp)")                        \
   X(Int, max_depth, 1024, 1, 1 << 20, "interactions per photon path")                                            \
   X(Int, rr_depth, 5, 1, 1 << 20, "Russian roulette depth of the photon paths and the surface term")         \
-  X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power")
+  X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power") \
+  VRC_PROGRESSIVE_OPTIONS(X)
 
 // The typed struct of an integrator: one field per option, of the option's type (float options are
 // kept as the double the renderer holds), initialised to the table's default.

@@ -1,8 +1,9 @@
 #include "render/renderer.h"
 
-#include <cstdio>
-
+#include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include "core/error.h"
 #include "core/quote.h"
@@ -10,6 +11,7 @@
 #include "render/integrators.h"
 #include "render/memory_budget.h"
 #include "render/options.h"
+#include "render/progressive.h"
 #include "scene/device_scene.h"
 
 namespace vrc {
@@ -118,6 +120,78 @@ const Plan& Renderer::plan() {
   return planned(values()).plan;
 }
 
+void Renderer::run_pass(const PlannedScene& planned_scene, const OptionMap& run, const ProgressFn& progress,
+                        std::vector<float>& rgb, RenderStats& stats) {
+  integrator_->render(*planned_scene.scene, run, progress, rgb, stats);
+  require_finite_render(integrator_name_, rgb, scene_->info().width, stats);
+}
+
+void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap& run, std::vector<float>& rgb,
+                             RenderStats& stats, nlohmann::json& progressive) {
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&start] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  PassSchedule schedule;
+  schedule.target_error = run.at("target_error");
+  schedule.time_limit = run.at("time_limit");
+  schedule.base_size = int(run.at("spp"));
+  schedule.max_size = int(option("spp").spec->max);
+  schedule.resizable = integrator_name_ == "pt";  // pt's passes cost in proportion to their samples
+  OptionMap pass_run = run;
+  // Each pass makes its own records: records kept from the last pass would be common to every pass,
+  // their error unseen by the passes' spread.
+  if (pass_run.count("reuse_cache")) pass_run["reuse_cache"] = 0;
+  const uint32_t seed = uint32_t(int32_t(run.at("seed")));
+  PassAccumulator passes;
+  std::vector<double> pass_times, pass_sizes;
+  double estimate = -1.0, overhead = 0.0;
+  std::string reason;
+  int size = schedule.first_size();
+  while (size > 0) {
+    const int k = passes.passes();
+    pass_run["spp"] = size;
+    pass_run["seed"] = double(int32_t(seed + uint32_t(k)));  // wraps as the kernels' uint seed does
+    // Progress over the whole render: the share of the time limit, or of the samples the estimate
+    // says the target needs (four passes' worth before there is an estimate).
+    const double done = passes.weight(), pass_start = elapsed();
+    const double predicted_pass = pass_times.empty() ? 0.0 : pass_times.back() * size / pass_sizes.back();
+    const double needed = estimate > 0 && schedule.target_error > 0 ? done * estimate / schedule.target_error
+                                                                    : double(PassSchedule::kMinPasses) * size;
+    ProgressFn pass_progress;
+    if (progress_)
+      pass_progress = [&, done, pass_start, predicted_pass, needed, size](double p) {
+        double overall = schedule.time_limit > 0
+                             ? (pass_start + p * predicted_pass) / schedule.time_limit
+                             : (done + p * size) / std::max(needed, done + size);
+        return progress_(std::min(1.0, std::max(0.0, overall)));
+      };
+    std::vector<float> pass_rgb;
+    RenderStats pass_stats;
+    run_pass(planned_scene, pass_run, pass_progress, pass_rgb, pass_stats);
+    passes.add(pass_rgb, size);
+    const double t = elapsed() - pass_start;
+    overhead = pass_times.empty() ? t : std::min(overhead, t);
+    pass_times.push_back(t);
+    pass_sizes.push_back(size);
+    estimate = passes.rel_mse_estimate();
+    stats.samples += pass_stats.samples;
+    stats.invalid_samples += pass_stats.invalid_samples;
+    stats.extra = std::move(pass_stats.extra);    // the last pass's details (its records, its times)
+    stats.images = std::move(pass_stats.images);
+    if (pass_fn_ && !pass_fn_(k, estimate, passes.mean(), scene_->info().width, scene_->info().height))
+      fail(VRC_ERROR_CANCELLED, "render cancelled by the pass function");
+    size = schedule.next_size(passes.passes(), elapsed(), t, size, overhead, passes.weight(), estimate, reason);
+  }
+  rgb = passes.mean();
+  stats.time_s = elapsed();
+  stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
+  progressive["passes"] = passes.passes();
+  progressive["error_estimate"] = estimate >= 0 ? nlohmann::json(estimate) : nlohmann::json(nullptr);
+  progressive["stop_reason"] = reason;
+  progressive["spp_total"] = passes.weight();
+  progressive["pass_spp"] = pass_sizes;
+  progressive["pass_time_s"] = pass_times;
+}
+
 void Renderer::render() {
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
   const OptionMap values = this->values();
@@ -131,8 +205,15 @@ void Renderer::render() {
   RenderStats stats;
   if (auto sampler = run.find("light_sampler"); sampler != run.end())
     planned_scene.scene->set_light_sampler(int(sampler->second));
-  integrator_->render(*planned_scene.scene, run, progress_, rgb, stats);
-  require_finite_render(integrator_name_, rgb, scene_->info().width, stats);
+  nlohmann::json progressive;
+  if (run.at("target_error") > 0 || run.at("time_limit") > 0) {
+    render_passes(planned_scene, run, rgb, stats, progressive);
+  } else {
+    run_pass(planned_scene, run, progress_, rgb, stats);
+    progressive["passes"] = 1;
+    progressive["error_estimate"] = nullptr;  // one pass has no spread to estimate from
+    progressive["stop_reason"] = "single";
+  }
   rgb_.swap(rgb);
   width_ = scene_->info().width;
   height_ = scene_->info().height;
@@ -161,6 +242,7 @@ void Renderer::render() {
     }
     (*node)[key.substr(begin)] = value;
   }
+  for (const auto& [key, value] : progressive.items()) j[key] = value;
   j["plan"] = nlohmann::json::parse(planned_scene.plan.json());
   images_.swap(stats.images);
   stats_json_ = j.dump();

@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 #include <vector>
+#include <nlohmann/json.hpp>
 #include "plan/planner.h"
 #include "render/options.h"
 
@@ -14,6 +15,11 @@ class Device;
 class DeviceScene;
 
 using ProgressFn = std::function<bool(double)>;  // return false to cancel
+// After each pass of a progressive render: the pass's index (from 0), the error estimate (relMSE,
+// -1 before there is one) and the image so far (3 floats a pixel, width x height); return false to
+// cancel.
+using PassFn =
+    std::function<bool(int pass, double error_estimate, const std::vector<float>& rgb, int width, int height)>;
 
 struct RenderStats {
   double time_s = 0;
@@ -56,7 +62,10 @@ class Renderer {
   // The plan for the current scene and options (made by the planner if they changed since the last).
   const Plan& plan();
   void set_progress(ProgressFn f) { progress_ = std::move(f); }
-  // Throws VRC_ERROR_CANCELLED if the progress function returned false, VRC_ERROR_INVALID_OPERATION
+  void set_pass_function(PassFn f) { pass_fn_ = std::move(f); }
+  // One pass at the options set, or with target_error or time_limit set, passes of seeds seed,
+  // seed + 1, ... until the error estimate reaches the target or the next pass would end past the
+  // limit (render/progressive.h; stats: passes, error_estimate, stop_reason). Throws VRC_ERROR_CANCELLED if the progress function returned false, VRC_ERROR_INVALID_OPERATION
   // if a sample or pixel was not finite (nothing is kept of that render).
   void render();
   int width() const { return width_; }
@@ -85,6 +94,7 @@ class Renderer {
   std::map<std::string, Option> options_;
   std::shared_ptr<const DeviceScene> scene_;
   ProgressFn progress_;
+  PassFn pass_fn_;
   std::vector<float> rgb_;
   int width_ = 0, height_ = 0;
   std::string stats_json_ = "{}";
@@ -93,6 +103,12 @@ class Renderer {
   PlannedScene planned_;
   std::string plan_key_;  // the scene, options and forces planned_ was made for
   const PlannedScene& planned(const OptionMap& values);
+  // One run of the integrator (checked finite) at `run`'s options.
+  void run_pass(const PlannedScene& planned_scene, const OptionMap& run, const ProgressFn& progress,
+                std::vector<float>& rgb, RenderStats& stats);
+  // Passes until the target or the limit (values' target_error, time_limit); their mean into rgb.
+  void render_passes(const PlannedScene& planned_scene, const OptionMap& run, std::vector<float>& rgb,
+                     RenderStats& stats, nlohmann::json& progressive);
 };
 
 }  // namespace vrc
