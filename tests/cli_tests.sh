@@ -134,6 +134,14 @@ run_bad() {
   expect_fail "--size without H" "--size expects WxH" "$TINY" -o "$out" --size 64x
   expect_fail "--size with --width" "exclude each other" "$TINY" -o "$out" --size 8x8 --width 8
   expect_fail "--width 0" "--width must lie in 1 to 16384" "$TINY" -o "$out" --width -3
+  # Issue 29: progressive rendering's stop rules refuse what is not a number >= 0.
+  expect_fail "--target-error negative" "--target-error must be a relMSE >= 0" "$TINY" -o "$out" --target-error -0.01
+  expect_fail "--target-error nan" "--target-error must be a relMSE >= 0" "$TINY" -o "$out" --target-error nan
+  expect_fail "--time-limit negative" "--time-limit must be a number of seconds >= 0" "$TINY" -o "$out" --time-limit -2
+  expect_fail "--time-limit inf" "--time-limit must be a number of seconds >= 0" "$TINY" -o "$out" --time-limit inf
+  expect_fail "--preview-every without a stop rule" "--preview-every needs --target-error or --time-limit" \
+    "$TINY" -o "$out" --preview-every 1
+  expect_fail "--target-error above its range" "target_error' = 1e\\+07 is out of range" "$TINY" -o "$out" --target-error 1e7
   # An animation of 5 frames with 3 density files: refused before any frame is rendered.
   local smoke
   smoke="$(dirname "$VRC")/vrc-smoke"
@@ -221,6 +229,17 @@ run_good() {
   elif ! grep -qE '^record_samples_ms +int +256 ' "$WORK/stdout"; then failed "--options" "no 'record_samples_ms int 256' row"
   elif ! grep -qE '^tolerance +float +0.05 ' "$WORK/stdout"; then failed "--options" "no 'tolerance float 0.05' row"
   else pass "--options"; fi
+
+  # Issue 29: --target-error renders passes until the estimate meets it; the summary says so.
+  "$VRC" "$TINY" -o "$dir/target.exr" --spp 2 --target-error 0.01 --preview-every 0 --stats "$dir/target.json" \
+    >"$WORK/stdout" 2>"$WORK/stderr" </dev/null
+  if [[ $? -ne 0 ]] || ! grep -qE '^rendered 16x16, [0-9]+ passes, [0-9]+ spp, relMSE estimate [0-9.e+-]+, stopped by target_error' "$WORK/stdout"
+  then failed "--target-error" "no summary of the passes"
+  elif ! grep -q '"stop_reason": "target_error"' "$dir/target.json"; then failed "--target-error" "stats lack the stop reason"
+  else pass "--target-error stops at the target"; fi
+  "$VRC" "$TINY" -o "$dir/limit.exr" --time-limit 0.5 --stats "$dir/limit.json" -q </dev/null
+  if [[ $? -ne 0 ]] || ! grep -q '"stop_reason": "time_limit"' "$dir/limit.json"; then failed "--time-limit" "did not stop by the limit"
+  else pass "--time-limit stops by the limit"; fi
 
   # Issue 27: --size / --width, --exposure (the PNG only), warnings that still render.
   "$VRC" "$TINY" -o "$dir/size.exr" --size 24x12 --spp 1 >"$WORK/stdout" 2>"$WORK/stderr" </dev/null

@@ -143,7 +143,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   const uint32_t seed = uint32_t(int32_t(run.at("seed")));
   PassAccumulator passes;
   std::vector<double> pass_times, pass_sizes;
-  double estimate = -1.0, overhead = 0.0;
+  double estimate = -1.0, overhead = 0.0, shown = 0.0;
   std::string reason;
   int size = schedule.first_size();
   while (size > 0) {
@@ -159,10 +159,11 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     ProgressFn pass_progress;
     if (progress_)
       pass_progress = [&, done, pass_start, predicted_pass, needed, size](double p) {
-        double overall = schedule.time_limit > 0
-                             ? (pass_start + p * predicted_pass) / schedule.time_limit
-                             : (done + p * size) / std::max(needed, done + size);
-        return progress_(std::min(1.0, std::max(0.0, overall)));
+        const double overall = schedule.time_limit > 0
+                                   ? (pass_start + p * predicted_pass) / schedule.time_limit
+                                   : (done + p * size) / std::max(needed, done + size);
+        shown = std::max(shown, std::min(1.0, overall));  // the progress never goes back
+        return progress_(shown);
       };
     std::vector<float> pass_rgb;
     RenderStats pass_stats;

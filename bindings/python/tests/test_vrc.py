@@ -214,3 +214,26 @@ def test_ctrl_c_cancels_a_render():
     # The renderer is usable afterwards, and no error is left pending.
     r["spp"] = 2
     assert np.isfinite(r.render()).all()
+
+
+def test_target_error_passes_and_estimate(device):
+    scene = vrc.Scene(device).load_file(SCENE).commit()
+    r = vrc.Renderer(device, "pt", scene, spp=4)
+    r.render()
+    assert r.error_estimate() is None and r.stats()["passes"] == 1  # one pass: no estimate
+    with pytest.raises(vrc.VrcError):
+        r["target_error"] = -1.0
+    with pytest.raises(vrc.VrcError):
+        r["time_limit"] = float("nan")
+    assert r["target_error"] == 0.0 and r["time_limit"] == 0.0  # refused values change nothing
+    r["target_error"] = 1e-2
+    passes = []
+    image = r.render(on_pass=lambda index, estimate, img: passes.append((index, estimate, img.shape)))
+    stats = r.stats()
+    assert stats["stop_reason"] == "target_error" and stats["passes"] == len(passes) >= 4
+    assert [p[0] for p in passes] == list(range(len(passes))) and passes[0][1] == -1.0
+    assert passes[-1][2] == image.shape
+    assert 0 < r.error_estimate() <= 1e-2 and r.error_estimate() == passes[-1][1]
+    with pytest.raises(vrc.VrcError) as e:
+        r.render(on_pass=lambda index, estimate, img: False)
+    assert e.value.code == "CANCELLED"

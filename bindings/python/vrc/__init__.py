@@ -413,11 +413,24 @@ class Renderer(_Owned):
             _check(lib.vrcGetRenderer1f(self.handle, name.encode(), ctypes.byref(v)), self.device.handle)
         return v.value
 
-    def render(self, progress=None):
+    def render(self, progress=None, on_pass=None):
         """Renders (blocking) and returns the image, (height, width, 3) float32 linear RGB. progress:
         called with a fraction in [0, 1]; returning False cancels (VrcError code "CANCELLED"). Ctrl-C
-        cancels the render at its next pass and raises KeyboardInterrupt here."""
+        cancels the render at its next pass and raises KeyboardInterrupt here. on_pass: with
+        target_error or time_limit set, called after each pass as on_pass(index, error_estimate,
+        image so far) (estimate -1 before the second pass); returning False cancels."""
         raised, signals = [], []
+
+        def pass_trampoline(_user, index, estimate, rgb, width, height):
+            try:
+                if signals:
+                    return False
+                image = np.ctypeslib.as_array(rgb, shape=(height, width, 3)).copy()
+                return on_pass(index, estimate, image) is not False
+            except BaseException as e:  # as the progress trampoline: cancel, re-raise after vrcRender
+                raised.append(e)
+                return False
+        pass_callback = _capi.PassFunction(pass_trampoline if on_pass is not None else 0)
 
         # Always installed: the library calls it on this thread between passes, and running Python
         # code there is what lets a pending signal's handler run.
@@ -443,10 +456,12 @@ class Renderer(_Owned):
                 previous = None
         try:
             _check(lib.vrcSetRendererProgressFunction(self.handle, callback, None), self.device.handle)
+            _check(lib.vrcSetRendererPassFunction(self.handle, pass_callback, None), self.device.handle)
             try:
                 code = lib.vrcRender(self.handle)
             finally:
                 lib.vrcSetRendererProgressFunction(self.handle, _capi.ProgressFunction(0), None)
+                lib.vrcSetRendererPassFunction(self.handle, _capi.PassFunction(0), None)
         finally:
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
@@ -495,6 +510,11 @@ class Renderer(_Owned):
         if s is None:
             _raise_last(self.device.handle)
         return json.loads(s.decode())
+
+    def error_estimate(self):
+        """The last render's estimated relMSE (from its passes: options target_error, time_limit;
+        docs/c-api.md), or None after a render of one pass."""
+        return self.stats().get("error_estimate")
 
 
 def write_image(path, rgb):

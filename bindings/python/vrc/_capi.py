@@ -42,6 +42,8 @@ c_float_p = ctypes.POINTER(ctypes.c_float)
 c_uint32_p = ctypes.POINTER(ctypes.c_uint32)
 Handle = ctypes.c_void_p
 ProgressFunction = ctypes.CFUNCTYPE(ctypes.c_bool, ctypes.c_void_p, ctypes.c_double)
+PassFunction = ctypes.CFUNCTYPE(ctypes.c_bool, ctypes.c_void_p, ctypes.c_int, ctypes.c_double,
+                                ctypes.POINTER(ctypes.c_float), ctypes.c_int, ctypes.c_int)
 
 
 class OptionInfo(ctypes.Structure):
@@ -100,6 +102,7 @@ _SIGNATURES = {
     "vrcGetRenderer1i": (ctypes.c_int, [Handle, ctypes.c_char_p, ctypes.POINTER(ctypes.c_int)]),
     "vrcGetRenderer1f": (ctypes.c_int, [Handle, ctypes.c_char_p, ctypes.POINTER(ctypes.c_float)]),
     "vrcSetRendererProgressFunction": (ctypes.c_int, [Handle, ProgressFunction, ctypes.c_void_p]),
+    "vrcSetRendererPassFunction": (ctypes.c_int, [Handle, PassFunction, ctypes.c_void_p]),
     "vrcRender": (ctypes.c_int, [Handle]),
     "vrcGetFramebufferSize": (ctypes.c_int, [Handle, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int)]),
     "vrcGetFramebuffer": (ctypes.c_int, [Handle, c_float_p, ctypes.c_size_t]),

@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""Target error and time limit, checked: for each scene, integrator and target E, vrc-render
+--target-error E (with --time-limit CAP as a backstop) and the estimate it reports against the true
+relMSE (against bench/accuracy_vs_time.py's pt reference, its own noise subtracted); then
+--time-limit S and the time the render took. Run it through bench/target-error; docs/accuracy.md,
+"Target error and time limit".
+
+    bench/target-error [--size W] [--targets 1e-2,3e-3,1e-3] [--integrators pt,rc,pm] [--cap S]
+                       [--limits 2,5] [--reference-spp N] [--out DIR] [SCENE.json ...]
+"""
+import argparse
+import json
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import accuracy_vs_time as study  # noqa: E402  (its scenes, references, renders and relMSE)
+
+PROG = "target-error"
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    ap.add_argument("scenes", nargs="*", help="scene files (default: accuracy-vs-time's scenes)")
+    ap.add_argument("--size", type=int, default=32, help="pixels across (default 32)")
+    ap.add_argument("--targets", default="1e-2,3e-3,1e-3", help="relMSE targets")
+    ap.add_argument("--integrators", default="pt,rc,pm")
+    ap.add_argument("--cap", type=float, default=60.0, help="--time-limit beside each target, seconds (default 60)")
+    ap.add_argument("--limits", default="2,5", help="time limits to check, seconds (first scene)")
+    ap.add_argument("--reference-spp", type=int, default=8192)
+    ap.add_argument("--out", default=os.path.join(study.ROOT, "build", "target-error"))
+    ap.add_argument("--cache", default=None, help="reference cache (default: OUT/../accuracy-references)")
+    ap.add_argument("--vrc-render", default=os.path.join(os.environ.get("VRC_BUILD_DIR", os.path.join(study.ROOT, "build")),
+                                                         "vrc-render"))
+    a = ap.parse_args(argv)
+    a.scenes = a.scenes or study.DEFAULT_SCENES
+    a.targets = [float(x) for x in a.targets.split(",")]
+    a.integrators = a.integrators.split(",")
+    a.limits = [float(x) for x in a.limits.split(",") if x]
+    if a.cache is None:
+        a.cache = os.path.join(os.path.dirname(os.path.abspath(a.out)), "accuracy-references")
+    return a
+
+
+def main(argv=None):
+    a = parse_args(argv)
+    if not os.path.exists(a.vrc_render):
+        study.die(f"{a.vrc_render} not found: build first or pass --vrc-render")
+    os.makedirs(a.out, exist_ok=True)
+    progress = study.Progress()
+    vrc = study.Vrc(os.path.abspath(a.vrc_render), progress)
+    rows, limits = [], []
+    for si, path in enumerate(a.scenes):
+        scene, name, key, size = study.prepare_scene(path, a.size, os.path.join(a.out, "scenes"))
+        ref = study.reference(vrc, scene, key, size, a, progress, f"[{si + 1}/{len(a.scenes)}] {name}", name)
+        for integrator in a.integrators:
+            for target in a.targets:
+                progress(f"{name} {integrator} target {target:g}")
+                out = os.path.join(a.out, f"{name}-{integrator}-{target:g}.exr")
+                try:
+                    r = vrc.render(scene, integrator, out,
+                                   options={"target_error": target, "time_limit": a.cap})
+                except study.StudyError as e:
+                    progress.note(f"{name} {integrator}: {e}")
+                    break
+                s = r["stats"]
+                true = study.relmse(r["img"], ref["img"]) - ref["noise"]
+                rows.append({"scene": name, "integrator": integrator, "target": target,
+                             "estimate": s.get("error_estimate"), "true": true, "time_s": r["time_s"],
+                             "passes": s.get("passes"), "stop": s.get("stop_reason"),
+                             "spp_total": s.get("spp_total")})
+        if si == 0:
+            for integrator in a.integrators:
+                for limit in a.limits:
+                    progress(f"{name} {integrator} time limit {limit:g} s")
+                    out = os.path.join(a.out, f"{name}-{integrator}-limit{limit:g}.exr")
+                    r = vrc.render(scene, integrator, out, options={"time_limit": limit})
+                    s = r["stats"]
+                    limits.append({"scene": name, "integrator": integrator, "limit": limit,
+                                   "time_s": float(s["time_s"]), "plan_s": r["plan_s"], "wall_s": r["wall_s"],
+                                   "passes": s.get("passes"), "stop": s.get("stop_reason")})
+    sys.stderr.write("\n")
+    with open(os.path.join(a.out, "results.json"), "w") as f:
+        json.dump({"size": a.size, "reference_spp": a.reference_spp, "rows": rows, "limits": limits}, f, indent=1)
+    lines = [f"{a.size} px across, reference pt {a.reference_spp} spp; relMSE true = against the reference, "
+             "its own noise subtracted; time = the render's time_s plus the planner's.", "",
+             "| scene | integrator | target | estimate | true | true / estimate | passes | spp | stop | time (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        est = r["estimate"]
+        ratio = f"{r['true'] / est:.2f}" if isinstance(est, (int, float)) and est > 0 else "-"
+        est_s = f"{est:.2e}" if isinstance(est, (int, float)) else "-"
+        lines.append(f"| {r['scene']} | {r['integrator']} | {r['target']:g} | {est_s} | {r['true']:.2e} | {ratio} | "
+                     f"{r['passes']} | {r['spp_total']:.0f} | {r['stop']} | {r['time_s']:.2f} |")
+    if limits:
+        lines += ["", "| scene | integrator | time limit (s) | render time_s | time_s / limit | passes | stop |",
+                  "|---|---|---|---|---|---|---|"]
+        for r in limits:
+            lines.append(f"| {r['scene']} | {r['integrator']} | {r['limit']:g} | {r['time_s']:.3f} | "
+                         f"{r['time_s'] / r['limit']:.3f} | {r['passes']} | {r['stop']} |")
+    text = "\n".join(lines) + "\n"
+    with open(os.path.join(a.out, "report.md"), "w") as f:
+        f.write(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
