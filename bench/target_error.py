@@ -22,7 +22,7 @@ PROG = "target-error"
 
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
-    ap.add_argument("scenes", nargs="*", help="scene files (default: accuracy-vs-time's scenes)")
+    ap.add_argument("scenes", nargs="*", help="scene files (default: accuracy-vs-time's: four test scenes and bench/scenes/*.json)")
     ap.add_argument("--size", type=int, default=32, help="pixels across (default 32)")
     ap.add_argument("--targets", default="1e-2,3e-3,1e-3", help="relMSE targets")
     ap.add_argument("--integrators", default="pt,rc,pm")
@@ -34,13 +34,43 @@ def parse_args(argv):
     ap.add_argument("--vrc-render", default=os.path.join(os.environ.get("VRC_BUILD_DIR", os.path.join(study.ROOT, "build")),
                                                          "vrc-render"))
     a = ap.parse_args(argv)
-    a.scenes = a.scenes or study.DEFAULT_SCENES
+    bench = os.path.join(study.ROOT, "bench", "scenes")
+    a.scenes = a.scenes or study.DEFAULT_SCENES + sorted(os.path.join(bench, f) for f in os.listdir(bench)
+                                                         if f.endswith(".json"))
     a.targets = [float(x) for x in a.targets.split(",")]
     a.integrators = a.integrators.split(",")
     a.limits = [float(x) for x in a.limits.split(",") if x]
     if a.cache is None:
         a.cache = os.path.join(os.path.dirname(os.path.abspath(a.out)), "accuracy-references")
     return a
+
+
+def write_report(a, rows, limits):
+    """results.json and report.md of the rows so far; returns the report's text."""
+    with open(os.path.join(a.out, "results.json"), "w") as f:
+        json.dump({"size": a.size, "reference_spp": a.reference_spp, "rows": rows, "limits": limits}, f, indent=1)
+    lines = [f"{a.size} px across, reference pt {a.reference_spp} spp; relMSE true = against the reference, "
+             "its own noise subtracted; time = the render's time_s plus the planner's.", "",
+             "| scene | integrator | target | estimate | true | true / estimate | passes | spp | stop | time (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        est = r["estimate"]
+        ratio = f"{r['true'] / est:.2f}" if isinstance(est, (int, float)) and est > 0 else "-"
+        est_s = f"{est:.2e}" if isinstance(est, (int, float)) else "-"
+        lines.append(f"| {r['scene']} | {r['integrator']} | {r['target']:g} | {est_s} | {r['true']:.2e} | {ratio} | "
+                     f"{r['passes']} | {r['spp_total']:.0f} | {r['stop']} | {r['time_s']:.2f} |")
+    if limits:
+        lines += ["", "elapsed = vrcRender's time (planner included), what the limit bounds; process = the whole "
+                  "vrc-render run (device, scene load, kernel build: not bounded).", "",
+                  "| scene | integrator | time limit (s) | elapsed (s) | elapsed / limit | process (s) | passes | stop |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in limits:
+            lines.append(f"| {r['scene']} | {r['integrator']} | {r['limit']:g} | {r['elapsed_s']:.3f} | "
+                         f"{r['elapsed_s'] / r['limit']:.3f} | {r['wall_s']:.2f} | {r['passes']} | {r['stop']} |")
+    text = "\n".join(lines) + "\n"
+    with open(os.path.join(a.out, "report.md"), "w") as f:
+        f.write(text)
+    return text
 
 
 def main(argv=None):
@@ -78,31 +108,12 @@ def main(argv=None):
                     r = vrc.render(scene, integrator, out, options={"time_limit": limit})
                     s = r["stats"]
                     limits.append({"scene": name, "integrator": integrator, "limit": limit,
-                                   "time_s": float(s["time_s"]), "plan_s": r["plan_s"], "wall_s": r["wall_s"],
+                                   "time_s": float(s["time_s"]), "elapsed_s": float(s["elapsed_s"]),
+                                   "plan_s": r["plan_s"], "wall_s": r["wall_s"],
                                    "passes": s.get("passes"), "stop": s.get("stop_reason")})
+        write_report(a, rows, limits)  # after each scene: a long run's partial results stay
     sys.stderr.write("\n")
-    with open(os.path.join(a.out, "results.json"), "w") as f:
-        json.dump({"size": a.size, "reference_spp": a.reference_spp, "rows": rows, "limits": limits}, f, indent=1)
-    lines = [f"{a.size} px across, reference pt {a.reference_spp} spp; relMSE true = against the reference, "
-             "its own noise subtracted; time = the render's time_s plus the planner's.", "",
-             "| scene | integrator | target | estimate | true | true / estimate | passes | spp | stop | time (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        est = r["estimate"]
-        ratio = f"{r['true'] / est:.2f}" if isinstance(est, (int, float)) and est > 0 else "-"
-        est_s = f"{est:.2e}" if isinstance(est, (int, float)) else "-"
-        lines.append(f"| {r['scene']} | {r['integrator']} | {r['target']:g} | {est_s} | {r['true']:.2e} | {ratio} | "
-                     f"{r['passes']} | {r['spp_total']:.0f} | {r['stop']} | {r['time_s']:.2f} |")
-    if limits:
-        lines += ["", "| scene | integrator | time limit (s) | render time_s | time_s / limit | passes | stop |",
-                  "|---|---|---|---|---|---|---|"]
-        for r in limits:
-            lines.append(f"| {r['scene']} | {r['integrator']} | {r['limit']:g} | {r['time_s']:.3f} | "
-                         f"{r['time_s'] / r['limit']:.3f} | {r['passes']} | {r['stop']} |")
-    text = "\n".join(lines) + "\n"
-    with open(os.path.join(a.out, "report.md"), "w") as f:
-        f.write(text)
-    print(text)
+    print(write_report(a, rows, limits))
 
 
 if __name__ == "__main__":

@@ -84,8 +84,8 @@ TEST(Progressive, ScheduleStopsAtTheTargetAndBeforeTheLimit) {
   t.max_size = 1 << 24;
   t.resizable = true;
   EXPECT_EQ(t.first_size(), 1);  // a time limit measures the rate on a small pass first
-  // 1 s for 10 samples, 8 s gone: the pass that fits in 0.98 * 2 s less the overhead.
-  EXPECT_EQ(t.next_size(6, 8.0, 1.0, 10, 0.01, 40, -1, reason), int(std::floor((0.98 * 2 - 0.01) / 0.1)));
+  // 1 s for 10 samples, 8 s gone: the pass that fits in 0.95 * 2 s less the overhead.
+  EXPECT_EQ(t.next_size(6, 8.0, 1.0, 10, 0.01, 40, -1, reason), int(std::floor((0.95 * 2 - 0.01) / 0.1)));
   EXPECT_EQ(t.next_size(6, 9.99, 1.0, 10, 0.01, 40, -1, reason), 0);
   EXPECT_EQ(reason, "time_limit");
   t.resizable = false;  // rc, pm: the next whole pass must fit
@@ -127,8 +127,10 @@ TEST(Progressive, TimeLimitStopsWithinTheLimit) {
   const double limit = 1.0;
   const Image im = test::render(scene, "pt", {{"time_limit", limit}});
   EXPECT_EQ(im.stats["stop_reason"], "time_limit");
-  EXPECT_LE(im.stats["time_s"].get<double>(), 1.25 * limit);  // generous: bench/target-error measures it
-  EXPECT_GE(im.stats["time_s"].get<double>(), 0.5 * limit);
+  // elapsed_s: since the render began, the planner's time too (what the limit bounds).
+  EXPECT_LE(im.stats["elapsed_s"].get<double>(), 1.25 * limit);  // generous: bench/target-error measures it
+  EXPECT_GE(im.stats["elapsed_s"].get<double>(), 0.5 * limit);
+  EXPECT_LE(im.stats["time_s"].get<double>(), im.stats["elapsed_s"].get<double>());
   EXPECT_GE(im.stats["passes"].get<int>(), 2);
 }
 
@@ -138,6 +140,9 @@ TEST(Progressive, RcAndPmRenderPassesWithNewRecordsAndPhotons) {
   for (const char* integrator : {"rc", "pm"}) {
     std::map<std::string, double> options = {{"target_error", 5e-3}};
     if (std::string(integrator) == "pm") options["photons"] = 1 << 15;
+    if (std::string(integrator) == "rc")  // fewer samples a record: four passes in a few seconds
+      for (const char* name : {"record_samples_ms", "record_samples_surfaces", "record_samples_irradiance"})
+        options[name] = 32;
     const Image im = test::render(scene, integrator, options);
     ASSERT_TRUE(im.stats["error_estimate"].is_number()) << integrator;
     const double estimate = im.stats["error_estimate"], truth = rel_mse(im.rgb, ref);

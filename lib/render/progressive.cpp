@@ -61,8 +61,9 @@ int PassSchedule::next_size(int passes, double elapsed, double last_time, int la
     const double remaining = time_limit - elapsed;
     const double per_sample = last_time / std::max(last_size, 1);
     if (resizable) {
-      // The pass that fits in what is left, with the per-pass cost counted on top (conservative).
-      size = std::min(size, std::floor((0.98 * remaining - overhead) / per_sample));
+      // The pass that fits in what is left, with the per-pass cost counted on top (conservative) and
+      // a margin for the rate's own spread between passes (a loaded machine's).
+      size = std::min(size, std::floor((0.95 * remaining - overhead) / per_sample));
       if (size < 1) {
         reason = "time_limit";
         return 0;

@@ -78,7 +78,7 @@ struct CacheAccount {
 };
 
 // The key of the records' reuse: the scene's content and every typed option but the seed (a new
-// seed adds new records' samples, the kept ones stay valid).
+// seed adds new records' samples, the kept ones stay valid) and the passes' stop rules.
 uint64_t record_key(uint64_t content_hash, const RcOptions& opt) {
   uint64_t key = content_hash;
   auto mix = [&key](const char* name, double value) {
@@ -88,7 +88,9 @@ uint64_t record_key(uint64_t content_hash, const RcOptions& opt) {
     key = (key ^ bits) * 1099511628211ull;
   };
 #define VRC_RC_KEY_FIELD(type, name, def, lo, hi, doc) \
-  if (std::strcmp(#name, "seed") != 0) mix(#name, double(opt.name));
+  if (std::strcmp(#name, "seed") != 0 && std::strcmp(#name, "target_error") != 0 && \
+      std::strcmp(#name, "time_limit") != 0)                                            \
+    mix(#name, double(opt.name));
   VRC_RC_OPTIONS(VRC_RC_KEY_FIELD)
 #undef VRC_RC_KEY_FIELD
   return key;

@@ -126,9 +126,10 @@ void Renderer::run_pass(const PlannedScene& planned_scene, const OptionMap& run,
   require_finite_render(integrator_name_, rgb, scene_->info().width, stats);
 }
 
-void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap& run, std::vector<float>& rgb,
-                             RenderStats& stats, nlohmann::json& progressive) {
-  const auto start = std::chrono::steady_clock::now();
+void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap& run,
+                             std::chrono::steady_clock::time_point start, std::vector<float>& rgb, RenderStats& stats,
+                             nlohmann::json& progressive) {
+  const double before_passes = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   auto elapsed = [&start] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   PassSchedule schedule;
   schedule.target_error = run.at("target_error");
@@ -142,7 +143,8 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   if (pass_run.count("reuse_cache")) pass_run["reuse_cache"] = 0;
   const uint32_t seed = uint32_t(int32_t(run.at("seed")));
   PassAccumulator passes;
-  std::vector<double> pass_times, pass_sizes;
+  std::vector<double> pass_times;
+  std::vector<int> pass_sizes;
   double estimate = -1.0, overhead = 0.0, shown = 0.0;
   std::string reason;
   int size = schedule.first_size();
@@ -153,7 +155,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     // Progress over the whole render: the share of the time limit, or of the samples the estimate
     // says the target needs (four passes' worth before there is an estimate).
     const double done = passes.weight(), pass_start = elapsed();
-    const double predicted_pass = pass_times.empty() ? 0.0 : pass_times.back() * size / pass_sizes.back();
+    const double predicted_pass = pass_times.empty() ? 0.0 : pass_times.back() * size / double(pass_sizes.back());
     const double needed = estimate > 0 && schedule.target_error > 0 ? done * estimate / schedule.target_error
                                                                     : double(PassSchedule::kMinPasses) * size;
     ProgressFn pass_progress;
@@ -183,7 +185,8 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     size = schedule.next_size(passes.passes(), elapsed(), t, size, overhead, passes.weight(), estimate, reason);
   }
   rgb = passes.mean();
-  stats.time_s = elapsed();
+  progressive["elapsed_s"] = elapsed();  // what the time limit bounds: the planner's time too
+  stats.time_s = elapsed() - before_passes;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
   progressive["passes"] = passes.passes();
   progressive["error_estimate"] = estimate >= 0 ? nlohmann::json(estimate) : nlohmann::json(nullptr);
@@ -194,6 +197,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
 }
 
 void Renderer::render() {
+  const auto start = std::chrono::steady_clock::now();  // the time limit counts the planner's time too
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
   const OptionMap values = this->values();
   check_option_pairs(integrator_name_, values);
@@ -208,7 +212,7 @@ void Renderer::render() {
     planned_scene.scene->set_light_sampler(int(sampler->second));
   nlohmann::json progressive;
   if (run.at("target_error") > 0 || run.at("time_limit") > 0) {
-    render_passes(planned_scene, run, rgb, stats, progressive);
+    render_passes(planned_scene, run, start, rgb, stats, progressive);
   } else {
     run_pass(planned_scene, run, progress_, rgb, stats);
     progressive["passes"] = 1;

@@ -1,5 +1,6 @@
 // A renderer: one integrator (by name) over one committed scene, options by name.
 #pragma once
+#include <chrono>
 #include <functional>
 #include <map>
 #include <memory>
@@ -106,9 +107,11 @@ class Renderer {
   // One run of the integrator (checked finite) at `run`'s options.
   void run_pass(const PlannedScene& planned_scene, const OptionMap& run, const ProgressFn& progress,
                 std::vector<float>& rgb, RenderStats& stats);
-  // Passes until the target or the limit (values' target_error, time_limit); their mean into rgb.
-  void render_passes(const PlannedScene& planned_scene, const OptionMap& run, std::vector<float>& rgb,
-                     RenderStats& stats, nlohmann::json& progressive);
+  // Passes until the target or the limit (run's target_error, time_limit, counted from `start`, the
+  // render's start); their mean into rgb.
+  void render_passes(const PlannedScene& planned_scene, const OptionMap& run,
+                     std::chrono::steady_clock::time_point start, std::vector<float>& rgb, RenderStats& stats,
+                     nlohmann::json& progressive);
 };
 
 }  // namespace vrc
