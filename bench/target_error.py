@@ -37,7 +37,7 @@ def parse_args(argv):
     bench = os.path.join(study.ROOT, "bench", "scenes")
     a.scenes = a.scenes or study.DEFAULT_SCENES + sorted(os.path.join(bench, f) for f in os.listdir(bench)
                                                          if f.endswith(".json"))
-    a.targets = [float(x) for x in a.targets.split(",")]
+    a.targets = [float(x) for x in a.targets.split(",") if x]  # "": only the time limits
     a.integrators = a.integrators.split(",")
     a.limits = [float(x) for x in a.limits.split(",") if x]
     if a.cache is None:

@@ -88,7 +88,8 @@ TEST(Progressive, ScheduleStopsAtTheTargetAndBeforeTheLimit) {
   EXPECT_EQ(t.next_size(6, 8.0, 1.0, 10, 0.01, 40, -1, reason), int(std::floor((0.95 * 2 - 0.01) / 0.1)));
   EXPECT_EQ(t.next_size(6, 9.99, 1.0, 10, 0.01, 40, -1, reason), 0);
   EXPECT_EQ(reason, "time_limit");
-  t.resizable = false;  // rc, pm: the next whole pass must fit
+  t.resizable = false;  // rc, pm: the next whole pass must fit; two may meet a target
+  EXPECT_EQ(t.min_passes(), PassSchedule::kMinWholePasses);
   EXPECT_GT(t.next_size(6, 8.0, 1.0, 16, 1.0, 96, -1, reason), 0);
   EXPECT_EQ(t.next_size(6, 9.5, 1.0, 16, 1.0, 96, -1, reason), 0);
 }
@@ -147,6 +148,7 @@ TEST(Progressive, RcAndPmRenderPassesWithNewRecordsAndPhotons) {
     ASSERT_TRUE(im.stats["error_estimate"].is_number()) << integrator;
     const double estimate = im.stats["error_estimate"], truth = rel_mse(im.rgb, ref);
     EXPECT_EQ(im.stats["stop_reason"], "target_error") << integrator;
+    EXPECT_GE(im.stats["passes"].get<int>(), PassSchedule::kMinWholePasses) << integrator;
     // The estimate sees the noise; the truth holds the bias as well, so the estimate is a lower bound.
     EXPECT_LE(estimate, truth * 1.5) << integrator << " estimate " << estimate << " true " << truth;
     EXPECT_LT(truth, 0.05) << integrator;

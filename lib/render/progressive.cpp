@@ -39,7 +39,7 @@ int PassSchedule::first_size() const { return resizable && time_limit > 0 ? 1 : 
 
 int PassSchedule::next_size(int passes, double elapsed, double last_time, int last_size, double overhead,
                             double total_size, double estimate, std::string& reason) const {
-  if (target_error > 0 && passes >= kMinPasses && estimate >= 0 && estimate <= target_error) {
+  if (target_error > 0 && passes >= min_passes() && estimate >= 0 && estimate <= target_error) {
     reason = "target_error";
     return 0;
   }

@@ -40,8 +40,13 @@ struct PassSchedule {
   int max_size = 1;         // the spp option's upper bound
   bool resizable = false;   // pt: passes grow (and the last one shrinks to fit the limit)
 
-  static constexpr int kMinPasses = 4;        // before the estimate may stop a render
+  // Passes before the estimate may stop a render: pt's passes are cheap, 4 give each pixel's
+  // variance 3 degrees of freedom; rc's and pm's are whole renders, and 2 already average the
+  // image's estimate over every pixel channel.
+  static constexpr int kMinPasses = 4;
+  static constexpr int kMinWholePasses = 2;
   static constexpr int kMaxPasses = 1 << 16;  // a render stops here whatever is left
+  int min_passes() const { return resizable ? kMinPasses : kMinWholePasses; }
 
   // The first pass's size: with a time limit a resizable pass starts at 1 spp to measure the rate.
   int first_size() const;

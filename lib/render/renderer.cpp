@@ -153,11 +153,11 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     pass_run["spp"] = size;
     pass_run["seed"] = double(int32_t(seed + uint32_t(k)));  // wraps as the kernels' uint seed does
     // Progress over the whole render: the share of the time limit, or of the samples the estimate
-    // says the target needs (four passes' worth before there is an estimate).
+    // says the target needs (the least passes' worth before there is an estimate).
     const double done = passes.weight(), pass_start = elapsed();
     const double predicted_pass = pass_times.empty() ? 0.0 : pass_times.back() * size / double(pass_sizes.back());
     const double needed = estimate > 0 && schedule.target_error > 0 ? done * estimate / schedule.target_error
-                                                                    : double(PassSchedule::kMinPasses) * size;
+                                                                    : double(schedule.min_passes()) * size;
     ProgressFn pass_progress;
     if (progress_)
       pass_progress = [&, done, pass_start, predicted_pass, needed, size](double p) {
