@@ -237,7 +237,7 @@ run_good() {
   then failed "--target-error" "no summary of the passes"
   elif ! grep -q '"stop_reason": "target_error"' "$dir/target.json"; then failed "--target-error" "stats lack the stop reason"
   else pass "--target-error stops at the target"; fi
-  "$VRC" "$TINY" -o "$dir/limit.exr" --time-limit 0.5 --stats "$dir/limit.json" -q </dev/null
+  "$VRC" "$TINY" -o "$dir/limit.exr" --time-limit 0.5 --preview-every 0.05 --stats "$dir/limit.json" -q </dev/null
   if [[ $? -ne 0 ]] || ! grep -q '"stop_reason": "time_limit"' "$dir/limit.json"; then failed "--time-limit" "did not stop by the limit"
   else pass "--time-limit stops by the limit"; fi
 
