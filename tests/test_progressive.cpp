@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 #include <nlohmann/json.hpp>
+#include "core/error.h"
 #include "reference/image_metrics.h"
 #include "render/progressive.h"
 #include "render/renderer.h"
