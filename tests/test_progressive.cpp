@@ -47,7 +47,9 @@ TEST(Progressive, AccumulatorEstimatesTheVarianceOfItsMean) {
   std::vector<double> truth(n);
   for (int i = 0; i < n; ++i) truth[i] = 0.2 + 0.8 * double(i) / n;
   PassAccumulator acc;
-  const double sigma = 0.3;
+  // relMSE ~3e-3, the range of the targets (at relMSE ~0.03 the estimate runs ~25 % high: 1/b^2 is
+  // convex, and b^2 itself is noisy there).
+  const double sigma = 0.1;
   const int weights[] = {1, 1, 2, 4, 8};
   for (int w : weights) {
     std::vector<float> pass(n);
@@ -59,7 +61,7 @@ TEST(Progressive, AccumulatorEstimatesTheVarianceOfItsMean) {
   double expected = 0;
   for (int i = 0; i < n; ++i) expected += sigma * sigma / 16.0 / (truth[i] * truth[i] + 1e-2);
   expected /= n;
-  EXPECT_NEAR(acc.rel_mse_estimate() / expected, 1.0, 0.15);
+  EXPECT_NEAR(acc.rel_mse_estimate() / expected, 1.0, 0.1);
   PassAccumulator one;
   one.add(std::vector<float>(n, 1.0f), 1);
   EXPECT_EQ(one.rel_mse_estimate(), -1.0);  // one pass: no spread to estimate from
