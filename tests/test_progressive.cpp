@@ -94,6 +94,7 @@ TEST(Progressive, ScheduleStopsAtTheTargetAndBeforeTheLimit) {
   t.resizable = false;  // rc, pm: the next whole pass must fit; two may meet a target
   EXPECT_EQ(t.min_passes(), PassSchedule::kMinWholePasses);
   EXPECT_GT(t.next_size(6, 8.0, 1.0, 16, 1.0, 96, -1, reason), 0);
+  EXPECT_EQ(t.next_size(6, 8.97, 1.0, 16, 1.0, 96, -1, reason), 0);  // 1.03 s left: no 5 % margin
   EXPECT_EQ(t.next_size(6, 9.5, 1.0, 16, 1.0, 96, -1, reason), 0);
 }
 

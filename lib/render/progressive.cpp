@@ -68,7 +68,7 @@ int PassSchedule::next_size(int passes, double elapsed, double last_time, int la
         reason = "time_limit";
         return 0;
       }
-    } else if (last_time > remaining) {
+    } else if (1.05 * last_time > remaining) {  // the next whole pass, with the spread of pass times
       reason = "time_limit";
       return 0;
     }
