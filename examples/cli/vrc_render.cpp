@@ -205,7 +205,6 @@ struct PassWatcher {
   std::string preview_path;
   double preview_every = 0;  // seconds; 0: no previews
   std::chrono::steady_clock::time_point last_preview = std::chrono::steady_clock::now();
-  int previews = 0;
 
   static bool callback(void* user, int pass, double estimate, const float* rgb, int width, int height) {
     auto* w = static_cast<PassWatcher*>(user);
@@ -213,8 +212,7 @@ struct PassWatcher {
     const auto now = std::chrono::steady_clock::now();
     if (w->preview_every > 0 && std::chrono::duration<double>(now - w->last_preview).count() >= w->preview_every) {
       // A failed preview is not worth the render: the final write reports the folder's problem.
-      if (vrcWriteImage(w->preview_path.c_str(), rgb, width, height) == VRC_ERROR_NONE) ++w->previews;
-      vrcGetError(nullptr, nullptr);
+      if (vrcWriteImage(w->preview_path.c_str(), rgb, width, height) != VRC_ERROR_NONE) vrcGetError(nullptr, nullptr);
       w->last_preview = now;
     }
     return g_interrupted == 0;
@@ -733,9 +731,12 @@ int render(const Args& args, ProgressBar& progress) {
     if (args.integrator == "rc" || args.integrator == "pm") {
       // What was traced: the camera rays (spp a pixel), the surface term's paths (surface_spp a
       // pixel, 0: 16 x spp) and rc's records or pm's photon paths.
+      // A progressive render's passes each trace that many (spp_total: their camera rays a pixel).
       const double pixels = double(width) * double(height);
-      const int surface_spp = stats.value("surface_spp", 0);
-      const double camera_rays = pixels * spp, paths = pixels * (surface_spp > 0 ? surface_spp : 16 * spp);
+      const int surface_spp = stats.value("surface_spp", 0), passes = stats.value("passes", 1);
+      const double rays = stats.value("spp_total", double(spp));
+      const double camera_rays = pixels * rays,
+                   paths = pixels * (surface_spp > 0 ? double(surface_spp) * passes : 16 * rays);
       work = si(camera_rays) + " camera rays + " + si(paths) + " surface-term paths, " +
              si(time_s > 0 ? (camera_rays + paths) / time_s : 0.0) + "/s";
       if (args.integrator == "pm") {
