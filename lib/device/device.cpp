@@ -844,4 +844,10 @@ void Buffer::fill_zero(Device& device) {
   device.wait(done, "clEnqueueFillBuffer", 2);
 }
 
+void copy_buffer(Device& device, cl_mem from, cl_mem to, size_t bytes) {
+  cl_event done = nullptr;
+  check_cl(clEnqueueCopyBuffer(device.queue(), from, to, 0, 0, bytes, 0, nullptr, &done), "clEnqueueCopyBuffer");
+  device.wait(done, "clEnqueueCopyBuffer", 3);  // ours, and the two buffers'
+}
+
 }  // namespace vrc

@@ -86,6 +86,12 @@ class Device {
   // or "" when none can be determined.
   static std::string cache_dir();
 
+ private:
+  // The commands of the device layer wait through it: kernel launches (Kernel), buffer transfers
+  // (Buffer, copy_buffer); nothing outside lib/device counts a command's buffers.
+  friend class Kernel;
+  friend class Buffer;
+  friend void copy_buffer(Device& device, cl_mem from, cl_mem to, size_t bytes);
   // Waits for a command vrc enqueued, then until the runtime has let go of it, and releases the
   // event. PoCL wakes the waiting thread first and only then, on its worker thread, drops the
   // command's references to its buffers and its own reference to the event, which holds the queue:
@@ -94,7 +100,6 @@ class Device {
   // (1, ours, plus one for each buffer the command touched, as PoCL keeps a buffer's last event).
   void wait(cl_event event, const char* what, cl_uint settled_refs);
 
- private:
   Device() = default;
   // Reads the limits and the OpenCL C version of device_ (after name_ and the rest are set).
   void query_capabilities();
@@ -138,5 +143,8 @@ class Buffer {
   cl_mem mem_ = nullptr;
   size_t bytes_ = 0;
 };
+
+// Copies `bytes` from the start of one device buffer to the start of another (blocking).
+void copy_buffer(Device& device, cl_mem from, cl_mem to, size_t bytes);
 
 }  // namespace vrc

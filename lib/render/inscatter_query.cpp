@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <vector>
 #include "device/device.h"
+#include "device/kernel.h"
+#include "render/kernel_args.h"
 #include "render/components.h"
 #include "scene/device_scene.h"
 #include "vrc.h"
@@ -24,44 +26,11 @@ void for_each_component(const InScatterBatch& batch, unsigned components_mask, R
   }
 }
 
-// A kernel of inscatter_io.cl, its arguments set in order, run over `n` items (blocking).
-class IoKernel {
- public:
-  IoKernel(Device& device, const char* name) : device_(device) {
-    cl_int err = CL_SUCCESS;
-    kernel_ = clCreateKernel(device.program("inscatter_io.cl"), name, &err);
-    check_cl(err, name);
-  }
-  ~IoKernel() { clReleaseKernel(kernel_); }
-  IoKernel(const IoKernel&) = delete;
-  IoKernel& operator=(const IoKernel&) = delete;
-  IoKernel& mem(cl_mem m) {
-    ++buffers_;
-    return arg(sizeof(cl_mem), &m);
-  }
-  IoKernel& integer(cl_int v) { return arg(sizeof(cl_int), &v); }
-  void run(size_t n) {
-    const size_t local = device_.local_size(kernel_), global = Device::global_size(n, local);
-    cl_event done = nullptr;
-    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &done),
-             "clEnqueueNDRangeKernel(inscatter_io)");
-    device_.wait(done, "clEnqueueNDRangeKernel(inscatter_io)", 1 + buffers_);
-  }
-
- private:
-  IoKernel& arg(size_t size, const void* value) {
-    check_cl(clSetKernelArg(kernel_, index_++, size, value), "clSetKernelArg(inscatter_io)");
-    return *this;
-  }
-  Device& device_;
-  cl_kernel kernel_ = nullptr;
-  cl_uint index_ = 0, buffers_ = 0;
-};
-
-void copy_buffer(Device& device, cl_mem from, cl_mem to, size_t bytes) {
-  cl_event done = nullptr;
-  check_cl(clEnqueueCopyBuffer(device.queue(), from, to, 0, 0, bytes, 0, nullptr, &done), "clEnqueueCopyBuffer");
-  device.wait(done, "clEnqueueCopyBuffer", 3);
+// A kernel of inscatter_io.cl run over `n` items with its typed arguments (blocking).
+template <class KernelArgs>
+void run_io(Device& device, const char* name, const KernelArgs& args, size_t n) {
+  Kernel kernel(device, "inscatter_io.cl", name);
+  run_kernel(kernel, args, n);
 }
 
 }  // namespace
@@ -91,8 +60,7 @@ void query_in_scattering_cl(const DeviceScene& scene, const InScatterBatch& batc
   const cl_mem dirs_in = directions ? directions : placeholder.mem();
   Buffer points4(device, n * sizeof(cl_float4)), dirs4(device, (directions ? n : 1) * sizeof(cl_float4));
   Buffer value4(device, n * sizeof(cl_float4)), grad4(device, 3 * n * sizeof(cl_float4));
-  IoKernel(device, "vrc_io_pack").mem(points).mem(dirs_in).integer(has_dirs).integer(count).mem(points4.mem())
-      .mem(dirs4.mem()).run(n);
+  run_io(device, "vrc_io_pack", IoPackArgs{points, dirs_in, has_dirs, count, points4.mem(), dirs4.mem()}, n);
 
   InScatterDeviceIO io;
   io.points = points4.mem();
@@ -106,9 +74,10 @@ void query_in_scattering_cl(const DeviceScene& scene, const InScatterBatch& batc
   Buffer radiance_sum(device, 3 * n * sizeof(float)), gradient_sum(device, (gradient ? 9 * n : 1) * sizeof(float));
   for_each_component(on_device, components, [&](const Component& c, const InScatterBatch& b, bool first) {
     c.launch(scene, b, nullptr, nullptr, nullptr);
-    IoKernel(device, "vrc_io_unpack").mem(value4.mem()).mem(grad4.mem()).mem(points).mem(dirs_in).integer(has_dirs)
-        .integer(count).integer(first ? 0 : 1).integer(has_grad).mem(radiance_sum.mem()).mem(gradient_sum.mem())
-        .run(n);
+    run_io(device, "vrc_io_unpack",
+           IoUnpackArgs{value4.mem(), grad4.mem(), points, dirs_in, has_dirs, count, first ? 0 : 1, has_grad,
+                        radiance_sum.mem(), gradient_sum.mem()},
+           n);
   });
   copy_buffer(device, radiance_sum.mem(), radiance, 3 * n * sizeof(float));
   if (gradient) copy_buffer(device, gradient_sum.mem(), gradient, 9 * n * sizeof(float));

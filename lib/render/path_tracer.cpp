@@ -32,13 +32,6 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
     info.height = std::max(1, int(info.height / double(params.image_downscale)));
   }
   const int spp = params.pt.spp;
-  const cl_uint seed = cl_uint(params.pt.seed);
-  const cl_int max_scatter = params.pt.max_scatter;
-  const cl_int max_depth = params.pt.max_depth;
-  const cl_int rr_depth = params.pt.rr_depth;
-  const cl_int split_mode = params.split.mode;
-  const cl_int direct_lights = params.direct_lights;
-  const cl_float split_max_g = params.split.max_g;
   const size_t pixels = size_t(info.width) * size_t(info.height);
 
   Buffer accum(device_, pixels * sizeof(cl_float4));
@@ -48,33 +41,19 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   Buffer counters(device_, 2 * sizeof(cl_int));  // kernels/device/walk.h, VRC_PT_COUNTERS
   counters.fill_zero(device_);
 
-  // The scene's arguments, then vrc_pt's own (kernels/pt.cl), in order; SceneKernel counts the
-  // buffers its launch waits for.
   SceneKernel k(scene, "pt.cl", "vrc_pt", info, "");
-  k.set(sizeof(cl_mem), accum.arg());
-  k.set(sizeof(cl_mem), invalid.arg());
-  k.set(sizeof(cl_mem), counters.arg());
-  k.set(sizeof(cl_uint), &seed);
-  const cl_uint sample_begin_arg = k.next_argument();
-  const cl_int none = 0;
-  k.set(sizeof(cl_int), &none);  // sample_begin and sample_count, set per launch below
-  k.set(sizeof(cl_int), &none);
-  k.set(sizeof(cl_int), &max_scatter);
-  k.set(sizeof(cl_int), &max_depth);
-  k.set(sizeof(cl_int), &rr_depth);
-  k.set(sizeof(cl_int), &split_mode);
-  k.set(sizeof(cl_int), &direct_lights);
-  k.set(sizeof(cl_float), &split_max_g);
+  PathTraceArgs args{accum.mem(), invalid.mem(), counters.mem(), cl_uint(params.pt.seed), 0, 0,
+                     params.pt.max_scatter, params.pt.max_depth, params.pt.rr_depth, params.split.mode,
+                     params.direct_lights, params.split.max_g};
 
   // Launch a growing number of samples per pixel at a time: early feedback, then few launches.
   auto start = std::chrono::steady_clock::now();
   int done = 0, batch = 1;
   while (done < spp) {
-    cl_int begin = done, count = std::min(batch, spp - done);
-    k.reset(sample_begin_arg, sizeof(cl_int), &begin);
-    k.reset(sample_begin_arg + 1, sizeof(cl_int), &count);
-    k.run(pixels);
-    done += count;
+    args.sample_begin = done;
+    args.sample_count = std::min(batch, spp - done);
+    k.run(args, pixels);
+    done += args.sample_count;
     double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed < 0.5) batch = std::min(batch * 2, 64);
     if (progress && !progress(double(done) / double(spp))) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");

@@ -45,26 +45,12 @@ PhotonMaps trace_photons(const DeviceScene& scene, long long count, uint32_t see
   Device& device = scene.device();
   const long long launch = 1 << 18;
   const cl_float scale = cl_float(1.0 / double(count));
-  const cl_uint sd = seed;
-  const cl_int md = max_depth, rd = rr_depth;
   for (long long first = 0; first < count; first += launch) {
-    const cl_int n = cl_int(std::min(launch, count - first)), f = cl_int(first);
+    const cl_int n = cl_int(std::min(launch, count - first));
     // Both passes take the same leading arguments: the paths' range and how to trace them.
-    auto path_args = [&](SceneKernel& k) {
-      k.set(sizeof(cl_int), &f);
-      k.set(sizeof(cl_int), &n);
-      k.set(sizeof(cl_uint), &sd);
-      k.set(sizeof(cl_float), &scale);
-      k.set(sizeof(cl_int), &md);
-      k.set(sizeof(cl_int), &rd);
-    };
+    const PhotonPaths paths{cl_int(first), n, seed, scale, max_depth, rr_depth};
     Buffer counts(device, size_t(n) * sizeof(cl_int));
-    {
-      SceneKernel k(scene, "pm.cl", "vrc_pm_count");
-      path_args(k);
-      k.set(sizeof(cl_mem), counts.arg());
-      k.run(size_t(n));
-    }
+    SceneKernel(scene, "pm.cl", "vrc_pm_count").run(PhotonCountArgs{paths, counts.mem()}, size_t(n));
     std::vector<cl_int> c(static_cast<size_t>(n)), offsets(static_cast<size_t>(n));
     counts.read(device, c.data(), c.size() * sizeof(cl_int));
     long long total = 0;
@@ -77,11 +63,8 @@ PhotonMaps trace_photons(const DeviceScene& scene, long long count, uint32_t see
     if (total > 0) {
       Buffer offsets_buf = Buffer::upload(device, offsets);
       Buffer photons(device, size_t(total) * sizeof(DevicePhoton));
-      SceneKernel k(scene, "pm.cl", "vrc_pm_store");
-      path_args(k);
-      k.set(sizeof(cl_mem), offsets_buf.arg());
-      k.set(sizeof(cl_mem), photons.arg());
-      k.run(size_t(n));
+      SceneKernel(scene, "pm.cl", "vrc_pm_store")
+          .run(PhotonStoreArgs{paths, offsets_buf.mem(), photons.mem()}, size_t(n));
       std::vector<DevicePhoton> out(static_cast<size_t>(total));
       photons.read(device, out.data(), out.size() * sizeof(DevicePhoton));
       for (const DevicePhoton& p : out) {

@@ -19,13 +19,8 @@ DeviceRayBatch::DeviceRayBatch(const DeviceScene& scene, const std::vector<RaySe
 }
 
 void DeviceRayBatch::trace(const char* kernel, const Buffer& out) const {
-  SceneKernel k(scene_, "trace.cl", kernel);
-  const cl_int count = cl_int(count_);
-  k.set(sizeof(cl_mem), origins_.arg());
-  k.set(sizeof(cl_mem), dirs_.arg());
-  k.set(sizeof(cl_int), &count);
-  k.set(sizeof(cl_mem), out.arg());
-  k.run(count_);
+  SceneKernel(scene_, "trace.cl", kernel)
+      .run(RayTraceArgs{origins_.mem(), dirs_.mem(), cl_int(count_), out.mem()}, count_);
 }
 
 std::vector<RayHit> DeviceRayBatch::closest() const {

@@ -32,19 +32,9 @@ void run_inscatter_kernel(const DeviceScene& scene, const char* file, const char
   const cl_mem grad_mem = io ? io->gradient : grad_buf.mem();
   Buffer metric_buf(device, 2 * n * sizeof(cl_float4));
   SceneKernel k(scene, file, kernel, options, batch.light_volumes);
-  const cl_int has_dirs_arg = has_dirs ? 1 : 0, count = cl_int(n), samples = batch.samples;
-  const cl_uint seed = batch.seed;
-  k.set(sizeof(cl_mem), &points_mem);
-  k.set(sizeof(cl_mem), &dirs_mem);
-  k.set(sizeof(cl_int), &has_dirs_arg);
-  k.set(sizeof(cl_int), &count);
-  k.set(sizeof(cl_int), &samples);
-  k.set(sizeof(cl_uint), &seed);
-  k.set(sizeof(cl_mem), &value_mem);
-  k.set(sizeof(cl_mem), &grad_mem);
-  k.set(sizeof(cl_mem), metric_buf.arg());
-  for (const cl_int& e : extra) k.set(sizeof(cl_int), &e);
-  k.run(n);
+  k.run(InScatterArgs{points_mem, dirs_mem, has_dirs ? 1 : 0, cl_int(n), batch.samples, batch.seed, value_mem,
+                      grad_mem, metric_buf.mem(), extra},
+        n);
   if (io) return;  // the results stay on the device
   std::vector<cl_float4> v(nk), g(gradient ? 3 * nk : 0), m(metric ? 2 * n : 0);
   value_buf.read(device, v.data(), nk * sizeof(cl_float4));

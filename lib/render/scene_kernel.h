@@ -5,13 +5,16 @@
 #include <vector>
 #include "core/error.h"
 #include "device/device.h"
+#include "device/kernel.h"
+#include "render/kernel_args.h"
 #include "render/single_scatter.h"
 #include "scene/device_scene.h"
 
 namespace vrc {
 
 // A kernel whose first arguments are the scene (info and buffers, in the order of every vrc kernel:
-// info, triangles, BVH nodes, materials, media, lights, grids, light hierarchy: VRC_SCENE_PARAMS), then its own, set in order with set().
+// info, triangles, BVH nodes, materials, media, lights, grids, light hierarchy: VRC_SCENE_PARAMS),
+// then its own, given as its typed argument struct (render/kernel_args.h).
 class SceneKernel {
  public:
   // `options`: build options of the program (defines), "" for the plain build. light_volumes: the
@@ -22,53 +25,34 @@ class SceneKernel {
   // The same with the scene info the kernel reads given (the path tracer's: the pilot's smaller image).
   SceneKernel(const DeviceScene& scene, const char* file, const char* name, const vrc_scene_info& info,
               const std::string& options)
-      : device_(scene.device()) {
+      : info_(scene.device(), sizeof(vrc_scene_info), CL_MEM_READ_ONLY), kernel_(scene.device(), file, name, options) {
     vrc_scene_info launch = info;
     launch.light_sampler = scene.light_sampler();  // the renderer's light_sampler, set per render
-    info_ = Buffer(device_, sizeof(vrc_scene_info), CL_MEM_READ_ONLY);
-    info_.write(device_, &launch, sizeof(vrc_scene_info));
-    cl_int err = CL_SUCCESS;
-    kernel_ = clCreateKernel(device_.program(file, options), name, &err);
-    check_cl(err, name);
-    for (const Buffer* b : {static_cast<const Buffer*>(&info_), &scene.triangles_buf, &scene.bvh_buf,
-                            &scene.materials_buf, &scene.media_buf, &scene.lights_buf, &scene.grids_buf,
-                            &scene.light_nodes_buf})
-      set(sizeof(cl_mem), b->arg());
+    info_.write(scene.device(), &launch, sizeof(vrc_scene_info));
+    Kernel::Args a = kernel_.args();
+    a.buffer(info_);
+    for (const Buffer* b : {&scene.triangles_buf, &scene.bvh_buf, &scene.materials_buf, &scene.media_buf,
+                            &scene.lights_buf, &scene.grids_buf, &scene.light_nodes_buf})
+      a.buffer(*b);
   }
-  ~SceneKernel() { clReleaseKernel(kernel_); }
-  SceneKernel(const SceneKernel&) = delete;
-  SceneKernel& operator=(const SceneKernel&) = delete;
-  void set(size_t size, const void* value) {
-    check_cl(clSetKernelArg(kernel_, arg_++, size, value), "clSetKernelArg");
-    if (size == sizeof(cl_mem)) ++buffers_;  // at most the buffers (Device::wait's settled count)
-  }
-  // The index the next set() gives its argument, and a scalar argument set again between runs.
-  cl_uint next_argument() const { return arg_; }
-  void reset(cl_uint index, size_t size, const void* value) {
-    check_cl(clSetKernelArg(kernel_, index, size, value), "clSetKernelArg");
-  }
-  // One work item per point, in groups of Device::local_size (see choose_work_group_size), blocking.
-  // The settled count is the buffers set() counted: a count typed by hand went stale when the
-  // grids joined the scene's buffers (vrc_pt waited for 1 + 9 of its 10, spun out Device::wait's
-  // second and stopped waiting for the whole process).
-  void run(size_t n) {
-    size_t local = device_.local_size(kernel_), global = Device::global_size(n, local);
-    cl_event done = nullptr;
-    check_cl(clEnqueueNDRangeKernel(device_.queue(), kernel_, 1, nullptr, &global, &local, 0, nullptr, &done),
-             "clEnqueueNDRangeKernel");
-    device_.wait(done, "clEnqueueNDRangeKernel", 1 + buffers_);
+  // Sets the kernel's own arguments from `args` (a struct of render/kernel_args.h; set again for
+  // every launch, so a field may change between them) and runs one work item per point, blocking.
+  template <class KernelArgs>
+  void run(const KernelArgs& args, size_t n) {
+    Kernel::Args a = kernel_.args(kSceneArguments);
+    args.set(a);
+    kernel_.run(n);
   }
 
  private:
+  static constexpr cl_uint kSceneArguments = 8;
   static vrc_scene_info with_light_volumes(vrc_scene_info info, bool light_volumes) {
     info.use_light_volumes = light_volumes ? 1 : 0;
     return info;
   }
 
-  Device& device_;
-  cl_kernel kernel_ = nullptr;
   Buffer info_;
-  cl_uint arg_ = 0, buffers_ = 0;
+  Kernel kernel_;
 };
 
 // The build options of a spherical-harmonic projection (batch.sh_order > 0) whose caller reads no

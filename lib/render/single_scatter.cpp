@@ -23,17 +23,10 @@ void shrink_radii_at_boundaries(const DeviceScene& scene, const InScatterBatch& 
   Buffer radii_buf(device, n * sizeof(float));
   radii_buf.write(device, radii, n * sizeof(float));
   Buffer flags_buf(device, n * sizeof(cl_int));
-  SceneKernel k(scene, "ss.cl", "vrc_visibility_radius");
-  const cl_int count = cl_int(n), samples = batch.samples, h = halvings;
-  const cl_uint seed = batch.seed;
-  k.set(sizeof(cl_mem), points_buf.arg());
-  k.set(sizeof(cl_mem), radii_buf.arg());
-  k.set(sizeof(cl_mem), flags_buf.arg());
-  k.set(sizeof(cl_int), &count);
-  k.set(sizeof(cl_int), &samples);
-  k.set(sizeof(cl_uint), &seed);
-  k.set(sizeof(cl_int), &h);
-  k.run(n);
+  SceneKernel(scene, "ss.cl", "vrc_visibility_radius")
+      .run(VisibilityRadiusArgs{points_buf.mem(), radii_buf.mem(), flags_buf.mem(), cl_int(n), batch.samples,
+                                batch.seed, halvings},
+           n);
   radii_buf.read(device, radii, n * sizeof(float));
   if (near_surface) {
     std::vector<cl_int> flags(n);

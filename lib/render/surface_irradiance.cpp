@@ -24,16 +24,8 @@ void surface_irradiance_device(const DeviceScene& scene, const std::vector<Cache
   }
   Buffer points_buf = Buffer::upload(device, points), normals_buf = Buffer::upload(device, normals);
   Buffer value_buf(device, n * sizeof(cl_float4));
-  SceneKernel k(scene, "pt.cl", "vrc_surface_irradiance", "", light_volumes);
-  const cl_int count = cl_int(n), s = samples;
-  const cl_uint sd = seed;
-  k.set(sizeof(cl_mem), points_buf.arg());
-  k.set(sizeof(cl_mem), normals_buf.arg());
-  k.set(sizeof(cl_int), &count);
-  k.set(sizeof(cl_int), &s);
-  k.set(sizeof(cl_uint), &sd);
-  k.set(sizeof(cl_mem), value_buf.arg());
-  k.run(n);
+  SceneKernel(scene, "pt.cl", "vrc_surface_irradiance", "", light_volumes)
+      .run(SurfaceIrradianceArgs{points_buf.mem(), normals_buf.mem(), cl_int(n), samples, seed, value_buf.mem()}, n);
   std::vector<cl_float4> v(n);
   value_buf.read(device, v.data(), n * sizeof(cl_float4));
   for (size_t i = 0; i < n; ++i)

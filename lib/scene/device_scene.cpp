@@ -11,6 +11,7 @@
 #include "geometry/device_bvh.h"
 #include "geometry/host_ray.h"
 #include "scene/environment.h"
+#include "scene/host_medium.h"
 #include "scene/light_tree.h"
 #include "scene/light_volumes.h"
 #include "geometry/point_in_mesh.h"
@@ -252,24 +253,14 @@ void DeviceScene::add_grid(vrc_medium& d, const DensityGrid& g, const std::strin
     std::memcpy(grids.data() + at, data, bytes);
     return int(at);
   };
-  d.kind = VRC_MEDIUM_GRID;
-  d.grid = append(g.nanovdb.data(), g.nanovdb.size());
+  const int grid_at = append(g.nanovdb.data(), g.nanovdb.size());
   // The majorant level of least expected tracking cost for this medium's extinction.
   const float sigma_t_max = std::max({d.sigma_t.s[0], d.sigma_t.s[1], d.sigma_t.s[2]});
   const MajorantLevel& level = g.majorants[choose_majorant_level(g.majorants, sigma_t_max, g.min_voxel_world)];
-  d.majorants = append(level.max.data(), level.max.size() * sizeof(float));
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 4; ++c) d.to_index[r].s[c] = g.world_to_index[size_t(4 * r + c)];
-  d.block_origin = f4(vec3(float(level.origin[0]), float(level.origin[1]), float(level.origin[2])),
-                      1.0f / float(level.block));
-  for (int a = 0; a < 3; ++a) d.block_dims[a] = level.dims[size_t(a)];
+  describe_grid_medium(d, g, level, grid_at, append(level.max.data(), level.max.size() * sizeof(float)));
   const std::string warning =
       majorant_warning(level, sigma_t_max, g.min_voxel_world, g.max_value, label + " (" + g.label + ")");
   if (!warning.empty()) warnings.push_back(warning);
-  d.block_dims[3] = 0;
-  d.background = g.background;
-  d.step = 0.5f * g.min_voxel_world;
-  d.density_max = g.max_value;
 }
 
 void DeviceScene::build_media() {

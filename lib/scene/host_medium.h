@@ -12,10 +12,15 @@ namespace vrc {
 
 class DeviceScene;
 struct DensityGrid;
+struct MajorantLevel;
+struct Medium;
 
 class HostMedium {
  public:
   HostMedium(const DeviceScene& scene, int medium);
+  // The same from the medium's device description and the scene's medium it was made from (during
+  // the commit, before the DeviceScene exists: the light volumes).
+  HostMedium(const vrc_medium& device, const Medium& medium);
 
   const vrc_medium& coefficients() const { return m_; }  // sigma_t, sigma_s per unit density; g
   // The density grid of a heterogeneous medium; null for a homogeneous one.
@@ -39,5 +44,11 @@ class HostMedium {
 
 // How many of the scene's media are heterogeneous (density grids).
 int heterogeneous_media(const DeviceScene& scene);
+
+// Makes d, the device description of a medium (its coefficients set), the grid medium of g tracked
+// against majorant level `level`: the NanoVDB grid at byte grid_at and the level's block maxima at
+// majorants_at of the scene's grid buffer (device/grid.h reads them).
+void describe_grid_medium(vrc_medium& d, const DensityGrid& g, const MajorantLevel& level, int grid_at,
+                          int majorants_at);
 
 }  // namespace vrc

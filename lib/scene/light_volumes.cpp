@@ -7,6 +7,7 @@
 #include <limits>
 #include "core/error.h"
 #include "scene/density_grid.h"
+#include "scene/host_medium.h"
 
 namespace vrc {
 namespace {
@@ -41,9 +42,10 @@ void append_light_volumes(const Scene& scene, const std::vector<vrc_medium>& med
   info.use_light_volumes = 0;
   const size_t M = media.size(), L = lights.size();
   auto faced = [](const vrc_light& l) { return l.type != VRC_LIGHT_AREA && l.type != VRC_LIGHT_CONSTANT; };
+  auto grid_of = [&](size_t m) { return HostMedium(media[m], scene.media[m]).grid(); };
   bool any = false;
   for (size_t m = 0; m < M; ++m)
-    for (size_t l = 0; l < L; ++l) any |= media[m].kind == VRC_MEDIUM_GRID && faced(lights[l]);
+    for (size_t l = 0; l < L; ++l) any |= grid_of(m) && faced(lights[l]);
   if (!any) return;
   auto align = [&](size_t bytes) {
     const size_t at = (grids.size() + 31) / 32 * 32;
@@ -62,8 +64,9 @@ void append_light_volumes(const Scene& scene, const std::vector<vrc_medium>& med
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return lights[a].pmf > lights[b].pmf; });
   if (order.size() > size_t(kMaxLightVolumeLights)) order.resize(size_t(kMaxLightVolumeLights));
   for (size_t m = 0; m < M; ++m) {
-    if (media[m].kind != VRC_MEDIUM_GRID) continue;
-    const DensityGrid& g = *scene.media[m].density;
+    const DensityGrid* grid = grid_of(m);
+    if (!grid) continue;
+    const DensityGrid& g = *grid;
     const vec3 lo = boundary_lo[m], hi = boundary_hi[m], extent = hi - lo;
     int dims[3];
     vec3 inv_cell;
