@@ -56,15 +56,16 @@ MarchPoint march_point(const vec3& o, const vec3& d, float s, const vec3& weight
   return mp;
 }
 
-// The march points of a grid medium's interval [0, t], as march_ray does for a homogeneous one but
-// stratified in the optical depth sigma D(s) of the smallest extinction channel sigma (D: the
-// medium's density_integral, scene/host_medium.h).
+// The march points of a medium's interval [0, t] (march_ray's stratification), stratified in the
+// optical depth sigma D(s) of the smallest extinction channel sigma, D the medium's density
+// integral (scene/host_medium.h: tabulated in a grid, the one exact step {0, t} in a homogeneous
+// medium, where the inversion below is the closed form s = -ln(1 - u share) / sigma).
 // A point at D(s) = target has pdf sigma rho(s) e^(-sigma D) / share, so its weight
 // Tr sigma_s / pdf = e^(-k D) k_s rho share / (sigma rho e^(-sigma D)) needs no division by the
 // density rho: scale * tr * k_s * share * e^(-(k - sigma) D) / (sigma n). Updates tr.
-void march_grid_segment(const HostMedium& m, const vec3& o, const vec3& d, float t, float travelled, int medium,
-                        vrc_rng& rng, const vec3& scale, uint32_t pixel, int points_per_ray, vec3& tr,
-                        std::vector<MarchPoint>& out) {
+void march_segment(const HostMedium& m, const vec3& o, const vec3& d, float t, float travelled, int medium,
+                   vrc_rng& rng, const vec3& scale, uint32_t pixel, int points_per_ray, vec3& tr,
+                   std::vector<MarchPoint>& out) {
   const std::vector<float> D = m.density_integral(o, d, t);
   const float h = t / float(D.size() - 1), total = D.back();
   const vec3 k = m.sigma_t(), ks = m.sigma_s();
@@ -94,32 +95,6 @@ void march_grid_segment(const HostMedium& m, const vec3& o, const vec3& d, float
   tr = tr * exp_neg(k * total);
 }
 
-// The march points of a homogeneous medium's interval [0, t] (march_ray's stratification, the
-// optical depth sigma t inverted in closed form). Updates tr.
-void march_homogeneous_segment(const HostMedium& m, const vec3& o, const vec3& d, float t, float travelled, int medium,
-                               vrc_rng& rng, const vec3& scale, uint32_t pixel, int points_per_ray, vec3& tr,
-                               std::vector<MarchPoint>& out) {
-  const vec3 sigma_t = m.sigma_t(), sigma_s = m.sigma_s();
-  const float sigma = std::min(sigma_t.x, std::min(sigma_t.y, sigma_t.z));
-  if (max_component(sigma_s) > 0.0f) {
-    const auto [tau, share, n] = strata(sigma, max_component(sigma_t), t, points_per_ray, tr);
-    for (int k = 0; k < n; ++k) {
-      const float u = (float(k) + vrc_rng_float(&rng)) / float(n);
-      float tk, inv_pdf;  // distance and 1 / pdf(distance)
-      if (tau > 1e-4f) {
-        tk = std::min(-std::log1p(-u * share) / sigma, t);
-        inv_pdf = share / (sigma * std::exp(-sigma * tk));
-      } else {
-        tk = u * t;
-        inv_pdf = t;
-      }
-      out.push_back(march_point(o, d, tk, scale * tr * exp_neg(sigma_t * tk) * sigma_s * (inv_pdf / float(n)), travelled,
-                                medium, pixel));
-    }
-  }
-  tr = tr * exp_neg(sigma_t * t);
-}
-
 // One medium interval [0, t] of a marched ray: march points where the split owns it, else only its
 // transmittance (e^(-sigma_t D(t)), D = t in a homogeneous medium). Updates tr.
 void march_interval(const HostMedium& m, bool marched, const vec3& o, const vec3& d, float t, float travelled,
@@ -127,10 +102,8 @@ void march_interval(const HostMedium& m, bool marched, const vec3& o, const vec3
                     std::vector<MarchPoint>& out) {
   if (!marched)
     tr = tr * exp_neg(m.sigma_t() * m.density_integral(o, d, t).back());
-  else if (m.homogeneous())
-    march_homogeneous_segment(m, o, d, t, travelled, medium, rng, scale, pixel, points_per_ray, tr, out);
   else
-    march_grid_segment(m, o, d, t, travelled, medium, rng, scale, pixel, points_per_ray, tr, out);
+    march_segment(m, o, d, t, travelled, medium, rng, scale, pixel, points_per_ray, tr, out);
 }
 
 // Follows o + t d through the medium boundaries it crosses, starting in `medium`, and places march
