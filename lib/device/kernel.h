@@ -32,6 +32,7 @@ class Kernel {
                     "kernel values are int, uint or float (OpenCL C)");
       return set(sizeof(T), &v, false);
     }
+    cl_uint next() const { return index_; }  // the index the next argument gets
 
    private:
     friend class Kernel;

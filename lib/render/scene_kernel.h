@@ -34,18 +34,18 @@ class SceneKernel {
     for (const Buffer* b : {&scene.triangles_buf, &scene.bvh_buf, &scene.materials_buf, &scene.media_buf,
                             &scene.lights_buf, &scene.grids_buf, &scene.light_nodes_buf})
       a.buffer(*b);
+    own_first_ = a.next();
   }
   // Sets the kernel's own arguments from `args` (a struct of render/kernel_args.h; set again for
   // every launch, so a field may change between them) and runs one work item per point, blocking.
   template <class KernelArgs>
   void run(const KernelArgs& args, size_t n) {
-    Kernel::Args a = kernel_.args(kSceneArguments);
+    Kernel::Args a = kernel_.args(own_first_);
     args.set(a);
     kernel_.run(n);
   }
 
  private:
-  static constexpr cl_uint kSceneArguments = 8;
   static vrc_scene_info with_light_volumes(vrc_scene_info info, bool light_volumes) {
     info.use_light_volumes = light_volumes ? 1 : 0;
     return info;
@@ -53,6 +53,7 @@ class SceneKernel {
 
   Buffer info_;
   Kernel kernel_;
+  cl_uint own_first_ = 0;  // the kernel's own arguments follow the scene's
 };
 
 // The build options of a spherical-harmonic projection (batch.sh_order > 0) whose caller reads no
