@@ -201,6 +201,7 @@ TEST(KernelLaunch, PathTracerWaitsSettleOnTheBuffersItTouched) {
   RenderStats stats;
   pt.trace(*scene, p, nullptr, rgb, stats);
   ASSERT_EQ(rgb.size(), size_t(3 * 4 * 4));
-  EXPECT_FALSE(device_waits_gave_up());
-  EXPECT_LT(stats.time_s, 0.9) << "a launch spun out the wait's deadline";
+  // A launch that spun out the wait's one-second deadline sets the flag; the render's time is no
+  // check of it on a loaded machine (it failed at 1.56 s under a load of 15 with no spin).
+  EXPECT_FALSE(device_waits_gave_up()) << "a launch spun out the wait's deadline";
 }

@@ -338,9 +338,14 @@ TEST(LightTree, InfiniteLightsAreChosenByPowerAndTheTreeGetsTheRest) {
       double sum_finite = 0;
       for (size_t l = 0; l < L; ++l) {
         const vrc_light& light = scene->lights[l];
-        if (light.type == VRC_LIGHT_DIRECTIONAL) EXPECT_FLOAT_EQ(c.pmfs[i * L + l], light.pmf) << "query " << i;
-        else sum_finite += c.pmfs[i * L + l];
-        if (finite == 1) EXPECT_NEAR(c.pmfs[i * L + l], light.pmf, 1e-6) << "query " << i << " light " << l;
+        if (light.type == VRC_LIGHT_DIRECTIONAL) {
+          EXPECT_FLOAT_EQ(c.pmfs[i * L + l], light.pmf) << "query " << i;
+        } else {
+          sum_finite += c.pmfs[i * L + l];
+        }
+        if (finite == 1) {
+          EXPECT_NEAR(c.pmfs[i * L + l], light.pmf, 1e-6) << "query " << i << " light " << l;
+        }
         EXPECT_NEAR(c.pmfs[i * L + l],
                     light_tree_pmf(scene->light_nodes, infinite, scene->lights, q[i], int(l)), 2e-4 * c.pmfs[i * L + l] + 1e-7);
       }
@@ -377,7 +382,9 @@ TEST(LightTree, OneRectangularAreaLightIsChosenByPower) {
       for (size_t l = 0; l < L; ++l) {
         const double host = light_tree_pmf(scene->light_nodes, infinite, scene->lights, q[i], int(l));
         EXPECT_NEAR(ch.pmfs[i * L + l], host, 2e-4 * host + 1e-7) << "case " << c << " query " << i;
-        if (c == 0) EXPECT_EQ(ch.pmfs[i * L + l], scene->lights[l].pmf);
+        if (c == 0) {
+          EXPECT_EQ(ch.pmfs[i * L + l], scene->lights[l].pmf);
+        }
       }
   }
 }
