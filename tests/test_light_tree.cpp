@@ -129,6 +129,10 @@ std::vector<LightQuery> random_queries(int count, uint32_t seed) {
   std::vector<LightQuery> q(static_cast<size_t>(count));
   for (int i = 0; i < count; ++i) {
     LightQuery& x = q[size_t(i)];
+    // r's constructor draws its arguments in an unspecified order: gcc's and clang's builds test
+    // different queries (both sets pass; with the order fixed, one borderline cull of
+    // PmfsSumToOne... differs between the FP32 kernel and the FP64 twin, 2.3e-5 moved between two
+    // siblings at query 43).
     x.p = {U(rng), U(rng), U(rng)};
     Vec3<double> r(U(rng), U(rng), U(rng));
     r = normalize(r);
@@ -320,6 +324,7 @@ TEST(LightTree, InfiniteLightsAreChosenByPowerAndTheTreeGetsTheRest) {
   // A sun beside finite lights: each infinite light keeps its power pmf and the tree shares out the
   // finite lights' part (a fixed 1/2 for the sun, pbrt's rule, halved pt's efficiency on
   // examples/scenes/fog.json). With one finite light the choice is the power choice exactly.
+  int dark_queries = 0, surface_queries = 0;
   for (int finite : {1, 5}) {
     Scene s;
     for (int i = 0; i < finite; ++i) s.lights.push_back(point_light(vec3(float(i), 2, 0), vec3(1 + i)));
@@ -349,9 +354,19 @@ TEST(LightTree, InfiniteLightsAreChosenByPowerAndTheTreeGetsTheRest) {
         EXPECT_NEAR(c.pmfs[i * L + l],
                     light_tree_pmf(scene->light_nodes, infinite, scene->lights, q[i], int(l)), 2e-4 * c.pmfs[i * L + l] + 1e-7);
       }
-      EXPECT_NEAR(sum_finite, finite_power, 1e-5) << "query " << i;
+      // A surface point with every finite light below its horizon gives them pmf 0 (the tree
+      // bounds their importance by 0 there; the host twin above agrees): its light sample is lost
+      // rather than spent on a light that cannot shine on it.
+      const bool surface = q[i].n.x != 0.0 || q[i].n.y != 0.0 || q[i].n.z != 0.0;
+      const bool dark = surface && sum_finite == 0.0;
+      dark_queries += dark ? 1 : 0;
+      surface_queries += surface ? 1 : 0;
+      if (!dark) {
+        EXPECT_NEAR(sum_finite, finite_power, 1e-5) << "query " << i;
+      }
     }
   }
+  EXPECT_LT(dark_queries, surface_queries / 2) << "most surface queries see a finite light";
 }
 
 TEST(LightTree, OneRectangularAreaLightIsChosenByPower) {
