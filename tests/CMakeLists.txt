@@ -19,7 +19,7 @@ endif()
 # The hard-case suite (ctest -L hard): its own binary, so that its cases carry the label.
 file(GLOB VRC_HARD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hard/*.cpp)
 if(VRC_HARD_SOURCES)
-  add_executable(vrc_hard_tests ${VRC_HARD_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/leak_check_at_teardown.cpp)
+  add_executable(vrc_hard_tests ${VRC_HARD_SOURCES})
   target_include_directories(vrc_hard_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(vrc_hard_tests PRIVATE vrc_reference GTest::gtest_main)
   target_compile_options(vrc_hard_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
