@@ -670,7 +670,8 @@ int render(const Args& args, ProgressBar& progress) {
 
   int width = 0, height = 0, spp = 0;
   check(vrcGetFramebufferSize(h.renderer, &width, &height), h.device, "querying the image size");
-  check(vrcGetRenderer1i(h.renderer, "spp", &spp), h.device, "querying spp");
+  // "auto" has no spp of its own: the integrator it ran says in the stats (read below).
+  if (args.integrator != "auto") check(vrcGetRenderer1i(h.renderer, "spp", &spp), h.device, "querying spp");
   std::vector<float> rgb(size_t(3) * size_t(width) * size_t(height));
   check(vrcGetFramebuffer(h.renderer, rgb.data(), rgb.size()), h.device, "reading the image");
   check(vrcWriteImage(output.c_str(), rgb.data(), width, height), h.device, "writing the image");
@@ -705,6 +706,7 @@ int render(const Args& args, ProgressBar& progress) {
   stats.emplace("width", width);
   stats.emplace("height", height);
   stats.emplace("spp", spp);
+  if (stats["spp"].is_number()) spp = stats["spp"].get<int>();
   stats.emplace("time_s", wall_s);
   stats.emplace("device", device_name);
   stats["output"] = output;
@@ -782,7 +784,7 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", args.output, "output image (.exr); a PNG with the same name is written too");
   app.add_option("--frames", args.frames,
                  "an animated scene's frames to render, F or F:L (default: all); each to OUT_%04d.exr or OUT's own %d");
-  app.add_option("--integrator", args.integrator, "integrator: pt, rc or pm")->capture_default_str();
+  app.add_option("--integrator", args.integrator, "integrator: pt, rc, pm or auto (needs --target-error or --time-limit)")->capture_default_str();
   auto* spp = app.add_option("--spp", args.spp, "samples per pixel (>= 1)");
   auto* seed = app.add_option("--seed", args.seed, "random seed");
   app.add_option("--device", args.device, "OpenCL device: default, cpu, gpu or P:D (see --list-devices)");

@@ -23,6 +23,8 @@ const std::vector<IntegratorEntry>& integrators() {
       {"rc", &rc_option_table(), &make<RadianceCacheIntegrator>, &rc_memory, "fewer pixels, samples or march points", true, "", ""},
       {"pm", &pm_option_table(), &make<PhotonMapIntegrator>, &pm_memory, "fewer pixels or samples", false, "by integrator pm",
        "not planned for this integrator"},
+      {"auto", &auto_option_table(), nullptr, nullptr, "fewer pixels or a larger target error", false,
+       "by the integrator auto runs", "planned by the integrator auto runs"},
   };
   return entries;
 }

@@ -16,6 +16,7 @@ class Device;
 struct IntegratorEntry {
   const char* name;                         // "pt", "rc", "pm": the renderer's integrator
   const std::vector<OptionSpec>* options;   // its option table (render/options.h)
+  // Null for "auto", which renders with another integrator of the registry (render/auto_choice.h).
   std::unique_ptr<Integrator> (*create)(Device& device);
   // What it needs besides the path tracer's launch that every integrator runs (render/memory_budget.h).
   void (*memory)(double pixels, const OptionMap& options, MemoryEstimate& e);

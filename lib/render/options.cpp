@@ -29,6 +29,10 @@ const std::vector<OptionSpec>& pm_option_table() {
   static const std::vector<OptionSpec> table = {VRC_PM_OPTIONS(VRC_OPTION_SPEC)};
   return table;
 }
+const std::vector<OptionSpec>& auto_option_table() {
+  static const std::vector<OptionSpec> table = {VRC_AUTO_OPTIONS(VRC_OPTION_SPEC)};
+  return table;
+}
 #undef VRC_OPTION_SPEC
 
 #define VRC_OPTION_READ(type, name, def, lo, hi, doc) read(options, #name, o.name);
@@ -45,6 +49,11 @@ RcOptions RcOptions::from(const OptionMap& options) {
 PmOptions PmOptions::from(const OptionMap& options) {
   PmOptions o;
   VRC_PM_OPTIONS(VRC_OPTION_READ)
+  return o;
+}
+AutoOptions AutoOptions::from(const OptionMap& options) {
+  AutoOptions o;
+  VRC_AUTO_OPTIONS(VRC_OPTION_READ)
   return o;
 }
 #undef VRC_OPTION_READ

@@ -97,6 +97,17 @@ struct OptionSpec {
   X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power") \
   VRC_PROGRESSIVE_OPTIONS(X)
 
+// "auto" (render/auto_choice.cpp): no integrator of its own; it predicts pt's time to the target from
+// pt's first passes and lets rc race for a share of it (docs/accuracy.md, "Choosing the integrator").
+// The options it hands on to the integrator it runs are those both share.
+#define VRC_AUTO_OPTIONS(X)                                                                                      \
+  VRC_SEED_OPTION(X, "choice and image bits on the same device, unless the race is close to its budget")       \
+  X(Int, planner, 1, 0, 1, "the effects planner (docs/plan.md) of the integrator it runs; 0: none")              \
+  X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power") \
+  X(Float, plan_tolerance, 0.01, 1e-6, 1, "share of the image below which the planner skips an effect")          \
+  X(Float, race_share, 0.3, 0.01, 1, "share of pt's predicted time rc may take to reach the target before pt renders") \
+  VRC_PROGRESSIVE_OPTIONS(X)
+
 // The typed struct of an integrator: one field per option, of the option's type (float options are
 // kept as the double the renderer holds), initialised to the table's default.
 #define VRC_OPTION_CTYPE_Int int
@@ -115,6 +126,10 @@ struct PmOptions {
   VRC_PM_OPTIONS(VRC_OPTION_FIELD)
   static PmOptions from(const OptionMap& options);
 };
+struct AutoOptions {
+  VRC_AUTO_OPTIONS(VRC_OPTION_FIELD)
+  static AutoOptions from(const OptionMap& options);
+};
 
 // Options of rc set instead of the renderer's (the planner's decisions, plan/plan.h): one optional
 // field per option of rc's table, of its type; unset fields leave the renderer's value.
@@ -131,6 +146,7 @@ struct RcOverride {
 const std::vector<OptionSpec>& pt_option_table();
 const std::vector<OptionSpec>& rc_option_table();
 const std::vector<OptionSpec>& pm_option_table();
+const std::vector<OptionSpec>& auto_option_table();
 // The integrators of the registry, in the order vrc-render lists them (render/integrators.cpp).
 const std::vector<std::string>& integrator_names();
 // The option table of an integrator; null for a name that is not one (render/integrators.cpp).

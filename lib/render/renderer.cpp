@@ -22,7 +22,7 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
   // The integrator from the registry (render/integrators.h); its options, their types, defaults and
   // ranges from its table (render/options.h).
   const IntegratorEntry& entry = integrator_entry(integrator);
-  integrator_ = entry.create(*device_);
+  if (entry.create) integrator_ = entry.create(*device_);  // "auto" has none: render_auto
   plans_components_ = entry.plans_components;
   for (const OptionSpec& s : *entry.options) options_[s.name] = {&s, s.default_value};
 }
@@ -117,6 +117,7 @@ const PlannedScene& Renderer::planned(const OptionMap& values) {
 
 const Plan& Renderer::plan() {
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
+  if (!integrator_) return plan_auto();
   return planned(values()).plan;
 }
 
@@ -199,6 +200,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
 void Renderer::render() {
   const auto start = std::chrono::steady_clock::now();  // the time limit counts the planner's time too
   require(scene_ != nullptr, "no scene set on the renderer (vrcSetRendererScene)", VRC_ERROR_INVALID_OPERATION);
+  if (!integrator_) return render_auto(start);
   const OptionMap values = this->values();
   check_option_pairs(integrator_name_, values);
   const PlannedScene& planned_scene = planned(values);

@@ -112,6 +112,17 @@ class Renderer {
   void render_passes(const PlannedScene& planned_scene, const OptionMap& run,
                      std::chrono::steady_clock::time_point start, std::vector<float>& rgb, RenderStats& stats,
                      nlohmann::json& progressive);
+
+  // "auto" (no integrator of its own; render/auto_choice.{h,cpp}): the renderers of the integrators
+  // it runs, made at first use with the options both share; the one whose image the last render kept.
+  std::map<std::string, std::unique_ptr<Renderer>> candidates_;
+  std::string chosen_;
+  Plan auto_plan_;  // the chosen renderer's plan after the integrator row
+  Renderer& candidate(const std::string& name);
+  void render_auto(std::chrono::steady_clock::time_point start);
+  const Plan& plan_auto();
+  // The chosen renderer's image, images and stats as this renderer's, with `choice` in the stats.
+  void keep_chosen(const std::string& name, const nlohmann::json& choice, double elapsed_s);
 };
 
 }  // namespace vrc

@@ -1,0 +1,191 @@
+#include "render/auto_choice.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include "core/error.h"
+#include "render/renderer.h"
+
+namespace vrc {
+
+double PtForecast::seconds_to(double target) const {
+  if (!(target > 0) || relmse_one_spp <= 0) return 0.0;
+  const double spp_needed = relmse_one_spp / target;  // relMSE(W spp) = relMSE(1 spp) / W
+  return std::max(0.0, spp_needed - spp_done) * seconds_per_spp;
+}
+
+double PtForecast::relmse_after(double seconds) const {
+  const double spp = spp_done + std::max(0.0, seconds) / std::max(seconds_per_spp, 1e-12);
+  return spp > 0 ? relmse_one_spp / spp : relmse_one_spp;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+bool cancelled(const Error& e) { return e.code == VRC_ERROR_CANCELLED; }
+
+}  // namespace
+
+Renderer& Renderer::candidate(const std::string& name) {
+  std::unique_ptr<Renderer>& r = candidates_[name];
+  if (!r) {
+    r = std::make_unique<Renderer>(device_, name);
+    // The options auto and the integrator share, at auto's values; the rest at the integrator's defaults.
+    for (const auto& [option, o] : options_)
+      if (r->options_.count(option)) r->options_[option].value = o.value;
+  }
+  for (const auto& [option, o] : options_)
+    if (r->options_.count(option)) r->options_[option].value = o.value;
+  r->forces_ = forces_;  // lights only: auto plans no components of its own
+  if (r->scene_ != scene_) r->set_scene(scene_);
+  return *r;
+}
+
+const Plan& Renderer::plan_auto() {
+  // Before a render auto has chosen nothing: the plan is rc's (pt's has only its lights), with the
+  // integrator row saying the choice comes at the render.
+  const std::string name = chosen_.empty() ? "rc" : chosen_;
+  Plan plan = candidate(name).plan();
+  Effect row;
+  row.name = "integrator";
+  row.method = chosen_.empty() ? "chosen at the render" : chosen_;
+  row.estimate = NAN;
+  row.reason = chosen_.empty()
+                   ? "pt's first passes predict its time to the target; rc races for a share of it (docs/accuracy.md)"
+                   : "the last render's choice (its stats' auto block says why)";
+  plan.effects.insert(plan.effects.begin(), row);
+  auto_plan_ = std::move(plan);
+  return auto_plan_;
+}
+
+void Renderer::keep_chosen(const std::string& name, const nlohmann::json& choice, double elapsed_s) {
+  Renderer& r = *candidates_.at(name);
+  chosen_ = name;
+  rgb_ = r.rgb_;
+  width_ = r.width_;
+  height_ = r.height_;
+  images_ = r.images_;
+  nlohmann::json j = nlohmann::json::parse(r.stats_json_);
+  j["integrator"] = integrator_name_;
+  j["auto"] = choice;
+  j["auto"]["chose"] = name;
+  // auto's time is all of it: pt's forecast passes, a lost race and the chosen render.
+  j["elapsed_s"] = elapsed_s;
+  j["time_s"] = elapsed_s;
+  stats_json_ = j.dump();
+}
+
+void Renderer::render_auto(Clock::time_point start) {
+  const AutoOptions o = AutoOptions::from(values());
+  require(o.target_error > 0 || o.time_limit > 0,
+          "integrator 'auto' chooses by the time to a target: set target_error or time_limit (docs/accuracy.md)",
+          VRC_ERROR_INVALID_OPERATION);
+  const RaceRule rule{o.race_share};
+  auto elapsed = [&start] { return seconds_since(start); };
+  auto left = [&] { return o.time_limit > 0 ? o.time_limit - elapsed() : INFINITY; };
+  ProgressFn progress;
+  double shown = 0;
+  if (progress_)
+    progress = [&](double p) {
+      shown = std::max(shown, p);  // a lost race's progress is not taken back
+      return progress_(shown);
+    };
+
+  // pt in passes of 1 spp at first: after two, its forecast (pass 1 alone gives the time a sample
+  // costs, without the planner's), and the choice.
+  Renderer& pt = candidate("pt");
+  pt.set_int("spp", 1);
+  pt.set_float("target_error", float(o.target_error));
+  pt.set_float("time_limit", float(std::isfinite(left()) ? std::max(left(), 1e-3) : 0.0));
+  pt.set_progress(progress);
+  PtForecast forecast;
+  nlohmann::json choice;
+  std::string decision;
+  double pass0_end = 0, pt_seconds = 0;
+  pt.set_pass_function([&](int pass, double estimate, const std::vector<float>& rgb, int w, int h) {
+    if (!decision.empty() || estimate < 0) {
+      if (pass == 0) pass0_end = elapsed();
+      return !pass_fn_ || pass_fn_(pass, estimate, rgb, w, h);
+    }
+    forecast.spp_done = 2;
+    forecast.relmse_one_spp = estimate * forecast.spp_done;
+    forecast.seconds_per_spp = elapsed() - pass0_end;
+    // pt's time to the target, or with a time limit alone the time left (rc must beat the error pt
+    // would end at).
+    pt_seconds = o.target_error > 0 ? forecast.seconds_to(o.target_error) : left();
+    pt_seconds = std::min(pt_seconds, left());
+    choice["pt_forecast"] = {{"relmse_one_spp", forecast.relmse_one_spp},
+                             {"seconds_per_spp", forecast.seconds_per_spp},
+                             {"seconds_to_go", pt_seconds},
+                             {"relmse_at_end", forecast.relmse_after(pt_seconds)}};
+    decision = rule.worth_racing(pt_seconds) ? "race" : "pt";
+    if (decision == "pt") return !pass_fn_ || pass_fn_(pass, estimate, rgb, w, h);
+    return false;  // stops pt: rc races
+  });
+  try {
+    pt.render();
+  } catch (const Error& e) {
+    if (!cancelled(e) || decision != "race") throw;
+  }
+  if (decision != "race") {
+    choice["reason"] = decision == "pt" ? "pt's predicted time leaves rc less than its least render"
+                                        : "pt's passes ended before its forecast";
+    keep_chosen("pt", choice, elapsed());
+    return;
+  }
+
+  // rc races: it must reach the target (with a time limit alone: pt's predicted error at the
+  // limit, and then it renders on to the limit) within the budget, or it is stopped and pt renders.
+  const double budget = rule.budget(pt_seconds), race_start = elapsed();
+  const double rc_target = o.target_error > 0 ? o.target_error : forecast.relmse_after(pt_seconds);
+  Renderer& rc = candidate("rc");
+  rc.set_float("target_error", float(o.target_error));
+  rc.set_float("time_limit", float(o.time_limit > 0 ? std::max(left(), 1e-3) : 0.0));
+  bool proven = false, over_budget = false;
+  double rc_progress = 0;
+  // Past its budget rc may go on while its progress is past half and says it ends well before pt,
+  // started now, would (rc's progress counts paths, and its records' count is a guess until their
+  // waves end: RcProgress; it ran 2x fast on tests/scenes/fog_point.json at 128 px).
+  auto out_of_budget = [&] {
+    const double t = elapsed() - race_start;
+    const double rc_to_go = t * (1.0 / std::max(rc_progress, 1e-3) - 1.0);
+    const bool nearly_done = rc_progress >= 0.5 && rc_to_go < 0.5 * pt_seconds;
+    over_budget = !proven && t > budget && !(nearly_done && t < pt_seconds);
+    return over_budget;
+  };
+  rc.set_progress([&](double p) {
+    rc_progress = std::max(rc_progress, p);
+    return !out_of_budget() && (!progress || progress(p));
+  });
+  rc.set_pass_function([&](int pass, double estimate, const std::vector<float>& rgb, int w, int h) {
+    proven = proven || (estimate >= 0 && estimate <= rc_target);
+    return !out_of_budget() && (!pass_fn_ || pass_fn_(pass, estimate, rgb, w, h));
+  });
+  choice["race"] = {{"budget_s", budget}, {"target", rc_target}};
+  try {
+    rc.render();
+    choice["race"]["seconds"] = elapsed() - race_start;
+    choice["race"]["stop_reason"] = nlohmann::json::parse(rc.stats_json_).value("stop_reason", "");
+    if (proven) {
+      choice["reason"] = "rc reached the target within its share of pt's predicted time";
+      keep_chosen("rc", choice, elapsed());
+      return;
+    }
+  } catch (const Error& e) {
+    if (!cancelled(e) || !over_budget) throw;
+    choice["race"]["seconds"] = elapsed() - race_start;
+    choice["race"]["stop_reason"] = "over_budget";
+  }
+  // rc lost: pt from the start (its forecast passes were stopped), in what is left of the limit.
+  pt.set_pass_function(pass_fn_);
+  pt.set_float("time_limit", float(o.time_limit > 0 ? std::max(left(), 1e-3) : 0.0));
+  pt.render();
+  choice["reason"] = "rc did not reach the target within its share of pt's predicted time";
+  keep_chosen("pt", choice, elapsed());
+}
+
+}  // namespace vrc
