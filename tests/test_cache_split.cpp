@@ -149,7 +149,11 @@ TEST(Integrators, RegistryHoldsEveryIntegratorAndItsTable) {
     EXPECT_EQ(integrator_names()[i], e.name);
     EXPECT_EQ(option_table(e.name), e.options);
     EXPECT_EQ(&integrator_entry(e.name), &e);
-    EXPECT_NE(e.create(*shared_device()), nullptr) << e.name;
+    // "auto" has no integrator of its own: it renders with the others (render/auto_choice.h).
+    if (std::string(e.name) == "auto")
+      EXPECT_EQ(e.create, nullptr);
+    else
+      EXPECT_NE(e.create(*shared_device()), nullptr) << e.name;
     EXPECT_NE(std::strstr(e.fewer, "fewer pixels"), nullptr) << e.name;
   }
   EXPECT_TRUE(integrator_entry("rc").plans_components);
@@ -161,7 +165,7 @@ TEST(Integrators, RegistryHoldsEveryIntegratorAndItsTable) {
     FAIL() << "an unknown integrator must be refused";
   } catch (const Error& e) {
     EXPECT_EQ(e.code, VRC_ERROR_INVALID_ARGUMENT);
-    EXPECT_NE(std::string(e.what()).find("'vpt' (available: pt, rc, pm)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'vpt' (available: pt, rc, pm, auto)"), std::string::npos) << e.what();
   }
 }
 

@@ -1,0 +1,112 @@
+// Integrator "auto" (render/auto_choice.h): pt's forecast from its first passes, the race rule, and
+// renders that keep what they promise whichever integrator the choice falls to.
+#include <gtest/gtest.h>
+
+#include <vrc.h>
+
+#include <cmath>
+#include <string>
+#include <nlohmann/json.hpp>
+#include "core/error.h"
+#include "reference/image_metrics.h"
+#include "render/auto_choice.h"
+#include "render/renderer.h"
+#include "render_image.h"
+#include "scene/device_scene.h"
+#include "scene/scene.h"
+
+namespace vrc {
+namespace {
+
+using test::Image;
+
+std::shared_ptr<DeviceScene> fog_point(int size) {
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json");
+  s.camera.width = s.camera.height = size;
+  return std::make_shared<DeviceScene>(test::shared_device(), s);
+}
+
+TEST(AutoChoice, PtForecastScalesAsOneOverTheSamples) {
+  PtForecast f;
+  f.relmse_one_spp = 0.2;  // two passes of 1 spp measured 0.1
+  f.seconds_per_spp = 0.01;
+  f.spp_done = 2;
+  // 1e-3 needs 200 spp, 198 more.
+  EXPECT_NEAR(f.seconds_to(1e-3), 1.98, 1e-12);
+  EXPECT_EQ(f.seconds_to(0.5), 0.0);  // already there
+  EXPECT_EQ(f.seconds_to(0.0), 0.0);  // no target
+  EXPECT_NEAR(f.relmse_after(1.98), 1e-3, 1e-12);
+  EXPECT_NEAR(f.relmse_after(0.0), 0.1, 1e-12);
+  EXPECT_NEAR(f.relmse_after(f.seconds_to(3e-3)), 3e-3, 1e-12);  // the two are inverses
+}
+
+TEST(AutoChoice, RcRacesOnlyForABudgetItCouldWin) {
+  const RaceRule rule{0.3};
+  EXPECT_DOUBLE_EQ(rule.budget(10.0), 3.0);
+  EXPECT_TRUE(rule.worth_racing(10.0));
+  EXPECT_FALSE(rule.worth_racing(0.9 * RaceRule::kLeastRcSeconds / 0.3));
+  EXPECT_TRUE(rule.worth_racing(1.01 * RaceRule::kLeastRcSeconds / 0.3));
+}
+
+TEST(AutoChoice, WithoutATargetOrALimitItRefusesAndChangesNothing) {
+  Renderer r(test::shared_device(), "auto");
+  r.set_scene(fog_point(8));
+  try {
+    r.render();
+    FAIL() << "auto rendered without a target or a limit";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code, VRC_ERROR_INVALID_OPERATION);
+    EXPECT_NE(std::string(e.what()).find("target_error or time_limit"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(r.framebuffer().empty());
+  EXPECT_THROW(r.set_int("spp", 4), Error);  // auto has no spp: each integrator sizes its own passes
+  EXPECT_THROW(r.set_force("ms", Force::Off), Error);  // components are the chosen integrator's
+}
+
+TEST(AutoChoice, AnEasyTargetIsPtsWithoutARace) {
+  // 16 px, relMSE 1e-2: pt needs ~20 spp, a few hundredths of a second, less than rc's least render.
+  auto scene = fog_point(16);
+  const Image im = test::render(scene, "auto", {{"target_error", 1e-2}, {"seed", 5}});
+  EXPECT_EQ(im.stats["integrator"], "auto");
+  EXPECT_EQ(im.stats["auto"]["chose"], "pt");
+  EXPECT_FALSE(im.stats["auto"].contains("race"));
+  EXPECT_EQ(im.stats["stop_reason"], "target_error");
+  EXPECT_LE(im.stats["error_estimate"].get<double>(), 1e-2);
+  const nlohmann::json& f = im.stats["auto"]["pt_forecast"];
+  EXPECT_GT(f["relmse_one_spp"].get<double>(), 0.0);
+  EXPECT_GT(f["seconds_per_spp"].get<double>(), 0.0);
+  EXPECT_TRUE(std::isfinite(f["seconds_to_go"].get<double>()));
+}
+
+TEST(AutoChoice, ARaceEndsWithTheTargetMetWhoeverWins) {
+  // A tight target at 16 px makes pt's forecast long enough for rc to race (~3 s; race_share 1: rc
+  // may take all of it); whether rc wins depends on the machine, and either way the render meets
+  // the target and says what happened.
+  auto scene = fog_point(16);
+  const double target = 5e-5;
+  const Image im = test::render(scene, "auto", {{"target_error", target}, {"race_share", 1.0}, {"seed", 2}});
+  const nlohmann::json& a = im.stats["auto"];
+  ASSERT_TRUE(a.contains("race")) << a.dump();
+  const std::string chose = a["chose"];
+  EXPECT_TRUE(chose == "rc" || chose == "pt") << chose;
+  if (chose == "pt") {
+    EXPECT_EQ(a["race"]["stop_reason"], "over_budget") << a.dump();
+  }
+  EXPECT_EQ(im.stats["stop_reason"], "target_error");
+  EXPECT_LE(im.stats["error_estimate"].get<double>(), target);
+  EXPECT_GE(im.stats["time_s"].get<double>(), a["race"]["seconds"].get<double>());  // auto's time holds the race
+}
+
+TEST(AutoChoice, ATimeLimitAloneIsKept) {
+  auto scene = fog_point(16);
+  const double limit = 1.5;
+  const Image im = test::render(scene, "auto", {{"time_limit", limit}});
+  EXPECT_EQ(im.stats["integrator"], "auto");
+  EXPECT_LE(im.stats["elapsed_s"].get<double>(), 1.25 * limit);  // generous: bench/target-error measures it
+  EXPECT_GE(im.stats["elapsed_s"].get<double>(), 0.5 * limit);
+  EXPECT_TRUE(im.stats["error_estimate"].is_number());
+}
+
+}  // namespace
+}  // namespace vrc
