@@ -141,6 +141,12 @@ run_bad() {
   expect_fail "--time-limit inf" "--time-limit must be a number of seconds >= 0" "$TINY" -o "$out" --time-limit inf
   expect_fail "--preview-every without a stop rule" "--preview-every needs --target-error or --time-limit" \
     "$TINY" -o "$out" --preview-every 1
+  expect_fail "--integrator auto without a target" "--integrator auto needs --target-error or --time-limit" \
+    "$TINY" -o "$out" --integrator auto
+  expect_fail "--integrator auto with --spp" "--spp is not an option of auto" \
+    "$TINY" -o "$out" --integrator auto --target-error 0.01 --spp 4
+  expect_fail "--tolerance with auto" "--tolerance is an option of rc" \
+    "$TINY" -o "$out" --integrator auto --target-error 0.01 --tolerance 0.1
   expect_fail "--target-error above its range" "target_error' = 1e\\+07 is out of range" "$TINY" -o "$out" --target-error 1e7
   # An animation of 5 frames with 3 density files: refused before any frame is rendered.
   local smoke
@@ -230,6 +236,12 @@ run_good() {
   elif ! grep -qE '^tolerance +float +0.05 ' "$WORK/stdout"; then failed "--options" "no 'tolerance float 0.05' row"
   else pass "--options"; fi
 
+  # Issue 29: --integrator auto renders with the integrator it chose and says which in the stats.
+  if ! "$VRC" "$TINY" -o "$dir/auto.exr" --integrator auto --target-error 0.01 --stats "$dir/auto.json" >/dev/null 2>&1; then
+    failed "--integrator auto" "the render failed"
+  elif ! grep -q '"chose": "pt"' "$dir/auto.json" && ! grep -q '"chose": "rc"' "$dir/auto.json"; then
+    failed "--integrator auto" "stats lack the choice"
+  else pass "--integrator auto renders and reports its choice"; fi
   # Issue 29: --target-error renders passes until the estimate meets it; the summary says so.
   "$VRC" "$TINY" -o "$dir/target.exr" --spp 2 --target-error 0.01 --preview-every 0 --stats "$dir/target.json" \
     >"$WORK/stdout" 2>"$WORK/stderr" </dev/null

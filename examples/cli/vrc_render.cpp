@@ -518,6 +518,11 @@ int render(const Args& args, ProgressBar& progress) {
     if (args.target_error <= 0 && args.time_limit <= 0)
       fail("--preview-every needs --target-error or --time-limit (a render of one pass has no image before its end)");
   }
+  if (args.integrator == "auto" && !plan_only) {
+    if (args.target_error <= 0 && args.time_limit <= 0)
+      fail("--integrator auto needs --target-error or --time-limit (it chooses by the time to reach one)");
+    if (args.spp_set) fail("--spp is not an option of auto: the integrator it runs sizes its own passes");
+  }
   (void)resolution(args, 1, 1);  // a bad --size fails before the scene loads
   const std::vector<VRCOptionInfo> table = option_table(args.integrator);
   for (const auto& [flag, name] : args.option_flags) check_option_belongs(table, args.integrator, flag, name);

@@ -107,7 +107,7 @@ def devices():
 
 
 def integrator_options(integrator):
-    """The renderer options of integrator "pt", "rc" or "pm", from the library's table: one dict each
+    """The renderer options of integrator "pt", "rc", "pm" or "auto", from the library's table: one dict each
     with name, type ("int" or "float"), default, min, max (the range accepted) and description."""
     n = lib.vrcGetIntegratorOptionCount(integrator.encode())
     if n < 0:
@@ -351,7 +351,7 @@ class Scene(_Owned):
 
 
 class Renderer(_Owned):
-    """A renderer running integrator "pt", "rc" or "pm" over a committed scene; options by name."""
+    """A renderer running integrator "pt", "rc", "pm" or "auto" (which chooses pt or rc by the time to a target) over a committed scene; options by name."""
     _release = staticmethod(lib.vrcReleaseRenderer)
 
     def __init__(self, device, integrator="pt", scene=None, **options):
