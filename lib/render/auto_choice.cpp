@@ -147,13 +147,14 @@ void Renderer::render_auto(Clock::time_point start) {
   rc.set_float("time_limit", float(o.time_limit > 0 ? std::max(left(), 1e-3) : 0.0));
   bool proven = false, over_budget = false;
   double rc_progress = 0;
-  // Past its budget rc may go on while its progress is past half and says it ends well before pt,
-  // started now, would (rc's progress counts paths, and its records' count is a guess until their
-  // waves end: RcProgress; it ran 2x fast on tests/scenes/fog_point.json at 128 px).
+  // Past its budget rc may go on while its progress is past three quarters and says, doubled, that
+  // it ends well before pt, started now, would. Doubled: rc's progress counts paths and guesses its
+  // records' count until their waves end (RcProgress), and ran ahead of the clock: at 54 % of
+  // spot_sphere's rc render (32 px) it said 73 %, at 29 % of fog_point's 50 %.
   auto out_of_budget = [&] {
     const double t = elapsed() - race_start;
-    const double rc_to_go = t * (1.0 / std::max(rc_progress, 1e-3) - 1.0);
-    const bool nearly_done = rc_progress >= 0.5 && rc_to_go < 0.5 * pt_seconds;
+    const double rc_to_go = 2.0 * t * (1.0 / std::max(rc_progress, 1e-3) - 1.0);
+    const bool nearly_done = rc_progress >= 0.75 && rc_to_go < 0.5 * pt_seconds;
     over_budget = !proven && t > budget && !(nearly_done && t < pt_seconds);
     return over_budget;
   };
