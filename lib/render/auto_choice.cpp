@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include "core/error.h"
 #include "render/renderer.h"
@@ -28,6 +29,42 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 
 bool cancelled(const Error& e) { return e.code == VRC_ERROR_CANCELLED; }
 
+// pt's forecast from its first two passes of 1 spp, made in pt's pass function: pass 1 alone gives
+// the time a sample costs (pass 0 holds the planner's and the first launch's time).
+struct ForecastWatch {
+  explicit ForecastWatch(Clock::time_point t) : start(t) {}
+  Clock::time_point start;
+  double pass0_end = 0;
+  bool made = false;
+  PtForecast forecast;
+  // True at the pass that made the forecast (the first with an estimate).
+  bool update(int pass, double estimate) {
+    const double now = seconds_since(start);
+    if (made) return false;
+    if (estimate < 0) {
+      if (pass == 0) pass0_end = now;
+      return false;
+    }
+    forecast.spp_done = 2;
+    forecast.relmse_one_spp = estimate * forecast.spp_done;
+    forecast.seconds_per_spp = now - pass0_end;
+    made = true;
+    return true;
+  }
+};
+
+// pt's time to go: to the target, or with a time limit alone what is left of it.
+double pt_seconds_to_go(const PtForecast& f, const AutoOptions& o, double left) {
+  return std::min(o.target_error > 0 ? f.seconds_to(o.target_error) : left, left);
+}
+
+nlohmann::json forecast_json(const PtForecast& f, double seconds_to_go) {
+  return {{"relmse_one_spp", f.relmse_one_spp},
+          {"seconds_per_spp", f.seconds_per_spp},
+          {"seconds_to_go", seconds_to_go},
+          {"relmse_at_end", f.relmse_after(seconds_to_go)}};
+}
+
 }  // namespace
 
 Renderer& Renderer::candidate(const std::string& name) {
@@ -46,17 +83,49 @@ Renderer& Renderer::candidate(const std::string& name) {
 }
 
 const Plan& Renderer::plan_auto() {
-  // Before a render auto has chosen nothing: the plan is rc's (pt's has only its lights), with the
-  // integrator row saying the choice comes at the render.
-  const std::string name = chosen_.empty() ? "rc" : chosen_;
-  Plan plan = candidate(name).plan();
+  // rc's plan (pt's has only its lights) under the integrator row: with a target or a limit, the
+  // prediction the render would start from (pt's two forecast passes are rendered for it).
+  const AutoOptions o = AutoOptions::from(values());
+  Plan plan = candidate("rc").plan();
   Effect row;
   row.name = "integrator";
-  row.method = chosen_.empty() ? "chosen at the render" : chosen_;
   row.estimate = NAN;
-  row.reason = chosen_.empty()
-                   ? "pt's first passes predict its time to the target; rc races for a share of it (docs/accuracy.md)"
-                   : "the last render's choice (its stats' auto block says why)";
+  if (o.target_error <= 0 && o.time_limit <= 0) {
+    row.method = "none chosen";
+    row.reason = "auto chooses by the time to a target: set target_error or time_limit";
+  } else {
+    const auto start = Clock::now();
+    Renderer& pt = candidate("pt");
+    pt.set_int("spp", 1);
+    pt.set_float("target_error", float(o.target_error));
+    pt.set_float("time_limit", float(o.time_limit));
+    pt.set_progress(nullptr);
+    ForecastWatch watch(start);
+    pt.set_pass_function([&](int pass, double estimate, const std::vector<float>&, int, int) {
+      return !watch.update(pass, estimate);
+    });
+    try {
+      pt.render();
+    } catch (const Error& e) {
+      if (!cancelled(e)) throw;
+    }
+    const RaceRule rule{o.race_share};
+    const double left = o.time_limit > 0 ? o.time_limit - seconds_since(start) : INFINITY;
+    const double pt_seconds = watch.made ? pt_seconds_to_go(watch.forecast, o, left) : 0.0;
+    const bool race = watch.made && rule.worth_racing(pt_seconds);
+    row.method = race ? "rc races, else pt" : "pt";
+    row.estimate = pt_seconds;
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "pt forecast: relMSE %.3g at 1 spp, %.3g s a spp: %.3g s to go; %s", watch.forecast.relmse_one_spp,
+                  watch.forecast.seconds_per_spp, pt_seconds,
+                  race ? "rc may take a share of it to reach the target" : "too short for rc to race");
+    row.reason = watch.made ? text : "pt's passes ended before its forecast";
+    row.numbers = {{"pt_seconds_to_go", pt_seconds},
+                   {"relmse_one_spp", watch.forecast.relmse_one_spp},
+                   {"seconds_per_spp", watch.forecast.seconds_per_spp},
+                   {"race_budget_s", race ? rule.budget(pt_seconds) : 0.0}};
+  }
   plan.effects.insert(plan.effects.begin(), row);
   auto_plan_ = std::move(plan);
   return auto_plan_;
@@ -64,7 +133,6 @@ const Plan& Renderer::plan_auto() {
 
 void Renderer::keep_chosen(const std::string& name, const nlohmann::json& choice, double elapsed_s) {
   Renderer& r = *candidates_.at(name);
-  chosen_ = name;
   rgb_ = r.rgb_;
   width_ = r.width_;
   height_ = r.height_;
@@ -102,29 +170,19 @@ void Renderer::render_auto(Clock::time_point start) {
   pt.set_float("target_error", float(o.target_error));
   pt.set_float("time_limit", float(std::isfinite(left()) ? std::max(left(), 1e-3) : 0.0));
   pt.set_progress(progress);
-  PtForecast forecast;
+  ForecastWatch watch(start);
+  const PtForecast& forecast = watch.forecast;
   nlohmann::json choice;
   std::string decision;
-  double pass0_end = 0, pt_seconds = 0;
+  double pt_seconds = 0;
   pt.set_pass_function([&](int pass, double estimate, const std::vector<float>& rgb, int w, int h) {
-    if (!decision.empty() || estimate < 0) {
-      if (pass == 0) pass0_end = elapsed();
-      return !pass_fn_ || pass_fn_(pass, estimate, rgb, w, h);
+    if (watch.update(pass, estimate)) {
+      pt_seconds = pt_seconds_to_go(forecast, o, left());
+      choice["pt_forecast"] = forecast_json(forecast, pt_seconds);
+      decision = rule.worth_racing(pt_seconds) ? "race" : "pt";
+      if (decision == "race") return false;  // stops pt: rc races
     }
-    forecast.spp_done = 2;
-    forecast.relmse_one_spp = estimate * forecast.spp_done;
-    forecast.seconds_per_spp = elapsed() - pass0_end;
-    // pt's time to the target, or with a time limit alone the time left (rc must beat the error pt
-    // would end at).
-    pt_seconds = o.target_error > 0 ? forecast.seconds_to(o.target_error) : left();
-    pt_seconds = std::min(pt_seconds, left());
-    choice["pt_forecast"] = {{"relmse_one_spp", forecast.relmse_one_spp},
-                             {"seconds_per_spp", forecast.seconds_per_spp},
-                             {"seconds_to_go", pt_seconds},
-                             {"relmse_at_end", forecast.relmse_after(pt_seconds)}};
-    decision = rule.worth_racing(pt_seconds) ? "race" : "pt";
-    if (decision == "pt") return !pass_fn_ || pass_fn_(pass, estimate, rgb, w, h);
-    return false;  // stops pt: rc races
+    return !pass_fn_ || pass_fn_(pass, estimate, rgb, w, h);
   });
   try {
     pt.render();

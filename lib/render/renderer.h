@@ -114,10 +114,9 @@ class Renderer {
                      nlohmann::json& progressive);
 
   // "auto" (no integrator of its own; render/auto_choice.{h,cpp}): the renderers of the integrators
-  // it runs, made at first use with the options both share; the one whose image the last render kept.
+  // it runs, made at first use with the options both share.
   std::map<std::string, std::unique_ptr<Renderer>> candidates_;
-  std::string chosen_;
-  Plan auto_plan_;  // the chosen renderer's plan after the integrator row
+  Plan auto_plan_;  // rc's plan under the integrator row (the prediction)
   Renderer& candidate(const std::string& name);
   void render_auto(std::chrono::steady_clock::time_point start);
   const Plan& plan_auto();
