@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include "core/error.h"
 #include "reference/image_metrics.h"
+#include "plan/plan.h"
 #include "render/auto_choice.h"
 #include "render/renderer.h"
 #include "render_image.h"
@@ -96,6 +97,21 @@ TEST(AutoChoice, ARaceEndsWithTheTargetMetWhoeverWins) {
   EXPECT_EQ(im.stats["stop_reason"], "target_error");
   EXPECT_LE(im.stats["error_estimate"].get<double>(), target);
   EXPECT_GE(im.stats["time_s"].get<double>(), a["race"]["seconds"].get<double>());  // auto's time holds the race
+}
+
+TEST(AutoChoice, ThePlanShowsThePrediction) {
+  Renderer r(test::shared_device(), "auto");
+  r.set_scene(fog_point(16));
+  EXPECT_EQ(r.plan().effects.front().name, "integrator");
+  EXPECT_EQ(r.plan().effects.front().method, "none chosen");  // no target, no limit
+  r.set_float("target_error", 1e-2f);
+  const Effect row = r.plan().effects.front();
+  EXPECT_EQ(row.method, "pt");  // 1e-2 at 16 px: far below rc's least render
+  EXPECT_GT(row.numbers.at("relmse_one_spp"), 0.0);
+  EXPECT_GT(row.numbers.at("seconds_per_spp"), 0.0);
+  EXPECT_NEAR(row.estimate, row.numbers.at("pt_seconds_to_go"), 1e-12);
+  EXPECT_TRUE(r.framebuffer().empty());  // the plan renders no image
+  EXPECT_NE(r.plan().find("ms"), nullptr);  // rc's components below it
 }
 
 TEST(AutoChoice, ATimeLimitAloneIsKept) {
