@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "cache/ball_grid.h"
 #include "render/camera_pass.h"
+#include "render/kernel_bias.h"
 #include "render/scene_kernel.h"
 #include "scene/device_scene.h"
 #include "shared/streams.h"
@@ -28,6 +29,7 @@ struct DevicePhoton {
 struct Photon {
   vec3 position, power, direction, normal;
   int medium;  // volume photons: their medium; surface photons: -1
+  int half;    // its path's index parity: the two halves of a map are independent (render/kernel_bias.h)
 };
 
 struct PhotonMaps {
@@ -67,8 +69,12 @@ PhotonMaps trace_photons(const DeviceScene& scene, long long count, uint32_t see
           .run(PhotonStoreArgs{paths, offsets_buf.mem(), photons.mem()}, size_t(n));
       std::vector<DevicePhoton> out(static_cast<size_t>(total));
       photons.read(device, out.data(), out.size() * sizeof(DevicePhoton));
-      for (const DevicePhoton& p : out) {
-        Photon q{v3(p.position), v3(p.power), v3(p.direction), v3(p.normal), int(p.position.s[3])};
+      size_t path = 0;  // the path that wrote record r: offsets[path] <= r < offsets[path + 1]
+      for (size_t r = 0; r < out.size(); ++r) {
+        while (path + 1 < offsets.size() && size_t(offsets[path + 1]) <= r) ++path;
+        const DevicePhoton& p = out[r];
+        Photon q{v3(p.position), v3(p.power), v3(p.direction), v3(p.normal), int(p.position.s[3]),
+                 int((first + (long long)path) & 1)};
         // A non-finite record would poison every estimate around it: never kept (and never expected).
         if (!(std::isfinite(q.power.x) && std::isfinite(q.power.y) && std::isfinite(q.power.z))) continue;
         (q.medium >= 0 ? maps.volume : maps.surface).push_back(q);
@@ -99,51 +105,74 @@ double reflecting_area(const DeviceScene& scene) {
   return a;
 }
 
+// The squared radii of the ladder (render/kernel_bias.h) over r.
+struct Rungs {
+  float r2[kRungs];
+  explicit Rungs(float r) {
+    for (int j = 0; j < kRungs; ++j) r2[j] = (kLadder[j] * r) * (kLadder[j] * r);
+  }
+};
+
 // In-scattered radiance at a march point x toward the eye (direction -d of travel d):
 //   L(x, -d) = sum over volume photons p within r of p(d . -w_p) Phi_p / (sigma_s(p) 4/3 pi r^3),
 // photons of x's medium only; the photons carry Phi_p / sigma_s(p) (kernels/pm.cl): the ball
-// averages the fluence, and the march weight multiplies by sigma_s(x).
-std::vector<vec3> in_scattered_radiance(const DeviceScene& scene, const std::vector<Photon>& photons,
-                                        const BallGrid& grid, float r, const std::vector<MarchPoint>& march) {
-  std::vector<vec3> in_scattered(march.size(), vec3(0.0f));
-  const double ball = 4.0 / 3.0 * M_PI * double(r) * r * r;
-  tbb::parallel_for(size_t(0), march.size(), [&](size_t i) {
-    const MarchPoint& m = march[i];
-    if (photons.empty()) return;
-    const vrc_medium& med = scene.media[size_t(m.medium)];
-    vec3 sum(0.0f);
-    grid.query(m.position, [&](uint32_t id) {
-      const Photon& p = photons[id];
-      if (p.medium == m.medium && length(p.position - m.position) < r)
-        sum = sum + p.power * float(fp64::vrc_hg_eval(-double(dot(m.direction, p.direction)), double(med.g)));
-      return true;
-    });
-    for (int c = 0; c < 3; ++c) in_scattered[i][c] = float(sum[c] / ball);
+// averages the fluence, and the march weight multiplies by sigma_s(x). Returned as the sums before
+// the ball's volume, per photon half and ladder radius (the grid finds photons within the widest).
+LadderSums in_scattered_sums(const DeviceScene& scene, const std::vector<Photon>& photons, const BallGrid& grid,
+                             const Rungs& rungs, const MarchPoint& m) {
+  LadderSums s{};
+  if (photons.empty()) return s;
+  const vrc_medium& med = scene.media[size_t(m.medium)];
+  grid.query(m.position, [&](uint32_t id) {
+    const Photon& p = photons[id];
+    if (p.medium != m.medium) return true;
+    const vec3 v = p.position - m.position;
+    const float d2 = dot(v, v);
+    if (!(d2 < rungs.r2[0])) return true;
+    const vec3 phi = p.power * float(fp64::vrc_hg_eval(-double(dot(m.direction, p.direction)), double(med.g)));
+    for (int j = 0; j < kRungs && d2 < rungs.r2[j]; ++j) s.sum[p.half][j] = s.sum[p.half][j] + phi;
+    return true;
   });
-  return in_scattered;
+  return s;
 }
 
 // Reflected radiance at a first surface point, divided by its albedo (the point's weight holds
 // it): E / pi with the irradiance E = sum over surface photons on the same side of the same
-// surface within r of Phi_p / (pi r^2).
-std::vector<vec3> reflected_radiance(const std::vector<Photon>& photons, const BallGrid& grid, float r,
-                                     const std::vector<SurfacePoint>& surface_points) {
-  std::vector<vec3> reflected(surface_points.size(), vec3(0.0f));
-  const double disc = M_PI * double(r) * r;
-  tbb::parallel_for(size_t(0), surface_points.size(), [&](size_t i) {
-    const SurfacePoint& q = surface_points[i];
-    if (photons.empty()) return;
-    vec3 sum(0.0f);
-    grid.query(q.position, [&](uint32_t id) {
-      const Photon& p = photons[id];
-      const vec3 v = p.position - q.position;
-      if (dot(p.normal, q.normal) > 0.9f && length(v) < r && std::fabs(dot(v, q.normal)) < 0.1f * r)
-        sum = sum + p.power;
-      return true;
-    });
-    reflected[i] = sum * float(1.0 / (M_PI * disc));
+// surface within r (and within 0.1 r of its plane) of Phi_p / (pi r^2); sums as above.
+LadderSums reflected_sums(const std::vector<Photon>& photons, const BallGrid& grid, const Rungs& rungs,
+                          const SurfacePoint& q) {
+  LadderSums s{};
+  if (photons.empty()) return s;
+  grid.query(q.position, [&](uint32_t id) {
+    const Photon& p = photons[id];
+    if (!(dot(p.normal, q.normal) > 0.9f)) return true;
+    const vec3 v = p.position - q.position;
+    const float d2 = dot(v, v), h = dot(v, q.normal), h2 = 1e2f * h * h;  // (h / 0.1)^2 against r^2
+    for (int j = 0; j < kRungs && d2 < rungs.r2[j] && h2 < rungs.r2[j]; ++j) s.sum[p.half][j] = s.sum[p.half][j] + p.power;
+    return true;
   });
-  return reflected;
+  return s;
+}
+
+// Adds weight * estimate / spp of every query to its pixel in `acc` and to `bias`, in chunks: the
+// ladder's sums are kept for one chunk at a time. `volume[j]`: the estimate's divisor at rung j.
+template <class Point, class Gather>
+void accumulate(const std::vector<Point>& points, const Gather& gather, const double volume[kRungs], int spp,
+                std::vector<double>& acc, KernelBias& bias) {
+  const size_t chunk = size_t(1) << 18;
+  std::vector<LadderSums> sums;
+  for (size_t first = 0; first < points.size(); first += chunk) {
+    const size_t n = std::min(chunk, points.size() - first);
+    sums.resize(n);
+    tbb::parallel_for(size_t(0), n, [&](size_t i) { sums[i] = gather(points[first + i]); });
+    for (size_t i = 0; i < n; ++i) {
+      const Point& q = points[first + i];
+      const vec3 w = q.weight * (1.0f / float(spp));
+      const vec3 own = sums[i].own();
+      for (int c = 0; c < 3; ++c) acc[3 * q.pixel + c] += double(w[c]) * double(own[c]) / volume[kOwnRung];
+      bias.add(q.pixel, w, sums[i], volume);
+    }
+  }
 }
 
 }  // namespace
@@ -207,25 +236,38 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
                                                  : float(std::sqrt(k * area / (M_PI * double(maps.surface.size()))));
   const vec3 lo = v3(info.bounds_lo), hi = v3(info.bounds_hi);
   const float extent = std::max(max_component(hi - lo), 1e-6f);
-  BallGrid volume_grid(1.0f, lo, extent), surface_grid(1.0f, lo, extent);
+  // The grids find photons within the ladder's widest radius (render/kernel_bias.h).
+  BallGrid volume_grid(kLadder[0], lo, extent), surface_grid(kLadder[0], lo, extent);
   for (size_t i = 0; i < maps.volume.size(); ++i) volume_grid.insert(uint32_t(i), maps.volume[i].position, r_volume);
   for (size_t i = 0; i < maps.surface.size(); ++i) surface_grid.insert(uint32_t(i), maps.surface[i].position, r_surface);
 
-  const std::vector<vec3> in_scattered = in_scattered_radiance(scene, maps.volume, volume_grid, r_volume, march);
-  const std::vector<vec3> reflected = reflected_radiance(maps.surface, surface_grid, r_surface, surface_points);
-  stats.extra["time.estimate"] = seconds_since(t0);
-
   // Pixel = surface term + sum over march points of weight * L + over first surface points of
-  // weight * E / pi, averaged over the camera rays.
-  rgb = surface;
+  // weight * E / pi, averaged over the camera rays; the same sums on the ladder of radii give the
+  // kernel's bias.
+  const Rungs volume_rungs(r_volume), surface_rungs(r_surface);
+  double ball[kRungs], disc[kRungs];
+  for (int j = 0; j < kRungs; ++j) {
+    const double rv = double(kLadder[j]) * r_volume, rs = double(kLadder[j]) * r_surface;
+    ball[j] = 4.0 / 3.0 * M_PI * rv * rv * rv;
+    disc[j] = M_PI * (M_PI * rs * rs);  // E / pi: the disc's area times pi
+  }
   std::vector<double> acc(3 * pixels, 0.0);
-  for (size_t i = 0; i < march.size(); ++i)
-    for (int c = 0; c < 3; ++c) acc[3 * march[i].pixel + c] += double(march[i].weight[c]) * in_scattered[i][c];
-  for (size_t i = 0; i < surface_points.size(); ++i)
-    for (int c = 0; c < 3; ++c)
-      acc[3 * surface_points[i].pixel + c] += double(surface_points[i].weight[c]) * reflected[i][c];
-  for (size_t p = 0; p < pixels; ++p)
-    for (int c = 0; c < 3; ++c) rgb[3 * p + c] += float(acc[3 * p + c] / spp);
+  KernelBias bias(pixels);
+  accumulate(march, [&](const MarchPoint& m) { return in_scattered_sums(scene, maps.volume, volume_grid, volume_rungs, m); },
+             ball, spp, acc, bias);
+  accumulate(surface_points,
+             [&](const SurfacePoint& q) { return reflected_sums(maps.surface, surface_grid, surface_rungs, q); }, disc,
+             spp, acc, bias);
+  rgb = surface;
+  for (size_t p = 0; p < 3 * pixels; ++p) rgb[p] += float(acc[p]);
+  stats.extra["time.estimate"] = seconds_since(t0);
+  // The part of the error every pass shares (issue 29's convention; docs/photon-mapping.md, "Bias").
+  const KernelBias::Estimate b = bias.estimate(rgb);
+  stats.extra["bias_estimate"] = b.bias;
+  stats.extra["bias_estimate_stderr"] = b.stderr_;
+  stats.extra["pm.bias.outer_step"] = b.outer_step;
+  stats.extra["pm.bias.cross_step"] = b.cross_step;
+  stats.extra["pm.bias.rho"] = b.rho;
 
   stats.time_s = seconds_since(start);
   stats.samples = (long long)pixels * spp;
