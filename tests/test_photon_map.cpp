@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include "device/device.h"
 #include "io/image_io.h"
 #include "reference/image_metrics.h"
@@ -89,6 +90,70 @@ TEST(PhotonMap, ADenseGridIsNotReadBrightAtItsFringe) {
   std::cout << "[ pm/pt ] sigma_t 5000 smoke: " << pm / ref << "\n";
   EXPECT_LT(pm / ref, 1.05);
   EXPECT_GT(pm / ref, 0.8);
+}
+
+// Issue 29: pm reports its kernel-radius bias (render/kernel_bias.h), the error every pass shares,
+// as bias_estimate. Against the bias measured on fog_point at 16^2 (the mean of 4 passes against a
+// pt reference, the reference's noise and the passes' noise of the mean subtracted): with 512
+// photons per ball the bias dominates and the estimate holds it within 1.5x (0.73 at 32^2); with
+// 4 it is small.
+TEST(PhotonMap, EstimatesItsKernelRadiusBias) {
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json");
+  s.camera.width = s.camera.height = 16;
+  auto scene = std::make_shared<DeviceScene>(test::shared_device(), s);
+  std::vector<float> half[2];
+  for (int k = 0; k < 2; ++k) {
+    Renderer pt(test::shared_device(), "pt");
+    pt.set_int("spp", 1024);
+    pt.set_int("seed", 900001 + k);
+    pt.set_scene(scene);
+    pt.render();
+    half[k] = pt.framebuffer();
+  }
+  std::vector<float> ref(half[0].size());
+  for (size_t i = 0; i < ref.size(); ++i) ref[i] = 0.5f * (half[0][i] + half[1][i]);
+  const double ref_noise = rel_mse(half[0], half[1]) / 4;  // ~ (a - b)^2 / 4 / (b^2 + eps): the mean's own relMSE
+
+  // The passes' mean bias_estimate, and the bias measured.
+  auto measure = [&](float pm_k, int photons, double& estimate, double& measured) {
+    const int passes = 4;
+    std::vector<std::vector<float>> images;
+    estimate = 0;
+    for (int k = 0; k < passes; ++k) {
+      Renderer r(test::shared_device(), "pm");
+      r.set_int("photons", photons);
+      r.set_float("pm_k", pm_k);
+      r.set_int("seed", k + 1);
+      r.set_scene(scene);
+      r.render();
+      images.push_back(r.framebuffer());
+      const nlohmann::json stats = nlohmann::json::parse(r.stats_json());
+      EXPECT_GE(double(stats["bias_estimate"]), 0.0);
+      EXPECT_GE(double(stats["bias_estimate_stderr"]), 0.0);
+      estimate += double(stats["bias_estimate"]) / passes;
+    }
+    std::vector<float> mean_image(ref.size(), 0.0f);
+    double noise = 0;  // one pass's relMSE from the passes' spread
+    for (size_t i = 0; i < ref.size(); ++i) {
+      double m = 0, m2 = 0;
+      for (const auto& im : images) m += im[i] / double(passes);
+      for (const auto& im : images) m2 += (im[i] - m) * (im[i] - m) / double(passes - 1);
+      mean_image[i] = float(m);
+      noise += m2 / (double(ref[i]) * ref[i] + 1e-2) / double(ref.size());
+    }
+    measured = rel_mse(mean_image, ref) - ref_noise - noise / passes;
+    std::cout << "[ pm bias ] pm_k " << pm_k << ": estimate " << estimate << ", measured " << measured
+              << ", one pass's noise " << noise << "\n";
+  };
+  double wide_estimate, wide_measured, narrow_estimate, narrow_measured;
+  measure(512.0f, 1 << 16, wide_estimate, wide_measured);
+  measure(8.0f, 1 << 18, narrow_estimate, narrow_measured);  // a radius 6.3x smaller
+  EXPECT_GT(wide_measured, 1e-3);  // the case is one where the bias shows
+  EXPECT_LT(wide_estimate, 1.5 * wide_measured);
+  EXPECT_GT(wide_estimate, wide_measured / 1.5);
+  EXPECT_LT(narrow_estimate, 0.1 * wide_estimate);
+  EXPECT_LT(narrow_estimate, 2e-4);
 }
 
 TEST(PhotonMap, SameSeedSameImageAndBlackWithoutLights) {

@@ -159,6 +159,7 @@ LadderSums reflected_sums(const std::vector<Photon>& photons, const BallGrid& gr
 template <class Point, class Gather>
 void accumulate(const std::vector<Point>& points, const Gather& gather, const double volume[kRungs], int spp,
                 std::vector<double>& acc, KernelBias& bias) {
+  if (!(volume[kOwnRung] > 0)) return;  // an empty map (radius 0): nothing to add
   const size_t chunk = size_t(1) << 18;
   std::vector<LadderSums> sums;
   for (size_t first = 0; first < points.size(); first += chunk) {
