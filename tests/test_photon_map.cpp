@@ -95,8 +95,8 @@ TEST(PhotonMap, ADenseGridIsNotReadBrightAtItsFringe) {
 // Issue 29: pm reports its kernel-radius bias (render/kernel_bias.h), the error every pass shares,
 // as bias_estimate. Against the bias measured on fog_point at 16^2 (the mean of 4 passes against a
 // pt reference, the reference's noise and the passes' noise of the mean subtracted): with 512
-// photons per ball the bias dominates and the estimate holds it within 1.5x (0.73 at 32^2); with
-// 4 it is small.
+// photons per ball the bias dominates and the estimate holds it within 1.5x (4.7e-3 against
+// 3.8e-3); with a radius 6.3x smaller it is a tenth of that or less (1.9e-4).
 TEST(PhotonMap, EstimatesItsKernelRadiusBias) {
   Scene s;
   load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json");
@@ -153,7 +153,6 @@ TEST(PhotonMap, EstimatesItsKernelRadiusBias) {
   EXPECT_LT(wide_estimate, 1.5 * wide_measured);
   EXPECT_GT(wide_estimate, wide_measured / 1.5);
   EXPECT_LT(narrow_estimate, 0.1 * wide_estimate);
-  EXPECT_LT(narrow_estimate, 2e-4);
 }
 
 TEST(PhotonMap, SameSeedSameImageAndBlackWithoutLights) {

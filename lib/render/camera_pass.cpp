@@ -173,8 +173,10 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
         float sx, sy;
         vrc_camera_plane(px, py, width, height, u1, u2, &sx, &sy);
         vec3 d = normalize(forward + right * sx + up * sy);
+        const size_t first_of_ray = out.size();
         RayEnd end = march_ray(scene, origin, d, info.camera_medium, rng, vec3(1.0f), uint32_t(pixel),
                                opt.points_per_ray, opt.split, 0, out);
+        for (size_t i = first_of_ray; i < out.size(); ++i) out[i].sample = s;
         if (end.tri < 0 || (opt.gather_rays <= 0 && !surfaces)) continue;
         const vrc_triangle& tri = scene.triangles[end.tri];
         const vec3 albedo = v3(scene.materials[tri.material].albedo);
@@ -183,7 +185,7 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
         if (dot(d, n) > 0.0f) n = -n;  // both sides reflect, as in the kernels
         if (surfaces)
           surfaces_per_pixel[pixel].push_back(
-              {end.position, n, end.tr * albedo, length(end.position - origin), end.tri, end.medium, uint32_t(pixel)});
+              {end.position, n, end.tr * albedo, length(end.position - origin), end.tri, end.medium, uint32_t(pixel), s});
         if (opt.gather_rays <= 0) continue;
         const vec3 scale = end.tr * albedo * (1.0f / float(opt.gather_rays));
         for (int k = 0; k < opt.gather_rays; ++k) {
@@ -197,7 +199,10 @@ std::vector<MarchPoint> camera_pass(const DeviceScene& scene, const CameraPassOp
           march_ray(scene, end.position, wi, end.medium, rng, scale, uint32_t(pixel), opt.gather_points_per_ray,
                     opt.split, 1, out, leave_tmin(tri, wi));
           // Distance from the camera, for the screen-space radius limits of records placed here.
-          for (size_t i = first; i < out.size(); ++i) out[i].depth = length(out[i].position - origin);
+          for (size_t i = first; i < out.size(); ++i) {
+            out[i].depth = length(out[i].position - origin);
+            out[i].sample = s;
+          }
         }
       }
     }

@@ -27,6 +27,7 @@ struct MarchPoint {
   float depth;      // distance from the camera
   int medium;
   uint32_t pixel;
+  int sample = 0;   // the camera ray's index in its pixel
 };
 
 struct CameraPassOptions {
@@ -51,6 +52,7 @@ struct SurfacePoint {
   float depth;
   int tri, medium;
   uint32_t pixel;
+  int sample = 0;  // the camera ray's index in its pixel
 };
 
 // The angle one pixel of the scene's camera spans at the image centre (shared/camera.h).

@@ -5,20 +5,24 @@
 
 namespace vrc {
 
-KernelBias::KernelBias(size_t pixels) {
+KernelBias::KernelBias(size_t pixels, int spp) : split_rays_(spp >= 2) {
+  // Even rays in half 0, odd in half 1: (spp + 1) / 2 and spp / 2 of them.
+  scale_[0] = split_rays_ ? 2.0 * spp / double((spp + 1) / 2) : 2.0;
+  scale_[1] = split_rays_ ? 2.0 * spp / double(spp / 2) : 2.0;
   for (auto& half : step_)
     for (auto& s : half) s.assign(3 * pixels, 0.0);
 }
 
-void KernelBias::add(size_t pixel, const vec3& w, const LadderSums& s, const double volume[kRungs]) {
-  for (int h = 0; h < 2; ++h)
+void KernelBias::add(size_t pixel, int sample, const vec3& w, const LadderSums& s, const double volume[kRungs]) {
+  for (int h = 0; h < 2; ++h) {
+    if (split_rays_ && (sample & 1) != h) continue;  // the other half's ray
     for (int c = 0; c < 3; ++c) {
-      // One half holds half the photons: its estimate is twice its sum.
       double p[kRungs];
-      for (int j = 0; j < kRungs; ++j) p[j] = 2.0 * double(w[c]) * double(s.sum[h][j][c]) / volume[j];
+      for (int j = 0; j < kRungs; ++j) p[j] = scale_[h] * double(w[c]) * double(s.sum[h][j][c]) / volume[j];
       step_[h][0][3 * pixel + c] += p[0] - p[1];
       step_[h][1][3 * pixel + c] += p[1] - p[2];
     }
+  }
 }
 
 KernelBias::Estimate KernelBias::estimate(const std::vector<float>& rgb) const {

@@ -3,10 +3,13 @@
 // a part every pass shares, E[L_r] - L, that the passes' spread cannot see.
 //
 // The gather reads each estimate on a ladder of radii a_j r (kLadder: sqrt 2, 1, 1/sqrt 2) from
-// the same candidates, and from each of two independent halves of the photons (even and odd photon
-// paths). Per pixel channel, the ladder's steps D1 = P(sqrt2 r) - P(r) and D2 = P(r) - P(r/sqrt2)
-// of the pixel values P: the product of one half's step with the other's has the squared step's
-// mean without its noise (the halves are independent), E[D_A D_B] = E[D]^2.
+// the same candidates. Two independent halves of the estimate: the even photon paths with the even
+// camera rays of each pixel, the odd ones with the odd rays. Per pixel channel, each half's ladder
+// steps D1 = P(sqrt2 r) - P(r) and D2 = P(r) - P(r/sqrt2) of its pixel values P: the product of one
+// half's step with the other's has the squared step's mean without its noise, E[D_A D_B] = E[D]^2.
+// The camera rays are split too: with both halves on the same rays the product's mean holds the
+// rays' own spread of the step as well (cloud at 32^2, 2 rays per pixel: 2.5x the bias, half that
+// at 8); with one ray per pixel they cannot be, and that term stays.
 //
 // The bias at r is then a multiple of the outer step. If it grew as c r^p everywhere the multiple
 // would be (rho / (1 - rho))^2 with rho = E[D2] / E[D1] = 2^(-p/2): 1 for smooth radiance (p = 2),
@@ -40,10 +43,11 @@ struct LadderSums {
 // Per-pixel ladder steps of each half, summed over a pixel's queries, and the image's bias from them.
 class KernelBias {
  public:
-  explicit KernelBias(size_t pixels);
-  // A query of `pixel` with weight w (per channel, over the pixel's samples already) whose
-  // sums at rung j are divided by volume[j] (the ball's or disc's measure at that radius).
-  void add(size_t pixel, const vec3& w, const LadderSums& s, const double volume[kRungs]);
+  // `spp`: camera rays per pixel.
+  KernelBias(size_t pixels, int spp);
+  // A query of `pixel` from its camera ray `sample`, with weight w (per channel, over the pixel's
+  // rays already), whose sums at rung j are divided by volume[j] (the ball's or disc's measure).
+  void add(size_t pixel, int sample, const vec3& w, const LadderSums& s, const double volume[kRungs]);
 
   struct Estimate {
     double bias = 0;        // relMSE units, >= 0: mean over pixel channels of B^2 / (b^2 + 1e-2)
@@ -61,6 +65,10 @@ class KernelBias {
   static constexpr int kBands = 16;
 
  private:
+  // Half h's estimate from its share of the photons and rays: scale_[h] times its sums (2 x spp
+  // over its rays; 2 alone with one ray per pixel, both halves then on it).
+  double scale_[2];
+  bool split_rays_;
   // step[h][s]: half h's pixel step s (0: D1, 1: D2), 3 channels per pixel.
   std::vector<double> step_[2][2];
 };

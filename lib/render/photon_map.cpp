@@ -171,7 +171,7 @@ void accumulate(const std::vector<Point>& points, const Gather& gather, const do
       const vec3 w = q.weight * (1.0f / float(spp));
       const vec3 own = sums[i].own();
       for (int c = 0; c < 3; ++c) acc[3 * q.pixel + c] += double(w[c]) * double(own[c]) / volume[kOwnRung];
-      bias.add(q.pixel, w, sums[i], volume);
+      bias.add(q.pixel, q.sample, w, sums[i], volume);
     }
   }
 }
@@ -253,7 +253,7 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
     disc[j] = M_PI * (M_PI * rs * rs);  // E / pi: the disc's area times pi
   }
   std::vector<double> acc(3 * pixels, 0.0);
-  KernelBias bias(pixels);
+  KernelBias bias(pixels, spp);
   accumulate(march, [&](const MarchPoint& m) { return in_scattered_sums(scene, maps.volume, volume_grid, volume_rungs, m); },
              ball, spp, acc, bias);
   accumulate(surface_points,

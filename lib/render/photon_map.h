@@ -5,7 +5,8 @@
 // after its emitter comes from two photon maps (kernels/pm.cl): a volume map read by ray marching
 // the camera rays (rc's camera pass) and a surface map read at the first surface they meet.
 // Density estimates use a fixed radius per map (photon_map.cpp); more photons, less noise, the
-// same bias until the radius shrinks with them.
+// same bias until the radius shrinks with them. That bias is estimated in the same gather and
+// reported as the stats' bias_estimate (render/kernel_bias.h).
 #pragma once
 #include "render/path_tracer.h"
 #include "render/renderer.h"
