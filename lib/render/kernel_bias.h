@@ -7,9 +7,10 @@
 // camera rays of each pixel, the odd ones with the odd rays. Per pixel channel, each half's ladder
 // steps D1 = P(sqrt2 r) - P(r) and D2 = P(r) - P(r/sqrt2) of its pixel values P: the product of one
 // half's step with the other's has the squared step's mean without its noise, E[D_A D_B] = E[D]^2.
-// The camera rays are split too: with both halves on the same rays the product's mean holds the
-// rays' own spread of the step as well (cloud at 32^2, 2 rays per pixel: 2.5x the bias, half that
-// at 8); with one ray per pixel they cannot be, and that term stays.
+// The camera rays are split too: with both halves on the same rays the product's mean would hold
+// the rays' own spread of the step as well (at 32^2 on the bench scenes that term was below the
+// estimates' scatter: cloud 7.5e-4 shared, 7.1e-4 split); with one ray per pixel they cannot be
+// split, and that term stays.
 //
 // The bias at r is then a multiple of the outer step. If it grew as c r^p everywhere the multiple
 // would be (rho / (1 - rho))^2 with rho = E[D2] / E[D1] = 2^(-p/2): 1 for smooth radiance (p = 2),
