@@ -96,7 +96,7 @@ TEST(PhotonMap, ADenseGridIsNotReadBrightAtItsFringe) {
 // as bias_estimate. Against the bias measured on fog_point at 16^2 (the mean of 4 passes against a
 // pt reference, the reference's noise and the passes' noise of the mean subtracted): with 512
 // photons per ball the bias dominates and the estimate holds it within 1.5x (4.7e-3 against
-// 3.8e-3); with a radius 6.3x smaller it is a tenth of that or less (1.9e-4).
+// 3.8e-3); with a radius 6.3x smaller it is a tenth of that or less (1.1e-4).
 TEST(PhotonMap, EstimatesItsKernelRadiusBias) {
   Scene s;
   load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json");

@@ -5,38 +5,54 @@
 
 namespace vrc {
 
-KernelBias::KernelBias(size_t pixels, int spp) : split_rays_(spp >= 2) {
-  // Even rays in half 0, odd in half 1: (spp + 1) / 2 and spp / 2 of them.
-  scale_[0] = split_rays_ ? 2.0 * spp / double((spp + 1) / 2) : 2.0;
-  scale_[1] = split_rays_ ? 2.0 * spp / double(spp / 2) : 2.0;
-  for (auto& half : step_)
-    for (auto& s : half) s.assign(3 * pixels, 0.0);
+KernelBias::KernelBias(size_t pixels, int spp) : rays_(spp >= 2 ? 2 : 1) {
+  // Even rays in share 0, odd in share 1: (spp + 1) / 2 and spp / 2 of them (all in share 0 with
+  // one ray per pixel); a photon half holds half the photons.
+  scale_[0] = 2.0 * spp / double(rays_ == 2 ? (spp + 1) / 2 : spp);
+  scale_[1] = rays_ == 2 ? 2.0 * spp / double(spp / 2) : 0.0;
+  for (auto& ray : step_)
+    for (auto& photon : ray)
+      for (auto& st : photon) st.assign(3 * pixels, 0.0f);
 }
 
 void KernelBias::add(size_t pixel, int sample, const vec3& w, const LadderSums& s, const double volume[kRungs]) {
-  for (int h = 0; h < 2; ++h) {
-    if (split_rays_ && (sample & 1) != h) continue;  // the other half's ray
+  const int ray = rays_ == 2 ? (sample & 1) : 0;
+  for (int h = 0; h < 2; ++h)
     for (int c = 0; c < 3; ++c) {
       double p[kRungs];
-      for (int j = 0; j < kRungs; ++j) p[j] = scale_[h] * double(w[c]) * double(s.sum[h][j][c]) / volume[j];
-      step_[h][0][3 * pixel + c] += p[0] - p[1];
-      step_[h][1][3 * pixel + c] += p[1] - p[2];
+      for (int j = 0; j < kRungs; ++j) p[j] = scale_[ray] * double(w[c]) * double(s.sum[h][j][c]) / volume[j];
+      step_[ray][h][0][3 * pixel + c] += float(p[0] - p[1]);
+      step_[ray][h][1][3 * pixel + c] += float(p[1] - p[2]);
     }
-  }
 }
 
 KernelBias::Estimate KernelBias::estimate(const std::vector<float>& rgb) const {
   Estimate e;
-  const size_t n = std::min(rgb.size(), step_[0][0].size()), pixels = n / 3;
+  const size_t n = std::min(rgb.size(), step_[0][0][0].size()), pixels = n / 3;
   if (pixels == 0) return e;
+  // The independent pairs of estimates: with the rays split, (even rays, even photons) with (odd
+  // rays, odd photons) and (even, odd) with (odd, even); else the two photon halves on all rays.
+  struct Pair {
+    int ray_a, photon_a, ray_b, photon_b;
+  };
+  const Pair split[2] = {{0, 0, 1, 1}, {0, 1, 1, 0}}, shared[1] = {{0, 0, 0, 1}};
+  const Pair* pairs = rays_ == 2 ? split : shared;
+  const int pair_count = rays_ == 2 ? 2 : 1;
   const int bands = int(std::min<size_t>(kBands, pixels));
   std::vector<double> band_sum(size_t(bands), 0.0), band_n(size_t(bands), 0.0);
   double outer = 0, cross = 0;
   for (size_t i = 0; i < n; ++i) {
     const double w = 1.0 / (double(rgb[i]) * rgb[i] + 1e-2);  // lib/reference/image_metrics.h's weight
-    const double d1 = step_[0][0][i] * step_[1][0][i] * w;
-    // Both pairings of D1 with D2 across the halves: each has E[D1] E[D2] as its mean.
-    const double d12 = 0.5 * (step_[0][0][i] * step_[1][1][i] + step_[1][0][i] * step_[0][1][i]) * w;
+    double d1 = 0, d12 = 0;
+    for (int k = 0; k < pair_count; ++k) {
+      const auto& a = step_[pairs[k].ray_a][pairs[k].photon_a];
+      const auto& b = step_[pairs[k].ray_b][pairs[k].photon_b];
+      d1 += double(a[0][i]) * b[0][i];
+      // Both pairings of D1 with D2: each has E[D1] E[D2] as its mean.
+      d12 += 0.5 * (double(a[0][i]) * b[1][i] + double(b[0][i]) * a[1][i]);
+    }
+    d1 *= w / pair_count;
+    d12 *= w / pair_count;
     outer += d1;
     cross += d12;
     const size_t band = (i / 3) * size_t(bands) / pixels;

@@ -3,14 +3,15 @@
 // a part every pass shares, E[L_r] - L, that the passes' spread cannot see.
 //
 // The gather reads each estimate on a ladder of radii a_j r (kLadder: sqrt 2, 1, 1/sqrt 2) from
-// the same candidates. Two independent halves of the estimate: the even photon paths with the even
-// camera rays of each pixel, the odd ones with the odd rays. Per pixel channel, each half's ladder
-// steps D1 = P(sqrt2 r) - P(r) and D2 = P(r) - P(r/sqrt2) of its pixel values P: the product of one
-// half's step with the other's has the squared step's mean without its noise, E[D_A D_B] = E[D]^2.
-// The camera rays are split too: with both halves on the same rays the product's mean would hold
-// the rays' own spread of the step as well (at 32^2 on the bench scenes that term was below the
-// estimates' scatter: cloud 7.5e-4 shared, 7.1e-4 split); with one ray per pixel they cannot be
-// split, and that term stays.
+// the same candidates, per photon half (even and odd photon paths) and per share of each pixel's
+// camera rays (even and odd). Per pixel channel, the ladder's steps D1 = P(sqrt2 r) - P(r) and
+// D2 = P(r) - P(r/sqrt2) of the pixel values P of each (rays, photons) quarter: the product of two
+// quarters that share neither rays nor photons, (even, even) with (odd, odd) and (even, odd) with
+// (odd, even), has the squared step's mean without its noise, E[D_A D_B] = E[D]^2. With the rays
+// shared the product's mean would hold the rays' own spread of the step as well (at 32^2 on the
+// bench scenes that term was below the estimates' scatter: cloud 7.5e-4 shared, 7.1e-4 split);
+// with one ray per pixel they cannot be split, the photon halves pair on the same rays and that
+// term stays.
 //
 // The bias at r is then a multiple of the outer step. If it grew as c r^p everywhere the multiple
 // would be (rho / (1 - rho))^2 with rho = E[D2] / E[D1] = 2^(-p/2): 1 for smooth radiance (p = 2),
@@ -66,12 +67,13 @@ class KernelBias {
   static constexpr int kBands = 16;
 
  private:
-  // Half h's estimate from its share of the photons and rays: scale_[h] times its sums (2 x spp
-  // over its rays; 2 alone with one ray per pixel, both halves then on it).
+  // A quarter's estimate from its share of the rays and photons: scale_[ray share] times its sums
+  // (2 for the photon half, spp over the share's rays).
+  int rays_;  // ray shares: 2, or 1 with one ray per pixel
   double scale_[2];
-  bool split_rays_;
-  // step[h][s]: half h's pixel step s (0: D1, 1: D2), 3 channels per pixel.
-  std::vector<double> step_[2][2];
+  // step_[ray share][photon half][s]: the quarter's pixel step s (0: D1, 1: D2), 3 channels per
+  // pixel (float: 96 bytes a pixel in all).
+  std::vector<float> step_[2][2][2];
 };
 
 }  // namespace vrc
