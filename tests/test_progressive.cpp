@@ -67,35 +67,145 @@ TEST(Progressive, AccumulatorEstimatesTheVarianceOfItsMean) {
   EXPECT_EQ(one.rel_mse_estimate(), -1.0);  // one pass: no spread to estimate from
 }
 
+// Passes of `size` samples and the given seconds each (fixed_s unknown): the schedule's view.
+std::vector<PassRecord> passes_of(std::initializer_list<std::pair<int, double>> sizes_and_times) {
+  std::vector<PassRecord> done;
+  for (const auto& [size, time] : sizes_and_times) {
+    PassRecord r;
+    r.size = size;
+    r.time_s = time;
+    done.push_back(r);
+  }
+  return done;
+}
+
 TEST(Progressive, ScheduleStopsAtTheTargetAndBeforeTheLimit) {
   PassSchedule s;
   s.target_error = 1e-3;
   s.base_size = 4;
   s.max_size = 1 << 24;
-  s.resizable = true;
+  s.grows = true;
   std::string reason;
   EXPECT_EQ(s.first_size(), 4);
-  EXPECT_GT(s.next_size(3, 1.0, 0.1, 4, 0.1, 12, 1e-4, reason), 0);  // fewer than 4 passes: go on
-  EXPECT_EQ(s.next_size(4, 1.0, 0.1, 4, 0.1, 16, 1e-3, reason), 0);
+  const auto three = passes_of({{4, 0.1}, {4, 0.1}, {8, 0.2}});
+  const auto four = passes_of({{4, 0.1}, {4, 0.1}, {8, 0.2}, {16, 0.4}});
+  EXPECT_GT(s.next_size(three, 1.0, 16, 1e-4, -1, reason), 0);  // fewer than 4 passes: go on
+  EXPECT_EQ(s.next_size(four, 1.0, 32, 1e-3, -1, reason), 0);
   EXPECT_EQ(reason, "target_error");
   // Each pass at most doubles the samples, no more than the estimate says the target needs.
-  EXPECT_EQ(s.next_size(4, 1.0, 0.1, 4, 0.1, 16, 1e-1, reason), 16);
-  EXPECT_EQ(s.next_size(4, 1.0, 0.1, 4, 0.1, 16, 1.5e-3, reason), int(std::ceil(1.1 * 8)));
+  EXPECT_EQ(s.next_size(four, 1.0, 32, 1e-1, -1, reason), 32);
+  EXPECT_EQ(s.next_size(four, 1.0, 32, 1.5e-3, -1, reason), int(std::ceil(1.1 * 16)));
   PassSchedule t;
   t.time_limit = 10;
   t.base_size = 16;
   t.max_size = 1 << 24;
-  t.resizable = true;
+  t.grows = true;
   EXPECT_EQ(t.first_size(), 1);  // a time limit measures the rate on a small pass first
-  // 1 s for 10 samples, 8 s gone: the pass that fits in 0.95 * 2 s less the overhead.
-  EXPECT_EQ(t.next_size(6, 8.0, 1.0, 10, 0.01, 40, -1, reason), int(std::floor((0.95 * 2 - 0.01) / 0.1)));
-  EXPECT_EQ(t.next_size(6, 9.99, 1.0, 10, 0.01, 40, -1, reason), 0);
+  // 0.1 + 0.1 s a sample (from the passes of 10 and 20 samples), 8 s gone: the pass that ends by
+  // kEndShare of the limit with kTimeMargin on its time.
+  const auto rate = passes_of({{1, 0.2}, {1, 0.2}, {10, 1.1}, {20, 2.1}});
+  const double budget = (PassSchedule::kEndShare * 10 - 8.0) / (1 + PassSchedule::kTimeMargin);
+  EXPECT_NEAR(t.predict(rate, 5), 0.1 + 0.5, 1e-9);
+  EXPECT_EQ(t.next_size(rate, 8.0, 32, -1, -1, reason), int(std::floor((budget - 0.1) / 0.1)));
+  EXPECT_EQ(t.next_size(rate, 9.8, 32, -1, -1, reason), 0);
   EXPECT_EQ(reason, "time_limit");
-  t.resizable = false;  // rc, pm: the next whole pass must fit; two may meet a target
-  EXPECT_EQ(t.min_passes(), PassSchedule::kMinWholePasses);
-  EXPECT_GT(t.next_size(6, 8.0, 1.0, 16, 1.0, 96, -1, reason), 0);
-  EXPECT_EQ(t.next_size(6, 8.97, 1.0, 16, 1.0, 96, -1, reason), 0);  // 1.03 s left: no 5 % margin
-  EXPECT_EQ(t.next_size(6, 9.5, 1.0, 16, 1.0, 96, -1, reason), 0);
+}
+
+TEST(Progressive, ScheduleAddsTheBiasAndStopsAtItsFloor) {
+  PassSchedule s;
+  s.target_error = 1e-3;
+  s.base_size = 2;
+  s.max_size = 1 << 16;
+  s.grows = true;
+  s.records_pass = true;
+  std::string reason;
+  const auto four = passes_of({{2, 3.0}, {2, 0.2}, {2, 0.2}, {4, 0.4}});
+  EXPECT_DOUBLE_EQ(PassSchedule::error_estimate(4e-4, 5e-4), 9e-4);
+  EXPECT_EQ(PassSchedule::error_estimate(4e-4, -1), 4e-4);  // no bias estimate: the noise alone
+  EXPECT_EQ(PassSchedule::error_estimate(-1, 5e-4), -1);    // no noise estimate yet: none
+  EXPECT_EQ(s.next_size(four, 1.0, 10, 4e-4, 5e-4, reason), 0);
+  EXPECT_EQ(reason, "target_error");
+  // Noise 6e-4 and bias 5e-4: the noise must reach 5e-4, so 1.2 x the samples (10 -> 12).
+  EXPECT_EQ(s.next_size(four, 1.0, 10, 6e-4, 5e-4, reason), int(std::ceil(1.1 * 2)));
+  // The bias alone above the target: no pass can reach it.
+  EXPECT_EQ(s.next_size(passes_of({{2, 3.0}, {2, 0.2}}), 1.0, 4, 1e-4, 2e-3, reason), 0);
+  EXPECT_EQ(reason, "bias_floor");
+}
+
+// A render under `schedule` whose passes cost `cost(k, size)` seconds (of which `fixed(k, size)`
+// reported as not scaling, -1 none; `once(k)` not repeated): the passes and the seconds at its end.
+template <class Cost, class Fixed, class Once>
+std::pair<std::vector<PassRecord>, double> simulate(const PassSchedule& schedule, double start, Cost cost, Fixed fixed,
+                                                    Once once) {
+  std::vector<PassRecord> done;
+  double elapsed = start, weight = 0;
+  std::string reason;
+  for (int size = schedule.first_size(); size > 0;) {
+    const int k = int(done.size());
+    PassRecord r;
+    r.size = size;
+    r.time_s = cost(k, size);
+    r.fixed_s = fixed(k, size);
+    r.once_s = once(k);
+    done.push_back(r);
+    elapsed += r.time_s;
+    weight += size;
+    size = schedule.next_size(done, elapsed, weight, -1, -1, reason);
+  }
+  EXPECT_EQ(reason, "time_limit");
+  return {done, elapsed};
+}
+
+TEST(Progressive, RcRefiningPassesAreSizedToEndAtTheLimit) {
+  // rc at 64 px: the records' pass 2.3 s (2 s of it the records), each refining pass 0.5 s of new
+  // records' waves (reported) and 0.11 s a sample per pixel.
+  PassSchedule s;
+  s.base_size = 2;
+  s.max_size = 1 << 16;
+  s.grows = true;
+  s.records_pass = true;
+  auto cost = [](int k, int size) { return k == 0 ? 2.3 : 0.5 + 0.11 * size; };
+  auto fixed = [](int k, int) { return k == 0 ? -1.0 : 0.5; };
+  auto once = [](int k) { return k == 0 ? 2.0 : 0.0; };
+  EXPECT_EQ(s.first_size(), 2);  // the records are made at the option's spp
+  for (double limit : {5.0, 10.0, 20.0}) {
+    s.time_limit = limit;
+    EXPECT_EQ(s.refine_size(), 1);
+    const auto [done, end] = simulate(s, 0.3, cost, fixed, once);  // 0.3 s of planning first
+    EXPECT_GE(end, 0.95 * limit) << limit;
+    EXPECT_LE(end, limit) << limit;
+    EXPECT_GE(done.size(), 3u) << limit;
+    EXPECT_GT(done.back().size + done[done.size() - 2].size, 2) << limit;  // the passes grew
+  }
+}
+
+TEST(Progressive, PmPassesShrinkOnlyAtTheEndAndNoBelowAQuarter) {
+  // pm: 1.0 s a pass of 2^18 photons, 0.3 s of it the surface term, camera pass and gather.
+  PassSchedule s;
+  s.base_size = 1 << 18;
+  s.min_size = s.base_size / 4;
+  s.max_size = 1 << 28;
+  auto cost = [&s](int, int size) { return 0.3 + 0.7 * size / double(s.base_size); };
+  auto fixed = [](int, int) { return 0.3; };
+  auto once = [](int) { return 0.0; };
+  EXPECT_EQ(s.first_size(), 1 << 18);
+  for (double limit : {5.0, 10.0, 20.0}) {
+    s.time_limit = limit;
+    const auto [done, end] = simulate(s, 0.2, cost, fixed, once);
+    EXPECT_GE(end, 0.95 * limit) << limit;
+    EXPECT_LE(end, limit) << limit;
+    for (size_t i = 0; i + 1 < done.size(); ++i) EXPECT_EQ(done[i].size, s.base_size) << limit;
+    EXPECT_GE(done.back().size, s.min_size) << limit;
+  }
+  // 0.4 s left: a quarter's pass (0.475 s) does not fit, the render stops.
+  s.time_limit = 10;
+  std::string reason;
+  std::vector<PassRecord> one(1);
+  one[0].size = s.base_size;
+  one[0].time_s = 1.0;
+  one[0].fixed_s = 0.3;
+  EXPECT_EQ(s.next_size(one, PassSchedule::kEndShare * 10 - 0.4, 1 << 18, -1, -1, reason), 0);
+  EXPECT_EQ(reason, "time_limit");
 }
 
 TEST(Progressive, OptionsOffRenderOnePassAsBefore) {
@@ -139,7 +249,7 @@ TEST(Progressive, TimeLimitStopsWithinTheLimit) {
   EXPECT_GE(im.stats["passes"].get<int>(), 2);
 }
 
-TEST(Progressive, RcAndPmRenderPassesWithNewRecordsAndPhotons) {
+TEST(Progressive, RcAndPmReachTheTargetInPasses) {
   auto scene = fog_point(16);
   const std::vector<float>& ref = fog_point_reference();
   for (const char* integrator : {"rc", "pm"}) {
@@ -156,6 +266,42 @@ TEST(Progressive, RcAndPmRenderPassesWithNewRecordsAndPhotons) {
     // The estimate sees the noise; the truth holds the bias as well, so the estimate is a lower bound.
     EXPECT_LE(estimate, truth * 1.5) << integrator << " estimate " << estimate << " true " << truth;
     EXPECT_LT(truth, 0.05) << integrator;
+  }
+}
+
+TEST(Progressive, RcRefiningPassesReuseTheFirstPassRecords) {
+  auto scene = fog_point(16);
+  for (int reuse_cache : {1, 0}) {
+    Renderer r(test::shared_device(), "rc");
+    r.set_scene(scene);
+    r.set_int("reuse_cache", reuse_cache);  // off: the records still serve the passes, then go
+    for (const char* name : {"record_samples_ms", "record_samples_surfaces", "record_samples_irradiance"})
+      r.set_int(name, 32);
+    const double limit = 2.0;
+    r.set_float("time_limit", float(limit));
+    r.render();
+    const nlohmann::json stats = nlohmann::json::parse(r.stats_json());
+    ASSERT_GE(stats["passes"].get<int>(), 3) << stats.dump();
+    const std::vector<double> made = stats["pass_records_made"];
+    ASSERT_EQ(made.size(), stats["passes"].get<size_t>());
+    EXPECT_GT(made[0], 0.0);
+    // A refining pass makes records only where its new camera points fall outside every record.
+    for (size_t k = 1; k < made.size(); ++k) EXPECT_LT(made[k], 0.25 * made[0]) << "pass " << k;
+    EXPECT_EQ(stats["cache"]["held_records"], 1.0);
+    EXPECT_GT(stats["cache"]["reused_records"].get<double>(), 0.9 * made[0]);
+    EXPECT_EQ(stats["stop_reason"], "time_limit");
+    EXPECT_GE(stats["elapsed_s"].get<double>(), 0.8 * limit);  // generous: bench/target-error measures it
+    EXPECT_LE(stats["elapsed_s"].get<double>(), 1.1 * limit);
+    EXPECT_TRUE(stats["bias_estimate"].is_null() || stats["bias_estimate"].get<double>() >= 0);
+    EXPECT_TRUE(stats["noise_estimate"].is_number());
+    // After the passes the records stay for the next render by reuse_cache's rule.
+    r.set_float("time_limit", 0.0f);
+    r.render();
+    const double reused = nlohmann::json::parse(r.stats_json())["cache"]["reused_records"];
+    if (reuse_cache)
+      EXPECT_GT(reused, 0.0);
+    else
+      EXPECT_EQ(reused, 0.0);
   }
 }
 

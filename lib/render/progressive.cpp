@@ -35,12 +35,45 @@ double PassAccumulator::rel_mse_estimate() const {
   return sum / double(mean_.size());
 }
 
-int PassSchedule::first_size() const { return resizable && time_limit > 0 ? 1 : base_size; }
+int PassSchedule::first_size() const { return grows && !records_pass ? refine_size() : base_size; }
 
-int PassSchedule::next_size(int passes, double elapsed, double last_time, int last_size, double overhead,
-                            double total_size, double estimate, std::string& reason) const {
+int PassSchedule::refine_size() const { return grows && time_limit > 0 ? 1 : base_size; }
+
+double PassSchedule::predict(const std::vector<PassRecord>& done, int size) const {
+  if (done.empty()) return 0.0;
+  const PassRecord& last = done.back();
+  const double s = double(size), last_size = double(std::max(last.size, 1));
+  if (last.fixed_s >= 0) {  // the integrator split its time (pm): a = the fixed part
+    const double a = std::min(last.fixed_s, last.time_s);
+    return a + (last.time_s - a) * s / last_size;
+  }
+  const size_t first_refining = records_pass ? 1 : 0;
+  if (done.size() <= first_refining)  // only rc's records pass: what a refining pass does again
+    return std::max(last.time_s - last.once_s, 0.0) * s / last_size;
+  // b from the last two refining passes of different sizes, a what is left of the last pass.
+  for (size_t i = done.size() - 1; i-- > first_refining;) {
+    if (done[i].size == last.size) continue;
+    const double b = (last.time_s - done[i].time_s) / (last_size - double(done[i].size));
+    if (b <= 0) break;  // the times' noise exceeds their difference: no split
+    const double a = std::clamp(last.time_s - b * last_size, 0.0, last.time_s);
+    return a + b * s;
+  }
+  // No split: the whole pass in proportion to its size (too long for a larger pass, which is safe).
+  return last.time_s * s / last_size;
+}
+
+int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed, double weight, double noise,
+                            double bias, std::string& reason) const {
+  const int passes = int(done.size());
+  const double estimate = error_estimate(noise, bias);
   if (target_error > 0 && passes >= min_passes() && estimate >= 0 && estimate <= target_error) {
     reason = "target_error";
+    return 0;
+  }
+  // The shared error alone above the target: more passes only shrink the noise (once there is a
+  // noise estimate to report beside it).
+  if (target_error > 0 && noise >= 0 && bias >= target_error) {
+    reason = "bias_floor";
     return 0;
   }
   if (passes >= kMaxPasses) {
@@ -48,32 +81,48 @@ int PassSchedule::next_size(int passes, double elapsed, double last_time, int la
     return 0;
   }
   double size = base_size;
-  if (resizable) {
-    // Two passes of the first size, then each pass as large as all before it (the passes' count
-    // grows as the log of the samples), but no larger than the estimate says the target needs.
-    size = passes < 2 ? first_size() : std::min(total_size, double(max_size));
-    if (target_error > 0 && estimate > 0 && passes >= 2) {
-      const double needed = total_size * (estimate / target_error) - total_size;  // relMSE ~ 1 / samples
-      size = std::min(size, std::max(double(first_size()), std::ceil(1.1 * needed)));
+  bool capped = false;  // by what the target needs
+  if (grows) {
+    // Two passes of the first refining size, then each as large as all before it (the passes'
+    // count grows as the log of the samples), but no larger than the estimate says the target needs.
+    const int refining = passes - (records_pass ? 1 : 0);
+    size = refining < 2 ? refine_size() : std::min(weight, double(max_size));
+    const double room = target_error - std::max(bias, 0.0);  // what the noise may be
+    if (target_error > 0 && noise > 0 && refining >= 2 && room > 0) {
+      const double needed = weight * (noise / room) - weight;  // noise ~ 1 / samples
+      const double enough = std::max(double(refine_size()), std::ceil(1.1 * needed));
+      capped = enough < size;
+      size = std::min(size, enough);
     }
   }
+  size = std::clamp(size, double(min_size), double(max_size));
   if (time_limit > 0) {
-    const double remaining = time_limit - elapsed;
-    const double per_sample = last_time / std::max(last_size, 1);
-    if (resizable) {
-      // The pass that fits in what is left, with the per-pass cost counted on top (conservative) and
-      // a margin for the rate's own spread between passes (a loaded machine's).
-      size = std::min(size, std::floor((0.95 * remaining - overhead) / per_sample));
-      if (size < 1) {
+    // The largest pass up to `size` that ends by kEndShare of the limit, its time taken
+    // kTimeMargin longer than predicted; the cost is linear in the size, so bisect.
+    const double end = kEndShare * time_limit - elapsed, margin = 1.0 + kTimeMargin;
+    auto fits = [&](double s) { return margin * predict(done, int(s)) <= end; };
+    auto largest_fitting = [&](double lo, double hi) {  // fits(lo), !fits(hi)
+      while (hi - lo > 1) {
+        const double mid = std::floor(0.5 * (lo + hi));
+        (fits(mid) ? lo : hi) = mid;
+      }
+      return lo;
+    };
+    if (!fits(size)) {
+      if (!fits(min_size)) {
         reason = "time_limit";
         return 0;
       }
-    } else if (1.05 * last_time > remaining) {  // the next whole pass, with the spread of pass times
-      reason = "time_limit";
-      return 0;
+      size = largest_fitting(min_size, size);
+    } else if (!capped && margin * (predict(done, int(size)) + predict(done, min_size)) > end) {
+      // No pass would fit after this one: it is the last, and takes what is left (else the
+      // render would stop up to a smallest pass's time short of the limit).
+      double hi = size;
+      while (hi < max_size && fits(hi)) hi = std::min(2 * hi, double(max_size));
+      size = fits(hi) ? hi : largest_fitting(size, hi);
     }
   }
-  return int(std::max(1.0, std::min(size, double(max_size))));
+  return int(size);
 }
 
 }  // namespace vrc

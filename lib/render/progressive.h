@@ -1,6 +1,7 @@
-// Progressive rendering: a render as a sequence of independent passes of one integrator (pass k
-// with seed + k), their sample-weighted mean the image, and the spread between passes an estimate
-// of the image's noise. Renderer::render runs the passes when target_error or time_limit is set
+// Progressive rendering: a render as a sequence of passes of one integrator (pass k with seed + k),
+// their weighted mean the image, and the spread between passes an estimate of the image's noise;
+// an error every pass shares (rc's records, pm's kernel radius) is added as the integrator's
+// `bias_estimate`. Renderer::render runs the passes when target_error or time_limit is set
 // (docs/accuracy.md, "Target error and time limit").
 #pragma once
 #include <string>
@@ -9,8 +10,9 @@
 namespace vrc {
 
 // The passes' running weighted mean and spread per pixel channel (West's weighted Welford update).
-// A pass of weight w (its samples per pixel) is taken to have variance sigma^2 / w, so the mean's
-// variance is sigma^2 / W, with sigma^2 estimated from the passes' spread about the mean.
+// A pass of weight w (its samples per pixel, pm: its photons) is taken to have variance
+// sigma^2 / w, so the mean's variance is sigma^2 / W, with sigma^2 estimated from the passes'
+// spread about the mean.
 class PassAccumulator {
  public:
   void add(const std::vector<float>& rgb, double weight);
@@ -20,7 +22,7 @@ class PassAccumulator {
   // The estimated relMSE of mean() against the converged image, defined as lib/reference/
   // image_metrics.h's rel_mse defines the true one (the mean over pixel channels of
   // (a - b)^2 / (b^2 + 1e-2)): var(mean) / (b^2 + 1e-2), with b^2 estimated without bias by
-  // mean^2 - var(mean). It measures noise only: an error common to every pass (rc's interpolation,
+  // mean^2 - var(mean). It measures noise only: an error common to every pass (rc's records,
   // pm's kernel radius) is not in it. -1 with fewer than 2 passes.
   double rel_mse_estimate() const;
 
@@ -30,32 +32,56 @@ class PassAccumulator {
   int passes_ = 0;
 };
 
+// One finished pass as the schedule sees it.
+struct PassRecord {
+  int size = 1;          // samples per pixel (pt, rc) or photons (pm)
+  double time_s = 0;     // its wall time
+  double fixed_s = -1;   // the part of time_s that does not scale with size when the integrator
+                         // reports it (pm: all but its photons' time); -1: unknown
+  double once_s = 0;     // the part no later pass repeats (rc's pass 0: making the records)
+};
+
 // When to stop and how large the next pass is, from the caller's target and limit and the passes
-// measured so far. `pass_size` is in samples per pixel; only pt's passes change size (rc's and pm's
-// passes are whole renders at the options set, their cost mostly records or photons).
+// so far. A pass's cost is modelled as a + b * size: pt's and rc's refining passes by their spp
+// (a: the per-pass launch, camera and lookup work), pm's by its photons (a: the surface term,
+// camera pass and gather, which pm reports apart).
 struct PassSchedule {
   double target_error = 0;  // relMSE; 0: none
   double time_limit = 0;    // seconds; 0: none
-  int base_size = 1;        // the spp option: a pass's size (pt: the first passes' with no time limit)
-  int max_size = 1;         // the spp option's upper bound
-  bool resizable = false;   // pt: passes grow (and the last one shrinks to fit the limit)
+  int base_size = 1;        // the option a pass's size comes from (spp; pm: photons)
+  int max_size = 1;         // that option's upper bound
+  int min_size = 1;         // the smallest pass (pm: a quarter of the photons, see renderer.cpp)
+  bool grows = false;       // pt, rc: the passes double; pm: they stay at base_size
+  bool records_pass = false;  // rc: pass 0 makes the records every later pass reuses
 
-  // Passes before the estimate may stop a render: pt's passes are cheap, 4 give each pixel's
-  // variance 3 degrees of freedom; rc's and pm's are whole renders, and 2 already average the
-  // image's estimate over every pixel channel.
+  // Passes before the estimate may stop a render: growing passes are cheap, 4 give each pixel's
+  // variance 3 degrees of freedom; pm's are whole renders, and 2 already average the image's
+  // estimate over every pixel channel.
   static constexpr int kMinPasses = 4;
   static constexpr int kMinWholePasses = 2;
   static constexpr int kMaxPasses = 1 << 16;  // a render stops here whatever is left
-  int min_passes() const { return resizable ? kMinPasses : kMinWholePasses; }
+  // The last pass is sized to end at this share of the limit, its predicted time taken
+  // kTimeMargin longer (the spread of pass times on a loaded machine): the render ends in
+  // [0.95, 1] x the limit when the prediction holds to a few percent.
+  static constexpr double kEndShare = 0.985;
+  static constexpr double kTimeMargin = 0.03;
+  int min_passes() const { return grows ? kMinPasses : kMinWholePasses; }
 
-  // The first pass's size: with a time limit a resizable pass starts at 1 spp to measure the rate.
+  // The first pass's size: pt with a time limit starts at 1 spp to measure the rate; rc's first
+  // pass (the records) and pm's are at the option.
   int first_size() const;
-  // After a pass: the next pass's size, or 0 to stop (reason set). `elapsed`: seconds since the
-  // render began; `last_time` and `last_size`: the last pass's seconds and size; `total_size`: the
-  // sum of the sizes so far; `estimate`: rel_mse_estimate() (-1: none yet).
-  // `overhead`: the shortest pass's seconds, a bound on a pass's cost that is not per sample.
-  int next_size(int passes, double elapsed, double last_time, int last_size, double overhead, double total_size,
-                double estimate, std::string& reason) const;
+  // The first refining pass's size (rc's pass 1; pt's pass 0): 1 with a time limit, else the option.
+  int refine_size() const;
+  // The predicted seconds of a pass of `size` after `done`, from the last passes' cost model.
+  double predict(const std::vector<PassRecord>& done, int size) const;
+  // After a pass: the next pass's size, or 0 to stop (reason set: "target_error", "bias_floor",
+  // "time_limit", "pass_limit"). `elapsed`: seconds since the render began; `weight`: the sum of
+  // the passes' sizes; `noise`: rel_mse_estimate() (-1: none yet); `bias`: the integrator's
+  // bias_estimate (-1: none).
+  int next_size(const std::vector<PassRecord>& done, double elapsed, double weight, double noise, double bias,
+                std::string& reason) const;
+  // noise + bias, or noise alone without a bias estimate; -1 without a noise estimate.
+  static double error_estimate(double noise, double bias) { return noise < 0 ? -1.0 : noise + (bias > 0 ? bias : 0.0); }
 };
 
 }  // namespace vrc

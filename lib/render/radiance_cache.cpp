@@ -391,6 +391,15 @@ std::vector<double> running_caches(const RcFrame& f, const CameraPoints& points)
   return per_record;
 }
 
+// The options with those a progressive render's passes change (their size) at a fixed value:
+// the key under which those passes share their records (RadianceCacheIntegrator::hold_records).
+RcOptions pass_free(RcOptions opt) {
+  opt.spp = 0;
+  opt.surface_spp = 0;
+  opt.reuse_cache = 0;
+  return opt;
+}
+
 }  // namespace
 
 RadianceCacheIntegrator::RadianceCacheIntegrator(Device& device) : device_(device), surface_(device) {}
@@ -407,7 +416,9 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   progress.caches(running_caches(f, points));
 
   const uint64_t key = record_key(scene.content_hash(), opt);
-  const bool reuse = opt.reuse_cache != 0 && !f.camera_records && key == kept_key_;
+  const uint64_t pass_key = record_key(scene.content_hash(), pass_free(opt));
+  const bool held = holding_ && held_key_ != 0 && pass_key == held_key_;
+  const bool reuse = held || (opt.reuse_cache != 0 && !f.camera_records && key == kept_key_);
   if (!reuse) kept_.clear();
   CacheSlots slots{kept_, reuse, f.lo, f.hi, {}};
   CacheAccount account{stats, {}};
@@ -437,7 +448,14 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   stats.extra["cache.queries"] = double(points.queries.size());
   stats.extra["cache.heatmap_max"] = image.heat_max;
   stats.extra["cache.reused_records"] = double(slots.reused_records);
-  if (!f.camera_records && opt.reuse_cache != 0) {
+  stats.extra["cache.held_records"] = held ? 1.0 : 0.0;
+  if (holding_) {  // the passes of a progressive render: the records stay whatever reuse_cache says
+    kept_ = std::move(slots.caches);
+    if (!held) {
+      held_key_ = pass_key;
+      after_key_ = !f.camera_records && opt.reuse_cache != 0 ? key : 0;
+    }
+  } else if (!f.camera_records && opt.reuse_cache != 0) {
     kept_ = std::move(slots.caches);
     kept_key_ = key;
   } else {
@@ -448,6 +466,19 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   stats.extra["time.insert"] = account.total.insert_s;
   stats.extra["time.lookup"] = account.total.lookup_s;
   progress.finish();
+}
+
+void RadianceCacheIntegrator::hold_records(bool on) {
+  if (on == holding_) return;
+  holding_ = on;
+  if (on) {
+    held_key_ = 0;  // the first render held makes (or reuses by the usual rule) the records
+    after_key_ = kept_key_;
+    return;
+  }
+  kept_key_ = after_key_;  // the key of the first held render: a later render at its options reuses
+  if (kept_key_ == 0) kept_.clear();
+  held_key_ = after_key_ = 0;
 }
 
 }  // namespace vrc

@@ -18,6 +18,10 @@ class RadianceCacheIntegrator : public Integrator {
   explicit RadianceCacheIntegrator(Device& device);
   void render(const DeviceScene& scene, const OptionMap& options, const ProgressFn& progress,
               std::vector<float>& rgb, RenderStats& stats) override;
+  // While on, every render reuses the records of the first render since it went on (the passes of
+  // one progressive render: same camera and content, options but the seed and spp the same), and
+  // direction-dependent records too; off, the records stay for the next render by the usual rule.
+  void hold_records(bool on) override;
 
  private:
   Device& device_;
@@ -28,6 +32,9 @@ class RadianceCacheIntegrator : public Integrator {
   // views need. Anything else that changes (a new frame of the medium, a light) starts afresh.
   uint64_t kept_key_ = 0;
   std::vector<std::unique_ptr<RecordCache>> kept_;
+  bool holding_ = false;
+  uint64_t held_key_ = 0;   // while holding: the key of the held records, without spp and surface_spp
+  uint64_t after_key_ = 0;  // while holding: kept_key_ once it ends (0: the records go)
 };
 
 }  // namespace vrc

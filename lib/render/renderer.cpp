@@ -131,39 +131,61 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
                              nlohmann::json& progressive) {
   const double before_passes = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   auto elapsed = [&start] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  const bool rc = integrator_name_ == "rc", pm = integrator_name_ == "pm";
+  const char* size_option = pm ? "photons" : "spp";  // what a pass's size is
   PassSchedule schedule;
   schedule.target_error = run.at("target_error");
   schedule.time_limit = run.at("time_limit");
-  schedule.base_size = int(run.at("spp"));
-  schedule.max_size = int(option("spp").spec->max);
-  schedule.resizable = integrator_name_ == "pt";  // pt's passes cost in proportion to their samples
+  schedule.base_size = int(run.at(size_option));
+  schedule.max_size = int(option(size_option).spec->max);
+  // pt's and rc's refining passes cost in proportion to their spp (plus a per-pass part) and grow;
+  // pm's stay at the photons option but the last, which may shrink to fit the limit. A pass with
+  // fewer photons has larger radii (pm_k photons at the map's mean density: r ~ photons^(-1/3) in
+  // a medium), so more kernel bias: no pass is below a quarter of the option's photons (r at most
+  // 1.6 x), and only the last one differs (smaller to fit the limit, or larger to use its end).
+  schedule.grows = !pm;
+  schedule.min_size = pm ? std::max(1, schedule.base_size / 4) : 1;
+  schedule.records_pass = rc;
   OptionMap pass_run = run;
-  // Each pass makes its own records: records kept from the last pass would be common to every pass,
-  // their error unseen by the passes' spread.
-  if (pass_run.count("reuse_cache")) pass_run["reuse_cache"] = 0;
+  // rc: the first pass makes the records, every later pass reuses them (new camera, direct-light
+  // and surface-term samples with its own seed): the records' error is common to all the passes,
+  // so it is not in their spread but in rc's bias_estimate. Released however the passes end.
+  struct Hold {
+    Integrator& integrator;
+    explicit Hold(Integrator& i) : integrator(i) { integrator.hold_records(true); }
+    ~Hold() { integrator.hold_records(false); }
+  } hold(*integrator_);
+  const double surface_spp = run.count("surface_spp") ? run.at("surface_spp") : 0.0;
   const uint32_t seed = uint32_t(int32_t(run.at("seed")));
   PassAccumulator passes;
-  std::vector<double> pass_times;
+  std::vector<PassRecord> done;
+  std::vector<double> pass_times, pass_spp, pass_photons, pass_records;
   std::vector<int> pass_sizes;
-  double estimate = -1.0, overhead = 0.0, shown = 0.0;
+  double noise = -1.0, shown = 0.0;
+  double bias_weight = 0.0, bias_root = 0.0, bias_stderr = 0.0;  // photon/sample-weighted, see below
+  bool has_bias = false, has_bias_stderr = false;
   std::string reason;
+  auto bias = [&] { return has_bias ? (bias_root / bias_weight) * (bias_root / bias_weight) : -1.0; };
   int size = schedule.first_size();
   while (size > 0) {
     const int k = passes.passes();
-    pass_run["spp"] = size;
+    pass_run[size_option] = size;
+    if (rc && surface_spp > 0)  // a set surface-term count scales with the pass as its default (16 x spp) does
+      pass_run["surface_spp"] = std::max(1.0, std::round(surface_spp * size / double(schedule.base_size)));
     pass_run["seed"] = double(int32_t(seed + uint32_t(k)));  // wraps as the kernels' uint seed does
     // Progress over the whole render: the share of the time limit, or of the samples the estimate
     // says the target needs (the least passes' worth before there is an estimate).
-    const double done = passes.weight(), pass_start = elapsed();
-    const double predicted_pass = pass_times.empty() ? 0.0 : pass_times.back() * size / double(pass_sizes.back());
-    const double needed = estimate > 0 && schedule.target_error > 0 ? done * estimate / schedule.target_error
-                                                                    : double(schedule.min_passes()) * size;
+    const double done_weight = passes.weight(), pass_start = elapsed();
+    const double predicted_pass = schedule.predict(done, size);
+    const double room = schedule.target_error - std::max(bias(), 0.0);
+    const double needed = noise > 0 && room > 0 ? done_weight * noise / room
+                                                : double(schedule.min_passes()) * size;
     ProgressFn pass_progress;
     if (progress_)
-      pass_progress = [&, done, pass_start, predicted_pass, needed, size](double p) {
+      pass_progress = [&, done_weight, pass_start, predicted_pass, needed, size](double p) {
         const double overall = schedule.time_limit > 0
                                    ? (pass_start + p * predicted_pass) / schedule.time_limit
-                                   : (done + p * size) / std::max(needed, done + size);
+                                   : (done_weight + p * size) / std::max(needed, done_weight + size);
         shown = std::max(shown, std::min(1.0, overall));  // the progress never goes back
         return progress_(shown);
       };
@@ -171,29 +193,75 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     RenderStats pass_stats;
     run_pass(planned_scene, pass_run, pass_progress, pass_rgb, pass_stats);
     passes.add(pass_rgb, size);
-    const double t = elapsed() - pass_start;
-    overhead = pass_times.empty() ? t : std::min(overhead, t);
-    pass_times.push_back(t);
+    PassRecord record;
+    record.size = size;
+    record.time_s = elapsed() - pass_start;
+    const auto extra = [&pass_stats](const char* key) {
+      auto it = pass_stats.extra.find(key);
+      return it == pass_stats.extra.end() ? -1.0 : it->second;
+    };
+    if (pm && extra("time.photons") >= 0) record.fixed_s = std::max(record.time_s - extra("time.photons"), 0.0);
+    // rc: its records' waves. Pass 0's are what the refining passes do not repeat; a refining
+    // pass's (records where its new camera points fall outside every record, held to at least
+    // 2^18 samples in all, so about the same whatever the pass's size) are its fixed part.
+    const double records_s = std::max(extra("time.kernels"), 0.0) + std::max(extra("time.insert"), 0.0);
+    if (rc && k == 0) record.once_s = records_s;
+    if (rc && k > 0) record.fixed_s = std::min(records_s, record.time_s);
+    done.push_back(record);
+    pass_times.push_back(record.time_s);
     pass_sizes.push_back(size);
-    estimate = passes.rel_mse_estimate();
+    pass_spp.push_back(pm ? run.at("spp") : double(size));
+    if (pm) pass_photons.push_back(size);
+    if (rc) {  // records made in this pass: all its caches' records less those it reused
+      double records = 0;
+      for (const auto& [key, value] : pass_stats.extra)
+        if (key.rfind("cache.records.", 0) == 0) records += value;
+      pass_records.push_back(records - std::max(extra("cache.reused_records"), 0.0));
+    }
+    // The error every pass shares, in the image-relMSE units of the spread (the engineers'
+    // convention: RenderStats::extra["bias_estimate"]). The mean's bias is the passes' weighted
+    // mean bias: its square root averaged by weight, squared again.
+    if (extra("bias_estimate") >= 0) {
+      has_bias = true;
+      bias_weight += size;
+      bias_root += size * std::sqrt(extra("bias_estimate"));
+      if (extra("bias_estimate_stderr") >= 0) {
+        has_bias_stderr = true;
+        bias_stderr = extra("bias_estimate_stderr");  // the last pass's: rc's passes share one value
+      }
+    }
+    noise = passes.rel_mse_estimate();
     stats.samples += pass_stats.samples;
     stats.invalid_samples += pass_stats.invalid_samples;
     stats.extra = std::move(pass_stats.extra);    // the last pass's details (its records, its times)
     stats.images = std::move(pass_stats.images);
-    if (pass_fn_ && !pass_fn_(k, estimate, passes.mean(), scene_->info().width, scene_->info().height))
+    const double reported = PassSchedule::error_estimate(noise, bias());
+    if (pass_fn_ && !pass_fn_(k, reported, passes.mean(), scene_->info().width, scene_->info().height))
       fail(VRC_ERROR_CANCELLED, "render cancelled by the pass function");
-    size = schedule.next_size(passes.passes(), elapsed(), t, size, overhead, passes.weight(), estimate, reason);
+    size = schedule.next_size(done, elapsed(), passes.weight(), noise, bias(), reason);
   }
   rgb = passes.mean();
   progressive["elapsed_s"] = elapsed();  // what the time limit bounds: the planner's time too
   stats.time_s = elapsed() - before_passes;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
+  auto number_or_null = [](double v, bool known) { return known ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  const double estimate = PassSchedule::error_estimate(noise, bias());
   progressive["passes"] = passes.passes();
-  progressive["error_estimate"] = estimate >= 0 ? nlohmann::json(estimate) : nlohmann::json(nullptr);
+  progressive["error_estimate"] = number_or_null(estimate, estimate >= 0);  // noise + bias
+  progressive["noise_estimate"] = number_or_null(noise, noise >= 0);        // the passes' spread
+  progressive["bias_estimate"] = number_or_null(bias(), has_bias);          // null: the integrator has none
+  if (has_bias_stderr) progressive["bias_estimate_stderr"] = bias_stderr;
   progressive["stop_reason"] = reason;
-  progressive["spp_total"] = passes.weight();
-  progressive["pass_spp"] = pass_sizes;
+  double spp_total = 0;
+  for (double s : pass_spp) spp_total += s;
+  progressive["spp_total"] = spp_total;
+  progressive["pass_spp"] = pass_spp;
   progressive["pass_time_s"] = pass_times;
+  if (pm) {
+    progressive["photons_total"] = passes.weight();
+    progressive["pass_photons"] = pass_photons;
+  }
+  if (rc) progressive["pass_records_made"] = pass_records;
 }
 
 void Renderer::render() {

@@ -44,6 +44,10 @@ class Integrator {
   // `options`: every option of the integrator's table (render/options.h), read once into its struct.
   virtual void render(const DeviceScene& scene, const OptionMap& options,
                       const ProgressFn& progress, std::vector<float>& rgb, RenderStats& stats) = 0;
+  // On between the passes of one progressive render (Renderer::render_passes): the renders that
+  // follow differ only in their seed and size, and the camera does not move, so an integrator may
+  // keep what every pass shares (rc: the records its first pass made). Off restores its own rule.
+  virtual void hold_records(bool /*on*/) {}
 };
 
 class Renderer {
