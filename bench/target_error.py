@@ -27,7 +27,8 @@ def parse_args(argv):
     ap.add_argument("--targets", default="1e-2,3e-3,1e-3", help="relMSE targets")
     ap.add_argument("--integrators", default="pt,rc,pm")
     ap.add_argument("--cap", type=float, default=60.0, help="--time-limit beside each target, seconds (default 60)")
-    ap.add_argument("--limits", default="2,5", help="time limits to check, seconds (first scene)")
+    ap.add_argument("--limits", default="5,10,20", help="time limits to check, seconds")
+    ap.add_argument("--limit-scenes", type=int, default=1, help="the first N scenes get the time limits (default 1)")
     ap.add_argument("--reference-spp", type=int, default=8192)
     ap.add_argument("--out", default=os.path.join(study.ROOT, "build", "target-error"))
     ap.add_argument("--cache", default=None, help="reference cache (default: OUT/../accuracy-references)")
@@ -51,13 +52,14 @@ def write_report(a, rows, limits):
         json.dump({"size": a.size, "reference_spp": a.reference_spp, "rows": rows, "limits": limits}, f, indent=1)
     lines = [f"{a.size} px across, reference pt {a.reference_spp} spp; relMSE true = against the reference, "
              "its own noise subtracted; time = the render's time_s plus the planner's.", "",
-             "| scene | integrator | target | estimate | true | true / estimate | passes | spp | stop | time (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| scene | integrator | target | estimate | noise | bias | true | true / estimate | passes | spp | stop | time (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         est = r["estimate"]
         ratio = f"{r['true'] / est:.2f}" if isinstance(est, (int, float)) and est > 0 else "-"
-        est_s = f"{est:.2e}" if isinstance(est, (int, float)) else "-"
-        lines.append(f"| {r['scene']} | {r['integrator']} | {r['target']:g} | {est_s} | {r['true']:.2e} | {ratio} | "
+        sci = lambda v: f"{v:.2e}" if isinstance(v, (int, float)) else "-"  # noqa: E731 (null: none reported)
+        lines.append(f"| {r['scene']} | {r['integrator']} | {r['target']:g} | {sci(est)} | {sci(r.get('noise'))} | "
+                     f"{sci(r.get('bias'))} | {r['true']:.2e} | {ratio} | "
                      f"{r['passes']} | {r['spp_total']:.0f} | {r['stop']} | {r['time_s']:.2f} |")
     if limits:
         lines += ["", "elapsed = vrcRender's time (planner included), what the limit bounds; process = the whole "
@@ -97,10 +99,11 @@ def main(argv=None):
                 s = r["stats"]
                 true = study.relmse(r["img"], ref["img"]) - ref["noise"]
                 rows.append({"scene": name, "integrator": integrator, "target": target,
-                             "estimate": s.get("error_estimate"), "true": true, "time_s": r["time_s"],
+                             "estimate": s.get("error_estimate"), "noise": s.get("noise_estimate"),
+                             "bias": s.get("bias_estimate"), "true": true, "time_s": r["time_s"],
                              "passes": s.get("passes"), "stop": s.get("stop_reason"),
                              "spp_total": s.get("spp_total")})
-        if si == 0:
+        if si < a.limit_scenes:
             for integrator in a.integrators:
                 for limit in a.limits:
                     progress(f"{name} {integrator} time limit {limit:g} s")

@@ -62,8 +62,9 @@ typedef void (*VRCErrorFunction)(void* user, VRCError code, const char* message)
 /* Called with progress in [0,1]; return false to cancel (the call then returns VRC_ERROR_CANCELLED). */
 typedef bool (*VRCProgressFunction)(void* user, double progress);
 /* Called after each pass of a progressive render (options target_error, time_limit): the pass's
- * index from 0, the error estimate so far (relMSE; -1 before the second pass) and the image so far
- * (3*width*height linear RGB floats, valid during the call only); return false to cancel. */
+ * index from 0, the error estimate so far (relMSE: the passes' spread plus the integrator's bias
+ * estimate; -1 before the second pass) and the image so far (3*width*height linear RGB floats,
+ * valid during the call only); return false to cancel. */
 typedef bool (*VRCPassFunction)(void* user, int pass, double error_estimate, const float* rgb, int width, int height);
 
 /* ---- library ---------------------------------------------------------------------------- */
