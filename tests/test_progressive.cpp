@@ -133,10 +133,11 @@ TEST(Progressive, ScheduleAddsTheBiasAndStopsAtItsFloor) {
 }
 
 // A render under `schedule` whose passes cost `cost(k, size)` seconds (of which `fixed(k, size)`
-// reported as not scaling, -1 none; `once(k)` not repeated): the passes and the seconds at its end.
-template <class Cost, class Fixed, class Once>
+// reported as not scaling, -1 none; `records(k)` rc's records' waves): the passes and the seconds
+// at its end.
+template <class Cost, class Fixed, class Records>
 std::pair<std::vector<PassRecord>, double> simulate(const PassSchedule& schedule, double start, Cost cost, Fixed fixed,
-                                                    Once once) {
+                                                    Records records) {
   std::vector<PassRecord> done;
   double elapsed = start, weight = 0;
   std::string reason;
@@ -146,7 +147,7 @@ std::pair<std::vector<PassRecord>, double> simulate(const PassSchedule& schedule
     r.size = size;
     r.time_s = cost(k, size);
     r.fixed_s = fixed(k, size);
-    r.once_s = once(k);
+    r.records_s = records(k);
     done.push_back(r);
     elapsed += r.time_s;
     weight += size;
@@ -165,13 +166,13 @@ TEST(Progressive, RcRefiningPassesAreSizedToEndAtTheLimit) {
   s.grows = true;
   s.records_pass = true;
   auto cost = [](int k, int size) { return k == 0 ? 2.3 : 0.5 + 0.11 * size; };
-  auto fixed = [](int k, int) { return k == 0 ? -1.0 : 0.5; };
-  auto once = [](int k) { return k == 0 ? 2.0 : 0.0; };
+  auto fixed = [](int, int) { return -1.0; };
+  auto records = [](int k) { return k == 0 ? 2.0 : 0.5; };
   EXPECT_EQ(s.first_size(), 2);  // the records are made at the option's spp
   for (double limit : {5.0, 10.0, 20.0}) {
     s.time_limit = limit;
     EXPECT_EQ(s.refine_size(), 1);
-    const auto [done, end] = simulate(s, 0.3, cost, fixed, once);  // 0.3 s of planning first
+    const auto [done, end] = simulate(s, 0.3, cost, fixed, records);  // 0.3 s of planning first
     EXPECT_GE(end, 0.95 * limit) << limit;
     EXPECT_LE(end, limit) << limit;
     EXPECT_GE(done.size(), 3u) << limit;
@@ -187,11 +188,11 @@ TEST(Progressive, PmPassesShrinkOnlyAtTheEndAndNoBelowAQuarter) {
   s.max_size = 1 << 28;
   auto cost = [&s](int, int size) { return 0.3 + 0.7 * size / double(s.base_size); };
   auto fixed = [](int, int) { return 0.3; };
-  auto once = [](int) { return 0.0; };
+  auto records = [](int) { return 0.0; };
   EXPECT_EQ(s.first_size(), 1 << 18);
   for (double limit : {5.0, 10.0, 20.0}) {
     s.time_limit = limit;
-    const auto [done, end] = simulate(s, 0.2, cost, fixed, once);
+    const auto [done, end] = simulate(s, 0.2, cost, fixed, records);
     EXPECT_GE(end, 0.95 * limit) << limit;
     EXPECT_LE(end, limit) << limit;
     for (size_t i = 0; i + 1 < done.size(); ++i) EXPECT_EQ(done[i].size, s.base_size) << limit;

@@ -49,7 +49,7 @@ double PassSchedule::predict(const std::vector<PassRecord>& done, int size) cons
   }
   const size_t first_refining = records_pass ? 1 : 0;
   if (done.size() <= first_refining)  // only rc's records pass: what a refining pass does again
-    return std::max(last.time_s - last.once_s, 0.0) * s / last_size;
+    return std::max(last.time_s - last.records_s, 0.0) * s / last_size;
   // b from the last two refining passes of different sizes, a what is left of the last pass.
   for (size_t i = done.size() - 1; i-- > first_refining;) {
     if (done[i].size == last.size) continue;
@@ -58,8 +58,10 @@ double PassSchedule::predict(const std::vector<PassRecord>& done, int size) cons
     const double a = std::clamp(last.time_s - b * last_size, 0.0, last.time_s);
     return a + b * s;
   }
-  // No split: the whole pass in proportion to its size (too long for a larger pass, which is safe).
-  return last.time_s * s / last_size;
+  // One size so far: rc's records' waves as the fixed part; else the whole pass in proportion to
+  // its size (too long for a larger pass, which is safe).
+  const double a = std::min(last.records_s, last.time_s);
+  return a + (last.time_s - a) * s / last_size;
 }
 
 int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed, double weight, double noise,

@@ -38,7 +38,8 @@ struct PassRecord {
   double time_s = 0;     // its wall time
   double fixed_s = -1;   // the part of time_s that does not scale with size when the integrator
                          // reports it (pm: all but its photons' time); -1: unknown
-  double once_s = 0;     // the part no later pass repeats (rc's pass 0: making the records)
+  double records_s = 0;  // rc: its records' waves (pass 0: what no later pass repeats; a refining
+                         // pass: its fixed part's guess until two pass sizes give a fit)
 };
 
 // When to stop and how large the next pass is, from the caller's target and limit and the passes

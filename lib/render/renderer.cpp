@@ -202,11 +202,10 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     };
     if (pm && extra("time.photons") >= 0) record.fixed_s = std::max(record.time_s - extra("time.photons"), 0.0);
     // rc: its records' waves. Pass 0's are what the refining passes do not repeat; a refining
-    // pass's (records where its new camera points fall outside every record, held to at least
-    // 2^18 samples in all, so about the same whatever the pass's size) are its fixed part.
+    // pass's (records where its new camera points fall outside every record) its fixed part until
+    // passes of two sizes give the cost's split (PassSchedule::predict).
     const double records_s = std::max(extra("time.kernels"), 0.0) + std::max(extra("time.insert"), 0.0);
-    if (rc && k == 0) record.once_s = records_s;
-    if (rc && k > 0) record.fixed_s = std::min(records_s, record.time_s);
+    if (rc) record.records_s = std::min(records_s, record.time_s);
     done.push_back(record);
     pass_times.push_back(record.time_s);
     pass_sizes.push_back(size);

@@ -171,7 +171,9 @@ bool average_few_records(RecordCache& cache, size_t first, const std::vector<Cac
                          const std::vector<CacheQuery>& queries, const WaveOptions& opt, const RecordEvaluator& evaluate,
                          const Lookup& look_up, WaveStats& stats) {
   if (!(opt.min_total_samples > 0.0 && opt.samples_per_record > 0 && !placed.empty())) return false;
-  const double have = double(placed.size()) * double(opt.samples_per_record);
+  // The cache's records in all: records kept from an earlier render (a camera move, or the passes
+  // of a progressive render) carry the image beside those placed now.
+  const double have = double(cache.size()) * double(opt.samples_per_record);
   if (have >= opt.min_total_samples) return false;
   auto t0 = Clock::now();
   const size_t K = opt.sh ? size_t(opt.sh->coefficients()) : 1, N = placed.size(), F = 3 * K;

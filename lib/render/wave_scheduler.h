@@ -36,7 +36,8 @@ struct WaveOptions {
   const ShConvolution* sh = nullptr;
   // Few records carry the whole image and nothing averages their noise (a fog box seen from inside
   // rested on ~1 record of 256 walks: 0.89-1.07 of pt between seeds): when the records this fill
-  // placed hold fewer than min_total_samples samples in all (samples_per_record each), they are
+  // placed, with those the cache held already, hold fewer than min_total_samples samples in all
+  // (samples_per_record each), those placed are
   // evaluated again with fresh samples, in pairs of passes averaged as two halves, until the
   // queries' mean read from either half agree within 2 kRecordRelativeError twice in a row (their
   // difference over 2 estimates the error of the whole average: a per-record standard error missed that the few
