@@ -101,12 +101,14 @@ TEST(Progressive, ScheduleStopsAtTheTargetAndBeforeTheLimit) {
   t.max_size = 1 << 24;
   t.grows = true;
   EXPECT_EQ(t.first_size(), 1);  // a time limit measures the rate on a small pass first
-  // 0.1 + 0.1 s a sample (from the passes of 10 and 20 samples), 8 s gone: the pass that ends by
-  // kEndShare of the limit with kTimeMargin on its time.
+  // 0.1 + 0.1 s a sample (from the passes of 10 and 20 samples), 9.2 s gone: the pass that ends
+  // by kEndShare of the limit with kTimeMargin on its time.
   const auto rate = passes_of({{1, 0.2}, {1, 0.2}, {10, 1.1}, {20, 2.1}});
-  const double budget = (PassSchedule::kEndShare * 10 - 8.0) / (1 + PassSchedule::kTimeMargin);
+  auto budget = [](double elapsed) { return (PassSchedule::kEndShare * 10 - elapsed) / (1 + PassSchedule::kTimeMargin); };
   EXPECT_NEAR(t.predict(rate, 5), 0.1 + 0.5, 1e-9);
-  EXPECT_EQ(t.next_size(rate, 8.0, 32, -1, -1, reason), int(std::floor((budget - 0.1) / 0.1)));
+  EXPECT_EQ(t.next_size(rate, 9.2, 32, -1, -1, reason), int(std::floor((budget(9.2) - 0.1) / 0.1)));
+  // 8 s gone: more than kTailShare of the limit is left, so the pass takes half of it.
+  EXPECT_EQ(t.next_size(rate, 8.0, 32, -1, -1, reason), int(std::floor((0.5 * budget(8.0) - 0.1) / 0.1)));
   EXPECT_EQ(t.next_size(rate, 9.8, 32, -1, -1, reason), 0);
   EXPECT_EQ(reason, "time_limit");
 }
@@ -180,7 +182,7 @@ TEST(Progressive, RcRefiningPassesAreSizedToEndAtTheLimit) {
   }
 }
 
-TEST(Progressive, PmPassesShrinkOnlyAtTheEndAndNoBelowAQuarter) {
+TEST(Progressive, PmPassesShrinkOnlyNearTheEndAndNoBelowAQuarter) {
   // pm: 1.0 s a pass of 2^18 photons, 0.3 s of it the surface term, camera pass and gather.
   PassSchedule s;
   s.base_size = 1 << 18;
@@ -195,8 +197,10 @@ TEST(Progressive, PmPassesShrinkOnlyAtTheEndAndNoBelowAQuarter) {
     const auto [done, end] = simulate(s, 0.2, cost, fixed, records);
     EXPECT_GE(end, 0.95 * limit) << limit;
     EXPECT_LE(end, limit) << limit;
-    for (size_t i = 0; i + 1 < done.size(); ++i) EXPECT_EQ(done[i].size, s.base_size) << limit;
-    EXPECT_GE(done.back().size, s.min_size) << limit;
+    // The passes near the end halve what is left (PassSchedule::kTailShare): at most the last
+    // three are smaller than the option's photons, none below a quarter.
+    for (size_t i = 0; i + 3 < done.size(); ++i) EXPECT_EQ(done[i].size, s.base_size) << limit;
+    for (const PassRecord& r : done) EXPECT_GE(r.size, s.min_size) << limit;
   }
   // 0.4 s left: a quarter's pass (0.475 s) does not fit, the render stops.
   s.time_limit = 10;

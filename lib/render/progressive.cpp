@@ -123,6 +123,20 @@ int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed,
       while (hi < max_size && fits(hi)) hi = std::min(2 * hi, double(max_size));
       size = fits(hi) ? hi : largest_fitting(size, hi);
     }
+    // Near the end no pass takes more than half of what is left while that is over kTailShare of
+    // the limit: the next pass then takes up the error of this one's prediction (a loaded
+    // machine's pass times vary by tens of percent), and the last one, at most kTailShare of the
+    // limit, moves the end by its prediction's error times kTailShare.
+    auto fits_half = [&](double s) { return margin * predict(done, int(s)) <= 0.5 * end; };
+    if (end > kTailShare * time_limit && !fits_half(size) && fits_half(min_size) &&
+        margin * (predict(done, min_size) + predict(done, min_size)) <= end) {
+      double lo = min_size, hi = size;
+      while (hi - lo > 1) {
+        const double mid = std::floor(0.5 * (lo + hi));
+        (fits_half(mid) ? lo : hi) = mid;
+      }
+      size = lo;
+    }
   }
   return int(size);
 }

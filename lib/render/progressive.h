@@ -63,9 +63,12 @@ struct PassSchedule {
   static constexpr int kMaxPasses = 1 << 16;  // a render stops here whatever is left
   // The last pass is sized to end at this share of the limit, its predicted time taken
   // kTimeMargin longer (the spread of pass times on a loaded machine): the render ends in
-  // [0.95, 1] x the limit when the prediction holds to a few percent.
+  // [0.95, 1] x the limit when the prediction holds to a few percent, and the passes near the end
+  // halve what is left until it is kTailShare of the limit, so that a pass time off by tens of
+  // percent is taken up by the passes after it.
   static constexpr double kEndShare = 0.985;
   static constexpr double kTimeMargin = 0.03;
+  static constexpr double kTailShare = 0.1;  // see next_size: the last passes halve what is left
   int min_passes() const { return grows ? kMinPasses : kMinWholePasses; }
 
   // The first pass's size: pt with a time limit starts at 1 spp to measure the rate; rc's first
