@@ -50,17 +50,18 @@ double PassSchedule::predict(const std::vector<PassRecord>& done, int size) cons
   const size_t first_refining = records_pass ? 1 : 0;
   if (done.size() <= first_refining)  // only rc's records pass: what a refining pass does again
     return std::max(last.time_s - last.records_s, 0.0) * s / last_size;
-  // b from the last two refining passes of different sizes, a what is left of the last pass.
+  // a from the last two refining passes of different sizes (else rc's records' waves, else 0), but
+  // at most the shortest refining pass (which holds a whole a): two close sizes' times on a loaded
+  // machine can put a far too high. b is what is left of the last pass.
+  double a = std::min(last.records_s, last.time_s), shortest = last.time_s;
+  for (size_t i = first_refining; i < done.size(); ++i) shortest = std::min(shortest, done[i].time_s);
   for (size_t i = done.size() - 1; i-- > first_refining;) {
     if (done[i].size == last.size) continue;
     const double b = (last.time_s - done[i].time_s) / (last_size - double(done[i].size));
-    if (b <= 0) break;  // the times' noise exceeds their difference: no split
-    const double a = std::clamp(last.time_s - b * last_size, 0.0, last.time_s);
-    return a + b * s;
+    if (b > 0) a = std::clamp(last.time_s - b * last_size, 0.0, last.time_s);  // else the times' noise exceeds their difference
+    break;
   }
-  // One size so far: rc's records' waves as the fixed part; else the whole pass in proportion to
-  // its size (too long for a larger pass, which is safe).
-  const double a = std::min(last.records_s, last.time_s);
+  a = std::min(a, shortest);
   return a + (last.time_s - a) * s / last_size;
 }
 
