@@ -160,7 +160,6 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   PassAccumulator passes;
   std::vector<PassRecord> done;
   std::vector<double> pass_times, pass_spp, pass_photons, pass_records;
-  std::vector<int> pass_sizes;
   double noise = -1.0, shown = 0.0;
   double bias_weight = 0.0, bias_root = 0.0, bias_stderr = 0.0;  // photon/sample-weighted, see below
   bool has_bias = false, has_bias_stderr = false;
@@ -208,7 +207,6 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     if (rc) record.records_s = std::min(records_s, record.time_s);
     done.push_back(record);
     pass_times.push_back(record.time_s);
-    pass_sizes.push_back(size);
     pass_spp.push_back(pm ? run.at("spp") : double(size));
     if (pm) pass_photons.push_back(size);
     if (rc) {  // records made in this pass: all its caches' records less those it reused
