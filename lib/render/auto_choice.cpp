@@ -29,25 +29,25 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 
 bool cancelled(const Error& e) { return e.code == VRC_ERROR_CANCELLED; }
 
-// pt's forecast from its first two passes of 1 spp, made in pt's pass function: pass 1 alone gives
-// the time a sample costs (pass 0 holds the planner's and the first launch's time).
+// rc's refining passes after its first, as a share of the first's time (progressive.h: they reuse
+// its records; fog_point at 1e-3: 3 refining passes after a 2.9 s first, 0.5 s in all).
+constexpr double kRefiningShare = 0.3;
+
+// pt's forecast from its first passes (1, 1, 2, 4 spp), made in pt's pass function once they hold
+// kForecastSpp samples per pixel: two passes' estimate missed cornell_aniso's rare bright paths
+// (32 px, 1e-3: it forecast 899 spp, pt took 2,507). The time a sample costs is the last pass's
+// (the first holds the planner's and the first launch's time).
 struct ForecastWatch {
-  explicit ForecastWatch(Clock::time_point t) : start(t) {}
-  Clock::time_point start;
-  double pass0_end = 0;
+  static constexpr double kForecastSpp = 8;
   bool made = false;
   PtForecast forecast;
-  // True at the pass that made the forecast (the first with an estimate).
-  bool update(int pass, double estimate) {
-    const double now = seconds_since(start);
-    if (made) return false;
-    if (estimate < 0) {
-      if (pass == 0) pass0_end = now;
-      return false;
-    }
-    forecast.spp_done = 2;
-    forecast.relmse_one_spp = estimate * forecast.spp_done;
-    forecast.seconds_per_spp = now - pass0_end;
+  // True at the pass that made the forecast.
+  // `spp`: the passes' samples per pixel so far; the last pass's seconds and size.
+  bool update(double estimate, double spp, double last_seconds, int last_size) {
+    if (made || estimate < 0 || spp < kForecastSpp) return false;
+    forecast.spp_done = spp;
+    forecast.relmse_one_spp = estimate * spp;
+    forecast.seconds_per_spp = last_seconds / std::max(last_size, 1);
     made = true;
     return true;
   }
@@ -84,7 +84,7 @@ Renderer& Renderer::candidate(const std::string& name) {
 
 const Plan& Renderer::plan_auto() {
   // rc's plan (pt's has only its lights) under the integrator row: with a target or a limit, the
-  // prediction the render would start from (pt's two forecast passes are rendered for it).
+  // prediction the render would start from (pt's forecast passes are rendered for it).
   const AutoOptions o = AutoOptions::from(values());
   Plan plan = candidate("rc").plan();
   Effect row;
@@ -100,15 +100,18 @@ const Plan& Renderer::plan_auto() {
     pt.set_float("target_error", float(o.target_error));
     pt.set_float("time_limit", float(o.time_limit));
     pt.set_progress(nullptr);
-    ForecastWatch watch(start);
-    pt.set_pass_function([&](int pass, double estimate, const std::vector<float>&, int, int) {
-      return !watch.update(pass, estimate);
+    ForecastWatch watch;
+    pt.set_pass_function([&](int, double estimate, const std::vector<float>&, int, int) {
+      return !watch.update(estimate, pt.passes_so_far_.weight, pt.passes_so_far_.last_seconds,
+                                   pt.passes_so_far_.last_size);
     });
     try {
       pt.render();
     } catch (const Error& e) {
+      pt.set_pass_function(nullptr);
       if (!cancelled(e)) throw;
     }
+    pt.set_pass_function(nullptr);
     const RaceRule rule{o.race_share};
     const double left = o.time_limit > 0 ? o.time_limit - seconds_since(start) : INFINITY;
     const double pt_seconds = watch.made ? pt_seconds_to_go(watch.forecast, o, left) : 0.0;
@@ -153,6 +156,17 @@ void Renderer::render_auto(Clock::time_point start) {
           "integrator 'auto' chooses by the time to a target: set target_error or time_limit (docs/accuracy.md)",
           VRC_ERROR_INVALID_OPERATION);
   const RaceRule rule{o.race_share};
+  // The candidates' callbacks hold this call's locals: none outlives it.
+  struct ClearCallbacks {
+    Renderer& r;
+    ~ClearCallbacks() {
+      for (auto& [name, c] : r.candidates_) {
+        c->set_progress(nullptr);
+        c->set_pass_function(nullptr);
+        c->pass_progress_ = nullptr;
+      }
+    }
+  } clear_callbacks{*this};
   auto elapsed = [&start] { return seconds_since(start); };
   auto left = [&] { return o.time_limit > 0 ? o.time_limit - elapsed() : INFINITY; };
   ProgressFn progress;
@@ -170,13 +184,14 @@ void Renderer::render_auto(Clock::time_point start) {
   pt.set_float("target_error", float(o.target_error));
   pt.set_float("time_limit", float(std::isfinite(left()) ? std::max(left(), 1e-3) : 0.0));
   pt.set_progress(progress);
-  ForecastWatch watch(start);
+  ForecastWatch watch;
   const PtForecast& forecast = watch.forecast;
   nlohmann::json choice;
   std::string decision;
   double pt_seconds = 0;
   pt.set_pass_function([&](int pass, double estimate, const std::vector<float>& rgb, int w, int h) {
-    if (watch.update(pass, estimate)) {
+    if (watch.update(estimate, pt.passes_so_far_.weight, pt.passes_so_far_.last_seconds,
+                                   pt.passes_so_far_.last_size)) {
       pt_seconds = pt_seconds_to_go(forecast, o, left());
       choice["pt_forecast"] = forecast_json(forecast, pt_seconds);
       decision = rule.worth_racing(pt_seconds) ? "race" : "pt";
@@ -204,22 +219,25 @@ void Renderer::render_auto(Clock::time_point start) {
   rc.set_float("target_error", float(o.target_error));
   rc.set_float("time_limit", float(o.time_limit > 0 ? std::max(left(), 1e-3) : 0.0));
   bool proven = false, over_budget = false;
-  double rc_progress = 0;
-  // Past its budget rc may go on while its progress is past three quarters and says, doubled, that
-  // it ends well before pt, started now, would. Doubled: rc's progress counts paths and guesses its
-  // records' count until their waves end (RcProgress), and ran ahead of the clock: at 54 % of
-  // spot_sphere's rc render (32 px) it said 73 %, at 29 % of fog_point's 50 %.
+  double pass0_progress = 0;
+  // Past its budget rc goes on while its first pass (the records: the refining passes after it
+  // cost a fraction of it) is predicted to end, with the refining passes, before pt's whole time.
+  // The prediction triples the time to go that the pass's progress gives: rc's progress counts
+  // paths and guesses its records' count until their waves end (RcProgress), and ran ahead of the
+  // clock (32 px, one pass: spot_sphere said 73 % at 54 % of its time, fog_point 50 % at 29 %).
   auto out_of_budget = [&] {
     const double t = elapsed() - race_start;
-    const double rc_to_go = 2.0 * t * (1.0 / std::max(rc_progress, 1e-3) - 1.0);
-    const bool nearly_done = rc_progress >= 0.75 && rc_to_go < 0.5 * pt_seconds;
-    over_budget = !proven && t > budget && !(nearly_done && t < pt_seconds);
+    if (proven || t <= budget) return over_budget = false;
+    const double p = std::max(pass0_progress, 1e-3);
+    const double predicted = t + 3.0 * t * (1.0 / p - 1.0) + kRefiningShare * t / p;
+    over_budget = pass0_progress >= 1.0 || predicted > 0.9 * pt_seconds;
     return over_budget;
   };
-  rc.set_progress([&](double p) {
-    rc_progress = std::max(rc_progress, p);
-    return !out_of_budget() && (!progress || progress(p));
-  });
+  rc.pass_progress_ = [&](int pass, double p) {
+    if (pass == 0) pass0_progress = std::max(pass0_progress, p);
+    return !out_of_budget();
+  };
+  rc.set_progress(progress);
   rc.set_pass_function([&](int pass, double estimate, const std::vector<float>& rgb, int w, int h) {
     proven = proven || (estimate >= 0 && estimate <= rc_target);
     return !out_of_budget() && (!pass_fn_ || pass_fn_(pass, estimate, rgb, w, h));

@@ -181,8 +181,10 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     const double needed = noise > 0 && room > 0 ? done_weight * noise / room
                                                 : double(schedule.min_passes()) * size;
     ProgressFn pass_progress;
-    if (progress_)
-      pass_progress = [&, done_weight, pass_start, predicted_pass, needed, size](double p) {
+    if (progress_ || pass_progress_)
+      pass_progress = [&, k, done_weight, pass_start, predicted_pass, needed, size](double p) {
+        if (pass_progress_ && !pass_progress_(k, p)) return false;
+        if (!progress_) return true;
         const double overall = schedule.time_limit > 0
                                    ? (pass_start + p * predicted_pass) / schedule.time_limit
                                    : (done_weight + p * size) / std::max(needed, done_weight + size);
@@ -234,6 +236,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     stats.extra = std::move(pass_stats.extra);    // the last pass's details (its records, its times)
     stats.images = std::move(pass_stats.images);
     const double reported = PassSchedule::error_estimate(noise, bias());
+    passes_so_far_ = {passes.weight(), record.time_s, size};
     if (pass_fn_ && !pass_fn_(k, reported, passes.mean(), scene_->info().width, scene_->info().height))
       fail(VRC_ERROR_CANCELLED, "render cancelled by the pass function");
     size = schedule.next_size(done, elapsed(), passes.weight(), noise, bias(), reason);

@@ -120,6 +120,13 @@ class Renderer {
   // "auto" (no integrator of its own; render/auto_choice.{h,cpp}): the renderers of the integrators
   // it runs, made at first use with the options both share.
   std::map<std::string, std::unique_ptr<Renderer>> candidates_;
+  // What auto watches of a candidate's progressive render: the passes so far (set before each call
+  // of the pass function) and each pass's own progress (false cancels).
+  struct PassesSoFar {
+    double weight = 0, last_seconds = 0;
+    int last_size = 0;
+  } passes_so_far_;
+  std::function<bool(int pass, double progress)> pass_progress_;
   Plan auto_plan_;  // rc's plan under the integrator row (the prediction)
   Renderer& candidate(const std::string& name);
   void render_auto(std::chrono::steady_clock::time_point start);
