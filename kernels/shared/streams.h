@@ -46,6 +46,7 @@
 #define VRC_STREAM_RC_SS_LIGHTS 0x1u
 #define VRC_STREAM_RC_INDIRECT 0x2u /* ss_surfaces, ms or their sum in one cache */
 #define VRC_STREAM_RC_SURFACES 0x5u /* the surface cache */
+#define VRC_STREAM_RC_CACHE_CHECK 0xC4EC29u /* the cache check's pixels and fresh evaluations (render/cache_error.h) */
 #define VRC_STREAM_PILOT_SS_LIGHTS 0x1u
 #define VRC_STREAM_PILOT_SS_SURFACES 0x2u
 #define VRC_STREAM_PILOT_MS 0x3u

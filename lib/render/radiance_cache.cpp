@@ -7,6 +7,7 @@
 #include <memory>
 #include "cache/record_cache.h"
 #include "geometry/surface_occlusion.h"
+#include "render/cache_error.h"
 #include "render/cache_views.h"
 #include "render/camera_pass.h"
 #include "render/rc_frame.h"
@@ -78,7 +79,8 @@ struct CacheAccount {
 };
 
 // The key of the records' reuse: the scene's content and every typed option but the seed (a new
-// seed adds new records' samples, the kept ones stay valid) and the passes' stop rules.
+// seed adds new records' samples, the kept ones stay valid), the passes' stop rules and the cache
+// check (it reads the records, it makes none).
 uint64_t record_key(uint64_t content_hash, const RcOptions& opt) {
   uint64_t key = content_hash;
   auto mix = [&key](const char* name, double value) {
@@ -89,7 +91,7 @@ uint64_t record_key(uint64_t content_hash, const RcOptions& opt) {
   };
 #define VRC_RC_KEY_FIELD(type, name, def, lo, hi, doc) \
   if (std::strcmp(#name, "seed") != 0 && std::strcmp(#name, "target_error") != 0 && \
-      std::strcmp(#name, "time_limit") != 0)                                            \
+      std::strcmp(#name, "time_limit") != 0 && std::strncmp(#name, "cache_check", 11) != 0) \
     mix(#name, double(opt.name));
   VRC_RC_OPTIONS(VRC_RC_KEY_FIELD)
 #undef VRC_RC_KEY_FIELD
@@ -279,11 +281,12 @@ std::vector<vec3> fill_medium_cache(const RcFrame& f, const MediumCache& comp, c
 struct MediumLight {
   std::vector<vec3> light;  // in-scattered radiance per query, every cache
   std::vector<int> coverage;  // records blended per query, every cache
+  std::vector<std::pair<const MediumCache*, std::vector<vec3>>> per_cache;  // each cache's, for its check
 };
 
 MediumLight fill_medium_caches(const RcFrame& f, const std::vector<CacheQuery>& queries, CacheSlots& slots,
                                CacheAccount& account, RcProgress& progress) {
-  MediumLight out{std::vector<vec3>(queries.size(), vec3(0.0f)), std::vector<int>(queries.size(), 0)};
+  MediumLight out{std::vector<vec3>(queries.size(), vec3(0.0f)), std::vector<int>(queries.size(), 0), {}};
   const SurfaceOcclusion occlusion(f.scene);
   for (const MediumCache& comp : f.caches) {
     if (!comp.enabled) continue;
@@ -292,6 +295,7 @@ MediumLight fill_medium_caches(const RcFrame& f, const std::vector<CacheQuery>& 
     const std::vector<vec3> values =
         fill_medium_cache(f, comp, queries, cache, occlusion, progress, ws, out.coverage);
     for (size_t i = 0; i < values.size(); ++i) out.light[i] += values[i];
+    if (f.opt.cache_check_pixels > 0) out.per_cache.emplace_back(&comp, values);
     progress.cache_filled();
     account.add(comp.name, cache, ws);
     // What a record of this cache holds: its fixed part, and the coefficients and their gradients.
@@ -391,6 +395,82 @@ std::vector<double> running_caches(const RcFrame& f, const CameraPoints& points)
   return per_record;
 }
 
+// Stage 6, the cache check (render/cache_error.h): held-out pixels' points evaluated afresh by the
+// kernels that make each cache's records, at cache_check_samples times their samples, RGB toward
+// the query's direction (so spherical-harmonic records' truncation counts as their error).
+void check_caches(const RcFrame& f, const CameraPoints& points, const MediumLight& media,
+                  const std::vector<vec3>& at_surfaces, const std::vector<float>& rgb, RenderStats& stats) {
+  const auto t0 = Clock::now();
+  const RcOptions& opt = f.opt;
+  const int scale = opt.cache_check_samples;
+  RcOptions fresh_opt = opt;  // every part's samples, scaled
+  for (const MediumCache& c : f.caches)
+    for (const Component* part : c.parts) fresh_opt.*part->samples = std::max(opt.*part->samples * scale, 1);
+  std::vector<CheckedPoints> kinds(2);
+  CheckedPoints& march = kinds[0];
+  for (const MarchPoint& m : points.march) {
+    march.pixel.push_back(m.pixel);
+    march.weight.push_back(m.weight);
+  }
+  for (const auto& [comp, values] : media.per_cache) {
+    const MediumCache* c = comp;
+    march.caches.push_back({c->name, &values, [&, c](const std::vector<size_t>& at, uint32_t seed) {
+      std::vector<float> pts(3 * at.size()), dirs(f.anisotropic ? 3 * at.size() : 0), v(3 * at.size());
+      for (size_t j = 0; j < at.size(); ++j)
+        for (int k = 0; k < 3; ++k) {
+          pts[3 * j + k] = points.queries[at[j]].position[k];
+          if (f.anisotropic) dirs[3 * j + k] = points.queries[at[j]].direction[k];
+        }
+      InScatterBatch b;
+      b.points = pts.data();
+      b.directions = f.anisotropic ? dirs.data() : nullptr;
+      b.count = at.size();
+      b.seed = seed;
+      b.light_volumes = opt.light_volumes != 0;
+      evaluate_parts(c->parts, fresh_opt, f.scene, b, v.data(), nullptr, nullptr);
+      std::vector<vec3> out(at.size());
+      for (size_t j = 0; j < at.size(); ++j) out[j] = vec3(v[3 * j], v[3 * j + 1], v[3 * j + 2]);
+      return out;
+    }});
+  }
+  CheckedPoints& surfaces = kinds[1];
+  if (!at_surfaces.empty()) {
+    for (const SurfacePoint& p : points.surfaces) {
+      surfaces.pixel.push_back(p.pixel);
+      surfaces.weight.push_back(p.weight);
+    }
+    const int samples = std::max(opt.record_samples_irradiance * scale, 1);
+    surfaces.caches.push_back({"surfaces", &at_surfaces, [&](const std::vector<size_t>& at, uint32_t seed) {
+      std::vector<CacheQuery> sq(at.size());
+      for (size_t j = 0; j < at.size(); ++j) {
+        const SurfacePoint& p = points.surfaces[at[j]];
+        sq[j] = {p.position, p.normal, p.depth, p.medium, p.tri};
+      }
+      std::vector<float> v(3 * at.size());
+      surface_irradiance_device(f.scene, sq, samples, seed, v.data(), opt.light_volumes != 0);
+      std::vector<vec3> out(at.size());
+      for (size_t j = 0; j < at.size(); ++j) out[j] = vec3(v[3 * j], v[3 * j + 1], v[3 * j + 2]);
+      return out;
+    }});
+  }
+  CacheErrorOptions co;
+  co.pixels = opt.cache_check_pixels;
+  co.seed = uint32_t(opt.seed) ^ VRC_STREAM_RC_CACHE_CHECK;
+  co.spp = opt.spp;
+  const CacheError e = estimate_cache_error(kinds, rgb, co);
+  // The convention of issue 29: the error every pass shares, in relMSE units (Renderer::render_passes).
+  stats.extra["bias_estimate"] = e.estimate;
+  stats.extra["bias_estimate_stderr"] = e.stderr_;
+  for (const CacheError::PerCache& c : e.per_cache) {
+    stats.extra["cache.error_estimate." + c.name] = c.estimate;
+    stats.extra["cache.error_estimate_stderr." + c.name] = c.stderr_;
+  }
+  stats.extra["cache.check.pixels"] = double(e.pixels_checked);
+  stats.extra["cache.check.evaluations"] = double(e.evaluations);
+  stats.extra["cache.check.raw"] = e.raw;
+  stats.extra["time.cache_check"] = seconds_since(t0);
+}
+
 }  // namespace
 
 RadianceCacheIntegrator::RadianceCacheIntegrator(Device& device) : device_(device), surface_(device) {}
@@ -420,6 +500,7 @@ void RadianceCacheIntegrator::render(const DeviceScene& scene, const OptionMap& 
   Gathered image = gather(f, surface, points, media, at_surfaces);
   account.total.lookup_s += seconds_since(t0);
   rgb = std::move(image.rgb);
+  if (opt.cache_check_pixels > 0) check_caches(f, points, media, at_surfaces, rgb, stats);
 
   std::vector<const RecordCache*> all;
   for (const auto& c : slots.caches) all.push_back(c.get());

@@ -1,0 +1,159 @@
+#include "render/cache_error.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace vrc {
+namespace {
+
+// The importance of a point for its pixel: what its weight passes on, summed over channels.
+double importance(const vec3& w) { return std::max(double(w.x), 0.0) + std::max(double(w.y), 0.0) + std::max(double(w.z), 0.0); }
+
+// A kind's points by pixel (only those that pass light on), as offsets into one array.
+struct PointsByPixel {
+  std::vector<size_t> begin, index;
+  PointsByPixel(const CheckedPoints& k, size_t pixels) : begin(pixels + 1, 0) {
+    for (size_t i = 0; i < k.pixel.size(); ++i)
+      if (importance(k.weight[i]) > 0.0) ++begin[k.pixel[i] + 1];
+    for (size_t p = 0; p < pixels; ++p) begin[p + 1] += begin[p];
+    index.resize(begin[pixels]);
+    std::vector<size_t> next(begin.begin(), begin.end() - 1);
+    for (size_t i = 0; i < k.pixel.size(); ++i)
+      if (importance(k.weight[i]) > 0.0) index[next[k.pixel[i]]++] = i;
+  }
+  bool empty(size_t p) const { return begin[p] == begin[p + 1]; }
+};
+
+// One point drawn for a checked pixel: which, and 1 / its probability.
+struct Drawn {
+  size_t slot, point;
+  double inv_p;
+};
+
+Drawn draw(const CheckedPoints& k, const PointsByPixel& by, size_t pixel, size_t slot, std::mt19937_64& rng) {
+  double total = 0.0;
+  for (size_t j = by.begin[pixel]; j < by.begin[pixel + 1]; ++j) total += importance(k.weight[by.index[j]]);
+  double u = std::uniform_real_distribution<double>(0.0, total)(rng);
+  size_t j = by.begin[pixel];
+  for (; j + 1 < by.begin[pixel + 1]; ++j) {
+    u -= importance(k.weight[by.index[j]]);
+    if (u < 0.0) break;
+  }
+  const size_t i = by.index[j];
+  return {slot, i, total / importance(k.weight[i])};
+}
+
+uint32_t side_seed(uint32_t seed, size_t kind, size_t cache, int side) {
+  uint64_t h = (uint64_t(seed) + 0x9E3779B97F4A7C15ull) * 0xBF58476D1CE4E5B9ull;
+  h ^= (uint64_t(kind) << 40) ^ (uint64_t(cache) << 20) ^ uint64_t(side + 1);
+  h *= 0x94D049BB133111EBull;
+  return uint32_t(h ^ (h >> 31));
+}
+
+struct MeanAndError {
+  double mean, stderr_;
+};
+
+// The image's share of pixels that read a cache times the mean of q and its standard error.
+MeanAndError scaled_mean(const std::vector<double>& q, double share) {
+  const size_t m = q.size();
+  if (m == 0) return {0.0, 0.0};
+  double sum = 0.0;
+  for (double v : q) sum += v;
+  const double mean = sum / double(m);
+  double ss = 0.0;
+  for (double v : q) ss += (v - mean) * (v - mean);
+  const double sd = m > 1 ? std::sqrt(ss / double(m - 1)) : std::abs(mean);
+  return {share * mean, share * sd / std::sqrt(double(m))};
+}
+
+}  // namespace
+
+CacheError estimate_cache_error(const std::vector<CheckedPoints>& kinds, const std::vector<float>& image,
+                                const CacheErrorOptions& options) {
+  CacheError out;
+  const size_t pixels = image.size() / 3;
+  std::vector<PointsByPixel> by;
+  std::vector<uint8_t> cached(pixels, 0);
+  for (const CheckedPoints& k : kinds) {
+    by.emplace_back(k, pixels);
+    if (k.caches.empty()) continue;
+    for (size_t p = 0; p < pixels; ++p) cached[p] |= by.back().empty(p) ? 0 : 1;
+  }
+  std::vector<size_t> candidates;
+  for (size_t p = 0; p < pixels; ++p)
+    if (cached[p]) candidates.push_back(p);
+  out.pixels_cached = candidates.size();
+  for (const CheckedPoints& k : kinds)
+    for (const auto& c : k.caches) out.per_cache.push_back({c.name, 0.0, 0.0});
+  if (candidates.empty() || options.pixels <= 0) return out;
+
+  // The checked pixels: a uniform subset of those that read a cache (a partial shuffle).
+  std::mt19937_64 rng(uint64_t(options.seed) * 0x9E3779B97F4A7C15ull + 0x29);
+  const size_t m = std::min(candidates.size(), size_t(options.pixels));
+  for (size_t j = 0; j < m; ++j)
+    std::swap(candidates[j], candidates[j + std::uniform_int_distribution<size_t>(0, candidates.size() - 1 - j)(rng)]);
+  candidates.resize(m);
+  out.pixels_checked = m;
+
+  // d[side][cache][slot]: each cache's one-point estimate of the checked pixel's error, per side.
+  const size_t n_caches = out.per_cache.size();
+  std::vector<std::vector<std::vector<vec3>>> d(2, std::vector<std::vector<vec3>>(n_caches, std::vector<vec3>(m, vec3(0.0f))));
+  const double inv_spp = 1.0 / double(std::max(options.spp, 1));
+  size_t first_cache = 0;
+  for (size_t ki = 0; ki < kinds.size(); ++ki) {
+    const CheckedPoints& k = kinds[ki];
+    if (k.caches.empty()) continue;
+    for (int side = 0; side < 2; ++side) {
+      std::vector<Drawn> drawn;
+      for (size_t slot = 0; slot < m; ++slot)
+        if (!by[ki].empty(candidates[slot])) drawn.push_back(draw(k, by[ki], candidates[slot], slot, rng));
+      std::vector<size_t> at(drawn.size());
+      for (size_t j = 0; j < drawn.size(); ++j) at[j] = drawn[j].point;
+      for (size_t ci = 0; ci < k.caches.size(); ++ci) {
+        if (at.empty()) continue;
+        const std::vector<vec3> fresh = k.caches[ci].fresh(at, side_seed(options.seed, ki, ci, side));
+        out.evaluations += at.size();
+        const std::vector<vec3>& cached_value = *k.caches[ci].cached;
+        for (size_t j = 0; j < drawn.size(); ++j) {
+          const Drawn& x = drawn[j];
+          const vec3 diff = cached_value[x.point] - fresh[j];
+          d[side][first_cache + ci][x.slot] += k.weight[x.point] * diff * float(x.inv_p * inv_spp);
+        }
+      }
+    }
+    first_cache += k.caches.size();
+  }
+
+  // The products per checked pixel, in relMSE units, for every cache's sum and each alone.
+  const double share = double(out.pixels_cached) / double(pixels);
+  auto products = [&](size_t c0, size_t c1) {
+    std::vector<double> q(m, 0.0);
+    for (size_t slot = 0; slot < m; ++slot) {
+      vec3 a(0.0f), b(0.0f);
+      for (size_t c = c0; c < c1; ++c) {
+        a += d[0][c][slot];
+        b += d[1][c][slot];
+      }
+      const size_t p = candidates[slot];
+      for (int ch = 0; ch < 3; ++ch) {
+        const double v = image[3 * p + ch];
+        q[slot] += double(a[ch]) * double(b[ch]) / (v * v + 1e-2) / 3.0;
+      }
+    }
+    return scaled_mean(q, share);
+  };
+  const MeanAndError all = products(0, n_caches);
+  out.raw = all.mean;
+  out.estimate = std::max(all.mean, 0.0);
+  out.stderr_ = all.stderr_;
+  for (size_t c = 0; c < n_caches; ++c) {
+    const MeanAndError one = products(c, c + 1);
+    out.per_cache[c].estimate = std::max(one.mean, 0.0);
+    out.per_cache[c].stderr_ = one.stderr_;
+  }
+  return out;
+}
+
+}  // namespace vrc

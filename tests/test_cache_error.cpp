@@ -1,0 +1,149 @@
+// rc's cache-error estimate (render/cache_error.h): the estimator on synthetic points whose truth is
+// known, and on renders whose cache is poor or good against rc with a record at every point.
+#include <gtest/gtest.h>
+#include <cmath>
+#include <random>
+#include "reference/image_metrics.h"
+#include "render/cache_error.h"
+#include "render_image.h"
+
+namespace vrc {
+namespace {
+
+// Pixels with 1-5 points each; truth T, cache C = T + bias, fresh F = T + noise of sd `noise`.
+struct Synthetic {
+  CheckedPoints points;
+  std::vector<vec3> truth, cached;
+  std::vector<float> image;
+  double true_error = 0.0;  // mean over pixels and channels of e^2 / (b^2 + 0.01)
+  double noise;
+
+  Synthetic(size_t pixels, double bias, double noise_sd, int spp) : noise(noise_sd) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0.2f, 1.0f);
+    std::vector<vec3> e(pixels, vec3(0.0f));
+    image.resize(3 * pixels);
+    for (size_t p = 0; p < pixels; ++p) {
+      const int n = 1 + int(rng() % 5);
+      for (int k = 0; k < n; ++k) {
+        points.pixel.push_back(uint32_t(p));
+        points.weight.push_back(vec3(u(rng), u(rng), u(rng)) * 0.3f);
+        truth.push_back(vec3(u(rng), u(rng), u(rng)) * 2.0f);
+        // A bias that changes sign between points: the pixel's error is not simply the sum of sizes.
+        cached.push_back(truth.back() * float(1.0 + bias * (u(rng) - 0.4f)));
+        e[p] += points.weight.back() * (cached.back() - truth.back()) * (1.0f / float(spp));
+      }
+      for (int c = 0; c < 3; ++c) image[3 * p + c] = 0.5f + 0.5f * u(rng);
+    }
+    for (size_t p = 0; p < pixels; ++p)
+      for (int c = 0; c < 3; ++c)
+        true_error += double(e[p][c]) * e[p][c] / (double(image[3 * p + c]) * image[3 * p + c] + 1e-2);
+    true_error /= 3.0 * double(pixels);
+    points.caches.push_back({"c", &cached, [this](const std::vector<size_t>& at, uint32_t seed) {
+      std::mt19937 r(seed);
+      std::normal_distribution<float> n(0.0f, float(noise));
+      std::vector<vec3> out;
+      for (size_t i : at) out.push_back(truth[i] + vec3(n(r), n(r), n(r)));
+      return out;
+    }});
+  }
+};
+
+TEST(CacheError, TheTwoSidesProductIsTheSquaredErrorWithoutTheFreshNoise) {
+  // Fresh noise (sd 0.1 per point) well above the cache's error (~5 % of ~1): one side's squared
+  // difference would read mostly noise; the product of two independent sides does not.
+  const int spp = 2;
+  Synthetic s(1000, 0.2, 0.1, spp);
+  CacheErrorOptions o;
+  o.pixels = 1000;
+  o.spp = spp;
+  const CacheError e = estimate_cache_error({s.points}, s.image, o);
+  std::cout << "[ cache error ] true " << s.true_error << ", estimate " << e.estimate << " +- " << e.stderr_ << "\n";
+  EXPECT_EQ(e.pixels_checked, 1000u);
+  EXPECT_EQ(e.evaluations, 2000u);
+  EXPECT_NEAR(e.estimate, s.true_error, 3.5 * e.stderr_);
+  EXPECT_LT(e.stderr_, 0.3 * s.true_error);
+  ASSERT_EQ(e.per_cache.size(), 1u);
+  EXPECT_DOUBLE_EQ(e.per_cache[0].estimate, e.estimate);
+}
+
+TEST(CacheError, AnExactCacheReadsZeroWithinItsError) {
+  Synthetic s(500, 0.0, 0.1, 1);
+  CacheErrorOptions o;
+  o.pixels = 200;  // a subset: the share of cached pixels scales it (all 500 read the cache here)
+  const CacheError e = estimate_cache_error({s.points}, s.image, o);
+  EXPECT_EQ(s.true_error, 0.0);
+  EXPECT_EQ(e.pixels_checked, 200u);
+  EXPECT_LT(std::abs(e.raw), 3.5 * e.stderr_);
+}
+
+TEST(CacheError, PixelsThatReadNoCacheCountAsExact) {
+  // The same points in an image four times larger: three quarters of its pixels read no cache, so
+  // the image's error is a quarter of the cached pixels'.
+  Synthetic s(400, 0.2, 0.0, 1);
+  std::vector<float> wide = s.image;
+  wide.resize(4 * s.image.size(), 1.0f);
+  CacheErrorOptions o;
+  o.pixels = 400;
+  const CacheError small = estimate_cache_error({s.points}, s.image, o);
+  const CacheError large = estimate_cache_error({s.points}, wide, o);
+  EXPECT_EQ(large.pixels_cached, 400u);
+  EXPECT_NEAR(large.estimate, 0.25 * small.estimate, 1e-9 + 1e-6 * small.estimate);
+}
+
+std::shared_ptr<DeviceScene> scene_at(const std::string& name, int size) {
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/" + name);
+  s.camera.width = s.camera.height = size;
+  return std::make_shared<DeviceScene>(test::shared_device(), s);
+}
+
+double stat(const nlohmann::json& j, const char* key) { return j.contains(key) ? j[key].get<double>() : -1.0; }
+
+TEST(RcCacheError, ReadsTheErrorAgainstEveryPointEvaluatedFresh) {
+  // The truth of a cache's error at the same march points: rc with a record at every query
+  // (max_radius 1e-4 world units, no pixel floor) and 4x the records' samples is rc with the cache
+  // off; the same seed gives the same camera pass and surface term, so the two images differ by the
+  // cache's error alone (plus the fresh records' own noise, which makes the measure a little high).
+  // fog_point at 16 px, the medium cache alone (no surface cache, no gather). A poor cache
+  // (radius_scale 2: records 8x wider, up to a tenth of the scene; fit_reach 0: constant records)
+  // and the default one. Seeds 3, 4, 5: poor measured 6.0e-4, 8.2e-4, 8.1e-4, estimated 4.8e-4,
+  // 6.4e-4, 6.9e-4 (+- 2e-4); default measured 1.3e-4, 1.7e-4, 5.5e-5, estimated 7.3e-5, 1.6e-4,
+  // 7.9e-5 (+- 6e-5 to 1e-4: 256 pixels, one point per side each).
+  auto scene = scene_at("fog_point.json", 16);
+  const std::map<std::string, double> base = {{"surface_cache", 0}, {"gather_rays", 0}, {"seed", 3}};
+  auto with = [&](std::map<std::string, double> o) {
+    o.insert(base.begin(), base.end());
+    return test::render(scene, "rc", o);
+  };
+  const test::Image exact = with({{"max_radius", 1e-4}, {"min_radius_px", 0}, {"record_samples_ms", 1024},
+                                  {"record_samples_surfaces", 512}});
+  const test::Image poor = with({{"radius_scale", 2.0}, {"fit_reach", 0.0}, {"cache_check_pixels", 4096}});
+  const test::Image good = with({{"cache_check_pixels", 4096}});
+  const double e_poor = rel_mse(poor.rgb, exact.rgb), e_good = rel_mse(good.rgb, exact.rgb);
+  const double est_poor = stat(poor.stats, "bias_estimate"), est_good = stat(good.stats, "bias_estimate");
+  std::cout << "[ rc cache error ] poor: measured " << e_poor << ", estimate " << est_poor << " +- "
+            << stat(poor.stats, "bias_estimate_stderr") << "; good: measured " << e_good << ", estimate " << est_good
+            << " +- " << stat(good.stats, "bias_estimate_stderr") << "\n";
+  ASSERT_GT(e_poor, 2.0 * e_good);  // the poor cache is poor
+  EXPECT_GT(est_poor, 2.0 * est_good);
+  EXPECT_GT(est_poor, e_poor / 1.5);
+  EXPECT_LT(est_poor, e_poor * 1.5);
+  EXPECT_GT(est_good, e_good / 2.0);
+  EXPECT_LT(est_good, e_good * 2.0);
+  // Per cache: the one medium cache carries it all.
+  EXPECT_DOUBLE_EQ(poor.stats["cache"]["error_estimate"]["indirect"].get<double>(), est_poor);
+}
+
+TEST(RcCacheError, OffMeansNoKeyAndTheSameImage) {
+  auto scene = scene_at("fog_point.json", 12);
+  const test::Image on = test::render(scene, "rc", {{"cache_check_pixels", 64}});
+  const test::Image off = test::render(scene, "rc", {{"cache_check_pixels", 0}});
+  EXPECT_EQ(on.rgb, off.rgb);  // the check reads the records, it changes no pixel
+  EXPECT_GE(stat(on.stats, "bias_estimate"), 0.0);
+  EXPECT_GT(on.stats["cache"]["check"]["pixels"].get<double>(), 0.0);
+  EXPECT_FALSE(off.stats.contains("bias_estimate"));
+}
+
+}  // namespace
+}  // namespace vrc
