@@ -91,6 +91,36 @@ TEST(CacheError, PixelsThatReadNoCacheCountAsExact) {
   EXPECT_NEAR(large.estimate, 0.25 * small.estimate, 1e-9 + 1e-6 * small.estimate);
 }
 
+TEST(CacheError, RendersThatCheckedTheSamePixelsShareOnlyTheirRecordsBias) {
+  // Four renders whose caches share a bias (5 % of T, sign changing between points) and add noise of
+  // their own (sd 0.1 per point): each render's estimate reads bias^2 + noise^2, the pairs of
+  // renders the bias^2 alone.
+  const int renders = 4;
+  Synthetic s(1500, 0.2, 0.05, 1);
+  std::vector<std::vector<vec3>> cached(renders, s.cached);
+  std::mt19937 rng(11);
+  std::normal_distribution<float> n(0.0f, 0.1f);
+  std::vector<CacheError> checks;
+  CacheErrorOptions o;
+  o.pixels = 1000;
+  double own = 0.0;
+  for (int r = 0; r < renders; ++r) {
+    for (vec3& c : cached[r]) c += vec3(n(rng), n(rng), n(rng));
+    CheckedPoints points = s.points;
+    points.caches[0].cached = &cached[r];
+    o.seed = uint32_t(r + 1);  // other points and fresh samples; the same pixels (pixel_seed)
+    checks.push_back(estimate_cache_error({points}, s.image, o));
+    own += checks.back().estimate / renders;
+  }
+  const SharedCacheError shared = shared_cache_error(checks, s.image);
+  std::cout << "[ cache error ] shared bias^2 " << s.true_error << ": pairs " << shared.estimate << " +- "
+            << shared.stderr_ << ", each render " << own << "\n";
+  EXPECT_NEAR(shared.estimate, s.true_error, 3.5 * shared.stderr_);
+  EXPECT_LT(shared.stderr_, 0.35 * s.true_error);
+  EXPECT_GT(own, 1.5 * s.true_error);  // what the record noise adds to one render's error (here 1.8x)
+  EXPECT_EQ(shared_cache_error({checks[0]}, s.image).estimate, -1.0);
+}
+
 std::shared_ptr<DeviceScene> scene_at(const std::string& name, int size) {
   Scene s;
   load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/" + name);
@@ -107,9 +137,9 @@ TEST(RcCacheError, ReadsTheErrorAgainstEveryPointEvaluatedFresh) {
   // cache's error alone (plus the fresh records' own noise, which makes the measure a little high).
   // fog_point at 16 px, the medium cache alone (no surface cache, no gather). A poor cache
   // (radius_scale 2: records 8x wider, up to a tenth of the scene; fit_reach 0: constant records)
-  // and the default one. Seeds 3, 4, 5: poor measured 6.0e-4, 8.2e-4, 8.1e-4, estimated 4.8e-4,
-  // 6.4e-4, 6.9e-4 (+- 2e-4); default measured 1.3e-4, 1.7e-4, 5.5e-5, estimated 7.3e-5, 1.6e-4,
-  // 7.9e-5 (+- 6e-5 to 1e-4: 256 pixels, one point per side each).
+  // and the default one, 256 pixels checked, 4 points per side each. Seed 3: poor measured 6.0e-4,
+  // estimated 5.6e-4 +- 1.3e-4; default measured 1.3e-4, estimated 1.2e-4 +- 2.3e-5 (with 1 point
+  // per side: 4.8e-4 +- 1.9e-4 and 7.3e-5 +- 5.5e-5).
   auto scene = scene_at("fog_point.json", 16);
   const std::map<std::string, double> base = {{"surface_cache", 0}, {"gather_rays", 0}, {"seed", 3}};
   auto with = [&](std::map<std::string, double> o) {
@@ -118,7 +148,8 @@ TEST(RcCacheError, ReadsTheErrorAgainstEveryPointEvaluatedFresh) {
   };
   const test::Image exact = with({{"max_radius", 1e-4}, {"min_radius_px", 0}, {"record_samples_ms", 1024},
                                   {"record_samples_surfaces", 512}});
-  const test::Image poor = with({{"radius_scale", 2.0}, {"fit_reach", 0.0}, {"cache_check_pixels", 4096}});
+  const test::Image poor =
+      with({{"radius_scale", 2.0}, {"fit_reach", 0.0}, {"cache_check_pixels", 4096}});
   const test::Image good = with({{"cache_check_pixels", 4096}});
   const double e_poor = rel_mse(poor.rgb, exact.rgb), e_good = rel_mse(good.rgb, exact.rgb);
   const double est_poor = stat(poor.stats, "bias_estimate"), est_good = stat(good.stats, "bias_estimate");

@@ -90,12 +90,14 @@ CacheError estimate_cache_error(const std::vector<CheckedPoints>& kinds, const s
   if (candidates.empty() || options.pixels <= 0) return out;
 
   // The checked pixels: a uniform subset of those that read a cache (a partial shuffle).
-  std::mt19937_64 rng(uint64_t(options.seed) * 0x9E3779B97F4A7C15ull + 0x29);
+  std::mt19937_64 pick(uint64_t(options.pixel_seed) * 0x9E3779B97F4A7C15ull + 0x29);
   const size_t m = std::min(candidates.size(), size_t(options.pixels));
   for (size_t j = 0; j < m; ++j)
-    std::swap(candidates[j], candidates[j + std::uniform_int_distribution<size_t>(0, candidates.size() - 1 - j)(rng)]);
+    std::swap(candidates[j], candidates[j + std::uniform_int_distribution<size_t>(0, candidates.size() - 1 - j)(pick)]);
   candidates.resize(m);
+  std::sort(candidates.begin(), candidates.end());
   out.pixels_checked = m;
+  std::mt19937_64 rng(uint64_t(options.seed) * 0xD1B54A32D192ED03ull + 0x29);
 
   // d[side][cache][slot]: each cache's one-point estimate of the checked pixel's error, per side.
   const size_t n_caches = out.per_cache.size();
@@ -107,8 +109,13 @@ CacheError estimate_cache_error(const std::vector<CheckedPoints>& kinds, const s
     if (k.caches.empty()) continue;
     for (int side = 0; side < 2; ++side) {
       std::vector<Drawn> drawn;
+      const int per_side = std::max(options.points, 1);
       for (size_t slot = 0; slot < m; ++slot)
-        if (!by[ki].empty(candidates[slot])) drawn.push_back(draw(k, by[ki], candidates[slot], slot, rng));
+        if (!by[ki].empty(candidates[slot]))
+          for (int t = 0; t < per_side; ++t) {
+            drawn.push_back(draw(k, by[ki], candidates[slot], slot, rng));
+            drawn.back().inv_p /= double(per_side);
+          }
       std::vector<size_t> at(drawn.size());
       for (size_t j = 0; j < drawn.size(); ++j) at[j] = drawn[j].point;
       for (size_t ci = 0; ci < k.caches.size(); ++ci) {
@@ -144,6 +151,12 @@ CacheError estimate_cache_error(const std::vector<CheckedPoints>& kinds, const s
     }
     return scaled_mean(q, share);
   };
+  out.pixels = std::vector<uint32_t>(candidates.begin(), candidates.end());
+  for (int side = 0; side < 2; ++side) {
+    out.side[side].assign(m, vec3(0.0f));
+    for (size_t c = 0; c < n_caches; ++c)
+      for (size_t slot = 0; slot < m; ++slot) out.side[side][slot] += d[side][c][slot];
+  }
   const MeanAndError all = products(0, n_caches);
   out.raw = all.mean;
   out.estimate = std::max(all.mean, 0.0);
@@ -153,6 +166,53 @@ CacheError estimate_cache_error(const std::vector<CheckedPoints>& kinds, const s
     out.per_cache[c].estimate = std::max(one.mean, 0.0);
     out.per_cache[c].stderr_ = one.stderr_;
   }
+  return out;
+}
+
+bool read_cache_check(const std::map<std::string, std::vector<float>>& images,
+                      const std::map<std::string, double>& extra, CacheError& out) {
+  const auto s1 = images.find("cache_check.side1"), s2 = images.find("cache_check.side2"),
+             px = images.find("cache_check.pixels");
+  const auto cached = extra.find("cache.check.pixels_cached");
+  if (s1 == images.end() || s2 == images.end() || px == images.end() || cached == extra.end()) return false;
+  out = CacheError();
+  out.pixels_cached = size_t(cached->second);
+  for (size_t p = 0; 3 * p + 2 < px->second.size(); ++p) {
+    if (px->second[3 * p] == 0.0f) continue;
+    out.pixels.push_back(uint32_t(p));
+    out.side[0].push_back(vec3(s1->second[3 * p], s1->second[3 * p + 1], s1->second[3 * p + 2]));
+    out.side[1].push_back(vec3(s2->second[3 * p], s2->second[3 * p + 1], s2->second[3 * p + 2]));
+  }
+  out.pixels_checked = out.pixels.size();
+  return true;
+}
+
+SharedCacheError shared_cache_error(const std::vector<CacheError>& renders, const std::vector<float>& mean) {
+  SharedCacheError out;
+  const size_t k = renders.size();
+  if (k < 2 || renders[0].pixels.empty()) return out;
+  for (const CacheError& r : renders)
+    if (r.pixels != renders[0].pixels || r.pixels_cached != renders[0].pixels_cached) return out;
+  const size_t m = renders[0].pixels.size();
+  std::vector<double> q(m, 0.0);
+  for (size_t slot = 0; slot < m; ++slot) {
+    const size_t p = renders[0].pixels[slot];
+    for (int ch = 0; ch < 3; ++ch) {
+      // sum over ordered pairs j != k of dbar_j dbar_k = (sum dbar)^2 - sum dbar^2, dbar a render's two sides' mean
+      double sum = 0.0, sum2 = 0.0;
+      for (const CacheError& r : renders) {
+        const double dbar = 0.5 * (double(r.side[0][slot][ch]) + double(r.side[1][slot][ch]));
+        sum += dbar;
+        sum2 += dbar * dbar;
+      }
+      const double b = mean[3 * p + ch];
+      q[slot] += (sum * sum - sum2) / double(k * (k - 1)) / (b * b + 1e-2) / 3.0;
+    }
+  }
+  const size_t pixels = mean.size() / 3;
+  const MeanAndError e = scaled_mean(q, double(renders[0].pixels_cached) / double(pixels));
+  out.estimate = std::max(e.mean, 0.0);
+  out.stderr_ = e.stderr_;
   return out;
 }
 

@@ -17,6 +17,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 #include "math/vec3.h"
@@ -40,8 +41,10 @@ struct CheckedPoints {
 
 struct CacheErrorOptions {
   int pixels = 256;   // pixels checked at most (all of those that read a cache when fewer)
-  uint32_t seed = 0;  // which pixels and points, and the fresh evaluations' seeds
+  uint32_t pixel_seed = 0;  // which pixels (the same in every pass: shared_cache_error pairs them)
+  uint32_t seed = 0;        // which points, and the fresh evaluations' seeds
   int spp = 1;        // camera rays per pixel: the gather divides by it
+  int points = 1;     // points drawn per pixel and side (their mean is the side's estimate)
 };
 
 struct CacheError {
@@ -56,10 +59,30 @@ struct CacheError {
     double estimate, stderr_;
   };
   std::vector<PerCache> per_cache;  // each cache's own error alone (its sides' product)
+  // The checked pixels and both sides' estimates of each one's error (every cache summed).
+  std::vector<uint32_t> pixels;
+  std::vector<vec3> side[2];
 };
 
 // image: the render (3 floats per pixel), whose pixels are the b of relMSE.
 CacheError estimate_cache_error(const std::vector<CheckedPoints>& kinds, const std::vector<float>& image,
                                 const CacheErrorOptions& options);
+
+// The part of the cache error that independent renders share. Each render makes its own records
+// (rc's passes: seed + k, reuse_cache off), so their noise and placement differ between renders
+// and the renders' spread sees them; what it misses is the records' bias b_p = E[e_p], the same in
+// all. Renders j != k that checked the same pixels give E[d^j d^k] = b_p^2 (their sides
+// independent): the pairs' mean over pixels and channels, over (mean^2 + 0.01) with `mean` the
+// renders' mean image, scaled by the share of pixels that read a cache, is the error the spread
+// misses in relMSE units. Fewer than two renders, or renders that checked different pixels: -1.
+struct SharedCacheError {
+  double estimate = -1.0, stderr_ = 0.0;
+};
+SharedCacheError shared_cache_error(const std::vector<CacheError>& renders, const std::vector<float>& mean);
+
+// What a render's stats keep of its check (rc: the images "cache_check.side1", ".side2",
+// ".pixels" and cache.check.pixels_cached), for shared_cache_error over passes; false if it has none.
+bool read_cache_check(const std::map<std::string, std::vector<float>>& images,
+                      const std::map<std::string, double>& extra, CacheError& out);
 
 }  // namespace vrc

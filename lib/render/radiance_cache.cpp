@@ -455,8 +455,10 @@ void check_caches(const RcFrame& f, const CameraPoints& points, const MediumLigh
   }
   CacheErrorOptions co;
   co.pixels = opt.cache_check_pixels;
+  co.pixel_seed = VRC_STREAM_RC_CACHE_CHECK;  // the same pixels in every pass (shared_cache_error)
   co.seed = uint32_t(opt.seed) ^ VRC_STREAM_RC_CACHE_CHECK;
   co.spp = opt.spp;
+  co.points = opt.cache_check_points;
   const CacheError e = estimate_cache_error(kinds, rgb, co);
   // The convention of issue 29: the error every pass shares, in relMSE units (Renderer::render_passes).
   stats.extra["bias_estimate"] = e.estimate;
@@ -468,6 +470,20 @@ void check_caches(const RcFrame& f, const CameraPoints& points, const MediumLigh
   stats.extra["cache.check.pixels"] = double(e.pixels_checked);
   stats.extra["cache.check.evaluations"] = double(e.evaluations);
   stats.extra["cache.check.raw"] = e.raw;
+  stats.extra["cache.check.pixels_cached"] = double(e.pixels_cached);
+  // Both sides per checked pixel (0 elsewhere; "cache_check.pixels" marks them): passes that checked
+  // the same pixels give the error they share (shared_cache_error).
+  std::vector<float> side[2] = {std::vector<float>(rgb.size(), 0.0f), std::vector<float>(rgb.size(), 0.0f)},
+                     checked(rgb.size(), 0.0f);
+  for (size_t j = 0; j < e.pixels.size(); ++j)
+    for (int c = 0; c < 3; ++c) {
+      side[0][3 * e.pixels[j] + c] = e.side[0][j][c];
+      side[1][3 * e.pixels[j] + c] = e.side[1][j][c];
+      checked[3 * e.pixels[j] + c] = 1.0f;
+    }
+  stats.images["cache_check.side1"] = std::move(side[0]);
+  stats.images["cache_check.side2"] = std::move(side[1]);
+  stats.images["cache_check.pixels"] = std::move(checked);
   stats.extra["time.cache_check"] = seconds_since(t0);
 }
 
