@@ -1,6 +1,7 @@
 // rc's cache-error estimate (render/cache_error.h): the estimator on synthetic points whose truth is
 // known, and on renders whose cache is poor or good against rc with a record at every point.
 #include <gtest/gtest.h>
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include "reference/image_metrics.h"
@@ -174,6 +175,44 @@ TEST(RcCacheError, OffMeansNoKeyAndTheSameImage) {
   EXPECT_GE(stat(on.stats, "bias_estimate"), 0.0);
   EXPECT_GT(on.stats["cache"]["check"]["pixels"].get<double>(), 0.0);
   EXPECT_FALSE(off.stats.contains("bias_estimate"));
+}
+
+TEST(RcCacheError, PassesCheckTheSamePixelsAndTheirPairsReadTheSharedError) {
+  // Two renders at seeds 1 and 2 (as two passes): their checks read back from the stats' images,
+  // nearly the same pixels, and the pairs' estimate of the error they share exists and is finite.
+  auto scene = scene_at("fog_point.json", 12);
+  std::vector<CacheError> checks;
+  std::vector<float> mean;
+  for (int seed = 1; seed <= 2; ++seed) {
+    Renderer r(test::shared_device(), "rc");
+    r.set_int("seed", seed);
+    r.set_int("cache_check_pixels", 32);
+    r.set_scene(scene);
+    r.render();
+    std::map<std::string, std::vector<float>> images;
+    for (const char* name : {"cache_check.side1", "cache_check.side2", "cache_check.pixels"}) {
+      ASSERT_NE(r.image(name), nullptr) << name;
+      images[name] = *r.image(name);
+    }
+    const nlohmann::json j = nlohmann::json::parse(r.stats_json());
+    const std::map<std::string, double> extra = {
+        {"cache.check.pixels_cached", j["cache"]["check"]["pixels_cached"].get<double>()}};
+    CacheError c;
+    ASSERT_TRUE(read_cache_check(images, extra, c));
+    EXPECT_EQ(c.pixels_checked, 32u);
+    checks.push_back(c);
+    mean.resize(r.framebuffer().size(), 0.0f);
+    for (size_t i = 0; i < mean.size(); ++i) mean[i] += 0.5f * r.framebuffer()[i];
+  }
+  // Nearly the same pixels: the order is the seed's alone, the pixels that read a cache nearly so.
+  size_t same = 0;
+  for (uint32_t p : checks[0].pixels)
+    same += std::count(checks[1].pixels.begin(), checks[1].pixels.end(), p);
+  EXPECT_GE(same, 28u);
+  const SharedCacheError shared = shared_cache_error(checks, mean);
+  std::cout << "[ rc cache error ] two passes share " << shared.estimate << " +- " << shared.stderr_ << "\n";
+  EXPECT_GE(shared.estimate, 0.0);
+  EXPECT_TRUE(std::isfinite(shared.stderr_));
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "render/cache_error.h"
 
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <random>
 
@@ -89,12 +90,18 @@ CacheError estimate_cache_error(const std::vector<CheckedPoints>& kinds, const s
     for (const auto& c : k.caches) out.per_cache.push_back({c.name, 0.0, 0.0});
   if (candidates.empty() || options.pixels <= 0) return out;
 
-  // The checked pixels: a uniform subset of those that read a cache (a partial shuffle).
+  // The checked pixels: the first that read a cache in an order of all pixels drawn from
+  // pixel_seed alone, so that passes whose caches cover nearly the same pixels check nearly the
+  // same ones (a uniform subset of those that read a cache).
   std::mt19937_64 pick(uint64_t(options.pixel_seed) * 0x9E3779B97F4A7C15ull + 0x29);
+  std::vector<size_t> order(pixels);
+  for (size_t p = 0; p < pixels; ++p) order[p] = p;
   const size_t m = std::min(candidates.size(), size_t(options.pixels));
-  for (size_t j = 0; j < m; ++j)
-    std::swap(candidates[j], candidates[j + std::uniform_int_distribution<size_t>(0, candidates.size() - 1 - j)(pick)]);
-  candidates.resize(m);
+  candidates.clear();
+  for (size_t j = 0; j < pixels && candidates.size() < m; ++j) {
+    std::swap(order[j], order[j + std::uniform_int_distribution<size_t>(0, pixels - 1 - j)(pick)]);
+    if (cached[order[j]]) candidates.push_back(order[j]);
+  }
   std::sort(candidates.begin(), candidates.end());
   out.pixels_checked = m;
   std::mt19937_64 rng(uint64_t(options.seed) * 0xD1B54A32D192ED03ull + 0x29);
@@ -189,28 +196,43 @@ bool read_cache_check(const std::map<std::string, std::vector<float>>& images,
 
 SharedCacheError shared_cache_error(const std::vector<CacheError>& renders, const std::vector<float>& mean) {
   SharedCacheError out;
-  const size_t k = renders.size();
-  if (k < 2 || renders[0].pixels.empty()) return out;
-  for (const CacheError& r : renders)
-    if (r.pixels != renders[0].pixels || r.pixels_cached != renders[0].pixels_cached) return out;
-  const size_t m = renders[0].pixels.size();
-  std::vector<double> q(m, 0.0);
-  for (size_t slot = 0; slot < m; ++slot) {
-    const size_t p = renders[0].pixels[slot];
+  const size_t k = renders.size(), pixels = mean.size() / 3;
+  if (k < 2 || pixels == 0) return out;
+  // The pixels every render checked, and where each render keeps them.
+  std::vector<std::vector<size_t>> slot(k);
+  std::vector<uint32_t> common = renders[0].pixels;
+  for (const CacheError& r : renders) {
+    std::vector<uint32_t> both;
+    std::set_intersection(common.begin(), common.end(), r.pixels.begin(), r.pixels.end(), std::back_inserter(both));
+    common.swap(both);
+  }
+  if (common.empty()) return out;
+  double share = 0.0;
+  for (size_t j = 0; j < k; ++j) {
+    share += double(renders[j].pixels_cached) / double(pixels) / double(k);
+    size_t at = 0;
+    for (uint32_t p : common) {
+      while (renders[j].pixels[at] != p) ++at;
+      slot[j].push_back(at);
+    }
+  }
+  std::vector<double> q(common.size(), 0.0);
+  for (size_t c = 0; c < common.size(); ++c) {
+    const size_t p = common[c];
     for (int ch = 0; ch < 3; ++ch) {
-      // sum over ordered pairs j != k of dbar_j dbar_k = (sum dbar)^2 - sum dbar^2, dbar a render's two sides' mean
+      // sum over ordered pairs j != l of dbar_j dbar_l = (sum dbar)^2 - sum dbar^2, dbar a render's two sides' mean
       double sum = 0.0, sum2 = 0.0;
-      for (const CacheError& r : renders) {
-        const double dbar = 0.5 * (double(r.side[0][slot][ch]) + double(r.side[1][slot][ch]));
+      for (size_t j = 0; j < k; ++j) {
+        const CacheError& r = renders[j];
+        const double dbar = 0.5 * (double(r.side[0][slot[j][c]][ch]) + double(r.side[1][slot[j][c]][ch]));
         sum += dbar;
         sum2 += dbar * dbar;
       }
       const double b = mean[3 * p + ch];
-      q[slot] += (sum * sum - sum2) / double(k * (k - 1)) / (b * b + 1e-2) / 3.0;
+      q[c] += (sum * sum - sum2) / double(k * (k - 1)) / (b * b + 1e-2) / 3.0;
     }
   }
-  const size_t pixels = mean.size() / 3;
-  const MeanAndError e = scaled_mean(q, double(renders[0].pixels_cached) / double(pixels));
+  const MeanAndError e = scaled_mean(q, share);
   out.estimate = std::max(e.mean, 0.0);
   out.stderr_ = e.stderr_;
   return out;

@@ -41,7 +41,7 @@ struct CheckedPoints {
 
 struct CacheErrorOptions {
   int pixels = 256;   // pixels checked at most (all of those that read a cache when fewer)
-  uint32_t pixel_seed = 0;  // which pixels (the same in every pass: shared_cache_error pairs them)
+  uint32_t pixel_seed = 0;  // the pixels' order (the same in every pass: shared_cache_error pairs them)
   uint32_t seed = 0;        // which points, and the fresh evaluations' seeds
   int spp = 1;        // camera rays per pixel: the gather divides by it
   int points = 1;     // points drawn per pixel and side (their mean is the side's estimate)
@@ -72,9 +72,10 @@ CacheError estimate_cache_error(const std::vector<CheckedPoints>& kinds, const s
 // (rc's passes: seed + k, reuse_cache off), so their noise and placement differ between renders
 // and the renders' spread sees them; what it misses is the records' bias b_p = E[e_p], the same in
 // all. Renders j != k that checked the same pixels give E[d^j d^k] = b_p^2 (their sides
-// independent): the pairs' mean over pixels and channels, over (mean^2 + 0.01) with `mean` the
-// renders' mean image, scaled by the share of pixels that read a cache, is the error the spread
-// misses in relMSE units. Fewer than two renders, or renders that checked different pixels: -1.
+// independent): the pairs' mean over the pixels every render checked and the channels, over
+// (mean^2 + 0.01) with `mean` the renders' mean image, scaled by the share of pixels that read a
+// cache, is the error the spread misses in relMSE units. Fewer than two renders, or no pixel that
+// all of them checked: -1.
 struct SharedCacheError {
   double estimate = -1.0, stderr_ = 0.0;
 };
