@@ -16,6 +16,9 @@
 
 namespace vrc {
 
+// Held-out pixels of a progressive rc render's cache check (pass 0).
+constexpr int kProgressiveCacheCheckPixels = 64;
+
 Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator)
     : device_(std::move(device)), integrator_name_(integrator) {
   require(device_ != nullptr, "renderer needs a device");
@@ -170,6 +173,12 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   while (size > 0) {
     const int k = passes.passes();
     pass_run[size_option] = size;
+    // rc's refining passes reuse pass 0's records, so the cache's error is common to all of them:
+    // pass 0 checks it (render/cache_error.h) when a target asks for an estimate and the caller set
+    // no check of its own; 64 pixels x 4 points a side cost 13-45 % of a 32 px render, less at
+    // larger sizes (the check's cost is per point, the records' grows with the image).
+    if (rc && schedule.target_error > 0 && run.at("cache_check_pixels") == 0)
+      pass_run["cache_check_pixels"] = k == 0 ? kProgressiveCacheCheckPixels : 0;
     if (rc && surface_spp > 0)  // a set surface-term count scales with the pass as its default (16 x spp) does
       pass_run["surface_spp"] = std::max(1.0, std::round(surface_spp * size / double(schedule.base_size)));
     pass_run["seed"] = double(int32_t(seed + uint32_t(k)));  // wraps as the kernels' uint seed does
