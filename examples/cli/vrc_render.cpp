@@ -519,7 +519,11 @@ int render(const Args& args, ProgressBar& progress) {
       fail("--preview-every needs --target-error or --time-limit (a render of one pass has no image before its end)");
   }
   if (args.integrator == "auto" && !plan_only) {
-    if (args.target_error <= 0 && args.time_limit <= 0)
+    bool stop_rule = args.target_error > 0 || args.time_limit > 0;
+    for (const std::string& kv : args.generic_options)  // --option target_error=E counts as well
+      for (const char* name : {"target_error=", "time_limit="})
+        if (kv.rfind(name, 0) == 0) stop_rule = stop_rule || std::strtod(kv.c_str() + std::strlen(name), nullptr) > 0;
+    if (!stop_rule)
       fail("--integrator auto needs --target-error or --time-limit (it chooses by the time to reach one)");
     if (args.spp_set) fail("--spp is not an option of auto: the integrator it runs sizes its own passes");
   }
