@@ -35,19 +35,23 @@ constexpr double kRefiningShare = 0.3;
 
 // pt's forecast from its first passes (1, 1, 2, 4 spp), made in pt's pass function once they hold
 // kForecastSpp samples per pixel: two passes' estimate missed cornell_aniso's rare bright paths
-// (32 px, 1e-3: it forecast 899 spp, pt took 2,507). The time a sample costs is the last pass's
-// (the first holds the planner's and the first launch's time).
+// (32 px, 1e-3: it forecast 899 spp, pt took 2,507). The time a sample costs is the difference of
+// the last two passes' times over that of their sizes: a small pass's launch does not fill the
+// device, and its time over its size was 2.7x what the large passes cost (spot_sphere, 32 px).
 struct ForecastWatch {
   static constexpr double kForecastSpp = 8;
   bool made = false;
   PtForecast forecast;
   // True at the pass that made the forecast.
-  // `spp`: the passes' samples per pixel so far; the last pass's seconds and size.
-  bool update(double estimate, double spp, double last_seconds, int last_size) {
-    if (made || estimate < 0 || spp < kForecastSpp) return false;
-    forecast.spp_done = spp;
-    forecast.relmse_one_spp = estimate * spp;
-    forecast.seconds_per_spp = last_seconds / std::max(last_size, 1);
+  bool update(double estimate, const Renderer::PassesSoFar& so_far) {
+    if (made || estimate < 0 || so_far.weight < kForecastSpp) return false;
+    forecast.spp_done = so_far.weight;
+    forecast.relmse_one_spp = estimate * so_far.weight;
+    const double per_spp = so_far.last_seconds / std::max(so_far.last_size, 1);
+    const double growth = so_far.last_size - so_far.previous_size;
+    // The fit's noise (a loaded machine's) is bounded below by a quarter of the plain ratio.
+    forecast.seconds_per_spp =
+        growth > 0 ? std::max((so_far.last_seconds - so_far.previous_seconds) / growth, 0.25 * per_spp) : per_spp;
     made = true;
     return true;
   }
@@ -102,8 +106,7 @@ const Plan& Renderer::plan_auto() {
     pt.set_progress(nullptr);
     ForecastWatch watch;
     pt.set_pass_function([&](int, double estimate, const std::vector<float>&, int, int) {
-      return !watch.update(estimate, pt.passes_so_far_.weight, pt.passes_so_far_.last_seconds,
-                                   pt.passes_so_far_.last_size);
+      return !watch.update(estimate, pt.passes_so_far_);
     });
     try {
       pt.render();
@@ -190,8 +193,7 @@ void Renderer::render_auto(Clock::time_point start) {
   std::string decision;
   double pt_seconds = 0;
   pt.set_pass_function([&](int pass, double estimate, const std::vector<float>& rgb, int w, int h) {
-    if (watch.update(estimate, pt.passes_so_far_.weight, pt.passes_so_far_.last_seconds,
-                                   pt.passes_so_far_.last_size)) {
+    if (watch.update(estimate, pt.passes_so_far_)) {
       pt_seconds = pt_seconds_to_go(forecast, o, left());
       choice["pt_forecast"] = forecast_json(forecast, pt_seconds);
       decision = rule.worth_racing(pt_seconds) ? "race" : "pt";

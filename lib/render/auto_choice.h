@@ -31,7 +31,7 @@ struct PtForecast {
 // smallest bench scene at 32 px (tests/scenes/camera_in_fog.json, idle 2-core machine), 2.6 s on
 // fog_point, so a budget below kLeastRcSeconds is not raced: rc could not win it.
 struct RaceRule {
-  double share = 0.3;
+  double share = 0.25;
   static constexpr double kLeastRcSeconds = 1.0;
   double budget(double pt_seconds) const { return share * pt_seconds; }
   bool worth_racing(double pt_seconds) const { return budget(pt_seconds) >= kLeastRcSeconds; }

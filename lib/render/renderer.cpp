@@ -161,6 +161,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   } hold(*integrator_);
   const double surface_spp = run.count("surface_spp") ? run.at("surface_spp") : 0.0;
   const uint32_t seed = uint32_t(int32_t(run.at("seed")));
+  passes_so_far_ = PassesSoFar();
   PassAccumulator passes;
   std::vector<PassRecord> done;
   std::vector<double> pass_times, pass_spp, pass_photons, pass_records;
@@ -245,7 +246,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     stats.extra = std::move(pass_stats.extra);    // the last pass's details (its records, its times)
     stats.images = std::move(pass_stats.images);
     const double reported = PassSchedule::error_estimate(noise, bias());
-    passes_so_far_ = {passes.weight(), record.time_s, size};
+    passes_so_far_ = {passes.weight(), record.time_s, passes_so_far_.last_seconds, size, passes_so_far_.last_size};
     if (pass_fn_ && !pass_fn_(k, reported, passes.mean(), scene_->info().width, scene_->info().height))
       fail(VRC_ERROR_CANCELLED, "render cancelled by the pass function");
     size = schedule.next_size(done, elapsed(), passes.weight(), noise, bias(), reason);

@@ -52,6 +52,12 @@ class Integrator {
 
 class Renderer {
  public:
+  // A progressive render's passes so far: their weight (samples per pixel), the last two passes'
+  // seconds and sizes (render/auto_choice.cpp forecasts pt from them).
+  struct PassesSoFar {
+    double weight = 0, last_seconds = 0, previous_seconds = 0;
+    int last_size = 0, previous_size = 0;
+  };
   Renderer(std::shared_ptr<Device> device, const std::string& integrator);  // throws on unknown name
   // Options by name (the integrator's table, render/options.h); unknown names, wrong types and
   // out-of-range values throw VRC_ERROR_INVALID_ARGUMENT.
@@ -122,10 +128,7 @@ class Renderer {
   std::map<std::string, std::unique_ptr<Renderer>> candidates_;
   // What auto watches of a candidate's progressive render: the passes so far (set before each call
   // of the pass function) and each pass's own progress (false cancels).
-  struct PassesSoFar {
-    double weight = 0, last_seconds = 0;
-    int last_size = 0;
-  } passes_so_far_;
+  PassesSoFar passes_so_far_;
   std::function<bool(int pass, double progress)> pass_progress_;
   Plan auto_plan_;  // rc's plan under the integrator row (the prediction)
   Renderer& candidate(const std::string& name);
