@@ -46,12 +46,37 @@ def parse_args(argv):
     return a
 
 
+def auto_lines(rows):
+    """auto's time against the fastest fixed integrator's per scene and target: among those that
+    stopped at the target, and among those whose true relMSE met it (within 1.5 x E, the estimate's
+    tolerance)."""
+    autos = [r for r in rows if r["integrator"] == "auto"]
+    if not autos:
+        return []
+    out = ["", "auto against the fastest fixed integrator (time ratio; ≤ 1.3 is issue 29's bound).", "",
+           "| scene | target | auto (s) | fastest stopped at E | auto / it | fastest with true ≤ 1.5 E | auto / it |",
+           "|---|---|---|---|---|---|---|"]
+    for a in autos:
+        fixed = [r for r in rows if r["scene"] == a["scene"] and r["target"] == a["target"] and r["integrator"] != "auto"]
+        stopped = [r for r in fixed if r["stop"] == "target_error"]
+        met = [r for r in fixed if r["true"] <= 1.5 * a["target"]]
+        cells = []
+        for group in (stopped, met):
+            if group:
+                best = min(group, key=lambda r: r["time_s"])
+                cells += [f"{best['integrator']} {best['time_s']:.2f}", f"{a['time_s'] / best['time_s']:.2f}"]
+            else:
+                cells += ["-", "-"]
+        out.append(f"| {a['scene']} | {a['target']:g} | {a['time_s']:.2f} | " + " | ".join(cells) + " |")
+    return out
+
+
 def write_report(a, rows, limits):
     """results.json and report.md of the rows so far; returns the report's text."""
     with open(os.path.join(a.out, "results.json"), "w") as f:
         json.dump({"size": a.size, "reference_spp": a.reference_spp, "rows": rows, "limits": limits}, f, indent=1)
     lines = [f"{a.size} px across, reference pt {a.reference_spp} spp; relMSE true = against the reference, "
-             "its own noise subtracted; time = the render's time_s plus the planner's.", "",
+             "its own noise subtracted; time = the stats' elapsed_s (vrcRender's time: planner, auto's forecast and race included).", "",
              "| scene | integrator | target | estimate | noise | bias | true | true / estimate | passes | spp | stop | time (s) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -61,6 +86,7 @@ def write_report(a, rows, limits):
         lines.append(f"| {r['scene']} | {r['integrator']} | {r['target']:g} | {sci(est)} | {sci(r.get('noise'))} | "
                      f"{sci(r.get('bias'))} | {r['true']:.2e} | {ratio} | "
                      f"{r['passes']} | {r['spp_total']:.0f} | {r['stop']} | {r['time_s']:.2f} |")
+    lines += auto_lines(rows)
     if limits:
         lines += ["", "elapsed = vrcRender's time (planner included), what the limit bounds; process = the whole "
                   "vrc-render run (device, scene load, kernel build: not bounded).", "",
@@ -100,7 +126,10 @@ def main(argv=None):
                 true = study.relmse(r["img"], ref["img"]) - ref["noise"]
                 rows.append({"scene": name, "integrator": integrator, "target": target,
                              "estimate": s.get("error_estimate"), "noise": s.get("noise_estimate"),
-                             "bias": s.get("bias_estimate"), "true": true, "time_s": r["time_s"],
+                             "bias": s.get("bias_estimate"), "true": true,
+                             # elapsed_s: since vrcRender began, the planner's time and auto's
+                             # forecast and race included (what the time limit bounds)
+                             "time_s": float(s.get("elapsed_s", r["time_s"])),
                              "passes": s.get("passes"), "stop": s.get("stop_reason"),
                              "spp_total": s.get("spp_total")})
         if si < a.limit_scenes:
