@@ -180,8 +180,8 @@ void Renderer::render_auto(Clock::time_point start) {
       return progress_(shown);
     };
 
-  // pt in passes of 1 spp at first: after two, its forecast (pass 1 alone gives the time a sample
-  // costs, without the planner's), and the choice.
+  // pt in passes of 1, 1, 2, 4 spp at first: after them its forecast (ForecastWatch) and the choice;
+  // if pt is chosen they are the start of its render.
   Renderer& pt = candidate("pt");
   pt.set_int("spp", 1);
   pt.set_float("target_error", float(o.target_error));
@@ -232,7 +232,7 @@ void Renderer::render_auto(Clock::time_point start) {
     if (proven || t <= budget) return over_budget = false;
     const double p = std::max(pass0_progress, 1e-3);
     const double predicted = t + 3.0 * t * (1.0 / p - 1.0) + kRefiningShare * t / p;
-    over_budget = pass0_progress >= 1.0 || predicted > 0.9 * pt_seconds;
+    over_budget = predicted > 0.9 * pt_seconds;  // after pass 0 (p = 1): its refining passes only
     return over_budget;
   };
   rc.pass_progress_ = [&](int pass, double p) {
