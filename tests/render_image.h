@@ -21,6 +21,14 @@ inline std::shared_ptr<DeviceScene> scene_from(const std::string& json, int size
   return std::make_shared<DeviceScene>(shared_device(), s);
 }
 
+// A scene of tests/scenes (e.g. "fog_point") at size x size pixels.
+inline std::shared_ptr<DeviceScene> test_scene(const std::string& name, int size) {
+  Scene s;
+  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/" + name + ".json");
+  s.camera.width = s.camera.height = size;
+  return std::make_shared<DeviceScene>(shared_device(), s);
+}
+
 struct Image {
   std::vector<float> rgb;
   nlohmann::json stats;

@@ -21,12 +21,7 @@ namespace {
 
 using test::Image;
 
-std::shared_ptr<DeviceScene> fog_point(int size) {
-  Scene s;
-  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json");
-  s.camera.width = s.camera.height = size;
-  return std::make_shared<DeviceScene>(test::shared_device(), s);
-}
+std::shared_ptr<DeviceScene> fog_point(int size) { return test::test_scene("fog_point", size); }
 
 TEST(AutoChoice, PtForecastScalesAsOneOverTheSamples) {
   PtForecast f;

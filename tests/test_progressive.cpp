@@ -24,12 +24,7 @@ namespace {
 
 using test::Image;
 
-std::shared_ptr<DeviceScene> fog_point(int size) {
-  Scene s;
-  load_scene_file(s, std::string(VRC_SOURCE_DIR) + "/tests/scenes/fog_point.json");
-  s.camera.width = s.camera.height = size;
-  return std::make_shared<DeviceScene>(test::shared_device(), s);
-}
+std::shared_ptr<DeviceScene> fog_point(int size) { return test::test_scene("fog_point", size); }
 
 // pt's converged image of the scene: many samples (its own noise a small share of the errors
 // measured against it).

@@ -72,13 +72,8 @@ nlohmann::json forecast_json(const PtForecast& f, double seconds_to_go) {
 }  // namespace
 
 Renderer& Renderer::candidate(const std::string& name) {
-  std::unique_ptr<Renderer>& r = candidates_[name];
-  if (!r) {
-    r = std::make_unique<Renderer>(device_, name);
-    // The options auto and the integrator share, at auto's values; the rest at the integrator's defaults.
-    for (const auto& [option, o] : options_)
-      if (r->options_.count(option)) r->options_[option].value = o.value;
-  }
+  std::unique_ptr<Renderer>& r = candidates_.at(name);  // made with the renderer
+  // The options auto and the integrator share, at auto's values; the rest at the integrator's defaults.
   for (const auto& [option, o] : options_)
     if (r->options_.count(option)) r->options_[option].value = o.value;
   r->forces_ = forces_;  // lights only: auto plans no components of its own

@@ -26,6 +26,9 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
   // ranges from its table (render/options.h).
   const IntegratorEntry& entry = integrator_entry(integrator);
   if (entry.create) integrator_ = entry.create(*device_);  // "auto" has none: render_auto
+  // auto's candidates are made here, as an integrator is: their kernels' build is not render time.
+  if (!entry.create)
+    for (const char* name : {"pt", "rc"}) candidates_[name] = std::make_unique<Renderer>(device_, name);
   plans_components_ = entry.plans_components;
   for (const OptionSpec& s : *entry.options) options_[s.name] = {&s, s.default_value};
 }
