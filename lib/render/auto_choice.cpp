@@ -245,7 +245,9 @@ void Renderer::render_auto(Clock::time_point start) {
     choice["race"]["seconds"] = elapsed() - race_start;
     choice["race"]["stop_reason"] = nlohmann::json::parse(rc.stats_json_).value("stop_reason", "");
     if (proven) {
-      choice["reason"] = "rc reached the target within its share of pt's predicted time";
+      choice["reason"] = elapsed() - race_start <= budget
+                             ? "rc reached the target within its share of pt's predicted time"
+                             : "rc reached the target past its share, its progress predicting it would end before pt";
       keep_chosen("rc", choice, elapsed());
       return;
     }
