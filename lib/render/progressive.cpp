@@ -20,6 +20,16 @@ void PassAccumulator::add(const std::vector<float>& rgb, double weight) {
   ++passes_;
 }
 
+void PassBias::add(double weight, double bias, double standard_error) {
+  if (bias < 0) return;
+  weight_ += weight;
+  root_ += weight * std::sqrt(bias);
+  if (standard_error >= 0) {
+    has_stderr_ = true;
+    stderr_ = standard_error;
+  }
+}
+
 std::vector<float> PassAccumulator::mean() const { return std::vector<float>(mean_.begin(), mean_.end()); }
 
 double PassAccumulator::rel_mse_estimate() const {

@@ -33,6 +33,23 @@ class PassAccumulator {
 };
 
 // One finished pass as the schedule sees it.
+// The error every pass shares, in the image-relMSE units of the spread (an integrator's
+// RenderStats::extra["bias_estimate"]): the mean's bias is the passes' weighted mean bias, its
+// square root averaged by weight and squared again.
+class PassBias {
+ public:
+  // A pass of `weight` reporting `bias` (< 0: none) and its standard error (< 0: none).
+  void add(double weight, double bias, double standard_error);
+  bool known() const { return weight_ > 0; }
+  double value() const { return known() ? (root_ / weight_) * (root_ / weight_) : -1.0; }  // -1: none
+  bool has_stderr() const { return has_stderr_; }
+  double standard_error() const { return stderr_; }  // the last pass's: rc's passes share one value
+
+ private:
+  double weight_ = 0, root_ = 0, stderr_ = 0;
+  bool has_stderr_ = false;
+};
+
 struct PassRecord {
   int size = 1;          // samples per pixel (pt, rc) or photons (pm)
   double time_s = 0;     // its wall time

@@ -133,6 +133,48 @@ void Renderer::run_pass(const PlannedScene& planned_scene, const OptionMap& run,
   require_finite_render(integrator_name_, rgb, scene_->info().width, stats);
 }
 
+namespace {
+
+// An rc pass's records made: all its caches' records less those it reused.
+double records_made(const RenderStats& pass) {
+  double records = 0, reused = 0;
+  for (const auto& [key, value] : pass.extra) {
+    if (key.rfind("cache.records.", 0) == 0) records += value;
+    if (key == "cache.reused_records") reused = value;
+  }
+  return records - std::max(reused, 0.0);
+}
+
+// Each pass's time, camera spp, photons (pm) and records made (rc), for the stats.
+struct PassLog {
+  std::vector<double> times, spp, photons, records;
+};
+
+// The progressive render's stats: the passes, the estimate and its parts, why it stopped, the log.
+void write_pass_log(nlohmann::json& progressive, const PassAccumulator& passes, double noise, const PassBias& shared,
+                    const std::string& reason, const PassLog& log, bool pm, bool rc) {
+  auto number_or_null = [](double v, bool known) { return known ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  const double estimate = PassSchedule::error_estimate(noise, shared.value());
+  progressive["passes"] = passes.passes();
+  progressive["error_estimate"] = number_or_null(estimate, estimate >= 0);       // noise + bias
+  progressive["noise_estimate"] = number_or_null(noise, noise >= 0);             // the passes' spread
+  progressive["bias_estimate"] = number_or_null(shared.value(), shared.known());  // null: the integrator has none
+  if (shared.has_stderr()) progressive["bias_estimate_stderr"] = shared.standard_error();
+  progressive["stop_reason"] = reason;
+  double spp_total = 0;
+  for (double s : log.spp) spp_total += s;
+  progressive["spp_total"] = spp_total;
+  progressive["pass_spp"] = log.spp;
+  progressive["pass_time_s"] = log.times;
+  if (pm) {
+    progressive["photons_total"] = passes.weight();
+    progressive["pass_photons"] = log.photons;
+  }
+  if (rc) progressive["pass_records_made"] = log.records;
+}
+
+}  // namespace
+
 void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap& run,
                              std::chrono::steady_clock::time_point start, std::vector<float>& rgb, RenderStats& stats,
                              nlohmann::json& progressive) {
@@ -167,12 +209,11 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   passes_so_far_ = PassesSoFar();
   PassAccumulator passes;
   std::vector<PassRecord> done;
-  std::vector<double> pass_times, pass_spp, pass_photons, pass_records;
+  PassLog log;
   double noise = -1.0, shown = 0.0;
-  double bias_weight = 0.0, bias_root = 0.0, bias_stderr = 0.0;  // photon/sample-weighted, see below
-  bool has_bias = false, has_bias_stderr = false;
+  PassBias shared;  // the integrators' bias_estimate, photon- or sample-weighted
   std::string reason;
-  auto bias = [&] { return has_bias ? (bias_root / bias_weight) * (bias_root / bias_weight) : -1.0; };
+  auto bias = [&] { return shared.value(); };
   int size = schedule.first_size();
   while (size > 0) {
     const int k = passes.passes();
@@ -222,27 +263,11 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     const double records_s = std::max(extra("time.kernels"), 0.0) + std::max(extra("time.insert"), 0.0);
     if (rc) record.records_s = std::min(records_s, record.time_s);
     done.push_back(record);
-    pass_times.push_back(record.time_s);
-    pass_spp.push_back(pm ? run.at("spp") : double(size));
-    if (pm) pass_photons.push_back(size);
-    if (rc) {  // records made in this pass: all its caches' records less those it reused
-      double records = 0;
-      for (const auto& [key, value] : pass_stats.extra)
-        if (key.rfind("cache.records.", 0) == 0) records += value;
-      pass_records.push_back(records - std::max(extra("cache.reused_records"), 0.0));
-    }
-    // The error every pass shares, in the image-relMSE units of the spread (the engineers'
-    // convention: RenderStats::extra["bias_estimate"]). The mean's bias is the passes' weighted
-    // mean bias: its square root averaged by weight, squared again.
-    if (extra("bias_estimate") >= 0) {
-      has_bias = true;
-      bias_weight += size;
-      bias_root += size * std::sqrt(extra("bias_estimate"));
-      if (extra("bias_estimate_stderr") >= 0) {
-        has_bias_stderr = true;
-        bias_stderr = extra("bias_estimate_stderr");  // the last pass's: rc's passes share one value
-      }
-    }
+    log.times.push_back(record.time_s);
+    log.spp.push_back(pm ? run.at("spp") : double(size));
+    if (pm) log.photons.push_back(size);
+    if (rc) log.records.push_back(records_made(pass_stats));
+    shared.add(size, extra("bias_estimate"), extra("bias_estimate_stderr"));
     noise = passes.rel_mse_estimate();
     stats.samples += pass_stats.samples;
     stats.invalid_samples += pass_stats.invalid_samples;
@@ -258,24 +283,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   progressive["elapsed_s"] = elapsed();  // what the time limit bounds: the planner's time too
   stats.time_s = elapsed() - before_passes;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
-  auto number_or_null = [](double v, bool known) { return known ? nlohmann::json(v) : nlohmann::json(nullptr); };
-  const double estimate = PassSchedule::error_estimate(noise, bias());
-  progressive["passes"] = passes.passes();
-  progressive["error_estimate"] = number_or_null(estimate, estimate >= 0);  // noise + bias
-  progressive["noise_estimate"] = number_or_null(noise, noise >= 0);        // the passes' spread
-  progressive["bias_estimate"] = number_or_null(bias(), has_bias);          // null: the integrator has none
-  if (has_bias_stderr) progressive["bias_estimate_stderr"] = bias_stderr;
-  progressive["stop_reason"] = reason;
-  double spp_total = 0;
-  for (double s : pass_spp) spp_total += s;
-  progressive["spp_total"] = spp_total;
-  progressive["pass_spp"] = pass_spp;
-  progressive["pass_time_s"] = pass_times;
-  if (pm) {
-    progressive["photons_total"] = passes.weight();
-    progressive["pass_photons"] = pass_photons;
-  }
-  if (rc) progressive["pass_records_made"] = pass_records;
+  write_pass_log(progressive, passes, noise, shared, reason, log, pm, rc);
 }
 
 void Renderer::render() {
