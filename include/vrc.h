@@ -204,8 +204,9 @@ VRC_API VRCError vrcQueryInScatteringCL(VRCScene scene, struct _cl_mem* points, 
 
 /* ---- renderers -------------------------------------------------------------------------- */
 
-/* A renderer running integrator "pt" (reference volumetric path tracer), "rc" (radiance cache) or
- * "pm" (volumetric photon mapping, the baseline).
+/* A renderer running integrator "pt" (reference volumetric path tracer), "rc" (radiance cache),
+ * "pm" (volumetric photon mapping, the baseline) or "auto" (pt or rc, whichever reaches the
+ * target_error or time_limit it needs first: docs/accuracy.md, "Choosing the integrator").
  * NULL on failure. */
 VRC_API VRCRenderer vrcNewRenderer(VRCDevice device, const char* integrator);
 VRC_API void vrcRetainRenderer(VRCRenderer renderer);
@@ -221,7 +222,7 @@ typedef struct VRCOptionInfo {
   double default_value, min_value, max_value; /* the range accepted, inclusive */
   const char* description;                    /* one line; docs/c-api.md says more */
 } VRCOptionInfo;
-/* The number of renderer options of integrator "pt", "rc" or "pm"; -1 on error. Needs no device. */
+/* The number of renderer options of integrator "pt", "rc", "pm" or "auto"; -1 on error. Needs no device. */
 VRC_API int vrcGetIntegratorOptionCount(const char* integrator);
 /* Option `index` (0 to the count - 1) of an integrator: its name, type, default, range and meaning. */
 VRC_API VRCError vrcGetIntegratorOption(const char* integrator, int index, VRCOptionInfo* info);
