@@ -76,22 +76,28 @@ TEST(AutoChoice, AnEasyTargetIsPtsWithoutARace) {
 }
 
 TEST(AutoChoice, ARaceEndsWithTheTargetMetWhoeverWins) {
-  // A tight target at 16 px makes pt's forecast long enough for rc to race (~3 s; race_share 1: rc
-  // may take all of it); whether rc wins depends on the machine, and either way the render meets
-  // the target and says what happened.
+  // A tight target at 16 px makes pt's forecast a few seconds, long enough for rc to race
+  // (race_share 1: rc may take all of it). The forecast rests on timings, so a loaded machine may
+  // still put it under rc's least render; whether rc races and whether it wins depend on the
+  // machine, and every way the render meets the target and says what happened.
   auto scene = fog_point(16);
-  const double target = 5e-5;
+  const double target = 2e-5;
   const Image im = test::render(scene, "auto", {{"target_error", target}, {"race_share", 1.0}, {"seed", 2}});
   const nlohmann::json& a = im.stats["auto"];
-  ASSERT_TRUE(a.contains("race")) << a.dump();
   const std::string chose = a["chose"];
   EXPECT_TRUE(chose == "rc" || chose == "pt") << chose;
-  if (chose == "pt") {
-    EXPECT_EQ(a["race"]["stop_reason"], "over_budget") << a.dump();
+  if (a.contains("race")) {
+    if (chose == "pt") {  // rc lost: out of its budget, or its bias alone above the target
+      const std::string why = a["race"]["stop_reason"];
+      EXPECT_TRUE(why == "over_budget" || why == "bias_floor") << a.dump();
+    }
+    EXPECT_GE(im.stats["time_s"].get<double>(), a["race"]["seconds"].get<double>());  // auto's time holds the race
+  } else {
+    EXPECT_EQ(chose, "pt") << a.dump();
+    EXPECT_LT(a["pt_forecast"]["seconds_to_go"].get<double>(), RaceRule::kLeastRcSeconds) << a.dump();
   }
   EXPECT_EQ(im.stats["stop_reason"], "target_error");
   EXPECT_LE(im.stats["error_estimate"].get<double>(), target);
-  EXPECT_GE(im.stats["time_s"].get<double>(), a["race"]["seconds"].get<double>());  // auto's time holds the race
 }
 
 TEST(AutoChoice, ThePlanShowsThePrediction) {

@@ -260,7 +260,9 @@ void Renderer::render_auto(Clock::time_point start) {
   pt.set_pass_function(pass_fn_);
   pt.set_float("time_limit", float(o.time_limit > 0 ? std::max(left(), 1e-3) : 0.0));
   pt.render();
-  choice["reason"] = "rc did not reach the target within its share of pt's predicted time";
+  choice["reason"] = choice["race"]["stop_reason"] == "bias_floor"
+                         ? "rc's own bias estimate was above the target"
+                         : "rc did not reach the target within its share of pt's predicted time";
   keep_chosen("pt", choice, elapsed());
 }
 

@@ -449,7 +449,7 @@ void check_caches(const RcFrame& f, const CameraPoints& points, const MediumLigh
       surfaces.weight.push_back(p.weight);
     }
     const int samples = std::max(opt.record_samples_irradiance * scale, 1);
-    surfaces.caches.push_back({"surfaces", &at_surfaces, [&](const std::vector<size_t>& at, uint32_t seed) {
+    surfaces.caches.push_back({"surfaces", &at_surfaces, [&, samples](const std::vector<size_t>& at, uint32_t seed) {
       std::vector<CacheQuery> sq(at.size());
       for (size_t j = 0; j < at.size(); ++j) {
         const SurfacePoint& p = points.surfaces[at[j]];
