@@ -113,11 +113,13 @@ int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed,
     // The largest pass up to `size` that ends by kEndShare of the limit, its time taken
     // kTimeMargin longer than predicted; the cost is linear in the size, so bisect.
     const double end = kEndShare * time_limit - elapsed, margin = 1.0 + kTimeMargin;
-    auto fits = [&](double s) { return margin * predict(done, int(s)) <= end; };
-    auto largest_fitting = [&](double lo, double hi) {  // fits(lo), !fits(hi)
+    auto fits_within = [&](double s, double share) { return margin * predict(done, int(s)) <= share * end; };
+    auto fits = [&](double s) { return fits_within(s, 1.0); };
+    // The largest size in [lo, hi) within `share` of what is left, given that lo is and hi is not.
+    auto largest_within = [&](double lo, double hi, double share) {
       while (hi - lo > 1) {
         const double mid = std::floor(0.5 * (lo + hi));
-        (fits(mid) ? lo : hi) = mid;
+        (fits_within(mid, share) ? lo : hi) = mid;
       }
       return lo;
     };
@@ -126,28 +128,21 @@ int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed,
         reason = "time_limit";
         return 0;
       }
-      size = largest_fitting(min_size, size);
+      size = largest_within(min_size, size, 1.0);
     } else if (!capped && margin * (predict(done, int(size)) + predict(done, min_size)) > end) {
       // No pass would fit after this one: it is the last, and takes what is left (else the
       // render would stop up to a smallest pass's time short of the limit).
       double hi = size;
       while (hi < max_size && fits(hi)) hi = std::min(2 * hi, double(max_size));
-      size = fits(hi) ? hi : largest_fitting(size, hi);
+      size = fits(hi) ? hi : largest_within(size, hi, 1.0);
     }
     // Near the end no pass takes more than half of what is left while that is over kTailShare of
     // the limit: the next pass then takes up the error of this one's prediction (a loaded
     // machine's pass times vary by tens of percent), and the last one, at most kTailShare of the
     // limit, moves the end by its prediction's error times kTailShare.
-    auto fits_half = [&](double s) { return margin * predict(done, int(s)) <= 0.5 * end; };
-    if (end > kTailShare * time_limit && !fits_half(size) && fits_half(min_size) &&
-        margin * (predict(done, min_size) + predict(done, min_size)) <= end) {
-      double lo = min_size, hi = size;
-      while (hi - lo > 1) {
-        const double mid = std::floor(0.5 * (lo + hi));
-        (fits_half(mid) ? lo : hi) = mid;
-      }
-      size = lo;
-    }
+    if (end > kTailShare * time_limit && !fits_within(size, 0.5) && fits_within(min_size, 0.5) &&
+        margin * (predict(done, min_size) + predict(done, min_size)) <= end)
+      size = largest_within(min_size, size, 0.5);
   }
   return int(size);
 }

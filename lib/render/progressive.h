@@ -32,7 +32,6 @@ class PassAccumulator {
   int passes_ = 0;
 };
 
-// One finished pass as the schedule sees it.
 // The error every pass shares, in the image-relMSE units of the spread (an integrator's
 // RenderStats::extra["bias_estimate"]): the mean's bias is the passes' weighted mean bias, its
 // square root averaged by weight and squared again.
@@ -50,6 +49,7 @@ class PassBias {
   bool has_stderr_ = false;
 };
 
+// One finished pass as the schedule sees it.
 struct PassRecord {
   int size = 1;          // samples per pixel (pt, rc) or photons (pm)
   double time_s = 0;     // its wall time

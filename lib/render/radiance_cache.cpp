@@ -404,6 +404,13 @@ RcOptions pass_free(RcOptions opt) {
   return opt;
 }
 
+// Packed RGB floats (3 a point) as one vec3 a point.
+std::vector<vec3> unpacked_rgb(const std::vector<float>& v) {
+  std::vector<vec3> out(v.size() / 3);
+  for (size_t j = 0; j < out.size(); ++j) out[j] = vec3(v[3 * j], v[3 * j + 1], v[3 * j + 2]);
+  return out;
+}
+
 // Stage 6, the cache check (render/cache_error.h): held-out pixels' points evaluated afresh by the
 // kernels that make each cache's records, at cache_check_samples times their samples, RGB toward
 // the query's direction (so spherical-harmonic records' truncation counts as their error).
@@ -437,9 +444,7 @@ void check_caches(const RcFrame& f, const CameraPoints& points, const MediumLigh
       b.seed = seed;
       b.light_volumes = opt.light_volumes != 0;
       evaluate_parts(c->parts, fresh_opt, f.scene, b, v.data(), nullptr, nullptr);
-      std::vector<vec3> out(at.size());
-      for (size_t j = 0; j < at.size(); ++j) out[j] = vec3(v[3 * j], v[3 * j + 1], v[3 * j + 2]);
-      return out;
+      return unpacked_rgb(v);
     }});
   }
   CheckedPoints& surfaces = kinds[1];
@@ -457,9 +462,7 @@ void check_caches(const RcFrame& f, const CameraPoints& points, const MediumLigh
       }
       std::vector<float> v(3 * at.size());
       surface_irradiance_device(f.scene, sq, samples, seed, v.data(), opt.light_volumes != 0);
-      std::vector<vec3> out(at.size());
-      for (size_t j = 0; j < at.size(); ++j) out[j] = vec3(v[3 * j], v[3 * j + 1], v[3 * j + 2]);
-      return out;
+      return unpacked_rgb(v);
     }});
   }
   CacheErrorOptions co;

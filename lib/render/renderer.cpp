@@ -25,9 +25,9 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
   // The integrator from the registry (render/integrators.h); its options, their types, defaults and
   // ranges from its table (render/options.h).
   const IntegratorEntry& entry = integrator_entry(integrator);
-  if (entry.create) integrator_ = entry.create(*device_);  // "auto" has none: render_auto
-  // auto's candidates are made here, as an integrator is: their kernels' build is not render time.
-  if (!entry.create)
+  if (entry.create)
+    integrator_ = entry.create(*device_);
+  else  // "auto" (render_auto): its candidates are made here, as an integrator is, their kernels' build not render time
     for (const char* name : {"pt", "rc"}) candidates_[name] = std::make_unique<Renderer>(device_, name);
   plans_components_ = entry.plans_components;
   for (const OptionSpec& s : *entry.options) options_[s.name] = {&s, s.default_value};
