@@ -29,6 +29,7 @@ def parse_args(argv):
     ap.add_argument("--cap", type=float, default=60.0, help="--time-limit beside each target, seconds (default 60)")
     ap.add_argument("--limits", default="5,10,20", help="time limits to check, seconds")
     ap.add_argument("--limit-scenes", type=int, default=1, help="the first N scenes get the time limits (default 1)")
+    ap.add_argument("--seeds", default="", help="render seeds, each a row (default: the renderer's; a bias hides at one seed)")
     ap.add_argument("--reference-spp", type=int, default=8192)
     ap.add_argument("--out", default=os.path.join(study.ROOT, "build", "target-error"))
     ap.add_argument("--cache", default=None, help="reference cache (default: OUT/../accuracy-references)")
@@ -41,6 +42,7 @@ def parse_args(argv):
     a.targets = [float(x) for x in a.targets.split(",") if x]  # "": only the time limits
     a.integrators = a.integrators.split(",")
     a.limits = [float(x) for x in a.limits.split(",") if x]
+    a.seeds = [int(x) for x in a.seeds.split(",") if x] or [None]
     if a.cache is None:
         a.cache = os.path.join(os.path.dirname(os.path.abspath(a.out)), "accuracy-references")
     return a
@@ -57,7 +59,8 @@ def auto_lines(rows):
            "| scene | target | auto (s) | fastest stopped at E | auto / it | fastest with true ≤ 1.5 E | auto / it |",
            "|---|---|---|---|---|---|---|"]
     for a in autos:
-        fixed = [r for r in rows if r["scene"] == a["scene"] and r["target"] == a["target"] and r["integrator"] != "auto"]
+        fixed = [r for r in rows if r["scene"] == a["scene"] and r["target"] == a["target"]
+                 and r.get("seed") == a.get("seed") and r["integrator"] != "auto"]
         stopped = [r for r in fixed if r["stop"] == "target_error"]
         met = [r for r in fixed if r["true"] <= 1.5 * a["target"]]
         cells = []
@@ -67,7 +70,8 @@ def auto_lines(rows):
                 cells += [f"{best['integrator']} {best['time_s']:.2f}", f"{a['time_s'] / best['time_s']:.2f}"]
             else:
                 cells += ["-", "-"]
-        out.append(f"| {a['scene']} | {a['target']:g} | {a['time_s']:.2f} | " + " | ".join(cells) + " |")
+        scene = a["scene"] if a.get("seed") is None else f"{a['scene']} (seed {a['seed']})"
+        out.append(f"| {scene} | {a['target']:g} | {a['time_s']:.2f} | " + " | ".join(cells) + " |")
     return out
 
 
@@ -77,13 +81,14 @@ def write_report(a, rows, limits):
         json.dump({"size": a.size, "reference_spp": a.reference_spp, "rows": rows, "limits": limits}, f, indent=1)
     lines = [f"{a.size} px across, reference pt {a.reference_spp} spp; relMSE true = against the reference, "
              "its own noise subtracted; time = the stats' elapsed_s (vrcRender's time: planner, auto's forecast and race included).", "",
-             "| scene | integrator | target | estimate | noise | bias | true | true / estimate | passes | spp | stop | time (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| scene | integrator | target | seed | estimate | noise | bias | true | true / estimate | passes | spp | stop | time (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         est = r["estimate"]
         ratio = f"{r['true'] / est:.2f}" if isinstance(est, (int, float)) and est > 0 else "-"
         sci = lambda v: f"{v:.2e}" if isinstance(v, (int, float)) else "-"  # noqa: E731 (null: none reported)
-        lines.append(f"| {r['scene']} | {r['integrator']} | {r['target']:g} | {sci(est)} | {sci(r.get('noise'))} | "
+        seed = "-" if r.get("seed") is None else r["seed"]
+        lines.append(f"| {r['scene']} | {r['integrator']} | {r['target']:g} | {seed} | {sci(est)} | {sci(r.get('noise'))} | "
                      f"{sci(r.get('bias'))} | {r['true']:.2e} | {ratio} | "
                      f"{r['passes']} | {r['spp_total']:.0f} | {r['stop']} | {r['time_s']:.2f} |")
     lines += auto_lines(rows)
@@ -113,18 +118,19 @@ def main(argv=None):
         scene, name, key, size = study.prepare_scene(path, a.size, os.path.join(a.out, "scenes"))
         ref = study.reference(vrc, scene, key, size, a, progress, f"[{si + 1}/{len(a.scenes)}] {name}", name)
         for integrator in a.integrators:
-            for target in a.targets:
-                progress(f"{name} {integrator} target {target:g}")
-                out = os.path.join(a.out, f"{name}-{integrator}-{target:g}.exr")
+            for target, seed in ((t, sd) for t in a.targets for sd in a.seeds):
+                tag = "" if seed is None else f"-seed{seed}"
+                progress(f"{name} {integrator} target {target:g}{tag}")
+                out = os.path.join(a.out, f"{name}-{integrator}-{target:g}{tag}.exr")
+                options = {"target_error": target, "time_limit": a.cap}
                 try:
-                    r = vrc.render(scene, integrator, out,
-                                   options={"target_error": target, "time_limit": a.cap})
+                    r = vrc.render(scene, integrator, out, seed=seed, options=options)
                 except study.StudyError as e:
                     progress.note(f"{name} {integrator}: {e}")
                     break
                 s = r["stats"]
                 true = study.relmse(r["img"], ref["img"]) - ref["noise"]
-                rows.append({"scene": name, "integrator": integrator, "target": target,
+                rows.append({"scene": name, "integrator": integrator, "target": target, "seed": seed,
                              "estimate": s.get("error_estimate"), "noise": s.get("noise_estimate"),
                              "bias": s.get("bias_estimate"), "true": true,
                              # elapsed_s: since vrcRender began, the planner's time and auto's

@@ -116,7 +116,8 @@ TEST(Progressive, ScheduleAddsTheBiasAndStopsAtItsFloor) {
   s.grows = true;
   s.records_pass = true;
   std::string reason;
-  const auto four = passes_of({{2, 3.0}, {2, 0.2}, {2, 0.2}, {4, 0.4}});
+  // rc: the records pass and four refining passes (the records pass is not one of the image's).
+  const auto four = passes_of({{2, 3.0}, {1, 0.2}, {1, 0.2}, {2, 0.2}, {4, 0.4}});
   EXPECT_DOUBLE_EQ(PassSchedule::error_estimate(4e-4, 5e-4), 9e-4);
   EXPECT_EQ(PassSchedule::error_estimate(4e-4, -1), 4e-4);  // no bias estimate: the noise alone
   EXPECT_EQ(PassSchedule::error_estimate(-1, 5e-4), -1);    // no noise estimate yet: none
@@ -126,6 +127,12 @@ TEST(Progressive, ScheduleAddsTheBiasAndStopsAtItsFloor) {
   EXPECT_EQ(s.next_size(four, 1.0, 10, 6e-4, 5e-4, reason), int(std::ceil(1.1 * 2)));
   // The bias alone above the target: no pass can reach it.
   EXPECT_EQ(s.next_size(passes_of({{2, 3.0}, {2, 0.2}}), 1.0, 4, 1e-4, 2e-3, reason), 0);
+  EXPECT_EQ(reason, "bias_floor");
+  // A measured bias's standard error: the target must hold with it added (4e-4 + 5e-4 + 2e-4 is
+  // above 1e-3), and the floor only when the bias less it is above the target.
+  EXPECT_GT(s.next_size(four, 1.0, 10, 4e-4, 5e-4, reason, 2e-4), 0);
+  EXPECT_GT(s.next_size(passes_of({{2, 3.0}, {2, 0.2}}), 1.0, 4, 1e-4, 1.1e-3, reason, 2e-4), 0);
+  EXPECT_EQ(s.next_size(passes_of({{2, 3.0}, {2, 0.2}}), 1.0, 4, 1e-4, 1.3e-3, reason, 2e-4), 0);
   EXPECT_EQ(reason, "bias_floor");
 }
 

@@ -90,18 +90,22 @@ CacheError estimate_cache_error(const std::vector<CheckedPoints>& kinds, const s
     for (const auto& c : k.caches) out.per_cache.push_back({c.name, 0.0, 0.0});
   if (candidates.empty() || options.pixels <= 0) return out;
 
-  // The checked pixels: the first that read a cache in an order of all pixels drawn from
-  // pixel_seed alone, so that passes whose caches cover nearly the same pixels check nearly the
-  // same ones (a uniform subset of those that read a cache).
+  // The checked pixels: those that read a cache, in an order of all pixels drawn from pixel_seed
+  // alone, from rank `skip` on (wrapping), so that passes whose caches cover nearly the same
+  // pixels check nearly the same ones, or with skip the ones after the last pass's (a uniform
+  // subset of those that read a cache either way).
   std::mt19937_64 pick(uint64_t(options.pixel_seed) * 0x9E3779B97F4A7C15ull + 0x29);
   std::vector<size_t> order(pixels);
   for (size_t p = 0; p < pixels; ++p) order[p] = p;
-  const size_t m = std::min(candidates.size(), size_t(options.pixels));
-  candidates.clear();
-  for (size_t j = 0; j < pixels && candidates.size() < m; ++j) {
+  const size_t n_cached = candidates.size(), m = std::min(n_cached, size_t(options.pixels));
+  const size_t first = size_t(std::max(options.skip, 0)) % n_cached, wanted = std::min(first + m, n_cached);
+  std::vector<size_t> ranked;  // the cached pixels in the order, as far as rank first + m (or all)
+  for (size_t j = 0; j < pixels && ranked.size() < wanted; ++j) {
     std::swap(order[j], order[j + std::uniform_int_distribution<size_t>(0, pixels - 1 - j)(pick)]);
-    if (cached[order[j]]) candidates.push_back(order[j]);
+    if (cached[order[j]]) ranked.push_back(order[j]);
   }
+  candidates.clear();
+  for (size_t j = 0; j < m; ++j) candidates.push_back(ranked[(first + j) % n_cached]);
   std::sort(candidates.begin(), candidates.end());
   out.pixels_checked = m;
   std::mt19937_64 rng(uint64_t(options.seed) * 0xD1B54A32D192ED03ull + 0x29);
@@ -192,6 +196,74 @@ bool read_cache_check(const std::map<std::string, std::vector<float>>& images,
   }
   out.pixels_checked = out.pixels.size();
   return true;
+}
+
+void PooledCacheCheck::add(const CacheError& pass, size_t pixels, bool pairs) {
+  if (pixels == 0) return;
+  for (size_t j = 0; j < pass.pixels.size(); ++j) {
+    single_pixel_.push_back(pass.pixels[j]);
+    single_product_.push_back(pass.side[0][j] * pass.side[1][j]);
+    if (pairs) looks_[pass.pixels[j]].push_back(0.5f * (pass.side[0][j] + pass.side[1][j]));
+  }
+  share_sum_ += double(pass.pixels_cached) / double(pixels);
+  ++passes_;
+}
+
+size_t PooledCacheCheck::pixels_paired() const {
+  size_t n = 0;
+  for (const auto& [pixel, looks] : looks_) n += looks.size() >= 2 ? 1 : 0;
+  return n;
+}
+
+PooledCacheCheck::Estimate PooledCacheCheck::estimate(const std::vector<float>& mean) const {
+  Estimate out;
+  if (passes_ == 0) return out;
+  auto relative = [&mean](uint32_t pixel, const vec3& product) {
+    double q = 0.0;
+    for (int ch = 0; ch < 3; ++ch) {
+      const double b = mean[3 * size_t(pixel) + ch];
+      q += double(product[ch]) / (b * b + 1e-2) / 3.0;
+    }
+    return q;
+  };
+  std::vector<double> q;
+  for (const auto& [pixel, looks] : looks_) {
+    const size_t n = looks.size();
+    if (n < 2) continue;
+    // The mean over ordered pairs of passes j != l of e_j e_l: ((sum e)^2 - sum e^2) / (n (n - 1)).
+    vec3 sum(0.0f), sum2(0.0f);
+    for (const vec3& e : looks) {
+      sum += e;
+      sum2 += e * e;
+    }
+    q.push_back(relative(pixel, (sum * sum - sum2) * float(1.0 / double(n * (n - 1)))));
+  }
+  if (q.empty())
+    for (size_t j = 0; j < single_pixel_.size(); ++j) q.push_back(relative(single_pixel_[j], single_product_[j]));
+  const MeanAndError e = scaled_mean(q, share_sum_ / double(passes_));
+  out.estimate = std::max(e.mean, 0.0);
+  out.stderr_ = e.stderr_;
+  return out;
+}
+
+int CheckSizing::new_pixels(const PooledCacheCheck& pooled, const PooledCacheCheck::Estimate& e, double estimate,
+                            size_t pending, int least, double seconds_per_pixel, double check_s, double elapsed,
+                            double next_pass_s, size_t cached_pixels) const {
+  const double scale = kPrecision * estimate;
+  // The standard error falls as 1 / sqrt(pixels paired), the pending ones counted as they will
+  // be; before any pixel is paired, the stand-in's pixels say how it falls.
+  const size_t paired = pooled.pixels_paired() > 0 ? pooled.pixels_paired() : pooled.pixels_checked();
+  double want = least;
+  if (scale > 0.0 && e.stderr_ > scale && paired > 0) {
+    const double ratio = e.stderr_ / scale;
+    want = std::max(want, std::max(double(paired) * ratio * ratio - double(paired) - double(pending), double(kLeast)));
+  }
+  if (want <= 0.0) return 0;
+  // Each new pixel is checked twice: in the next pass and the one after.
+  if (seconds_per_pixel > 0.0)
+    want = std::min(want, ((kTimeShare * (elapsed + next_pass_s) - check_s) / seconds_per_pixel - double(pending)) / 2.0);
+  want = std::min(want, double(cached_pixels));
+  return want < kLeast ? 0 : int(want);
 }
 
 SharedCacheError shared_cache_error(const std::vector<CacheError>& renders, const std::vector<float>& mean) {

@@ -42,6 +42,8 @@ struct CheckedPoints {
 struct CacheErrorOptions {
   int pixels = 256;   // pixels checked at most (all of those that read a cache when fewer)
   uint32_t pixel_seed = 0;  // the pixels' order (the same in every pass: shared_cache_error pairs them)
+  int skip = 0;             // cached pixels of that order passed over first (wrapping): a pass's
+                            // check goes on where the last one's ended (PooledCacheCheck)
   uint32_t seed = 0;        // which points, and the fresh evaluations' seeds
   int spp = 1;        // camera rays per pixel: the gather divides by it
   int points = 1;     // points drawn per pixel and side (their mean is the side's estimate)
@@ -80,6 +82,57 @@ struct SharedCacheError {
   double estimate = -1.0, stderr_ = 0.0;
 };
 SharedCacheError shared_cache_error(const std::vector<CacheError>& renders, const std::vector<float>& mean);
+
+// The checks of passes that read the same records (rc's refining passes reuse pass 0's), pooled.
+// A pass's own product d_1 d_2 at a pixel has mean e_k^2, where the pixel's error e_k = b + (the
+// part that moves with the pass's camera points): b^2 plus a variance that the passes' spread
+// already counts, and at 1 spp that variance can be larger than b^2. So each pixel is checked by
+// two passes (render_passes: a pass checks again the pixels the pass before checked first, and
+// new ones), and the product of the two passes' estimates (each its two sides' mean), independent
+// camera points and fresh samples, has mean b^2: the error every pass shares, without the part
+// that moves. The products are put in relMSE units with the passes' mean image for b (a 1-spp
+// pass's own pixels are too noisy for b^2). Before any pixel has two passes' checks, the single
+// passes' products stand in (an estimate high by that variance).
+class PooledCacheCheck {
+ public:
+  // One pass's check (read_cache_check) of an image of `pixels` pixels. `pairs`: its pixels pair
+  // with the other pairing passes' (rc: not pass 0, whose camera points are where its records were
+  // made, so that its error differs from the refining passes').
+  void add(const CacheError& pass, size_t pixels, bool pairs);
+  size_t pixels_paired() const;  // pixels that two pairing passes checked
+  size_t pixels_checked() const { return single_pixel_.size(); }  // every pass's checks
+  // The mean image's shared cache error in relMSE units (clamped at 0) and its standard error;
+  // {-1, 0} before any check.
+  struct Estimate {
+    double estimate = -1.0, stderr_ = 0.0;
+  };
+  Estimate estimate(const std::vector<float>& mean) const;
+
+ private:
+  std::map<uint32_t, std::vector<vec3>> looks_;  // pairing passes' estimates of each pixel's error
+  std::vector<uint32_t> single_pixel_;          // every pass's own products
+  std::vector<vec3> single_product_;
+  double share_sum_ = 0.0;  // the passes' shares of pixels that read a cache, summed
+  int passes_ = 0;
+};
+
+// How many new pixels the next pass of a progressive rc render checks (it checks again the last
+// pass's new ones as well), from the pooled check so far: enough for its standard error to fall
+// to kPrecision of the render's current error estimate (the share of the estimate's error the
+// check may make), but no more than keeps the checks within kTimeShare of the render's time,
+// nor than the pixels that read a cache.
+struct CheckSizing {
+  static constexpr double kPrecision = 0.2;
+  static constexpr double kTimeShare = 0.3;
+  static constexpr int kLeast = 16;  // a smaller batch is mostly its launches' cost
+  // `estimate`: the render's error estimate now (noise + bias); `pending`: pixels checked once
+  // that the next pass pairs; `least`: new pixels wanted whatever the estimate (the first
+  // batch, when pass 0's check alone says little); `seconds_per_pixel`: the last check's; `check_s`: the checks'
+  // seconds so far; `elapsed`: the render's; `next_pass_s`: the predicted time of the pass to come.
+  int new_pixels(const PooledCacheCheck& pooled, const PooledCacheCheck::Estimate& e, double estimate,
+                 size_t pending, int least, double seconds_per_pixel, double check_s, double elapsed, double next_pass_s,
+                 size_t cached_pixels) const;
+};
 
 // What a render's stats keep of its check (rc: the images "cache_check.side1", ".side2",
 // ".pixels" and cache.check.pixels_cached), for shared_cache_error over passes; false if it has none.

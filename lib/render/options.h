@@ -75,6 +75,7 @@ struct OptionSpec {
   X(Int, cache_check_pixels, 0, 0, 1 << 24, "pixels whose cache error is checked by fresh evaluations (bias_estimate; 0: off)") \
   X(Int, cache_check_samples, 1, 1, 1024, "the checks' samples, times the records'")                            \
   X(Int, cache_check_points, 4, 1, 1024, "points each checked pixel draws per side")                           \
+  X(Int, cache_check_skip, 0, 0, 1 << 24, "cached pixels of the check's order passed over first (a pass's check follows the last)") \
   X(Int, march_points, 8, 1, 4096, "march points per camera ray through an opaque medium")                       \
   X(Int, gather_march_points, 4, 1, 4096, "march points per gather ray through an opaque medium")                \
   X(Int, boundary_halvings, 6, 0, 30, "radius halvings allowed at shadow and emission boundaries")              \

@@ -30,6 +30,12 @@ void PassBias::add(double weight, double bias, double standard_error) {
   }
 }
 
+void PassBias::set(double bias, double standard_error) {
+  weight_ = root_ = 0;
+  has_stderr_ = false;
+  add(1.0, bias, standard_error);
+}
+
 std::vector<float> PassAccumulator::mean() const { return std::vector<float>(mean_.begin(), mean_.end()); }
 
 double PassAccumulator::rel_mse_estimate() const {
@@ -76,16 +82,16 @@ double PassSchedule::predict(const std::vector<PassRecord>& done, int size) cons
 }
 
 int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed, double weight, double noise,
-                            double bias, std::string& reason) const {
+                            double bias, std::string& reason, double bias_stderr) const {
   const int passes = int(done.size());
-  const double estimate = error_estimate(noise, bias);
+  const double margin_bias = bias >= 0 ? bias + bias_stderr : bias, estimate = error_estimate(noise, margin_bias);
   if (target_error > 0 && passes >= min_passes() && estimate >= 0 && estimate <= target_error) {
     reason = "target_error";
     return 0;
   }
   // The shared error alone above the target: more passes only shrink the noise (once there is a
   // noise estimate to report beside it).
-  if (target_error > 0 && noise >= 0 && bias >= target_error) {
+  if (target_error > 0 && noise >= 0 && bias - bias_stderr >= target_error) {
     reason = "bias_floor";
     return 0;
   }
@@ -100,7 +106,7 @@ int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed,
     // count grows as the log of the samples), but no larger than the estimate says the target needs.
     const int refining = passes - (records_pass ? 1 : 0);
     size = refining < 2 ? refine_size() : std::min(weight, double(max_size));
-    const double room = target_error - std::max(bias, 0.0);  // what the noise may be
+    const double room = target_error - std::max(margin_bias, 0.0);  // what the noise may be
     if (target_error > 0 && noise > 0 && refining >= 2 && room > 0) {
       const double needed = weight * (noise / room) - weight;  // noise ~ 1 / samples
       const double enough = std::max(double(refine_size()), std::ceil(1.1 * needed));

@@ -39,6 +39,9 @@ class PassBias {
  public:
   // A pass of `weight` reporting `bias` (< 0: none) and its standard error (< 0: none).
   void add(double weight, double bias, double standard_error);
+  // The bias of the whole mean, measured at once (rc's check pooled over its passes): replaces
+  // what the passes reported.
+  void set(double bias, double standard_error);
   bool known() const { return weight_ > 0; }
   double value() const { return known() ? (root_ / weight_) * (root_ / weight_) : -1.0; }  // -1: none
   bool has_stderr() const { return has_stderr_; }
@@ -86,7 +89,8 @@ struct PassSchedule {
   static constexpr double kEndShare = 0.985;
   static constexpr double kTimeMargin = 0.03;
   static constexpr double kTailShare = 0.1;  // see next_size: the last passes halve what is left
-  int min_passes() const { return grows ? kMinPasses : kMinWholePasses; }
+  // rc's records pass is not one of its image's passes (renderer.cpp): 4 refining passes.
+  int min_passes() const { return grows ? kMinPasses + (records_pass ? 1 : 0) : kMinWholePasses; }
 
   // The first pass's size: pt with a time limit starts at 1 spp to measure the rate; rc's first
   // pass (the records) and pm's are at the option.
@@ -98,9 +102,12 @@ struct PassSchedule {
   // After a pass: the next pass's size, or 0 to stop (reason set: "target_error", "bias_floor",
   // "time_limit", "pass_limit"). `elapsed`: seconds since the render began; `weight`: the sum of
   // the passes' sizes; `noise`: rel_mse_estimate() (-1: none yet); `bias`: the integrator's
-  // bias_estimate (-1: none).
+  // bias_estimate (-1: none); `bias_stderr`: its standard error where it is measured (rc's cache
+  // check): the target is met when noise + bias + bias_stderr reaches it, and the bias is a floor
+  // when bias - bias_stderr is above it, so that a check that happens to read low does not stop
+  // the render short of the target.
   int next_size(const std::vector<PassRecord>& done, double elapsed, double weight, double noise, double bias,
-                std::string& reason) const;
+                std::string& reason, double bias_stderr = 0.0) const;
   // noise + bias, or noise alone without a bias estimate; -1 without a noise estimate.
   static double error_estimate(double noise, double bias) { return noise < 0 ? -1.0 : noise + (bias > 0 ? bias : 0.0); }
 };

@@ -471,6 +471,7 @@ void check_caches(const RcFrame& f, const CameraPoints& points, const MediumLigh
   co.seed = uint32_t(opt.seed) ^ VRC_STREAM_RC_CACHE_CHECK;
   co.spp = opt.spp;
   co.points = opt.cache_check_points;
+  co.skip = opt.cache_check_skip;
   const CacheError e = estimate_cache_error(kinds, rgb, co);
   // The convention of issue 29: the error every pass shares, in relMSE units (Renderer::render_passes).
   stats.extra["bias_estimate"] = e.estimate;

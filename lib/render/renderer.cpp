@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/quote.h"
 #include "device/device.h"
+#include "render/cache_error.h"
 #include "render/integrators.h"
 #include "render/memory_budget.h"
 #include "render/options.h"
@@ -147,7 +148,7 @@ double records_made(const RenderStats& pass) {
 
 // Each pass's time, camera spp, photons (pm) and records made (rc), for the stats.
 struct PassLog {
-  std::vector<double> times, spp, photons, records;
+  std::vector<double> times, spp, photons, records, checked, check_s;  // checked: rc's pixels
 };
 
 // The progressive render's stats: the passes, the estimate and its parts, why it stopped, the log.
@@ -155,7 +156,7 @@ void write_pass_log(nlohmann::json& progressive, const PassAccumulator& passes, 
                     const std::string& reason, const PassLog& log, bool pm, bool rc) {
   auto number_or_null = [](double v, bool known) { return known ? nlohmann::json(v) : nlohmann::json(nullptr); };
   const double estimate = PassSchedule::error_estimate(noise, shared.value());
-  progressive["passes"] = passes.passes();
+  progressive["passes"] = log.times.size();  // rc: its records pass too
   progressive["error_estimate"] = number_or_null(estimate, estimate >= 0);       // noise + bias
   progressive["noise_estimate"] = number_or_null(noise, noise >= 0);             // the passes' spread
   progressive["bias_estimate"] = number_or_null(shared.value(), shared.known());  // null: the integrator has none
@@ -170,7 +171,11 @@ void write_pass_log(nlohmann::json& progressive, const PassAccumulator& passes, 
     progressive["photons_total"] = passes.weight();
     progressive["pass_photons"] = log.photons;
   }
-  if (rc) progressive["pass_records_made"] = log.records;
+  if (rc) {
+    progressive["pass_records_made"] = log.records;
+    progressive["pass_cache_check_pixels"] = log.checked;
+    progressive["pass_cache_check_s"] = log.check_s;
+  }
 }
 
 }  // namespace
@@ -208,22 +213,38 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   const uint32_t seed = uint32_t(int32_t(run.at("seed")));
   passes_so_far_ = PassesSoFar();
   PassAccumulator passes;
+  std::vector<float> records_image;  // rc's pass 0 (see below)
+  auto image = [&] { return passes.passes() > 0 ? passes.mean() : records_image; };
   std::vector<PassRecord> done;
   PassLog log;
   double noise = -1.0, shown = 0.0;
-  PassBias shared;  // the integrators' bias_estimate, photon- or sample-weighted
+  PassBias shared;  // the integrators' bias_estimate, photon- or sample-weighted (rc: its pooled check)
+  PooledCacheCheck pooled;  // rc: every pass's cache check
+  PooledCacheCheck::Estimate pooled_error;
+  CheckSizing sizing;
+  const size_t first_check = rc ? size_t(std::max(run.at("cache_check_pixels"), double(kProgressiveCacheCheckPixels))) : 0;
+  size_t batch_start = 0, batch_size = 0;  // the pixels checked once that the next pass checks again
+  int next_check = 0;                      // the new pixels the next pass checks
+  double check_s = 0.0, check_s_per_pixel = 0.0;
+  size_t cached_pixels = size_t(scene_->info().width) * size_t(scene_->info().height);  // until a check counts them
   std::string reason;
   auto bias = [&] { return shared.value(); };
   int size = schedule.first_size();
   while (size > 0) {
-    const int k = passes.passes();
+    const int k = int(done.size());
     pass_run[size_option] = size;
     // rc's refining passes reuse pass 0's records, so the cache's error is common to all of them:
-    // pass 0 checks it (render/cache_error.h) when a target asks for an estimate and the caller set
-    // no check of its own; 64 pixels x 4 points a side cost 13-45 % of a 32 px render, less at
-    // larger sizes (the check's cost is per point, the records' grows with the image).
-    if (rc && schedule.target_error > 0 && run.at("cache_check_pixels") == 0)
-      pass_run["cache_check_pixels"] = k == 0 ? kProgressiveCacheCheckPixels : 0;
+    // every pass checks it at pixels the passes before did not (render/cache_error.h), pooled.
+    // Pass 0 checks 64 (or the caller's count), 64 pixels x 4 points a side costing 13-45 % of a
+    // 32 px render, less at larger sizes (the check's cost is per point, the records' grows with
+    // the image); later passes as many as the pooled estimate's precision asks (CheckSizing).
+    if (rc) {
+      // Ranks of the check's pixel order: each refining pass's new batch, which the pass after
+      // checks again (PooledCacheCheck pairs them): a pass checks the last pass's batch and its
+      // own, one contiguous run. Pass 0 checks none: its error is not the image's (below).
+      pass_run["cache_check_pixels"] = double(std::min(batch_size + size_t(next_check), size_t(1 << 24)));
+      pass_run["cache_check_skip"] = double(batch_start % size_t(1 << 24));
+    }
     if (rc && surface_spp > 0)  // a set surface-term count scales with the pass as its default (16 x spp) does
       pass_run["surface_spp"] = std::max(1.0, std::round(surface_spp * size / double(schedule.base_size)));
     pass_run["seed"] = double(int32_t(seed + uint32_t(k)));  // wraps as the kernels' uint seed does
@@ -248,7 +269,15 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     std::vector<float> pass_rgb;
     RenderStats pass_stats;
     run_pass(planned_scene, pass_run, pass_progress, pass_rgb, pass_stats);
-    passes.add(pass_rgb, size);
+    // rc's pass 0 is not in the image the passes average: its camera points are where its records
+    // were made, so its lookups sit on records while a refining pass's fall between them, and its
+    // error is not theirs (the interpolation between records that the check measures). Averaged
+    // in, that difference reads as neither noise nor bias: on spot_sphere at 4 passes the spread
+    // came out at half of the image's noise. Its image is the render only when no refining pass fits.
+    if (rc && k == 0)
+      records_image = pass_rgb;
+    else
+      passes.add(pass_rgb, size);
     PassRecord record;
     record.size = size;
     record.time_s = elapsed() - pass_start;
@@ -261,25 +290,56 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     // pass's (records where its new camera points fall outside every record) its fixed part until
     // passes of two sizes give the cost's split (PassSchedule::predict).
     const double records_s = std::max(extra("time.kernels"), 0.0) + std::max(extra("time.insert"), 0.0);
-    if (rc) record.records_s = std::min(records_s, record.time_s);
+    if (rc) {
+      // The check's time is planned apart from the pass's (its size is not the pass's).
+      const double pass_check_s = std::max(extra("time.cache_check"), 0.0);
+      record.time_s = std::max(record.time_s - pass_check_s, 0.0);
+      record.records_s = std::min(records_s, record.time_s);
+      CacheError check;
+      if (read_cache_check(pass_stats.images, pass_stats.extra, check)) {
+        pooled.add(check, pass_rgb.size() / 3, true);
+        check_s += pass_check_s;
+        cached_pixels = check.pixels_cached;
+        if (check.pixels_checked > 0) check_s_per_pixel = pass_check_s / double(check.pixels_checked);
+      }
+      batch_start += batch_size;
+      batch_size = size_t(next_check);
+      log.checked.push_back(double(check.pixels_checked));
+      log.check_s.push_back(pass_check_s);
+    }
     done.push_back(record);
     log.times.push_back(record.time_s);
     log.spp.push_back(pm ? run.at("spp") : double(size));
     if (pm) log.photons.push_back(size);
     if (rc) log.records.push_back(records_made(pass_stats));
-    shared.add(size, extra("bias_estimate"), extra("bias_estimate_stderr"));
     noise = passes.rel_mse_estimate();
+    if (rc) {
+      pooled_error = pooled.estimate(image());
+      shared.set(pooled_error.estimate, pooled_error.stderr_);
+    } else {
+      shared.add(size, extra("bias_estimate"), extra("bias_estimate_stderr"));
+    }
     stats.samples += pass_stats.samples;
     stats.invalid_samples += pass_stats.invalid_samples;
     stats.extra = std::move(pass_stats.extra);    // the last pass's details (its records, its times)
     stats.images = std::move(pass_stats.images);
     const double reported = PassSchedule::error_estimate(noise, bias());
     passes_so_far_ = {passes.weight(), record.time_s, passes_so_far_.last_seconds, size, passes_so_far_.last_size};
-    if (pass_fn_ && !pass_fn_(k, reported, passes.mean(), scene_->info().width, scene_->info().height))
+    if (pass_fn_ && !pass_fn_(k, reported, image(), scene_->info().width, scene_->info().height))
       fail(VRC_ERROR_CANCELLED, "render cancelled by the pass function");
-    size = schedule.next_size(done, elapsed(), passes.weight(), noise, bias(), reason);
+    // rc: the next pass's check, and the time it takes out of the limit before the pass is sized.
+    next_check = 0;
+    if (rc) {
+      const double now = PassSchedule::error_estimate(std::max(noise, 0.0), bias());
+      next_check = sizing.new_pixels(pooled, pooled_error, now, batch_size, k == 0 ? int(first_check) : 0,
+                                     check_s_per_pixel, check_s, elapsed(), schedule.predict(done, record.size),
+                                     cached_pixels);
+    }
+    const double next_check_s = double(batch_size + size_t(next_check)) * check_s_per_pixel;
+    size = schedule.next_size(done, elapsed() + next_check_s, passes.weight(), noise, bias(),
+                              reason, rc ? pooled_error.stderr_ : 0.0);
   }
-  rgb = passes.mean();
+  rgb = image();
   progressive["elapsed_s"] = elapsed();  // what the time limit bounds: the planner's time too
   stats.time_s = elapsed() - before_passes;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
