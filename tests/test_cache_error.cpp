@@ -92,16 +92,16 @@ TEST(CacheError, PixelsThatReadNoCacheCountAsExact) {
   EXPECT_NEAR(large.estimate, 0.25 * small.estimate, 1e-9 + 1e-6 * small.estimate);
 }
 
-TEST(CacheError, RendersThatCheckedTheSamePixelsShareOnlyTheirRecordsBias) {
-  // Four renders whose caches share a bias (5 % of T, sign changing between points) and add noise of
-  // their own (sd 0.1 per point): each render's estimate reads bias^2 + noise^2, the pairs of
-  // renders the bias^2 alone.
+TEST(CacheError, PassesThatCheckedTheSamePixelsShareOnlyTheirRecordsBias) {
+  // Four passes whose caches share a bias (5 % of T, sign changing between points) and add noise of
+  // their own (sd 0.1 per point, as a pass's camera points move its pixels' error): each pass's
+  // products read bias^2 + noise^2, the pairs of passes (PooledCacheCheck) the bias^2 alone.
   const int renders = 4;
   Synthetic s(1500, 0.2, 0.05, 1);
   std::vector<std::vector<vec3>> cached(renders, s.cached);
   std::mt19937 rng(11);
   std::normal_distribution<float> n(0.0f, 0.1f);
-  std::vector<CacheError> checks;
+  PooledCacheCheck pooled, first;
   CacheErrorOptions o;
   o.pixels = 1000;
   double own = 0.0;
@@ -110,16 +110,73 @@ TEST(CacheError, RendersThatCheckedTheSamePixelsShareOnlyTheirRecordsBias) {
     CheckedPoints points = s.points;
     points.caches[0].cached = &cached[r];
     o.seed = uint32_t(r + 1);  // other points and fresh samples; the same pixels (pixel_seed)
-    checks.push_back(estimate_cache_error({points}, s.image, o));
-    own += checks.back().estimate / renders;
+    const CacheError check = estimate_cache_error({points}, s.image, o);
+    own += check.estimate / renders;
+    pooled.add(check, s.image.size() / 3);
+    if (r == 0) first.add(check, s.image.size() / 3);
   }
-  const SharedCacheError shared = shared_cache_error(checks, s.image);
+  const PooledCacheCheck::Estimate shared = pooled.estimate(s.image);
   std::cout << "[ cache error ] shared bias^2 " << s.true_error << ": pairs " << shared.estimate << " +- "
-            << shared.stderr_ << ", each render " << own << "\n";
+            << shared.stderr_ << ", each pass " << own << "\n";
+  EXPECT_EQ(pooled.pixels_paired(), 1000u);
   EXPECT_NEAR(shared.estimate, s.true_error, 3.5 * shared.stderr_);
   EXPECT_LT(shared.stderr_, 0.35 * s.true_error);
-  EXPECT_GT(own, 1.5 * s.true_error);  // what the record noise adds to one render's error (here 1.8x)
-  EXPECT_EQ(shared_cache_error({checks[0]}, s.image).estimate, -1.0);
+  EXPECT_GT(own, 1.5 * s.true_error);  // what the pass's own noise adds to its products (here 1.8x)
+  // One pass alone: no pairs, its products stand in (and read high by that noise).
+  EXPECT_EQ(first.pixels_paired(), 0u);
+  EXPECT_NEAR(first.estimate(s.image).estimate, own, 0.5 * own);
+  EXPECT_EQ(PooledCacheCheck().estimate(s.image).estimate, -1.0);
+}
+
+TEST(CacheError, SkipTakesTheNextPixelsOfTheSameOrderAndWraps) {
+  Synthetic s(200, 0.2, 0.05, 1);
+  CacheErrorOptions o;
+  o.pixels = 60;
+  const CacheError a = estimate_cache_error({s.points}, s.image, o);
+  o.skip = 60;
+  const CacheError b = estimate_cache_error({s.points}, s.image, o);
+  o.skip = 0;
+  o.pixels = 120;
+  const CacheError both = estimate_cache_error({s.points}, s.image, o);
+  std::vector<uint32_t> joined = a.pixels;
+  joined.insert(joined.end(), b.pixels.begin(), b.pixels.end());
+  std::sort(joined.begin(), joined.end());
+  EXPECT_EQ(joined, both.pixels);  // a run of 120 is the two runs of 60, disjoint
+  EXPECT_EQ(std::adjacent_find(joined.begin(), joined.end()), joined.end());
+  // Past the end of the cached pixels the order wraps: rank 180 + 60 reads ranks 180-199 and 0-39.
+  o.pixels = 60;
+  o.skip = 180;
+  const CacheError wrapped = estimate_cache_error({s.points}, s.image, o);
+  EXPECT_EQ(wrapped.pixels_checked, 60u);
+  size_t from_a = 0;
+  for (uint32_t p : wrapped.pixels) from_a += std::count(a.pixels.begin(), a.pixels.end(), p);
+  EXPECT_EQ(from_a, 40u);
+}
+
+TEST(CacheError, CheckSizingAsksForWhatThePrecisionNeedsWithinTheTimeShare) {
+  // 100 pixels paired with a standard error of twice the precision wanted (0.2 x the estimate):
+  // the error falls as 1 / sqrt(pixels), so 400 are needed, 300 more (less the 50 pending).
+  Synthetic s(1000, 0.2, 0.05, 1);
+  CacheErrorOptions o;
+  o.pixels = 100;
+  PooledCacheCheck pooled;
+  for (uint32_t seed = 1; seed <= 2; ++seed) {
+    o.seed = seed;
+    pooled.add(estimate_cache_error({s.points}, s.image, o), s.image.size() / 3);
+  }
+  ASSERT_EQ(pooled.pixels_paired(), 100u);
+  const CheckSizing sizing;
+  const PooledCacheCheck::Estimate e{1e-3, 4e-4};
+  EXPECT_EQ(sizing.new_pixels(pooled, e, 1e-3, 50, 0, 0.0, 0.0, 10.0, 1.0, 5000), 250);
+  // Precise enough: none, unless a first batch is asked for.
+  EXPECT_EQ(sizing.new_pixels(pooled, {1e-3, 1e-4}, 1e-3, 0, 0, 0.0, 0.0, 10.0, 1.0, 5000), 0);
+  EXPECT_EQ(sizing.new_pixels(pooled, {1e-3, 1e-4}, 1e-3, 0, 64, 0.0, 0.0, 10.0, 1.0, 5000), 64);
+  // 10 ms a pixel, 1 s of checks so far in a 10 s render with a 1 s pass to come: 0.3 x 11 s - 1 s
+  // leaves 2.3 s, 230 pixel checks, 180 after the 50 pending, 90 new pixels checked twice each.
+  EXPECT_NEAR(sizing.new_pixels(pooled, e, 1e-3, 50, 0, 0.01, 1.0, 10.0, 1.0, 5000), 90, 1);
+  // No more than read a cache, and nothing below the least batch.
+  EXPECT_EQ(sizing.new_pixels(pooled, e, 1e-3, 50, 0, 0.0, 0.0, 10.0, 1.0, 120), 120);
+  EXPECT_EQ(sizing.new_pixels(pooled, e, 1e-3, 50, 0, 0.01, 3.0, 10.0, 1.0, 5000), 0);
 }
 
 std::shared_ptr<DeviceScene> scene_at(const std::string& name, int size) {
@@ -177,16 +234,18 @@ TEST(RcCacheError, OffMeansNoKeyAndTheSameImage) {
   EXPECT_FALSE(off.stats.contains("bias_estimate"));
 }
 
-TEST(RcCacheError, PassesCheckTheSamePixelsAndTheirPairsReadTheSharedError) {
-  // Two renders at seeds 1 and 2 (as two passes): their checks read back from the stats' images,
-  // nearly the same pixels, and the pairs' estimate of the error they share exists and is finite.
+TEST(RcCacheError, PassesCheckTheNextPixelsAndTheirPairsReadTheSharedError) {
+  // Two renders at seeds 1 and 2 (as two refining passes, render_passes): the first checks ranks
+  // 0-31, the second 0-63 (the first's batch again and its own); their checks read back from the
+  // stats' images, and the pairs' estimate of the error they share exists and is finite.
   auto scene = scene_at("fog_point.json", 12);
   std::vector<CacheError> checks;
   std::vector<float> mean;
+  PooledCacheCheck pooled;
   for (int seed = 1; seed <= 2; ++seed) {
     Renderer r(test::shared_device(), "rc");
     r.set_int("seed", seed);
-    r.set_int("cache_check_pixels", 32);
+    r.set_int("cache_check_pixels", 32 * seed);
     r.set_scene(scene);
     r.render();
     std::map<std::string, std::vector<float>> images;
@@ -199,17 +258,20 @@ TEST(RcCacheError, PassesCheckTheSamePixelsAndTheirPairsReadTheSharedError) {
         {"cache.check.pixels_cached", j["cache"]["check"]["pixels_cached"].get<double>()}};
     CacheError c;
     ASSERT_TRUE(read_cache_check(images, extra, c));
-    EXPECT_EQ(c.pixels_checked, 32u);
+    EXPECT_EQ(c.pixels_checked, 32u * seed);
     checks.push_back(c);
+    pooled.add(c, r.framebuffer().size() / 3);
     mean.resize(r.framebuffer().size(), 0.0f);
     for (size_t i = 0; i < mean.size(); ++i) mean[i] += 0.5f * r.framebuffer()[i];
   }
-  // Nearly the same pixels: the order is the seed's alone, the pixels that read a cache nearly so.
+  // Nearly the first's pixels again: the order is the seed's alone, the pixels that read a cache
+  // nearly so.
   size_t same = 0;
   for (uint32_t p : checks[0].pixels)
     same += std::count(checks[1].pixels.begin(), checks[1].pixels.end(), p);
   EXPECT_GE(same, 28u);
-  const SharedCacheError shared = shared_cache_error(checks, mean);
+  EXPECT_EQ(pooled.pixels_paired(), same);
+  const PooledCacheCheck::Estimate shared = pooled.estimate(mean);
   std::cout << "[ rc cache error ] two passes share " << shared.estimate << " +- " << shared.stderr_ << "\n";
   EXPECT_GE(shared.estimate, 0.0);
   EXPECT_TRUE(std::isfinite(shared.stderr_));

@@ -1,7 +1,6 @@
 #include "render/cache_error.h"
 
 #include <algorithm>
-#include <iterator>
 #include <cmath>
 #include <random>
 
@@ -198,12 +197,12 @@ bool read_cache_check(const std::map<std::string, std::vector<float>>& images,
   return true;
 }
 
-void PooledCacheCheck::add(const CacheError& pass, size_t pixels, bool pairs) {
+void PooledCacheCheck::add(const CacheError& pass, size_t pixels) {
   if (pixels == 0) return;
   for (size_t j = 0; j < pass.pixels.size(); ++j) {
     single_pixel_.push_back(pass.pixels[j]);
     single_product_.push_back(pass.side[0][j] * pass.side[1][j]);
-    if (pairs) looks_[pass.pixels[j]].push_back(0.5f * (pass.side[0][j] + pass.side[1][j]));
+    looks_[pass.pixels[j]].push_back(0.5f * (pass.side[0][j] + pass.side[1][j]));
   }
   share_sum_ += double(pass.pixels_cached) / double(pixels);
   ++passes_;
@@ -264,50 +263,6 @@ int CheckSizing::new_pixels(const PooledCacheCheck& pooled, const PooledCacheChe
     want = std::min(want, ((kTimeShare * (elapsed + next_pass_s) - check_s) / seconds_per_pixel - double(pending)) / 2.0);
   want = std::min(want, double(cached_pixels));
   return want < kLeast ? 0 : int(want);
-}
-
-SharedCacheError shared_cache_error(const std::vector<CacheError>& renders, const std::vector<float>& mean) {
-  SharedCacheError out;
-  const size_t k = renders.size(), pixels = mean.size() / 3;
-  if (k < 2 || pixels == 0) return out;
-  // The pixels every render checked, and where each render keeps them.
-  std::vector<std::vector<size_t>> slot(k);
-  std::vector<uint32_t> common = renders[0].pixels;
-  for (const CacheError& r : renders) {
-    std::vector<uint32_t> both;
-    std::set_intersection(common.begin(), common.end(), r.pixels.begin(), r.pixels.end(), std::back_inserter(both));
-    common.swap(both);
-  }
-  if (common.empty()) return out;
-  double share = 0.0;
-  for (size_t j = 0; j < k; ++j) {
-    share += double(renders[j].pixels_cached) / double(pixels) / double(k);
-    size_t at = 0;
-    for (uint32_t p : common) {
-      while (renders[j].pixels[at] != p) ++at;
-      slot[j].push_back(at);
-    }
-  }
-  std::vector<double> q(common.size(), 0.0);
-  for (size_t c = 0; c < common.size(); ++c) {
-    const size_t p = common[c];
-    for (int ch = 0; ch < 3; ++ch) {
-      // sum over ordered pairs j != l of dbar_j dbar_l = (sum dbar)^2 - sum dbar^2, dbar a render's two sides' mean
-      double sum = 0.0, sum2 = 0.0;
-      for (size_t j = 0; j < k; ++j) {
-        const CacheError& r = renders[j];
-        const double dbar = 0.5 * (double(r.side[0][slot[j][c]][ch]) + double(r.side[1][slot[j][c]][ch]));
-        sum += dbar;
-        sum2 += dbar * dbar;
-      }
-      const double b = mean[3 * p + ch];
-      q[c] += (sum * sum - sum2) / double(k * (k - 1)) / (b * b + 1e-2) / 3.0;
-    }
-  }
-  const MeanAndError e = scaled_mean(q, share);
-  out.estimate = std::max(e.mean, 0.0);
-  out.stderr_ = e.stderr_;
-  return out;
 }
 
 }  // namespace vrc

@@ -41,7 +41,7 @@ struct CheckedPoints {
 
 struct CacheErrorOptions {
   int pixels = 256;   // pixels checked at most (all of those that read a cache when fewer)
-  uint32_t pixel_seed = 0;  // the pixels' order (the same in every pass: shared_cache_error pairs them)
+  uint32_t pixel_seed = 0;  // the pixels' order (the same in every pass: PooledCacheCheck pairs them)
   int skip = 0;             // cached pixels of that order passed over first (wrapping): a pass's
                             // check goes on where the last one's ended (PooledCacheCheck)
   uint32_t seed = 0;        // which points, and the fresh evaluations' seeds
@@ -70,19 +70,6 @@ struct CacheError {
 CacheError estimate_cache_error(const std::vector<CheckedPoints>& kinds, const std::vector<float>& image,
                                 const CacheErrorOptions& options);
 
-// The part of the cache error that independent renders share. Each render makes its own records
-// (rc's passes: seed + k, reuse_cache off), so their noise and placement differ between renders
-// and the renders' spread sees them; what it misses is the records' bias b_p = E[e_p], the same in
-// all. Renders j != k that checked the same pixels give E[d^j d^k] = b_p^2 (their sides
-// independent): the pairs' mean over the pixels every render checked and the channels, over
-// (mean^2 + 0.01) with `mean` the renders' mean image, scaled by the share of pixels that read a
-// cache, is the error the spread misses in relMSE units. Fewer than two renders, or no pixel that
-// all of them checked: -1.
-struct SharedCacheError {
-  double estimate = -1.0, stderr_ = 0.0;
-};
-SharedCacheError shared_cache_error(const std::vector<CacheError>& renders, const std::vector<float>& mean);
-
 // The checks of passes that read the same records (rc's refining passes reuse pass 0's), pooled.
 // A pass's own product d_1 d_2 at a pixel has mean e_k^2, where the pixel's error e_k = b + (the
 // part that moves with the pass's camera points): b^2 plus a variance that the passes' spread
@@ -95,11 +82,9 @@ SharedCacheError shared_cache_error(const std::vector<CacheError>& renders, cons
 // passes' products stand in (an estimate high by that variance).
 class PooledCacheCheck {
  public:
-  // One pass's check (read_cache_check) of an image of `pixels` pixels. `pairs`: its pixels pair
-  // with the other pairing passes' (rc: not pass 0, whose camera points are where its records were
-  // made, so that its error differs from the refining passes').
-  void add(const CacheError& pass, size_t pixels, bool pairs);
-  size_t pixels_paired() const;  // pixels that two pairing passes checked
+  // One pass's check (read_cache_check) of an image of `pixels` pixels.
+  void add(const CacheError& pass, size_t pixels);
+  size_t pixels_paired() const;  // pixels that two passes checked
   size_t pixels_checked() const { return single_pixel_.size(); }  // every pass's checks
   // The mean image's shared cache error in relMSE units (clamped at 0) and its standard error;
   // {-1, 0} before any check.
@@ -109,7 +94,7 @@ class PooledCacheCheck {
   Estimate estimate(const std::vector<float>& mean) const;
 
  private:
-  std::map<uint32_t, std::vector<vec3>> looks_;  // pairing passes' estimates of each pixel's error
+  std::map<uint32_t, std::vector<vec3>> looks_;  // the passes' estimates of each pixel's error
   std::vector<uint32_t> single_pixel_;          // every pass's own products
   std::vector<vec3> single_product_;
   double share_sum_ = 0.0;  // the passes' shares of pixels that read a cache, summed
@@ -135,7 +120,7 @@ struct CheckSizing {
 };
 
 // What a render's stats keep of its check (rc: the images "cache_check.side1", ".side2",
-// ".pixels" and cache.check.pixels_cached), for shared_cache_error over passes; false if it has none.
+// ".pixels" and cache.check.pixels_cached), for PooledCacheCheck over passes; false if it has none.
 bool read_cache_check(const std::map<std::string, std::vector<float>>& images,
                       const std::map<std::string, double>& extra, CacheError& out);
 

@@ -467,7 +467,7 @@ void check_caches(const RcFrame& f, const CameraPoints& points, const MediumLigh
   }
   CacheErrorOptions co;
   co.pixels = opt.cache_check_pixels;
-  co.pixel_seed = VRC_STREAM_RC_CACHE_CHECK;  // nearly the same pixels in every pass (shared_cache_error)
+  co.pixel_seed = VRC_STREAM_RC_CACHE_CHECK;  // one order in every pass (PooledCacheCheck pairs them)
   co.seed = uint32_t(opt.seed) ^ VRC_STREAM_RC_CACHE_CHECK;
   co.spp = opt.spp;
   co.points = opt.cache_check_points;

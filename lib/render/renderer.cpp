@@ -297,7 +297,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
       record.records_s = std::min(records_s, record.time_s);
       CacheError check;
       if (read_cache_check(pass_stats.images, pass_stats.extra, check)) {
-        pooled.add(check, pass_rgb.size() / 3, true);
+        pooled.add(check, pass_rgb.size() / 3);
         check_s += pass_check_s;
         cached_pixels = check.pixels_cached;
         if (check.pixels_checked > 0) check_s_per_pixel = pass_check_s / double(check.pixels_checked);
