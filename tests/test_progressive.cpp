@@ -273,6 +273,17 @@ TEST(Progressive, RcAndPmReachTheTargetInPasses) {
     // The estimate sees the noise; the truth holds the bias as well, so the estimate is a lower bound.
     EXPECT_LE(estimate, truth * 1.5) << integrator << " estimate " << estimate << " true " << truth;
     EXPECT_LT(truth, 0.05) << integrator;
+    if (std::string(integrator) != "rc") continue;
+    // rc's bias is its cache check over the refining passes: none in the records pass (not in the
+    // image), the first batch in pass 1, again in pass 2; the estimate no longer only a lower bound.
+    const std::vector<double> checked = im.stats["pass_cache_check_pixels"];
+    ASSERT_GE(checked.size(), 3u);
+    EXPECT_EQ(checked[0], 0.0);
+    EXPECT_GT(checked[1], 0.0);
+    EXPECT_GE(checked[2], checked[1]);
+    ASSERT_TRUE(im.stats["bias_estimate"].is_number());
+    EXPECT_TRUE(im.stats["bias_estimate_stderr"].is_number());
+    EXPECT_GE(estimate, truth / 2.5) << "estimate " << estimate << " true " << truth;
   }
 }
 
@@ -299,7 +310,9 @@ TEST(Progressive, RcRefiningPassesReuseTheFirstPassRecords) {
     EXPECT_EQ(stats["stop_reason"], "time_limit");
     EXPECT_GE(stats["elapsed_s"].get<double>(), 0.8 * limit);  // generous: bench/target-error measures it
     EXPECT_LE(stats["elapsed_s"].get<double>(), 1.1 * limit);
-    EXPECT_TRUE(stats["bias_estimate"].is_null() || stats["bias_estimate"].get<double>() >= 0);
+    // The check runs under a time limit too.
+    ASSERT_TRUE(stats["bias_estimate"].is_number());
+    EXPECT_GE(stats["bias_estimate"].get<double>(), 0.0);
     EXPECT_TRUE(stats["noise_estimate"].is_number());
     // After the passes the records stay for the next render by reuse_cache's rule.
     r.set_float("time_limit", 0.0f);
