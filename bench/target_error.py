@@ -30,6 +30,8 @@ def parse_args(argv):
     ap.add_argument("--limits", default="5,10,20", help="time limits to check, seconds")
     ap.add_argument("--limit-scenes", type=int, default=1, help="the first N scenes get the time limits (default 1)")
     ap.add_argument("--seeds", default="", help="render seeds, each a row (default: the renderer's; a bias hides at one seed)")
+    ap.add_argument("--repeat-under", type=float, default=1.0,
+                    help="renders faster than this many seconds are timed as the median of 5 (default 1)")
     ap.add_argument("--reference-spp", type=int, default=8192)
     ap.add_argument("--out", default=os.path.join(study.ROOT, "build", "target-error"))
     ap.add_argument("--cache", default=None, help="reference cache (default: OUT/../accuracy-references)")
@@ -80,7 +82,8 @@ def write_report(a, rows, limits):
     with open(os.path.join(a.out, "results.json"), "w") as f:
         json.dump({"size": a.size, "reference_spp": a.reference_spp, "rows": rows, "limits": limits}, f, indent=1)
     lines = [f"{a.size} px across, reference pt {a.reference_spp} spp; relMSE true = against the reference, "
-             "its own noise subtracted; time = the stats' elapsed_s (vrcRender's time: planner, auto's forecast and race included).", "",
+             "its own noise subtracted; time = the stats' elapsed_s (vrcRender's time: planner, auto's forecast and race included), "
+             f"the median of 5 runs for renders under {a.repeat_under:g} s.", "",
              "| scene | integrator | target | seed | estimate | noise | bias | true | true / estimate | passes | spp | stop | time (s) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -129,13 +132,21 @@ def main(argv=None):
                     progress.note(f"{name} {integrator}: {e}")
                     break
                 s = r["stats"]
+                elapsed = [float(s.get("elapsed_s", r["time_s"]))]
+                # A render under a second is timed as the median of five (the same seed, the same
+                # image): at 32 px pt's renders take 10-100 ms, where one run's time is mostly the
+                # machine's load (on this shared 2-core machine 15-40 ms for one 17-spp render).
+                while elapsed[0] < a.repeat_under and len(elapsed) < 5:
+                    again = vrc.render(scene, integrator, out, seed=seed, options=options)["stats"]
+                    elapsed.append(float(again.get("elapsed_s", 0.0)))
                 true = study.relmse(r["img"], ref["img"]) - ref["noise"]
                 rows.append({"scene": name, "integrator": integrator, "target": target, "seed": seed,
+                             "runs": len(elapsed),
                              "estimate": s.get("error_estimate"), "noise": s.get("noise_estimate"),
                              "bias": s.get("bias_estimate"), "true": true,
                              # elapsed_s: since vrcRender began, the planner's time and auto's
                              # forecast and race included (what the time limit bounds)
-                             "time_s": float(s.get("elapsed_s", r["time_s"])),
+                             "time_s": sorted(elapsed)[len(elapsed) // 2],
                              "passes": s.get("passes"), "stop": s.get("stop_reason"),
                              "spp_total": s.get("spp_total")})
         if si < a.limit_scenes:

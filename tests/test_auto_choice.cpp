@@ -61,14 +61,15 @@ TEST(AutoChoice, WithoutATargetOrALimitItRefusesAndChangesNothing) {
 }
 
 TEST(AutoChoice, AnEasyTargetIsPtsWithoutARace) {
-  // 16 px, relMSE 1e-2: pt needs ~20 spp, a few hundredths of a second, less than rc's least render.
+  // 16 px, relMSE 3e-3: pt needs ~70 spp (past its 32-spp forecast), a few hundredths of a second,
+  // less than rc's least render.
   auto scene = fog_point(16);
-  const Image im = test::render(scene, "auto", {{"target_error", 1e-2}, {"seed", 5}});
+  const Image im = test::render(scene, "auto", {{"target_error", 3e-3}, {"seed", 5}});
   EXPECT_EQ(im.stats["integrator"], "auto");
   EXPECT_EQ(im.stats["auto"]["chose"], "pt");
   EXPECT_FALSE(im.stats["auto"].contains("race"));
   EXPECT_EQ(im.stats["stop_reason"], "target_error");
-  EXPECT_LE(im.stats["error_estimate"].get<double>(), 1e-2);
+  EXPECT_LE(im.stats["error_estimate"].get<double>(), 3e-3);
   const nlohmann::json& f = im.stats["auto"]["pt_forecast"];
   EXPECT_GT(f["relmse_one_spp"].get<double>(), 0.0);
   EXPECT_GT(f["seconds_per_spp"].get<double>(), 0.0);
@@ -105,9 +106,9 @@ TEST(AutoChoice, ThePlanShowsThePrediction) {
   r.set_scene(fog_point(16));
   EXPECT_EQ(r.plan().effects.front().name, "integrator");
   EXPECT_EQ(r.plan().effects.front().method, "none chosen");  // no target, no limit
-  r.set_float("target_error", 1e-2f);
+  r.set_float("target_error", 3e-3f);
   const Effect row = r.plan().effects.front();
-  EXPECT_EQ(row.method, "pt");  // 1e-2 at 16 px: far below rc's least render
+  EXPECT_EQ(row.method, "pt");  // 3e-3 at 16 px: far below rc's least render
   EXPECT_GT(row.numbers.at("relmse_one_spp"), 0.0);
   EXPECT_GT(row.numbers.at("seconds_per_spp"), 0.0);
   EXPECT_NEAR(row.estimate, row.numbers.at("pt_seconds_to_go"), 1e-12);

@@ -33,13 +33,16 @@ bool cancelled(const Error& e) { return e.code == VRC_ERROR_CANCELLED; }
 // its records; fog_point at 1e-3: 3 refining passes after a 2.9 s first, 0.5 s in all).
 constexpr double kRefiningShare = 0.3;
 
-// pt's forecast from its first passes (1, 1, 2, 4 spp), made in pt's pass function once they hold
-// kForecastSpp samples per pixel: two passes' estimate missed cornell_aniso's rare bright paths
-// (32 px, 1e-3: it forecast 899 spp, pt took 2,507). The time a sample costs is the difference of
+// pt's forecast from its first passes (1, 1, 2, 4, 8, 16 spp), made in pt's pass function once they
+// hold kForecastSpp samples per pixel. Fewer miss the rare bright paths: relMSE x spp, which the
+// forecast takes as constant, read on cornell_aniso (32 px) 1.25 at 8 spp, 2.34 at 24, 2.4-2.7 from
+// 71 to 2,507 spp (8 spp forecast 1,250 spp to 1e-3, pt took 2,507); on spot_sphere 2.76 at 11 spp,
+// 3.2-4.0 from 42 on. The forecast passes are pt's own: they cost auto nothing when pt renders,
+// and under a second of an rc render's time at 128 px when rc does. The time a sample costs is the difference of
 // the last two passes' times over that of their sizes: a small pass's launch does not fill the
 // device, and its time over its size was 2.7x what the large passes cost (spot_sphere, 32 px).
 struct ForecastWatch {
-  static constexpr double kForecastSpp = 8;
+  static constexpr double kForecastSpp = 32;
   bool made = false;
   PtForecast forecast;
   // True at the pass that made the forecast.
