@@ -102,10 +102,18 @@ int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed,
   double size = base_size;
   bool capped = false;  // by what the target needs
   if (grows) {
-    // Two passes of the first refining size, then each as large as all before it (the passes'
-    // count grows as the log of the samples), but no larger than the estimate says the target needs.
-    const int refining = passes - (records_pass ? 1 : 0);
-    size = refining < 2 ? refine_size() : std::min(weight, double(max_size));
+    // Two passes of the first refining size (rc: kMinPasses, below), then each as large as all
+    // before it (the passes' count grows as the log of the samples), but no larger than the
+    // estimate says the target needs.
+    //
+    // rc's first kMinPasses refining passes are of one size: its noise at a few spp sits in a few
+    // pixels' rare bright samples, and the spread of unequal passes reads one such sample by the
+    // pass it fell in: in a pass of weight w out of W, as (W / w - 1) / (n - 1) of its true
+    // square (unbiased over where it falls, but 1/3 in the half-weight pass of 1, 1, 2, 4, where it
+    // falls half the time); in equal passes it reads exactly. dense_block_floor at 32 px, 10 spp:
+    // 79 % of the noise in 10 pixels, the spread of passes of 1, 1, 2, 4 spp 0.58 x the noise.
+    const int refining = passes - (records_pass ? 1 : 0), equal = records_pass ? kMinPasses : 2;
+    size = refining < equal ? refine_size() : std::min(weight, double(max_size));
     const double room = target_error - std::max(margin_bias, 0.0);  // what the noise may be
     if (target_error > 0 && noise > 0 && refining >= 2 && room > 0) {
       const double needed = weight * (noise / room) - weight;  // noise ~ 1 / samples
