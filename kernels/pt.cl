@@ -25,14 +25,20 @@ VRC_FN float3 vrc_camera_dir(__constant const vrc_scene_info* info, int px, int 
 }
 
 /* Adds samples [sample_begin, sample_begin + sample_count) of every pixel to accum, one sample at a
- * time, so the sum is the same however the samples are split into launches. */
+ * time, so the sum is the same however the samples are split into launches. active_count > 0: only
+ * the pixels active_pixels[0 .. active_count) (distinct indices, adaptive sampling), one work item
+ * each; 0: every pixel, work item i pixel i. */
 VRC_KERNEL void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
                      __global int* invalid_samples, __global int* counters, uint seed, int sample_begin,
                      int sample_count,
                      int max_scatter, int max_depth, int rr_depth, int split_mode,
-                     int direct_lights, float split_max_g) {
+                     int direct_lights, float split_max_g, __global const int* active_pixels, int active_count) {
   int pixel = get_global_id(0);
-  if (pixel >= info->width * info->height) return;
+  if (active_count > 0) {
+    if (pixel >= active_count) return;
+    pixel = active_pixels[pixel];
+  }
+  if (pixel < 0 || pixel >= info->width * info->height) return;
   vrc_scene s = vrc_scene_make(VRC_SCENE_ARGS);
   vrc_path_limits lim = vrc_path_limits_make(max_depth, rr_depth);
   lim.max_scatter = max_scatter;

@@ -14,9 +14,12 @@ struct PathTraceArgs {
   cl_uint seed;
   cl_int sample_begin, sample_count, max_scatter, max_depth, rr_depth, split_mode, direct_lights;
   cl_float split_max_g;
+  cl_mem active_pixels;  // the pixels to render when active_count > 0 (adaptive sampling)
+  cl_int active_count;   // 0: every pixel
   void set(Kernel::Args& a) const {
     a.buffer(accum).buffer(invalid_samples).buffer(counters).value(seed).value(sample_begin).value(sample_count);
     a.value(max_scatter).value(max_depth).value(rr_depth).value(split_mode).value(direct_lights).value(split_max_g);
+    a.buffer(active_pixels).value(active_count);
   }
 };
 

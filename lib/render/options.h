@@ -43,6 +43,7 @@ struct OptionSpec {
   X(Int, planner, 1, 0, 1, "the effects planner (docs/plan.md) drops lights shut in away from the camera; 0: none") \
   X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power") \
   X(Float, plan_tolerance, 0.01, 1e-6, 1, "share of the image below which the planner skips an effect") \
+  X(Int, adaptive, 1, 0, 1, "progressive passes render the pixels short of their share of the samples (0: every pixel every pass)") \
   VRC_PROGRESSIVE_OPTIONS(X)
 
 #define VRC_RC_OPTIONS(X)                                                                                        \

@@ -19,7 +19,15 @@ void PathTracer::render(const DeviceScene& scene, const OptionMap& options, cons
                         std::vector<float>& rgb, RenderStats& stats) {
   PathTraceParams params;
   params.pt = PtOptions::from(options);
+  const std::vector<int> active = std::move(active_pixels_);  // this render's only, however it ends
+  active_pixels_.clear();
+  params.active_pixels = &active;
   trace(scene, params, progress, rgb, stats);
+}
+
+bool PathTracer::set_active_pixels(std::vector<int> pixels) {
+  active_pixels_ = std::move(pixels);
+  return true;
 }
 
 void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, const ProgressFn& progress,
@@ -33,6 +41,12 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   }
   const int spp = params.pt.spp;
   const size_t pixels = size_t(info.width) * size_t(info.height);
+  const bool some = params.active_pixels && !params.active_pixels->empty();
+  if (some)
+    for (int p : *params.active_pixels)
+      require(p >= 0 && size_t(p) < pixels, "pt: active pixel " + std::to_string(p) + " is outside the image");
+  const size_t traced = some ? params.active_pixels->size() : pixels;  // work items, one a pixel
+  Buffer active = some ? Buffer::upload(device_, *params.active_pixels) : Buffer(device_, sizeof(cl_int));
 
   Buffer accum(device_, pixels * sizeof(cl_float4));
   accum.fill_zero(device_);
@@ -44,7 +58,7 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   SceneKernel k(scene, "pt.cl", "vrc_pt", info, "");
   PathTraceArgs args{accum.mem(), invalid.mem(), counters.mem(), cl_uint(params.pt.seed), 0, 0,
                      params.pt.max_scatter, params.pt.max_depth, params.pt.rr_depth, params.split.mode,
-                     params.direct_lights, params.split.max_g};
+                     params.direct_lights, params.split.max_g, active.mem(), cl_int(some ? traced : 0)};
 
   // Launch a growing number of samples per pixel at a time: early feedback, then few launches.
   auto start = std::chrono::steady_clock::now();
@@ -52,7 +66,7 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   while (done < spp) {
     args.sample_begin = done;
     args.sample_count = std::min(batch, spp - done);
-    k.run(args, pixels);
+    k.run(args, traced);
     done += args.sample_count;
     double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed < 0.5) batch = std::min(batch * 2, 64);
@@ -68,7 +82,7 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   const float inv = 1.0f / float(spp);
   for (size_t i = 0; i < pixels; ++i)
     for (int c = 0; c < 3; ++c) rgb[3 * i + c] = sum[i].s[c] * inv;
-  stats.samples = (long long)pixels * spp;
+  stats.samples = (long long)traced * spp;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
   stats.invalid_samples = bad;
   // Paths that did not finish (kernels/pt.cl): reported, so that a limit that cuts light is seen.

@@ -17,6 +17,9 @@ struct PathTraceParams {
   int direct_lights = 0;     // light connections per camera segment in the surface term (rc, pm)
   int image_downscale = 1;   // the planner's pilot renders the camera at 1/this of the resolution
   bool light_volumes = false;  // connections through grids from the light transmittance volumes (rc)
+  // Adaptive sampling (render/adaptive_sampling.h): only these pixels (distinct, row-major indices)
+  // are traced, the others are 0 in the image; null or empty: every pixel.
+  const std::vector<int>* active_pixels = nullptr;
 };
 
 class PathTracer : public Integrator {
@@ -28,9 +31,13 @@ class PathTracer : public Integrator {
               std::vector<float>& rgb, RenderStats& stats) override;
   void trace(const DeviceScene& scene, const PathTraceParams& params, const ProgressFn& progress,
              std::vector<float>& rgb, RenderStats& stats);
+  // The next render() traces only these pixels (progressive passes with adaptive sampling); the list
+  // is used once and cleared.
+  bool set_active_pixels(std::vector<int> pixels) override;
 
  private:
   Device& device_;
+  std::vector<int> active_pixels_;
 };
 
 // The max_depth of a surface term whose light after the first surface comes from elsewhere (rc's

@@ -2,22 +2,44 @@
 
 #include <algorithm>
 #include <cmath>
+#include "core/error.h"
 
 namespace vrc {
 
-void PassAccumulator::add(const std::vector<float>& rgb, double weight) {
+void PassAccumulator::add(const std::vector<float>& rgb, double weight, const std::vector<int>* active) {
+  require(rgb.size() % 3 == 0 && (mean_.empty() || rgb.size() == mean_.size()),
+          "a pass's image is 3 floats a pixel, the same pixels as the passes before");
+  const size_t pixels = rgb.size() / 3;
+  if (active)
+    for (int p : *active) require(p >= 0 && size_t(p) < pixels, "an active pixel is outside the pass's image");
   if (mean_.empty()) {
     mean_.assign(rgb.size(), 0.0);
     spread_.assign(rgb.size(), 0.0);
+    weight_p_.assign(pixels, 0.0);
+    passes_p_.assign(pixels, 0);
+    last_p_.assign(pixels, -1);
   }
-  weight_ += weight;
-  const double share = weight / weight_;
-  for (size_t i = 0; i < rgb.size(); ++i) {
+  const bool some = active && !active->empty();
+  if (some) {
+    for (int p : *active) add_pixel(rgb, weight, size_t(p));
+    weight_ += weight * double(active->size()) / double(pixels);
+  } else {
+    for (size_t p = 0; p < pixels; ++p) add_pixel(rgb, weight, p);
+    weight_ += weight;
+  }
+  ++passes_;
+}
+
+void PassAccumulator::add_pixel(const std::vector<float>& rgb, double weight, size_t p) {
+  weight_p_[p] += weight;
+  const double share = weight / weight_p_[p];
+  for (size_t i = 3 * p; i < 3 * p + 3; ++i) {
     const double delta = double(rgb[i]) - mean_[i];
     mean_[i] += share * delta;
     spread_[i] += weight * delta * (double(rgb[i]) - mean_[i]);
   }
-  ++passes_;
+  ++passes_p_[p];
+  last_p_[p] = passes_;
 }
 
 void PassBias::add(double weight, double bias, double standard_error) {
@@ -32,12 +54,26 @@ void PassBias::add(double weight, double bias, double standard_error) {
 
 std::vector<float> PassAccumulator::mean() const { return std::vector<float>(mean_.begin(), mean_.end()); }
 
+double PassAccumulator::pixel_rel_variance(size_t p) const {
+  if (passes_p_[p] < 2) return -1.0;
+  const double per_weight = 1.0 / double(passes_p_[p] - 1);  // sigma^2 = spread / (passes - 1)
+  double sum = 0;
+  for (size_t i = 3 * p; i < 3 * p + 3; ++i) {
+    const double sigma2 = spread_[i] * per_weight;
+    const double b2 = std::max(mean_[i] * mean_[i] - sigma2 / weight_p_[p], 0.0);
+    sum += sigma2 / (b2 + 1e-2);
+  }
+  return sum;
+}
+
 double PassAccumulator::rel_mse_estimate() const {
   if (passes_ < 2 || mean_.empty()) return -1.0;
   // sigma^2 = spread / (passes - 1) per unit weight; the mean of weight W has sigma^2 / W.
-  const double scale = 1.0 / (double(passes_ - 1) * weight_);
   double sum = 0;
   for (size_t i = 0; i < mean_.size(); ++i) {
+    const size_t p = i / 3;
+    if (passes_p_[p] < 2) continue;  // not reached: adaptive passes follow full ones
+    const double scale = 1.0 / (double(passes_p_[p] - 1) * weight_p_[p]);  // as before per-pixel weights: same bits
     const double var = spread_[i] * scale;
     const double b2 = std::max(mean_[i] * mean_[i] - var, 0.0);  // E[mean^2] = b^2 + var
     sum += var / (b2 + 1e-2);
@@ -52,7 +88,10 @@ int PassSchedule::refine_size() const { return grows && time_limit > 0 ? 1 : bas
 double PassSchedule::predict(const std::vector<PassRecord>& done, int size) const {
   if (done.empty()) return 0.0;
   const PassRecord& last = done.back();
-  const double s = double(size), last_size = double(std::max(last.size, 1));
+  // The samples over the image: a pass's spp times the share of the pixels it rendered (1 but for
+  // pt's adaptive passes); the next pass is taken to render the last one's share.
+  auto samples = [](const PassRecord& r) { return double(std::max(r.size, 1)) * r.share; };
+  const double s = double(size) * last.share, last_size = samples(last);
   if (last.fixed_s >= 0) {  // the integrator split its time (pm): a = the fixed part
     const double a = std::min(last.fixed_s, last.time_s);
     return a + (last.time_s - a) * s / last_size;
@@ -66,8 +105,8 @@ double PassSchedule::predict(const std::vector<PassRecord>& done, int size) cons
   double a = std::min(last.records_s, last.time_s), shortest = last.time_s;
   for (size_t i = first_refining; i < done.size(); ++i) shortest = std::min(shortest, done[i].time_s);
   for (size_t i = done.size() - 1; i-- > first_refining;) {
-    if (done[i].size == last.size) continue;
-    const double b = (last.time_s - done[i].time_s) / (last_size - double(done[i].size));
+    if (samples(done[i]) == last_size) continue;
+    const double b = (last.time_s - done[i].time_s) / (last_size - samples(done[i]));
     if (b > 0) a = std::clamp(last.time_s - b * last_size, 0.0, last.time_s);  // else the times' noise exceeds their difference
     break;
   }

@@ -12,22 +12,39 @@ namespace vrc {
 // The passes' running weighted mean and spread per pixel channel (West's weighted Welford update).
 // A pass of weight w (its samples per pixel, pm: its photons) is taken to have variance
 // sigma^2 / w, so the mean's variance is sigma^2 / W, with sigma^2 estimated from the passes'
-// spread about the mean.
+// spread about the mean. With adaptive sampling (render/adaptive_sampling.h) a pass renders some
+// pixels only: each pixel has its own weight W_p and count of passes, those of the passes that
+// rendered it, and its mean, spread and variance sigma_p^2 / W_p are over those passes.
 class PassAccumulator {
  public:
-  void add(const std::vector<float>& rgb, double weight);
+  // A pass of `weight` that rendered every pixel (active null or empty) or only the pixels
+  // `active` lists (distinct row-major indices; rgb's other pixels are not read).
+  void add(const std::vector<float>& rgb, double weight, const std::vector<int>* active = nullptr);
   int passes() const { return passes_; }
+  // The samples over the image: the passes' weights times the share of the pixels each rendered
+  // (without adaptive sampling, the sum of the passes' weights).
   double weight() const { return weight_; }
+  size_t pixels() const { return weight_p_.size(); }
+  double pixel_weight(size_t p) const { return weight_p_[p]; }
+  int pixel_passes(size_t p) const { return passes_p_[p]; }
+  int last_pass(size_t p) const { return last_p_[p]; }  // the index of the last pass that rendered p
+  // sum over p's channels of sigma^2 / (b^2 + 1e-2): W_p times the pixel's share of the relMSE
+  // estimate (times its 3 channels); -1 with fewer than 2 passes of the pixel.
+  double pixel_rel_variance(size_t p) const;
   std::vector<float> mean() const;
   // The estimated relMSE of mean() against the converged image, defined as lib/reference/
   // image_metrics.h's rel_mse defines the true one (the mean over pixel channels of
   // (a - b)^2 / (b^2 + 1e-2)): var(mean) / (b^2 + 1e-2), with b^2 estimated without bias by
-  // mean^2 - var(mean). It measures noise only: an error common to every pass (rc's records,
-  // pm's kernel radius) is not in it. -1 with fewer than 2 passes.
+  // mean^2 - var(mean), each pixel's var(mean) = sigma_p^2 / W_p. It measures noise only: an
+  // error common to every pass (rc's records, pm's kernel radius) is not in it. -1 with fewer
+  // than 2 passes.
   double rel_mse_estimate() const;
 
  private:
-  std::vector<double> mean_, spread_;  // spread_: sum over passes of w (x - mean)^2
+  void add_pixel(const std::vector<float>& rgb, double weight, size_t p);
+  std::vector<double> mean_, spread_;  // per channel; spread_: sum over its passes of w (x - mean)^2
+  std::vector<double> weight_p_;       // per pixel: W_p
+  std::vector<int> passes_p_, last_p_;
   double weight_ = 0;
   int passes_ = 0;
 };
@@ -52,6 +69,7 @@ class PassBias {
 // One finished pass as the schedule sees it.
 struct PassRecord {
   int size = 1;          // samples per pixel (pt, rc) or photons (pm)
+  double share = 1;      // the share of the pixels it rendered (pt with adaptive sampling)
   double time_s = 0;     // its wall time
   double fixed_s = -1;   // the part of time_s that does not scale with size when the integrator
                          // reports it (pm: all but its photons' time); -1: unknown
@@ -61,7 +79,8 @@ struct PassRecord {
 
 // When to stop and how large the next pass is, from the caller's target and limit and the passes
 // so far. A pass's cost is modelled as a + b * size: pt's and rc's refining passes by their spp
-// (a: the per-pass launch, camera and lookup work), pm's by its photons (a: the surface term,
+// (a: the per-pass launch, camera and lookup work; pt's adaptive passes by spp x the share of the
+// pixels they render), pm's by its photons (a: the surface term,
 // camera pass and gather, which pm reports apart).
 struct PassSchedule {
   double target_error = 0;  // relMSE; 0: none
@@ -93,11 +112,13 @@ struct PassSchedule {
   int first_size() const;
   // The first refining pass's size (rc's pass 1; pt's pass 0): 1 with a time limit, else the option.
   int refine_size() const;
-  // The predicted seconds of a pass of `size` after `done`, from the last passes' cost model.
+  // The predicted seconds of a pass of `size` after `done`, from the last passes' cost model. The
+  // model's size is the samples over the image (size x share: a pass that renders half the pixels
+  // costs as one of half the spp), the next pass's share taken as the last's.
   double predict(const std::vector<PassRecord>& done, int size) const;
   // After a pass: the next pass's size, or 0 to stop (reason set: "target_error", "bias_floor",
   // "time_limit", "pass_limit"). `elapsed`: seconds since the render began; `weight`: the sum of
-  // the passes' sizes; `noise`: rel_mse_estimate() (-1: none yet); `bias`: the integrator's
+  // the passes' samples over the image (PassAccumulator::weight); `noise`: rel_mse_estimate() (-1: none yet); `bias`: the integrator's
   // bias_estimate (-1: none).
   int next_size(const std::vector<PassRecord>& done, double elapsed, double weight, double noise, double bias,
                 std::string& reason) const;

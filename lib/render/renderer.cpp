@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/quote.h"
 #include "device/device.h"
+#include "render/adaptive_sampling.h"
 #include "render/integrators.h"
 #include "render/memory_budget.h"
 #include "render/options.h"
@@ -148,6 +149,7 @@ double records_made(const RenderStats& pass) {
 // Each pass's time, camera spp, photons (pm) and records made (rc), for the stats.
 struct PassLog {
   std::vector<double> times, spp, photons, records;
+  std::vector<double> pixel_share;  // pt with adaptive sampling: the share of the pixels each pass rendered
 };
 
 // The progressive render's stats: the passes, the estimate and its parts, why it stopped, the log.
@@ -171,6 +173,7 @@ void write_pass_log(nlohmann::json& progressive, const PassAccumulator& passes, 
     progressive["pass_photons"] = log.photons;
   }
   if (rc) progressive["pass_records_made"] = log.records;
+  if (!log.pixel_share.empty()) progressive["pass_pixel_share"] = log.pixel_share;
 }
 
 }  // namespace
@@ -182,6 +185,8 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   auto elapsed = [&start] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   const bool rc = integrator_name_ == "rc", pm = integrator_name_ == "pm";
   const char* size_option = pm ? "photons" : "spp";  // what a pass's size is
+  // pt: adaptive sampling (render/adaptive_sampling.h) picks the pixels of each pass.
+  const bool adaptive = run.count("adaptive") && run.at("adaptive") != 0;
   PassSchedule schedule;
   schedule.target_error = run.at("target_error");
   schedule.time_limit = run.at("time_limit");
@@ -247,10 +252,15 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
       };
     std::vector<float> pass_rgb;
     RenderStats pass_stats;
+    std::vector<int> active;  // adaptive sampling: this pass's pixels; empty: every pixel
+    if (adaptive) active = AdaptiveSampling::pixels(passes, size);
+    if (!active.empty() && !integrator_->set_active_pixels(active)) active.clear();
     run_pass(planned_scene, pass_run, pass_progress, pass_rgb, pass_stats);
-    passes.add(pass_rgb, size);
+    passes.add(pass_rgb, size, &active);
     PassRecord record;
     record.size = size;
+    if (!active.empty()) record.share = double(active.size()) / double(pass_rgb.size() / 3);
+    if (adaptive) log.pixel_share.push_back(record.share);
     record.time_s = elapsed() - pass_start;
     const auto extra = [&pass_stats](const char* key) {
       auto it = pass_stats.extra.find(key);

@@ -48,6 +48,10 @@ class Integrator {
   // follow differ only in their seed and size, and the camera does not move, so an integrator may
   // keep what every pass shares (rc: the records its first pass made). Off restores its own rule.
   virtual void hold_records(bool /*on*/) {}
+  // Adaptive sampling (render/adaptive_sampling.h): the next render() traces only these pixels
+  // (distinct row-major indices; the others' values are then undefined) and forgets the list.
+  // False: the integrator renders every pixel whatever the list.
+  virtual bool set_active_pixels(std::vector<int> /*pixels*/) { return false; }
 };
 
 class Renderer {
