@@ -30,6 +30,8 @@ def parse_args(argv):
     ap.add_argument("--limits", default="5,10,20", help="time limits to check, seconds")
     ap.add_argument("--limit-scenes", type=int, default=1, help="the first N scenes get the time limits (default 1)")
     ap.add_argument("--reference-spp", type=int, default=8192)
+    ap.add_argument("--adaptive-ab", action="store_true",
+                    help="pt twice per target, adaptive sampling on and off (alternating which goes first), and their times side by side")
     ap.add_argument("--out", default=os.path.join(study.ROOT, "build", "target-error"))
     ap.add_argument("--cache", default=None, help="reference cache (default: OUT/../accuracy-references)")
     ap.add_argument("--vrc-render", default=os.path.join(os.environ.get("VRC_BUILD_DIR", os.path.join(study.ROOT, "build")),
@@ -71,6 +73,24 @@ def auto_lines(rows):
     return out
 
 
+def adaptive_lines(rows):
+    """pt's adaptive sampling on against off per scene and target (--adaptive-ab): time and true / estimate."""
+    on = {(r["scene"], r["target"]): r for r in rows if r["integrator"] == "pt"}
+    off = {(r["scene"], r["target"]): r for r in rows if r["integrator"] == "pt adaptive=0"}
+    keys = [k for k in on if k in off]
+    if not keys:
+        return []
+    ratio = lambda r: f"{r['true'] / r['estimate']:.2f}" if isinstance(r["estimate"], (int, float)) and r["estimate"] > 0 else "-"  # noqa: E731
+    out = ["", "pt: adaptive sampling on against off (same run, alternating order).", "",
+           "| scene | target | on (s) | off (s) | off / on | true / est on | true / est off | stop on | stop off |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for k in keys:
+        a, b = on[k], off[k]
+        out.append(f"| {k[0]} | {k[1]:g} | {a['time_s']:.2f} | {b['time_s']:.2f} | {b['time_s'] / a['time_s']:.2f} | "
+                   f"{ratio(a)} | {ratio(b)} | {a['stop']} | {b['stop']} |")
+    return out
+
+
 def write_report(a, rows, limits):
     """results.json and report.md of the rows so far; returns the report's text."""
     with open(os.path.join(a.out, "results.json"), "w") as f:
@@ -87,6 +107,7 @@ def write_report(a, rows, limits):
                      f"{sci(r.get('bias'))} | {r['true']:.2e} | {ratio} | "
                      f"{r['passes']} | {r['spp_total']:.0f} | {r['stop']} | {r['time_s']:.2f} |")
     lines += auto_lines(rows)
+    lines += adaptive_lines(rows)
     if limits:
         lines += ["", "elapsed = vrcRender's time (planner included), what the limit bounds; process = the whole "
                   "vrc-render run (device, scene load, kernel build: not bounded).", "",
@@ -112,19 +133,31 @@ def main(argv=None):
     for si, path in enumerate(a.scenes):
         scene, name, key, size = study.prepare_scene(path, a.size, os.path.join(a.out, "scenes"))
         ref = study.reference(vrc, scene, key, size, a, progress, f"[{si + 1}/{len(a.scenes)}] {name}", name)
+        runs = []  # (integrator, its label, extra options)
         for integrator in a.integrators:
-            for target in a.targets:
-                progress(f"{name} {integrator} target {target:g}")
-                out = os.path.join(a.out, f"{name}-{integrator}-{target:g}.exr")
+            runs.append((integrator, integrator, {}))
+            if integrator == "pt" and a.adaptive_ab:
+                runs.append((integrator, "pt adaptive=0", {"adaptive": 0}))
+        failed = set()
+        for ti, target in enumerate(a.targets):
+            order = runs
+            if a.adaptive_ab and (si + ti) % 2:  # on first, then off first: the load's drift falls on both
+                order = [r for r in runs if r[1] == "pt adaptive=0"] + [r for r in runs if r[1] != "pt adaptive=0"]
+            for integrator, label, extra in order:
+                if label in failed:
+                    continue
+                progress(f"{name} {label} target {target:g}")
+                out = os.path.join(a.out, f"{name}-{label.replace(' ', '-')}-{target:g}.exr")
                 try:
                     r = vrc.render(scene, integrator, out,
-                                   options={"target_error": target, "time_limit": a.cap})
+                                   options={"target_error": target, "time_limit": a.cap, **extra})
                 except study.StudyError as e:
-                    progress.note(f"{name} {integrator}: {e}")
-                    break
+                    progress.note(f"{name} {label}: {e}")
+                    failed.add(label)
+                    continue
                 s = r["stats"]
                 true = study.relmse(r["img"], ref["img"]) - ref["noise"]
-                rows.append({"scene": name, "integrator": integrator, "target": target,
+                rows.append({"scene": name, "integrator": label, "target": target,
                              "estimate": s.get("error_estimate"), "noise": s.get("noise_estimate"),
                              "bias": s.get("bias_estimate"), "true": true,
                              # elapsed_s: since vrcRender began, the planner's time and auto's

@@ -84,24 +84,26 @@ TEST(AdaptiveSampling, AccumulatorWithPixelWeightsMatchesADirectComputation) {
 }
 
 TEST(AdaptiveSampling, AllocationPutsTheSamplesWhereTheVarianceIs) {
-  // Pixels of one value with noise sigma_p / sqrt(w) per pass of weight w: the left half sigma 0.4,
-  // the right half 0.1, and one pixel dark (no light in any pass). The passes double as pt's do.
+  // Pixels of one value with noise sigma_p / sqrt(w) per pass of weight w: the top half sigma 0.4,
+  // the bottom half 0.1, and a 3 x 3 corner dark (no light in any pass: its centre's neighbours
+  // have no variance either). The passes double as pt's do.
   std::mt19937 rng(5);
   std::normal_distribution<double> normal;
-  const int pixels = 400, dark = 7;
-  auto sigma = [&](int p) { return p == dark ? 0.0 : p < pixels / 2 ? 0.4 : 0.1; };
+  const int width = 20, pixels = width * width, dark = width + 1;  // the corner's centre
+  auto is_dark = [&](int p) { return p % width < 3 && p / width < 3; };
+  auto sigma = [&](int p) { return is_dark(p) ? 0.0 : p < pixels / 2 ? 0.4 : 0.1; };
   PassAccumulator acc;
   std::vector<int> last_rendered(pixels, -1);
   int spp = 1;
   for (int k = 0; k < 14; ++k) {
-    const std::vector<int> active = AdaptiveSampling::pixels(acc, spp);
+    const std::vector<int> active = AdaptiveSampling::pixels(acc, width, spp);
     if (k < AdaptiveSampling::kFullPasses) {
       EXPECT_TRUE(active.empty());  // the first passes: every pixel
     }
     std::vector<float> rgb(3 * pixels);
     for (int p = 0; p < pixels; ++p)
       for (int c = 0; c < 3; ++c)
-        rgb[3 * p + c] = float((p == dark ? 0.0 : 0.5) + sigma(p) / std::sqrt(double(spp)) * normal(rng));
+        rgb[3 * p + c] = float((is_dark(p) ? 0.0 : 0.5) + sigma(p) / std::sqrt(double(spp)) * normal(rng));
     for (int p = 0; p < pixels; ++p) {
       const bool rendered = active.empty() || std::binary_search(active.begin(), active.end(), p);
       if (rendered) {
@@ -114,7 +116,8 @@ TEST(AdaptiveSampling, AllocationPutsTheSamplesWhereTheVarianceIs) {
     spp = std::max(1, int(acc.weight()));
   }
   double left = 0, right = 0;
-  for (int p = 0; p < pixels; ++p) (p < pixels / 2 ? left : right) += acc.pixel_weight(p);
+  for (int p = 0; p < pixels; ++p)
+    if (!is_dark(p)) (p < pixels / 2 ? left : right) += acc.pixel_weight(p);
   // The optimum is W_p proportional to sigma_p / sqrt(b^2 + 1e-2): 4 x; the passes' granularity
   // and the floors leave it short of that, but well above even.
   EXPECT_GT(left / right, 2.0);

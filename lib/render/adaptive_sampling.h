@@ -7,6 +7,12 @@
 // sets each pixel's target c sqrt(V_p), c such that the targets sum to the samples after the pass
 // were it to render every pixel, and renders the pixels whose target is at least spp / 2 above their
 // samples: the pixels short of their share catch up over the passes, the others wait.
+//
+// A pixel's V_p in that rule is its 8 neighbours' mean of sqrt(V_q), not its own: a pixel whose own
+// estimate were low by chance would be left out and keep that estimate, so the image's estimate
+// would read low (32 px bench scenes: true / estimate up to 2.1 with the pixel's own V_p, ~1.0
+// without adaptive sampling). With the neighbours' the choice is independent of the pixel's own
+// samples, and its V_p / W_p stays an unbiased estimate.
 #pragma once
 #include <vector>
 #include "render/progressive.h"
@@ -26,8 +32,9 @@ struct AdaptiveSampling {
   static constexpr int kMostSkipped = 3;
 
   // The pixels (row-major indices, ascending) the next pass of `spp` renders, after the passes in
-  // `passes`; empty: every pixel (the first kFullPasses passes, or when the rule picks them all).
-  static std::vector<int> pixels(const PassAccumulator& passes, int spp);
+  // `passes` of an image `width` pixels a row; empty: every pixel (the first kFullPasses passes,
+  // or when the rule picks them all).
+  static std::vector<int> pixels(const PassAccumulator& passes, int width, int spp);
 };
 
 }  // namespace vrc

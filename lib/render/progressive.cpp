@@ -137,12 +137,15 @@ int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed,
   if (grows) {
     // Two passes of the first refining size, then each as large as all before it (the passes'
     // count grows as the log of the samples), but no larger than the estimate says the target needs.
+    // Sizes are in samples over the image: a pass of pt's adaptive sampling renders the last one's
+    // share of the pixels (1 without), so its spp is the samples over that share.
     const int refining = passes - (records_pass ? 1 : 0);
-    size = refining < 2 ? refine_size() : std::min(weight, double(max_size));
+    const double share = passes > 0 ? done.back().share : 1.0;
+    size = refining < 2 ? refine_size() : std::min(weight / share, double(max_size));
     const double room = target_error - std::max(bias, 0.0);  // what the noise may be
     if (target_error > 0 && noise > 0 && refining >= 2 && room > 0) {
       const double needed = weight * (noise / room) - weight;  // noise ~ 1 / samples
-      const double enough = std::max(double(refine_size()), std::ceil(1.1 * needed));
+      const double enough = std::max(double(refine_size()), std::ceil(1.1 * needed / share));
       capped = enough < size;
       size = std::min(size, enough);
     }

@@ -253,7 +253,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     std::vector<float> pass_rgb;
     RenderStats pass_stats;
     std::vector<int> active;  // adaptive sampling: this pass's pixels; empty: every pixel
-    if (adaptive) active = AdaptiveSampling::pixels(passes, size);
+    if (adaptive) active = AdaptiveSampling::pixels(passes, scene_->info().width, size);
     if (!active.empty() && !integrator_->set_active_pixels(active)) active.clear();
     run_pass(planned_scene, pass_run, pass_progress, pass_rgb, pass_stats);
     passes.add(pass_rgb, size, &active);
