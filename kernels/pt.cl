@@ -24,8 +24,27 @@ VRC_FN float3 vrc_camera_dir(__constant const vrc_scene_info* info, int px, int 
   return normalize(vrc_f3(info->cam_forward) + sx * vrc_f3(info->cam_right) + sy * vrc_f3(info->cam_up));
 }
 
-/* Adds samples [sample_begin, sample_begin + sample_count) of every pixel to accum, one sample at a
- * time, so the sum is the same however the samples are split into launches. active_count > 0: only
+/* The random numbers drawn between PCG32 states `from` and `to` (shared/rng.h), modulo 2^16: the
+ * LCG's distance (O'Neill's pcg-cpp, distance()), bit k from a jump of 2^k steps. A sample's draws
+ * measure its work (a collision, a bounce, a light connection each draw some), so adaptive sampling
+ * can weigh a pixel's samples by their cost; at most 16 iterations. */
+VRC_FN uint vrc_pt_draws(vrc_ulong from, vrc_ulong to) {
+  vrc_ulong mult = 6364136223846793005UL, plus = 1442695040888963407UL, bit = 1UL, distance = 0UL;
+  while (((from ^ to) & 0xFFFFUL) != 0UL) {
+    if ((from ^ to) & bit) {
+      from = from * mult + plus;
+      distance |= bit;
+    }
+    bit <<= 1;
+    plus = (mult + 1UL) * plus;
+    mult *= mult;
+  }
+  return (uint)distance;
+}
+
+/* Adds samples [sample_begin, sample_begin + sample_count) of every pixel to accum (xyz: radiance,
+ * w: random numbers drawn, vrc_pt_draws), one sample at a time, so the sum is the same however the
+ * samples are split into launches. active_count > 0: only
  * the pixels active_pixels[0 .. active_count) (distinct indices, adaptive sampling), one work item
  * each; 0: every pixel, work item i pixel i. */
 VRC_KERNEL void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
@@ -48,6 +67,7 @@ VRC_KERNEL void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
   float4 sum = accum[pixel];
   for (int k = 0; k < sample_count; ++k) {
     vrc_rng rng = vrc_rng_seed((vrc_ulong)pixel, (vrc_ulong)(sample_begin + k), (vrc_ulong)seed ^ VRC_STREAM_PT_CAMERA);
+    const vrc_ulong first_state = rng.state;
     float u1 = vrc_rng_float(&rng), u2 = vrc_rng_float(&rng);
     float3 d = vrc_camera_dir(info, px, py, u1, u2);
     float3 L = vrc_walk(&s, vrc_f3(info->cam_origin), d, info->camera_medium, &rng, lim, counters, 0);
@@ -55,7 +75,7 @@ VRC_KERNEL void vrc_pt(VRC_SCENE_PARAMS, __global float4* accum,
       atomic_inc(invalid_samples);
       L = (float3)(0.0f);
     }
-    sum += (float4)(L, 0.0f);
+    sum += (float4)(L, (float)vrc_pt_draws(first_state, rng.state));
   }
   accum[pixel] = sum;
 }

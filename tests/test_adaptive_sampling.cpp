@@ -93,10 +93,11 @@ TEST(AdaptiveSampling, AllocationPutsTheSamplesWhereTheVarianceIs) {
   auto is_dark = [&](int p) { return p % width < 3 && p / width < 3; };
   auto sigma = [&](int p) { return is_dark(p) ? 0.0 : p < pixels / 2 ? 0.4 : 0.1; };
   PassAccumulator acc;
+  AdaptiveSampling sampler;  // no costs: every sample costs the same
   std::vector<int> last_rendered(pixels, -1);
   int spp = 1;
   for (int k = 0; k < 14; ++k) {
-    const std::vector<int> active = AdaptiveSampling::pixels(acc, width, spp);
+    const std::vector<int> active = sampler.pixels(acc, width, spp);
     if (k < AdaptiveSampling::kFullPasses) {
       EXPECT_TRUE(active.empty());  // the first passes: every pixel
     }

@@ -80,8 +80,11 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   invalid.read(device_, &bad, sizeof(bad));
   rgb.resize(3 * pixels);
   const float inv = 1.0f / float(spp);
-  for (size_t i = 0; i < pixels; ++i)
+  pixel_draws_.resize(pixels);
+  for (size_t i = 0; i < pixels; ++i) {
     for (int c = 0; c < 3; ++c) rgb[3 * i + c] = sum[i].s[c] * inv;
+    pixel_draws_[i] = sum[i].s[3] * inv;
+  }
   stats.samples = (long long)traced * spp;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
   stats.invalid_samples = bad;

@@ -34,10 +34,14 @@ class PathTracer : public Integrator {
   // The next render() traces only these pixels (progressive passes with adaptive sampling); the list
   // is used once and cleared.
   bool set_active_pixels(std::vector<int> pixels) override;
+  // The last trace's random numbers drawn per sample by pixel (kernels/pt.cl, vrc_pt_draws; 0 for a
+  // pixel it did not trace).
+  std::vector<float> pixel_cost() const override { return pixel_draws_; }
 
  private:
   Device& device_;
   std::vector<int> active_pixels_;
+  std::vector<float> pixel_draws_;
 };
 
 // The max_depth of a surface term whose light after the first surface comes from elsewhere (rc's

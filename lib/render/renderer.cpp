@@ -187,6 +187,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   const char* size_option = pm ? "photons" : "spp";  // what a pass's size is
   // pt: adaptive sampling (render/adaptive_sampling.h) picks the pixels of each pass.
   const bool adaptive = run.count("adaptive") && run.at("adaptive") != 0;
+  AdaptiveSampling sampler;
   PassSchedule schedule;
   schedule.target_error = run.at("target_error");
   schedule.time_limit = run.at("time_limit");
@@ -253,14 +254,17 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     std::vector<float> pass_rgb;
     RenderStats pass_stats;
     std::vector<int> active;  // adaptive sampling: this pass's pixels; empty: every pixel
-    if (adaptive) active = AdaptiveSampling::pixels(passes, scene_->info().width, size);
+    if (adaptive) active = sampler.pixels(passes, scene_->info().width, size);
     if (!active.empty() && !integrator_->set_active_pixels(active)) active.clear();
     run_pass(planned_scene, pass_run, pass_progress, pass_rgb, pass_stats);
     passes.add(pass_rgb, size, &active);
     PassRecord record;
     record.size = size;
-    if (!active.empty()) record.share = double(active.size()) / double(pass_rgb.size() / 3);
-    if (adaptive) log.pixel_share.push_back(record.share);
+    if (adaptive) {  // the pass's size for the schedule: its share of a full pass's cost
+      sampler.add_cost(integrator_->pixel_cost(), size, active);
+      record.share = sampler.cost_share(active, passes.pixels());
+      log.pixel_share.push_back(active.empty() ? 1.0 : double(active.size()) / double(passes.pixels()));
+    }
     record.time_s = elapsed() - pass_start;
     const auto extra = [&pass_stats](const char* key) {
       auto it = pass_stats.extra.find(key);

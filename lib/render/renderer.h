@@ -52,6 +52,9 @@ class Integrator {
   // (distinct row-major indices; the others' values are then undefined) and forgets the list.
   // False: the integrator renders every pixel whatever the list.
   virtual bool set_active_pixels(std::vector<int> /*pixels*/) { return false; }
+  // The last render's work per sample by pixel (pt: random numbers drawn), what adaptive sampling
+  // weighs a pixel's samples by; empty: not measured (every sample taken to cost the same).
+  virtual std::vector<float> pixel_cost() const { return {}; }
 };
 
 class Renderer {
