@@ -126,6 +126,38 @@ TEST(AdaptiveSampling, AllocationPutsTheSamplesWhereTheVarianceIs) {
   EXPECT_GT(acc.pixel_passes(dark), 14 / (AdaptiveSampling::kMostSkipped + 1));  // not starved
 }
 
+TEST(AdaptiveSampling, AllocationGivesCostlierSamplesFewer) {
+  // The same noise everywhere, but the top half's samples draw 4 x the random numbers (with the
+  // overhead: c = 4 + 60 against 4 + 12, 5.3 x): the optimum W_p ~ sqrt(V_p / c_p) gives the cheap
+  // half sqrt(5.3) = 2.3 x the samples.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  const int width = 20, pixels = width * width;
+  std::vector<float> draws(pixels);
+  for (int p = 0; p < pixels; ++p) draws[p] = p < pixels / 2 ? 60.0f : 12.0f;
+  PassAccumulator acc;
+  AdaptiveSampling sampler;
+  int spp = 1;
+  double cost_shares = 0, pixel_shares = 0;  // summed over the adaptive passes
+  for (int k = 0; k < 14; ++k) {
+    const std::vector<int> active = sampler.pixels(acc, width, spp);
+    std::vector<float> rgb(3 * pixels);
+    for (float& v : rgb) v = float(0.5 + 0.2 / std::sqrt(double(spp)) * normal(rng));
+    acc.add(rgb, spp, &active);
+    const double share = sampler.add_pass(draws, spp, active, pixels);
+    if (!active.empty()) {
+      cost_shares += share;
+      pixel_shares += double(active.size()) / pixels;
+    }
+    spp = std::max(1, int(acc.weight() / share));
+  }
+  EXPECT_LT(cost_shares, pixel_shares);  // the pixels the passes leave out are mostly the costly ones
+  double costly = 0, cheap = 0;
+  for (int p = 0; p < pixels; ++p) (p < pixels / 2 ? costly : cheap) += acc.pixel_weight(p);
+  EXPECT_GT(cheap / costly, 1.5);
+  EXPECT_LT(cheap / costly, 3.0);
+}
+
 TEST(AdaptiveSampling, ScheduleCostsAPassByItsSamplesOverTheImage) {
   // Passes costing 0.1 s + 1 s per spp over the whole image: a pass that rendered half the pixels
   // at 8 spp took as long as one of 4 spp, and the next pass is predicted as it.

@@ -5,6 +5,12 @@
 
 namespace vrc {
 
+double AdaptiveSampling::add_pass(const std::vector<float>& draws, double weight, const std::vector<int>& active,
+                                  size_t pixels) {
+  add_cost(draws, weight, active);
+  return cost_share(active, pixels);
+}
+
 void AdaptiveSampling::add_cost(const std::vector<float>& draws, double weight, const std::vector<int>& active) {
   if (draws.empty() || weight <= 0) return;
   if (draws_.empty()) {

@@ -34,9 +34,10 @@ class AdaptiveSampling {
   // A sample's cost beyond its random numbers drawn, in draws: the camera ray and the work item.
   static constexpr double kSampleOverhead = 4;
 
-  // A pass of `weight` spp that rendered `active` (empty: every pixel) drew `draws` random numbers
-  // per sample by pixel (Integrator::pixel_cost; empty: not measured, every sample costs the same).
-  void add_cost(const std::vector<float>& draws, double weight, const std::vector<int>& active);
+  // A pass of `weight` spp that rendered `active` (empty: every pixel) of an image of `pixels` drew
+  // `draws` random numbers per sample by pixel (Integrator::pixel_cost; empty: not measured, every
+  // sample costs the same). Returns the pass's share of a full pass's cost (cost_share).
+  double add_pass(const std::vector<float>& draws, double weight, const std::vector<int>& active, size_t pixels);
   // The pixels (row-major indices, ascending) the next pass of `spp` renders, after the passes in
   // `passes` of an image `width` pixels a row; empty: every pixel (the first kFullPasses passes,
   // or when the rule picks them all).
@@ -46,6 +47,7 @@ class AdaptiveSampling {
   double cost_share(const std::vector<int>& active, size_t pixels) const;
 
  private:
+  void add_cost(const std::vector<float>& draws, double weight, const std::vector<int>& active);
   double cost(size_t p) const { return kSampleOverhead + (p < draws_.size() ? draws_[p] : 0.0); }
   std::vector<double> draws_, weight_;  // per pixel: mean draws per sample, its samples
 };

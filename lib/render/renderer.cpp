@@ -253,18 +253,15 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
       };
     std::vector<float> pass_rgb;
     RenderStats pass_stats;
-    std::vector<int> active;  // adaptive sampling: this pass's pixels; empty: every pixel
-    if (adaptive) active = sampler.pixels(passes, scene_->info().width, size);
+    // Adaptive sampling: this pass's pixels; empty: every pixel.
+    std::vector<int> active = adaptive ? sampler.pixels(passes, scene_->info().width, size) : std::vector<int>();
     if (!active.empty() && !integrator_->set_active_pixels(active)) active.clear();
     run_pass(planned_scene, pass_run, pass_progress, pass_rgb, pass_stats);
     passes.add(pass_rgb, size, &active);
     PassRecord record;
     record.size = size;
-    if (adaptive) {  // the pass's size for the schedule: its share of a full pass's cost
-      sampler.add_cost(integrator_->pixel_cost(), size, active);
-      record.share = sampler.cost_share(active, passes.pixels());
-      log.pixel_share.push_back(active.empty() ? 1.0 : double(active.size()) / double(passes.pixels()));
-    }
+    if (adaptive) record.share = sampler.add_pass(integrator_->pixel_cost(), size, active, passes.pixels());
+    if (adaptive) log.pixel_share.push_back(active.empty() ? 1.0 : double(active.size()) / double(passes.pixels()));
     record.time_s = elapsed() - pass_start;
     const auto extra = [&pass_stats](const char* key) {
       auto it = pass_stats.extra.find(key);
