@@ -126,36 +126,46 @@ TEST(AdaptiveSampling, AllocationPutsTheSamplesWhereTheVarianceIs) {
   EXPECT_GT(acc.pixel_passes(dark), 14 / (AdaptiveSampling::kMostSkipped + 1));  // not starved
 }
 
-TEST(AdaptiveSampling, AllocationGivesCostlierSamplesFewer) {
-  // The same noise everywhere, but the top half's samples draw 4 x the random numbers (with the
-  // overhead: c = 4 + 60 against 4 + 12, 5.3 x): the optimum W_p ~ sqrt(V_p / c_p) gives the cheap
-  // half sqrt(5.3) = 2.3 x the samples.
+// The top half's samples have 4 x the noise of the bottom half's; returns the top's samples over
+// the bottom's after 14 passes, with the top's samples 16 x as costly as the bottom's or not.
+double top_over_bottom_samples(bool costly_top) {
   std::mt19937 rng(3);
   std::normal_distribution<double> normal;
   const int width = 20, pixels = width * width;
-  std::vector<float> draws(pixels);
-  for (int p = 0; p < pixels; ++p) draws[p] = p < pixels / 2 ? 60.0f : 12.0f;
+  std::vector<float> draws(pixels);  // random numbers drawn per sample: cost 4 + 252 against 4 + 12
+  for (int p = 0; p < pixels; ++p) draws[p] = p < pixels / 2 && costly_top ? 252.0f : 12.0f;
   PassAccumulator acc;
   AdaptiveSampling sampler;
   int spp = 1;
-  double cost_shares = 0, pixel_shares = 0;  // summed over the adaptive passes
   for (int k = 0; k < 14; ++k) {
     const std::vector<int> active = sampler.pixels(acc, width, spp);
     std::vector<float> rgb(3 * pixels);
-    for (float& v : rgb) v = float(0.5 + 0.2 / std::sqrt(double(spp)) * normal(rng));
+    for (int p = 0; p < pixels; ++p)
+      for (int c = 0; c < 3; ++c) rgb[3 * p + c] = float(0.5 + (p < pixels / 2 ? 0.4 : 0.1) / std::sqrt(double(spp)) * normal(rng));
     acc.add(rgb, spp, &active);
     const double share = sampler.add_pass(draws, spp, active, pixels);
-    if (!active.empty()) {
-      cost_shares += share;
-      pixel_shares += double(active.size()) / pixels;
-    }
     spp = std::max(1, int(acc.weight() / share));
   }
-  EXPECT_LT(cost_shares, pixel_shares);  // the pixels the passes leave out are mostly the costly ones
-  double costly = 0, cheap = 0;
-  for (int p = 0; p < pixels; ++p) (p < pixels / 2 ? costly : cheap) += acc.pixel_weight(p);
-  EXPECT_GT(cheap / costly, 1.5);
-  EXPECT_LT(cheap / costly, 3.0);
+  double top = 0, bottom = 0;
+  for (int p = 0; p < pixels; ++p) (p < pixels / 2 ? top : bottom) += acc.pixel_weight(p);
+  return top / bottom;
+}
+
+TEST(AdaptiveSampling, AllocationWeighsTheSamplesByTheirCost) {
+  // W_p ~ sqrt(V_p / c_p): 4 x the noise at the same cost takes about 4 x the samples (the passes'
+  // granularity and floors leave it short); at 16 x the cost, sqrt(16 / 16) = about as many.
+  const double same_cost = top_over_bottom_samples(false);
+  EXPECT_GT(same_cost, 2.0);
+  const double costly = top_over_bottom_samples(true);
+  EXPECT_LT(costly, 0.5 * same_cost);
+  EXPECT_GT(costly, 0.5);
+  EXPECT_LT(costly, 2.0);
+  // A pass's size for the schedule is its share of a full pass's cost, not of the pixels: the
+  // costly half of 4 pixels (cost 4 + 252 against 4 + 12) is 16 / 17 of a full pass.
+  AdaptiveSampling sampler;
+  EXPECT_DOUBLE_EQ(sampler.add_pass({252, 252, 12, 12}, 1, {}, 4), 1.0);
+  EXPECT_NEAR(sampler.cost_share({0, 1}, 4), 16.0 / 17.0, 1e-12);
+  EXPECT_NEAR(AdaptiveSampling().cost_share({0, 1}, 4), 0.5, 1e-12);  // costs unmeasured: the pixels' share
 }
 
 TEST(AdaptiveSampling, ScheduleCostsAPassByItsSamplesOverTheImage) {
