@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/quote.h"
 #include "device/device.h"
+#include "render/adaptive_sampling.h"
 #include "render/cache_error.h"
 #include "render/integrators.h"
 #include "render/memory_budget.h"
@@ -149,6 +150,7 @@ double records_made(const RenderStats& pass) {
 // Each pass's time, camera spp, photons (pm) and records made (rc), for the stats.
 struct PassLog {
   std::vector<double> times, spp, photons, records, checked, check_s;  // checked: rc's pixels
+  std::vector<double> pixel_share;  // pt with adaptive sampling: the share of the pixels each pass rendered
 };
 
 // The progressive render's stats: the passes, the estimate and its parts, why it stopped, the log.
@@ -176,6 +178,7 @@ void write_pass_log(nlohmann::json& progressive, const PassAccumulator& passes, 
     progressive["pass_cache_check_pixels"] = log.checked;
     progressive["pass_cache_check_s"] = log.check_s;
   }
+  if (!log.pixel_share.empty()) progressive["pass_pixel_share"] = log.pixel_share;
 }
 
 }  // namespace
@@ -187,6 +190,9 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   auto elapsed = [&start] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   const bool rc = integrator_name_ == "rc", pm = integrator_name_ == "pm";
   const char* size_option = pm ? "photons" : "spp";  // what a pass's size is
+  // pt: adaptive sampling (render/adaptive_sampling.h) picks the pixels of each pass.
+  const bool adaptive = run.count("adaptive") && run.at("adaptive") != 0;
+  AdaptiveSampling sampler;
   PassSchedule schedule;
   schedule.target_error = run.at("target_error");
   schedule.time_limit = run.at("time_limit");
@@ -268,6 +274,9 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
       };
     std::vector<float> pass_rgb;
     RenderStats pass_stats;
+    // Adaptive sampling: this pass's pixels; empty: every pixel.
+    std::vector<int> active = adaptive ? sampler.pixels(passes, scene_->info().width, size) : std::vector<int>();
+    if (!active.empty() && !integrator_->set_active_pixels(active)) active.clear();
     run_pass(planned_scene, pass_run, pass_progress, pass_rgb, pass_stats);
     // rc's pass 0 is not in the image the passes average: its camera points are where its records
     // were made, so its lookups sit on records while a refining pass's fall between them, and its
@@ -277,9 +286,11 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     if (rc && k == 0)
       records_image = pass_rgb;
     else
-      passes.add(pass_rgb, size);
+      passes.add(pass_rgb, size, &active);
     PassRecord record;
     record.size = size;
+    if (adaptive) record.share = sampler.add_pass(integrator_->pixel_cost(), size, active, passes.pixels());
+    if (adaptive) log.pixel_share.push_back(active.empty() ? 1.0 : double(active.size()) / double(passes.pixels()));
     record.time_s = elapsed() - pass_start;
     const auto extra = [&pass_stats](const char* key) {
       auto it = pass_stats.extra.find(key);
