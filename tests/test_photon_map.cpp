@@ -11,9 +11,12 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <random>
 #include "device/device.h"
 #include "io/image_io.h"
 #include "reference/image_metrics.h"
+#include "render/kernel_bias.h"
+#include "render/pass_kernel_bias.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
@@ -153,6 +156,103 @@ TEST(PhotonMap, EstimatesItsKernelRadiusBias) {
   EXPECT_LT(wide_estimate, 1.5 * wide_measured);
   EXPECT_GT(wide_estimate, wide_measured / 1.5);
   EXPECT_LT(narrow_estimate, 0.1 * wide_estimate);
+
+  // A progressive render pools the steps over its passes (render/pass_kernel_bias.h): its bias
+  // estimate holds the wide case's measured bias within 1.5x as the passes' mean did.
+  Renderer r(test::shared_device(), "pm");
+  r.set_int("photons", 1 << 16);
+  r.set_float("pm_k", 512.0f);
+  r.set_float("target_error", 1e-2f);
+  r.set_scene(scene);
+  r.render();
+  const nlohmann::json stats = nlohmann::json::parse(r.stats_json());
+  const double pooled = stats["bias_estimate"];
+  std::cout << "[ pm bias ] pooled over " << stats["passes"] << " passes: " << pooled << "\n";
+  EXPECT_GE(int(stats["passes"]), 2);
+  EXPECT_LT(pooled, 1.5 * wide_measured);
+  EXPECT_GT(pooled, wide_measured / 1.5);
+  EXPECT_EQ(double(stats["pm_bias_multiple"]), KernelBias::kStepToBias);  // below kRhoPasses: the fringe's
+}
+
+namespace {
+
+// Synthetic passes of a step image: per pixel channel D = mean + noise of sd `sd`, its own product
+// that of two independent quarters' (each the mean plus noise of sd 2 sd), D2 = rho D1's mean + noise.
+struct SyntheticPasses {
+  std::mt19937 rng{7};
+  size_t n = 3 * 32 * 32;
+  void add(PassKernelBias& pooled, double mean, double sd, double rho, double weight = 1.0) {
+    std::normal_distribution<double> z;
+    std::vector<float> d1(n), d2(n), q(n);
+    for (size_t i = 0; i < n; ++i) {
+      const double a = mean + 2 * sd * z(rng), b = mean + 2 * sd * z(rng);
+      d1[i] = float(0.5 * (a + b));
+      q[i] = float(a * b);
+      d2[i] = float(rho * mean + sd * z(rng));
+    }
+    EXPECT_TRUE(pooled.add(weight, d1, d2, q));
+  }
+};
+
+}  // namespace
+
+TEST(PhotonMap, PoolsItsKernelBiasOverPasses) {
+  const std::vector<float> black(3 * 32 * 32, 0.0f);  // b = 0: the weight 1 / 1e-2
+  const double mean = 1e-3, sd = 4e-3;                 // the step's noise 4x its mean, as on cloud
+  const double squared = mean * mean / 1e-2;           // E[D]^2 in relMSE units
+  // One pass: the pass's own quarters' product, nothing else.
+  {
+    SyntheticPasses s;
+    PassKernelBias pooled;
+    s.add(pooled, mean, sd, 0.7);
+    const PassKernelBias::Estimate e = pooled.estimate(black);
+    EXPECT_EQ(e.rho, -1.0);  // no pairs of passes
+    EXPECT_EQ(e.multiple, KernelBias::kStepToBias);
+    EXPECT_NEAR(e.bias, KernelBias::kStepToBias * squared, 4 * e.stderr_ + 1e-12);
+  }
+  // Sixteen passes, weights 1 and 2: E[D]^2 within a few per cent (one pass's own product scatters
+  // by 16 sd^2 / mean^2 / sqrt(3072) ~ 5x that), rho measured, the fringe's multiple kept at 0.7.
+  {
+    SyntheticPasses s;
+    PassKernelBias pooled;
+    for (int k = 0; k < 16; ++k) s.add(pooled, mean, sd, 0.7, 1 + k % 2);
+    const PassKernelBias::Estimate e = pooled.estimate(black);
+    EXPECT_EQ(pooled.passes(), 16);
+    EXPECT_NEAR(e.multiple * squared / e.bias, 1.0, 0.1);
+    EXPECT_NEAR(e.rho, 0.7, 0.1);
+    EXPECT_EQ(e.multiple, KernelBias::kStepToBias);
+  }
+  // Smooth radiance (rho 0.5): the multiple falls toward a bias ~ r^2's.
+  {
+    SyntheticPasses s;
+    PassKernelBias pooled;
+    for (int k = 0; k < 16; ++k) s.add(pooled, mean, sd, 0.5);
+    const PassKernelBias::Estimate e = pooled.estimate(black);
+    EXPECT_NEAR(e.rho, 0.5, 0.1);
+    EXPECT_LT(e.multiple, 0.5 * KernelBias::kStepToBias);
+    EXPECT_GE(e.multiple, PassKernelBias::multiple_for(0.5));
+  }
+}
+
+TEST(PhotonMap, KernelBiasMultipleAndBadPasses) {
+  EXPECT_EQ(PassKernelBias::multiple_for(-1.0), KernelBias::kStepToBias);  // not measured
+  EXPECT_EQ(PassKernelBias::multiple_for(0.75), KernelBias::kStepToBias);
+  EXPECT_NEAR(PassKernelBias::multiple_for(0.5), KernelBias::kStepToBias / 5.828, 1e-3);  // (rho / (1 - rho))^2 scaled
+  EXPECT_EQ(PassKernelBias::multiple_for(0.2), PassKernelBias::multiple_for(0.5));       // held at 0.5
+  EXPECT_LT(PassKernelBias::multiple_for(0.6), PassKernelBias::multiple_for(0.65));
+
+  PassKernelBias pooled;
+  const std::vector<float> a(12, 1.0f), short_one(9, 1.0f), none;
+  EXPECT_FALSE(pooled.add(1.0, none, none, none));
+  EXPECT_FALSE(pooled.add(0.0, a, a, a));
+  EXPECT_FALSE(pooled.add(1.0, a, short_one, a));
+  EXPECT_FALSE(pooled.known());
+  EXPECT_EQ(pooled.estimate(a).bias, -1.0);
+  EXPECT_TRUE(pooled.add(1.0, a, a, a));
+  EXPECT_FALSE(pooled.add(1.0, short_one, short_one, short_one));  // another image size
+  EXPECT_EQ(pooled.passes(), 1);
+  EXPECT_EQ(pooled.estimate(short_one).bias, -1.0);
+  EXPECT_GE(pooled.estimate(a).bias, 0.0);
 }
 
 TEST(PhotonMap, SameSeedSameImageAndBlackWithoutLights) {

@@ -56,19 +56,39 @@ class KernelBias {
     double stderr_ = 0;     // its standard error, from the spread of kBands bands of pixel rows
     double outer_step = 0;  // mean of D1_A D1_B / (b^2 + 1e-2) (may be < 0: noise)
     double cross_step = 0;  // mean of D1_A D2_B (both pairings) / (b^2 + 1e-2)
+    double inner_step = 0;  // mean of D2_A D2_B / (b^2 + 1e-2)
     double rho = 0;         // cross_step / outer_step (0 where outer_step <= 0): the measured slope
   };
   // The estimate for the image `rgb` (the b of the weights).
   Estimate estimate(const std::vector<float>& rgb) const;
+  // Per pixel channel, for pooling over passes (render/pass_kernel_bias.h): the pass's outer step D1
+  // from all its rays and photons, and the mean product of its independent quarters' D1 (E[D1]^2
+  // without the noise, before the b weight).
+  std::vector<float> outer_step() const { return step(0); }
+  std::vector<float> inner_step() const { return step(1); }  // D2, the same way
+  std::vector<float> outer_step_product() const;
 
   static constexpr double kStepToBias = 7.5;
   // The standard error comes from contiguous bands of pixels (row-major): neighbouring pixels share
   // photons, so single pixels' spread would understate it (4x on camera_in_fog at 32^2).
   static constexpr int kBands = 16;
+  // The standard error of the mean of `values` (per pixel channel, row-major) from the spread of
+  // kBands bands' means, each weighed by its share of the channels; 0 with fewer than 2 bands.
+  static double band_standard_error(const std::vector<double>& values);
 
  private:
   // A quarter's estimate from its share of the rays and photons: scale_[ray share] times its sums
   // (2 for the photon half, spp over the share's rays).
+  struct Pair {
+    int ray_a, photon_a, ray_b, photon_b;
+  };
+  // The independent pairs of quarters: with the rays split, (even rays, even photons) with (odd
+  // rays, odd photons) and (even, odd) with (odd, even); else the two photon halves on all rays.
+  static constexpr Pair kSplit[2] = {{0, 0, 1, 1}, {0, 1, 1, 0}};
+  static constexpr Pair kShared[1] = {{0, 0, 0, 1}};
+  std::vector<float> step(int s) const;  // the pass's step s (0: D1, 1: D2) per pixel channel
+  const Pair* pairs() const { return rays_ == 2 ? kSplit : kShared; }
+  int pair_count() const { return rays_ == 2 ? 2 : 1; }
   int rays_;  // ray shares: 2, or 1 with one ray per pixel
   double scale_[2];
   // step_[ray share][photon half][s]: the quarter's pixel step s (0: D1, 1: D2), 3 channels per

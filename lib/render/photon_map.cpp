@@ -268,7 +268,13 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   stats.extra["bias_estimate_stderr"] = b.stderr_;
   stats.extra["pm.bias.outer_step"] = b.outer_step;
   stats.extra["pm.bias.cross_step"] = b.cross_step;
+  stats.extra["pm.bias.inner_step"] = b.inner_step;
   stats.extra["pm.bias.rho"] = b.rho;
+  // Its steps per pixel channel, for the progressive renderer to pool over the passes
+  // (render/pass_kernel_bias.h).
+  stats.images["pm.bias.outer_step"] = bias.outer_step();
+  stats.images["pm.bias.outer_step_product"] = bias.outer_step_product();
+  stats.images["pm.bias.inner_step"] = bias.inner_step();
 
   stats.time_s = seconds_since(start);
   stats.samples = (long long)pixels * spp;

@@ -30,6 +30,15 @@ void PassBias::add(double weight, double bias, double standard_error) {
   }
 }
 
+void PassBias::set_pooled(double bias, double standard_error) {
+  if (bias < 0) return;
+  pooled_ = bias;
+  if (standard_error >= 0) {
+    has_stderr_ = true;
+    stderr_ = standard_error;
+  }
+}
+
 std::vector<float> PassAccumulator::mean() const { return std::vector<float>(mean_.begin(), mean_.end()); }
 
 double PassAccumulator::rel_mse_estimate() const {

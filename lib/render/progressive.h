@@ -39,13 +39,18 @@ class PassBias {
  public:
   // A pass of `weight` reporting `bias` (< 0: none) and its standard error (< 0: none).
   void add(double weight, double bias, double standard_error);
-  bool known() const { return weight_ > 0; }
-  double value() const { return known() ? (root_ / weight_) * (root_ / weight_) : -1.0; }  // -1: none
+  // In place of that mean, a value the integrator's own rule pooled over the passes so far (pm:
+  // render/pass_kernel_bias.h); bias < 0: none.
+  void set_pooled(double bias, double standard_error);
+  bool known() const { return weight_ > 0 || pooled_ >= 0; }
+  double value() const {  // -1: none
+    return pooled_ >= 0 ? pooled_ : weight_ > 0 ? (root_ / weight_) * (root_ / weight_) : -1.0;
+  }
   bool has_stderr() const { return has_stderr_; }
-  double standard_error() const { return stderr_; }  // the last pass's: rc's passes share one value
+  double standard_error() const { return stderr_; }  // the last pass's (rc's passes share one value) or the pooled one's
 
  private:
-  double weight_ = 0, root_ = 0, stderr_ = 0;
+  double weight_ = 0, root_ = 0, stderr_ = 0, pooled_ = -1;
   bool has_stderr_ = false;
 };
 

@@ -11,6 +11,7 @@
 #include "render/integrators.h"
 #include "render/memory_budget.h"
 #include "render/options.h"
+#include "render/pass_kernel_bias.h"
 #include "render/progressive.h"
 #include "scene/device_scene.h"
 
@@ -212,6 +213,8 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   PassLog log;
   double noise = -1.0, shown = 0.0;
   PassBias shared;  // the integrators' bias_estimate, photon- or sample-weighted
+  PassKernelBias kernel_bias;  // pm's steps, pooled over the passes (render/pass_kernel_bias.h)
+  PassKernelBias::Estimate pm_bias;
   std::string reason;
   auto bias = [&] { return shared.value(); };
   int size = schedule.first_size();
@@ -268,6 +271,12 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     if (pm) log.photons.push_back(size);
     if (rc) log.records.push_back(records_made(pass_stats));
     shared.add(size, extra("bias_estimate"), extra("bias_estimate_stderr"));
+    // pm: its kernel bias pooled over the passes, in place of the passes' own estimates.
+    if (pm && kernel_bias.add(size, pass_stats.images["pm.bias.outer_step"], pass_stats.images["pm.bias.inner_step"],
+                              pass_stats.images["pm.bias.outer_step_product"])) {
+      pm_bias = kernel_bias.estimate(passes.mean());
+      shared.set_pooled(pm_bias.bias, pm_bias.stderr_);
+    }
     noise = passes.rel_mse_estimate();
     stats.samples += pass_stats.samples;
     stats.invalid_samples += pass_stats.invalid_samples;
@@ -284,6 +293,11 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   stats.time_s = elapsed() - before_passes;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
   write_pass_log(progressive, passes, noise, shared, reason, log, pm, rc);
+  if (pm) {  // the pooled kernel bias's slope and multiple (render/pass_kernel_bias.h)
+    progressive["pm_bias_rho"] = pm_bias.rho;
+    progressive["pm_bias_rho_stderr"] = pm_bias.rho_stderr;
+    progressive["pm_bias_multiple"] = pm_bias.multiple;
+  }
 }
 
 void Renderer::render() {
