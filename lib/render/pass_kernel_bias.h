@@ -17,7 +17,7 @@
 // radiance has bias ~ r^2, rho = 0.5 and a multiple near 1 (cloud at 32^2: rho 0.52 over 12
 // passes, the multiple the true bias asks 1.4; the fringe scenes 0.68-0.79 and 6.3-9.8). rho is
 // measured from the pairs of different passes only, from kRhoPasses passes on (two passes' rho
-// spread over 0.25-1.07 on camera_in_fog, four passes' over 0.56-0.81), and taken at rho + one
+// spread over 0.25-1.07 on camera_in_fog, four passes' over 0.56-0.81), and taken at rho + half a
 // standard error (from bands of pixel rows): the multiple falls below 7.5 only where the passes
 // show the radiance smooth.
 #pragma once
@@ -48,7 +48,7 @@ class PassKernelBias {
   // The multiple for a rho bound: KernelBias::kStepToBias at rho >= 1/sqrt 2 (or unknown, < 0),
   // else scaled as a bias c r^p scales it, (rho / (1 - rho))^2, with rho held at 0.5 or above.
   static double multiple_for(double rho_bound);
-  static constexpr double kRhoBoundStderrs = 1.0;
+  static constexpr double kRhoBoundStderrs = 0.5;
   static constexpr int kRhoPasses = 8;
 
  private:

@@ -85,16 +85,19 @@ double PassSchedule::predict(const std::vector<PassRecord>& done, int size) cons
 }
 
 int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed, double weight, double noise,
-                            double bias, std::string& reason) const {
+                            double bias, std::string& reason, double bias_stderr) const {
   const int passes = int(done.size());
   const double estimate = error_estimate(noise, bias);
-  if (target_error > 0 && passes >= min_passes() && estimate >= 0 && estimate <= target_error) {
+  const bool pooling = bias_stderr > 0 && passes < kBiasPasses;  // the bias estimate still settling
+  if (target_error > 0 && passes >= min_passes() && estimate >= 0 && estimate <= target_error &&
+      !(pooling && bias_stderr > kBiasStderrShare * estimate)) {
     reason = "target_error";
     return 0;
   }
   // The shared error alone above the target: more passes only shrink the noise (once there is a
   // noise estimate to report beside it).
-  if (target_error > 0 && noise >= 0 && bias >= target_error) {
+  if (target_error > 0 && noise >= 0 && bias >= target_error &&
+      !(pooling && bias - kBiasFloorStderrs * bias_stderr < target_error)) {
     reason = "bias_floor";
     return 0;
   }

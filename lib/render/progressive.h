@@ -103,9 +103,18 @@ struct PassSchedule {
   // After a pass: the next pass's size, or 0 to stop (reason set: "target_error", "bias_floor",
   // "time_limit", "pass_limit"). `elapsed`: seconds since the render began; `weight`: the sum of
   // the passes' sizes; `noise`: rel_mse_estimate() (-1: none yet); `bias`: the integrator's
-  // bias_estimate (-1: none).
+  // bias_estimate (-1: none); `bias_stderr`: its standard error where it is pooled over the passes
+  // (pm: render/pass_kernel_bias.h; 0: none, or not to weigh).
   int next_size(const std::vector<PassRecord>& done, double elapsed, double weight, double noise, double bias,
-                std::string& reason) const;
+                std::string& reason, double bias_stderr = 0) const;
+  // A pooled bias estimate less sure than kBiasStderrShare of the error estimate (one standard
+  // error) keeps the render going at its target, and one whose lower bound (kBiasFloorStderrs
+  // below it) is under the target does not stop it at the bias floor, up to kBiasPasses passes:
+  // more passes pool it (pm's on camera_in_fog at 32^2: 24-35 % from 2 passes, reading 1.9x the
+  // true error at worst over 4 seeds).
+  static constexpr double kBiasStderrShare = 0.2;
+  static constexpr double kBiasFloorStderrs = 2.0;
+  static constexpr int kBiasPasses = 8;
   // noise + bias, or noise alone without a bias estimate; -1 without a noise estimate.
   static double error_estimate(double noise, double bias) { return noise < 0 ? -1.0 : noise + (bias > 0 ? bias : 0.0); }
 };

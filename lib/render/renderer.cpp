@@ -286,7 +286,8 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     passes_so_far_ = {passes.weight(), record.time_s, passes_so_far_.last_seconds, size, passes_so_far_.last_size};
     if (pass_fn_ && !pass_fn_(k, reported, passes.mean(), scene_->info().width, scene_->info().height))
       fail(VRC_ERROR_CANCELLED, "render cancelled by the pass function");
-    size = schedule.next_size(done, elapsed(), passes.weight(), noise, bias(), reason);
+    size = schedule.next_size(done, elapsed(), passes.weight(), noise, bias(), reason,
+                              pm ? pm_bias.stderr_ : 0.0);  // pm: its pooled bias settles over the passes
   }
   rgb = passes.mean();
   progressive["elapsed_s"] = elapsed();  // what the time limit bounds: the planner's time too
