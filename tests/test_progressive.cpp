@@ -139,12 +139,12 @@ TEST(Progressive, ScheduleWaitsForAPooledBiasToSettle) {
   s.min_size = 250;
   std::string reason;
   const auto two = passes_of({{1000, 0.5}, {1000, 0.5}});
-  std::vector<PassRecord> eight(PassSchedule::kBiasPasses, two[0]);
+  std::vector<PassRecord> capped(PassSchedule::kBiasPasses, two[0]);
   // Noise 5e-4, bias 1.1e-3 +- 4e-4: the estimate 1.6e-3 meets the target, its bias is 25 % unsure.
   EXPECT_EQ(s.next_size(two, 1.0, 2000, 5e-4, 1.1e-3, reason, 4e-4), 1000);
   EXPECT_EQ(s.next_size(two, 1.0, 2000, 5e-4, 1.1e-3, reason, 2e-4), 0);  // 12 %: settled
   EXPECT_EQ(reason, "target_error");
-  EXPECT_EQ(s.next_size(eight, 4.0, 8000, 5e-4, 1.1e-3, reason, 4e-4), 0);  // kBiasPasses: stops
+  EXPECT_EQ(s.next_size(capped, 4.0, 8000, 5e-4, 1.1e-3, reason, 4e-4), 0);  // kBiasPasses: stops
   EXPECT_EQ(reason, "target_error");
   EXPECT_EQ(s.next_size(two, 1.0, 2000, 5e-4, 1.1e-3, reason, 0.0), 0);  // no stderr: as before
   // Above a 1e-3 target: 1.1e-3 - 2 x 4e-4 is under it, so the passes go on; 1.6e-3 - 2 x 2e-4 is not.
@@ -152,7 +152,7 @@ TEST(Progressive, ScheduleWaitsForAPooledBiasToSettle) {
   EXPECT_EQ(s.next_size(two, 1.0, 2000, 5e-4, 1.1e-3, reason, 4e-4), 1000);
   EXPECT_EQ(s.next_size(two, 1.0, 2000, 5e-4, 1.6e-3, reason, 2e-4), 0);
   EXPECT_EQ(reason, "bias_floor");
-  EXPECT_EQ(s.next_size(eight, 4.0, 8000, 5e-4, 1.1e-3, reason, 4e-4), 0);
+  EXPECT_EQ(s.next_size(capped, 4.0, 8000, 5e-4, 1.1e-3, reason, 4e-4), 0);
   EXPECT_EQ(reason, "bias_floor");
 }
 

@@ -22,7 +22,8 @@
 // boundary's 9.4-10 (within 1.35x of both); it reads smooth-radiance bias, small wherever the
 // fringe is not, up to 7.5x high. rho itself is measured (the ratio of D1_A D2_B to D1_A D1_B) and
 // reported, but one pass's rho swings from 0.35 to 0.8 with the photon noise (factor 0.1 to 16): a
-// diagnostic, not the factor.
+// diagnostic, not the factor; a progressive render pools the steps over its passes and takes the
+// factor from the pooled rho (render/pass_kernel_bias.h).
 #pragma once
 #include <cstddef>
 #include <vector>

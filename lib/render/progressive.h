@@ -111,10 +111,12 @@ struct PassSchedule {
   // error) keeps the render going at its target, and one whose lower bound (kBiasFloorStderrs
   // below it) is under the target does not stop it at the bias floor, up to kBiasPasses passes:
   // more passes pool it (pm's on camera_in_fog at 32^2: 24-35 % from 2 passes, reading 1.9x the
-  // true error at worst over 4 seeds).
+  // true error at worst over 4 seeds). The standard error comes from bands of pixel rows, so it
+  // also holds the bias's own spread over the image (a fringe in a few bands) and shrinks slowly:
+  // the cap bounds what the rule costs (pm at a loose target: 4 passes where 2 would stop).
   static constexpr double kBiasStderrShare = 0.2;
   static constexpr double kBiasFloorStderrs = 2.0;
-  static constexpr int kBiasPasses = 8;
+  static constexpr int kBiasPasses = 4;
   // noise + bias, or noise alone without a bias estimate; -1 without a noise estimate.
   static double error_estimate(double noise, double bias) { return noise < 0 ? -1.0 : noise + (bias > 0 ? bias : 0.0); }
 };
