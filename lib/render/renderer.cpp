@@ -174,6 +174,22 @@ void write_pass_log(nlohmann::json& progressive, const PassAccumulator& passes, 
   if (rc) progressive["pass_records_made"] = log.records;
 }
 
+// pm: its kernel bias pooled over the passes so far (render/pass_kernel_bias.h) from a pass's
+// images, in place of the passes' own estimates in `shared`; its slope and multiple in the stats.
+PassKernelBias::Estimate pool_kernel_bias(PassKernelBias& pooled, RenderStats& pass, double weight,
+                                          const std::vector<float>& mean, PassBias& shared, nlohmann::json& progressive) {
+  // A pass without the images (none expected) adds nothing: the estimate is the passes' before it.
+  pooled.add(weight, pass.images["pm.bias.outer_step"], pass.images["pm.bias.inner_step"],
+             pass.images["pm.bias.outer_step_product"]);
+  const PassKernelBias::Estimate e = pooled.estimate(mean);
+  if (e.bias < 0) return e;  // none pooled yet: the passes' own estimates stay
+  shared.set_pooled(e.bias, e.stderr_);
+  progressive["pm_bias_rho"] = e.rho;
+  progressive["pm_bias_rho_stderr"] = e.rho_stderr;
+  progressive["pm_bias_multiple"] = e.multiple;
+  return e;
+}
+
 }  // namespace
 
 void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap& run,
@@ -271,12 +287,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     if (pm) log.photons.push_back(size);
     if (rc) log.records.push_back(records_made(pass_stats));
     shared.add(size, extra("bias_estimate"), extra("bias_estimate_stderr"));
-    // pm: its kernel bias pooled over the passes, in place of the passes' own estimates.
-    if (pm && kernel_bias.add(size, pass_stats.images["pm.bias.outer_step"], pass_stats.images["pm.bias.inner_step"],
-                              pass_stats.images["pm.bias.outer_step_product"])) {
-      pm_bias = kernel_bias.estimate(passes.mean());
-      shared.set_pooled(pm_bias.bias, pm_bias.stderr_);
-    }
+    if (pm) pm_bias = pool_kernel_bias(kernel_bias, pass_stats, size, passes.mean(), shared, progressive);
     noise = passes.rel_mse_estimate();
     stats.samples += pass_stats.samples;
     stats.invalid_samples += pass_stats.invalid_samples;
@@ -294,11 +305,6 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   stats.time_s = elapsed() - before_passes;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
   write_pass_log(progressive, passes, noise, shared, reason, log, pm, rc);
-  if (pm) {  // the pooled kernel bias's slope and multiple (render/pass_kernel_bias.h)
-    progressive["pm_bias_rho"] = pm_bias.rho;
-    progressive["pm_bias_rho_stderr"] = pm_bias.rho_stderr;
-    progressive["pm_bias_multiple"] = pm_bias.multiple;
-  }
 }
 
 void Renderer::render() {
