@@ -1,8 +1,10 @@
 // pm's kernel-radius bias (render/kernel_bias.h) pooled over a progressive render's passes
 // (issue 29). One pass's estimate rests on two products of its quarters' steps, a noisy number
-// where the bias is small beside the noise (its spread between passes was 1-2.5x its mean on
-// cloud, cornell_aniso and spot_sphere at 32^2); clipped at 0 and averaged pass by pass it read
-// high there. Passes share no photons and no rays, so the product of two passes' steps has E[D]^2
+// where the bias is small beside the noise (its standard deviation over 16 passes was 2.4x its
+// mean on cloud and cornell_aniso at 32^2); clipped at 0 and averaged pass by pass it read high
+// there. It also weighs the steps by the pass's own image, whose bright noise comes with large
+// steps (cloud: 8.0e-4 so, 1.24e-3 weighted by the reference); pooled, the weights are the mean
+// image's. Passes share no photons and no rays, so the product of two passes' steps has E[D]^2
 // as its mean too, and with n passes there are n (n - 1) / 2 such pairs beside each pass's own.
 //
 // For passes j of weight w_j (photons) with steps D_j and own products Q_j (E[Q_j] = E[D_j]^2),
