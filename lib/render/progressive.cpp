@@ -52,10 +52,13 @@ void PassBias::add(double weight, double bias, double standard_error) {
   }
 }
 
-void PassBias::set(double bias, double standard_error) {
-  weight_ = root_ = 0;
-  has_stderr_ = false;
-  add(1.0, bias, standard_error);
+void PassBias::set_pooled(double bias, double standard_error) {
+  if (bias < 0) return;
+  pooled_ = bias;
+  if (standard_error >= 0) {
+    has_stderr_ = true;
+    stderr_ = standard_error;
+  }
 }
 
 std::vector<float> PassAccumulator::mean() const { return std::vector<float>(mean_.begin(), mean_.end()); }
@@ -123,14 +126,19 @@ double PassSchedule::predict(const std::vector<PassRecord>& done, int size) cons
 int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed, double weight, double noise,
                             double bias, std::string& reason, double bias_stderr) const {
   const int passes = int(done.size());
-  const double margin_bias = bias >= 0 ? bias + bias_stderr : bias, estimate = error_estimate(noise, margin_bias);
-  if (target_error > 0 && passes >= min_passes() && estimate >= 0 && estimate <= target_error) {
+  // rc's check adds its standard error to the estimate and takes it off the floor (bias_margin).
+  const double margin = bias_margin && bias >= 0 ? bias_stderr : 0.0;
+  const double margin_bias = bias >= 0 ? bias + margin : bias, estimate = error_estimate(noise, margin_bias);
+  const bool pooling = bias_stderr > 0 && passes < kBiasPasses;  // the bias estimate still settling
+  if (target_error > 0 && passes >= min_passes() && estimate >= 0 && estimate <= target_error &&
+      !(pooling && bias_stderr > kBiasStderrShare * estimate)) {
     reason = "target_error";
     return 0;
   }
   // The shared error alone above the target: more passes only shrink the noise (once there is a
   // noise estimate to report beside it).
-  if (target_error > 0 && noise >= 0 && bias - bias_stderr >= target_error) {
+  if (target_error > 0 && noise >= 0 && bias - margin >= target_error &&
+      !(pooling && bias - kBiasFloorStderrs * bias_stderr < target_error)) {
     reason = "bias_floor";
     return 0;
   }

@@ -56,16 +56,18 @@ class PassBias {
  public:
   // A pass of `weight` reporting `bias` (< 0: none) and its standard error (< 0: none).
   void add(double weight, double bias, double standard_error);
-  // The bias of the whole mean, measured at once (rc's check pooled over its passes): replaces
-  // what the passes reported.
-  void set(double bias, double standard_error);
-  bool known() const { return weight_ > 0; }
-  double value() const { return known() ? (root_ / weight_) * (root_ / weight_) : -1.0; }  // -1: none
+  // In place of that mean, a value the integrator's own rule pooled over the passes so far (pm:
+  // render/pass_kernel_bias.h); bias < 0: none.
+  void set_pooled(double bias, double standard_error);
+  bool known() const { return weight_ > 0 || pooled_ >= 0; }
+  double value() const {  // -1: none
+    return pooled_ >= 0 ? pooled_ : weight_ > 0 ? (root_ / weight_) * (root_ / weight_) : -1.0;
+  }
   bool has_stderr() const { return has_stderr_; }
-  double standard_error() const { return stderr_; }  // the last pass's: rc's passes share one value
+  double standard_error() const { return stderr_; }  // the last pass's (rc's passes share one value) or the pooled one's
 
  private:
-  double weight_ = 0, root_ = 0, stderr_ = 0;
+  double weight_ = 0, root_ = 0, stderr_ = 0, pooled_ = -1;
   bool has_stderr_ = false;
 };
 
@@ -93,6 +95,7 @@ struct PassSchedule {
   int min_size = 1;         // the smallest pass (pm: a quarter of the photons, see renderer.cpp)
   bool grows = false;       // pt, rc: the passes double; pm: they stay at base_size
   bool records_pass = false;  // rc: pass 0 makes the records every later pass reuses
+  bool bias_margin = false;   // rc: the bias's standard error is added to it at the stop (next_size)
 
   // Passes before the estimate may stop a render: growing passes are cheap, 4 give each pixel's
   // variance 3 degrees of freedom; pm's are whole renders, and 2 already average the image's
@@ -124,11 +127,22 @@ struct PassSchedule {
   // "time_limit", "pass_limit"). `elapsed`: seconds since the render began; `weight`: the sum of
   // the passes' samples over the image (PassAccumulator::weight); `noise`: rel_mse_estimate() (-1:
   // none yet); `bias`: the integrator's bias_estimate (-1: none); `bias_stderr`: its standard error
-  // where it is measured (rc's cache check): the target is met when noise + bias + bias_stderr
-  // reaches it, and the bias is a floor when bias - bias_stderr is above it, so that a check that
-  // happens to read low does not stop the render short of the target.
+  // where it is measured over the passes (rc's cache check, pm: render/pass_kernel_bias.h; 0: none).
+  // With bias_margin (rc) the target is met when noise + bias + bias_stderr reaches it, and the
+  // bias is a floor when bias - bias_stderr is above it, so that a check that happens to read low
+  // does not stop the render short of the target.
   int next_size(const std::vector<PassRecord>& done, double elapsed, double weight, double noise, double bias,
                 std::string& reason, double bias_stderr = 0.0) const;
+  // A pooled bias estimate less sure than kBiasStderrShare of the error estimate (one standard
+  // error) keeps the render going at its target, and one whose lower bound (kBiasFloorStderrs
+  // below it) is under the target does not stop it at the bias floor, up to kBiasPasses passes:
+  // more passes pool it (pm's on camera_in_fog at 32^2: 24-35 % from 2 passes, reading 1.9x the
+  // true error at worst over 4 seeds). The standard error comes from bands of pixel rows, so it
+  // also holds the bias's own spread over the image (a fringe in a few bands) and shrinks slowly:
+  // the cap bounds what the rule costs (pm at a loose target: 4 passes where 2 would stop).
+  static constexpr double kBiasStderrShare = 0.2;
+  static constexpr double kBiasFloorStderrs = 2.0;
+  static constexpr int kBiasPasses = 4;
   // noise + bias, or noise alone without a bias estimate; -1 without a noise estimate.
   static double error_estimate(double noise, double bias) { return noise < 0 ? -1.0 : noise + (bias > 0 ? bias : 0.0); }
 };

@@ -13,6 +13,7 @@
 #include "render/integrators.h"
 #include "render/memory_budget.h"
 #include "render/options.h"
+#include "render/pass_kernel_bias.h"
 #include "render/progressive.h"
 #include "scene/device_scene.h"
 
@@ -181,6 +182,22 @@ void write_pass_log(nlohmann::json& progressive, const PassAccumulator& passes, 
   if (!log.pixel_share.empty()) progressive["pass_pixel_share"] = log.pixel_share;
 }
 
+// pm: its kernel bias pooled over the passes so far (render/pass_kernel_bias.h) from a pass's
+// images, in place of the passes' own estimates in `shared`; its slope and multiple in the stats.
+PassKernelBias::Estimate pool_kernel_bias(PassKernelBias& pooled, RenderStats& pass, double weight,
+                                          const std::vector<float>& mean, PassBias& shared, nlohmann::json& progressive) {
+  // A pass without the images (none expected) adds nothing: the estimate is the passes' before it.
+  pooled.add(weight, pass.images["pm.bias.outer_step"], pass.images["pm.bias.inner_step"],
+             pass.images["pm.bias.outer_step_product"]);
+  const PassKernelBias::Estimate e = pooled.estimate(mean);
+  if (e.bias < 0) return e;  // none pooled yet: the passes' own estimates stay
+  shared.set_pooled(e.bias, e.stderr_);
+  progressive["pm_bias_rho"] = e.rho;
+  progressive["pm_bias_rho_stderr"] = e.rho_stderr;
+  progressive["pm_bias_multiple"] = e.multiple;
+  return e;
+}
+
 }  // namespace
 
 void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap& run,
@@ -206,6 +223,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   schedule.grows = !pm;
   schedule.min_size = pm ? std::max(1, schedule.base_size / 4) : 1;
   schedule.records_pass = rc;
+  schedule.bias_margin = rc;
   OptionMap pass_run = run;
   // rc: the first pass makes the records, every later pass reuses them (new camera, direct-light
   // and surface-term samples with its own seed): the records' error is common to all the passes,
@@ -233,6 +251,8 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   int next_check = 0;                      // the new pixels the next pass checks
   double check_s = 0.0, check_s_per_pixel = 0.0;
   size_t cached_pixels = size_t(scene_->info().width) * size_t(scene_->info().height);  // until a check counts them
+  PassKernelBias kernel_bias;  // pm's steps, pooled over the passes (render/pass_kernel_bias.h)
+  PassKernelBias::Estimate pm_bias;
   std::string reason;
   auto bias = [&] { return shared.value(); };
   int size = schedule.first_size();
@@ -326,9 +346,10 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     noise = passes.rel_mse_estimate();
     if (rc) {
       pooled_error = pooled.estimate(image());
-      shared.set(pooled_error.estimate, pooled_error.stderr_);
+      shared.set_pooled(pooled_error.estimate, pooled_error.stderr_);
     } else {
       shared.add(size, extra("bias_estimate"), extra("bias_estimate_stderr"));
+      if (pm) pm_bias = pool_kernel_bias(kernel_bias, pass_stats, size, passes.mean(), shared, progressive);
     }
     stats.samples += pass_stats.samples;
     stats.invalid_samples += pass_stats.invalid_samples;
@@ -347,8 +368,9 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
                                      cached_pixels);
     }
     const double next_check_s = double(batch_size + size_t(next_check)) * check_s_per_pixel;
-    size = schedule.next_size(done, elapsed() + next_check_s, passes.weight(), noise, bias(),
-                              reason, rc ? pooled_error.stderr_ : 0.0);
+    // pm: its pooled bias settles over the passes.
+    size = schedule.next_size(done, elapsed() + next_check_s, passes.weight(), noise, bias(), reason,
+                              rc ? pooled_error.stderr_ : pm ? pm_bias.stderr_ : 0.0);
   }
   rgb = image();
   progressive["elapsed_s"] = elapsed();  // what the time limit bounds: the planner's time too
