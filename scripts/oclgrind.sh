@@ -53,6 +53,8 @@ grind() {
 }
 
 grind pt "$build/vrc-render" "$scene" -o "$work/pt.exr" --integrator pt --spp 1 --quiet
+# Progressive passes: after the fourth, adaptive sampling launches vrc_pt over a list of pixels.
+grind pt_adaptive "$build/vrc-render" "$scene" -o "$work/pt_adaptive.exr" --integrator pt --time-limit 20 --quiet
 # Few samples per record: Oclgrind runs every work item's instructions one by one.
 grind rc "$build/vrc-render" "$scene" -o "$work/rc.exr" --integrator rc --spp 1 --quiet \
   --option planner=0 --option direct_lights=0 --option surface_spp=1 --option record_samples=4 \
