@@ -265,4 +265,31 @@ int CheckSizing::new_pixels(const PooledCacheCheck& pooled, const PooledCacheChe
   return want < kLeast ? 0 : int(want);
 }
 
+size_t PassCacheCheck::add_pass(const std::map<std::string, std::vector<float>>& images,
+                                const std::map<std::string, double>& extra, size_t pixels, double seconds) {
+  CacheError check;
+  if (read_cache_check(images, extra, check)) {
+    pooled_.add(check, pixels);
+    seconds_ += seconds;
+    cached_pixels_ = check.pixels_cached;
+    if (check.pixels_checked > 0) seconds_per_pixel_ = seconds / double(check.pixels_checked);
+  }
+  batch_start_ += batch_size_;
+  batch_size_ = new_pixels_;
+  new_pixels_ = 0;
+  return check.pixels_checked;
+}
+
+const PooledCacheCheck::Estimate& PassCacheCheck::estimate(const std::vector<float>& mean) {
+  error_ = pooled_.estimate(mean);
+  return error_;
+}
+
+double PassCacheCheck::plan_next(bool after_records_pass, double estimate, double elapsed, double next_pass_s) {
+  const int least = after_records_pass ? int(std::min(first_batch_, size_t(1) << 24)) : 0;
+  new_pixels_ = size_t(CheckSizing().new_pixels(pooled_, error_, estimate, batch_size_, least, seconds_per_pixel_,
+                                                seconds_, elapsed, next_pass_s, cached_pixels_));
+  return double(batch_size_ + new_pixels_) * seconds_per_pixel_;
+}
+
 }  // namespace vrc

@@ -119,6 +119,39 @@ struct CheckSizing {
                  size_t cached_pixels) const;
 };
 
+// rc's cache check over a progressive render's passes (Renderer::render_passes): which pixels each
+// pass checks (a refining pass the last pass's new batch again and a new batch of its own, one
+// contiguous run of ranks; pass 0 none, its error not being the image's), the pooled estimate, and
+// the next batch's size (CheckSizing) and time.
+class PassCacheCheck {
+ public:
+  // first_batch: the first refining pass's pixels; pixels: the image's, until a check counts those
+  // that read a cache.
+  PassCacheCheck(size_t first_batch, size_t pixels) : first_batch_(first_batch), cached_pixels_(pixels) {}
+  struct Batch {
+    size_t pixels, skip;  // the pass's cache_check_pixels and cache_check_skip
+  };
+  Batch next_batch() const { return {batch_size_ + new_pixels_, batch_start_}; }
+  // After a pass: its check as its stats keep it (read_cache_check) of an image of `pixels` pixels,
+  // and the check's seconds; returns the pixels it checked.
+  size_t add_pass(const std::map<std::string, std::vector<float>>& images, const std::map<std::string, double>& extra,
+                  size_t pixels, double seconds);
+  // The pooled estimate for the passes' mean image (kept for error()).
+  const PooledCacheCheck::Estimate& estimate(const std::vector<float>& mean);
+  const PooledCacheCheck::Estimate& error() const { return error_; }
+  // Sizes the next pass's new batch from the render's error estimate now, its seconds so far and
+  // the next pass's predicted seconds; returns the seconds the next pass's check is predicted to take.
+  double plan_next(bool after_records_pass, double estimate, double elapsed, double next_pass_s);
+
+ private:
+  PooledCacheCheck pooled_;
+  PooledCacheCheck::Estimate error_;
+  size_t first_batch_, cached_pixels_;
+  size_t batch_start_ = 0, batch_size_ = 0;  // the pixels checked once that the next pass checks again
+  size_t new_pixels_ = 0;                    // the new pixels the next pass checks
+  double seconds_ = 0.0, seconds_per_pixel_ = 0.0;
+};
+
 // What a render's stats keep of its check (rc: the images "cache_check.side1", ".side2",
 // ".pixels" and cache.check.pixels_cached), for PooledCacheCheck over passes; false if it has none.
 bool read_cache_check(const std::map<std::string, std::vector<float>>& images,

@@ -200,6 +200,23 @@ PassKernelBias::Estimate pool_kernel_bias(PassKernelBias& pooled, RenderStats& p
 
 }  // namespace
 
+ProgressFn Renderer::pass_progress_fn(int k, int size, double done_weight, double pass_start, double noise,
+                                      double bias, double predicted_pass, const PassSchedule& schedule,
+                                      double& shown) const {
+  // Progress over the whole render: the share of the time limit, or of the samples the estimate
+  // says the target needs (the least passes' worth before there is an estimate).
+  const double room = schedule.target_error - std::max(bias, 0.0);
+  const double needed = noise > 0 && room > 0 ? done_weight * noise / room : double(schedule.min_passes()) * size;
+  return [this, &schedule, &shown, k, done_weight, pass_start, predicted_pass, needed, size](double p) {
+    if (pass_progress_ && !pass_progress_(k, p)) return false;
+    if (!progress_) return true;
+    const double overall = schedule.time_limit > 0 ? (pass_start + p * predicted_pass) / schedule.time_limit
+                                                   : (done_weight + p * size) / std::max(needed, done_weight + size);
+    shown = std::max(shown, std::min(1.0, overall));  // the progress never goes back
+    return progress_(shown);
+  };
+}
+
 void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap& run,
                              std::chrono::steady_clock::time_point start, std::vector<float>& rgb, RenderStats& stats,
                              nlohmann::json& progressive) {
@@ -243,14 +260,9 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   PassLog log;
   double noise = -1.0, shown = 0.0;
   PassBias shared;  // the integrators' bias_estimate, photon- or sample-weighted (rc: its pooled check)
-  PooledCacheCheck pooled;  // rc: every pass's cache check
-  PooledCacheCheck::Estimate pooled_error;
-  CheckSizing sizing;
-  const size_t first_check = rc ? size_t(std::max(run.at("cache_check_pixels"), double(kProgressiveCacheCheckPixels))) : 0;
-  size_t batch_start = 0, batch_size = 0;  // the pixels checked once that the next pass checks again
-  int next_check = 0;                      // the new pixels the next pass checks
-  double check_s = 0.0, check_s_per_pixel = 0.0;
-  size_t cached_pixels = size_t(scene_->info().width) * size_t(scene_->info().height);  // until a check counts them
+  // rc: its cache check over the passes; the first batch 64 pixels or the caller's count.
+  PassCacheCheck check(rc ? size_t(std::max(run.at("cache_check_pixels"), double(kProgressiveCacheCheckPixels))) : 0,
+                       size_t(scene_->info().width) * size_t(scene_->info().height));
   PassKernelBias kernel_bias;  // pm's steps, pooled over the passes (render/pass_kernel_bias.h)
   PassKernelBias::Estimate pm_bias;
   std::string reason;
@@ -264,34 +276,19 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     // Pass 0 checks 64 (or the caller's count), 64 pixels x 4 points a side costing 13-45 % of a
     // 32 px render, less at larger sizes (the check's cost is per point, the records' grows with
     // the image); later passes as many as the pooled estimate's precision asks (CheckSizing).
-    if (rc) {
-      // Ranks of the check's pixel order: each refining pass's new batch, which the pass after
-      // checks again (PooledCacheCheck pairs them): a pass checks the last pass's batch and its
-      // own, one contiguous run. Pass 0 checks none: its error is not the image's (below).
-      pass_run["cache_check_pixels"] = double(std::min(batch_size + size_t(next_check), size_t(1 << 24)));
-      pass_run["cache_check_skip"] = double(batch_start % size_t(1 << 24));
+    if (rc) {  // pass 0 checks none: its error is not the image's (below)
+      const PassCacheCheck::Batch batch = check.next_batch();
+      pass_run["cache_check_pixels"] = double(std::min(batch.pixels, size_t(1 << 24)));
+      pass_run["cache_check_skip"] = double(batch.skip % size_t(1 << 24));
     }
     if (rc && surface_spp > 0)  // a set surface-term count scales with the pass as its default (16 x spp) does
       pass_run["surface_spp"] = std::max(1.0, std::round(surface_spp * size / double(schedule.base_size)));
     pass_run["seed"] = double(int32_t(seed + uint32_t(k)));  // wraps as the kernels' uint seed does
-    // Progress over the whole render: the share of the time limit, or of the samples the estimate
-    // says the target needs (the least passes' worth before there is an estimate).
-    const double done_weight = passes.weight(), pass_start = elapsed();
-    const double predicted_pass = schedule.predict(done, size);
-    const double room = schedule.target_error - std::max(bias(), 0.0);
-    const double needed = noise > 0 && room > 0 ? done_weight * noise / room
-                                                : double(schedule.min_passes()) * size;
-    ProgressFn pass_progress;
-    if (progress_ || pass_progress_)
-      pass_progress = [&, k, done_weight, pass_start, predicted_pass, needed, size](double p) {
-        if (pass_progress_ && !pass_progress_(k, p)) return false;
-        if (!progress_) return true;
-        const double overall = schedule.time_limit > 0
-                                   ? (pass_start + p * predicted_pass) / schedule.time_limit
-                                   : (done_weight + p * size) / std::max(needed, done_weight + size);
-        shown = std::max(shown, std::min(1.0, overall));  // the progress never goes back
-        return progress_(shown);
-      };
+    const double pass_start = elapsed();
+    const ProgressFn pass_progress = progress_ || pass_progress_
+                                         ? pass_progress_fn(k, size, passes.weight(), pass_start, noise, bias(),
+                                                            schedule.predict(done, size), schedule, shown)
+                                         : ProgressFn();
     std::vector<float> pass_rgb;
     RenderStats pass_stats;
     // Adaptive sampling: this pass's pixels; empty: every pixel.
@@ -326,16 +323,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
       const double pass_check_s = std::max(extra("time.cache_check"), 0.0);
       record.time_s = std::max(record.time_s - pass_check_s, 0.0);
       record.records_s = std::min(records_s, record.time_s);
-      CacheError check;
-      if (read_cache_check(pass_stats.images, pass_stats.extra, check)) {
-        pooled.add(check, pass_rgb.size() / 3);
-        check_s += pass_check_s;
-        cached_pixels = check.pixels_cached;
-        if (check.pixels_checked > 0) check_s_per_pixel = pass_check_s / double(check.pixels_checked);
-      }
-      batch_start += batch_size;
-      batch_size = size_t(next_check);
-      log.checked.push_back(double(check.pixels_checked));
+      log.checked.push_back(double(check.add_pass(pass_stats.images, pass_stats.extra, pass_rgb.size() / 3, pass_check_s)));
       log.check_s.push_back(pass_check_s);
     }
     done.push_back(record);
@@ -345,8 +333,8 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     if (rc) log.records.push_back(records_made(pass_stats));
     noise = passes.rel_mse_estimate();
     if (rc) {
-      pooled_error = pooled.estimate(image());
-      shared.set_pooled(pooled_error.estimate, pooled_error.stderr_);
+      const PooledCacheCheck::Estimate& e = check.estimate(image());
+      shared.set_pooled(e.estimate, e.stderr_);
     } else {
       shared.add(size, extra("bias_estimate"), extra("bias_estimate_stderr"));
       if (pm) pm_bias = pool_kernel_bias(kernel_bias, pass_stats, size, passes.mean(), shared, progressive);
@@ -359,18 +347,14 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     passes_so_far_ = {passes.weight(), record.time_s, passes_so_far_.last_seconds, size, passes_so_far_.last_size};
     if (pass_fn_ && !pass_fn_(k, reported, image(), scene_->info().width, scene_->info().height))
       fail(VRC_ERROR_CANCELLED, "render cancelled by the pass function");
-    // rc: the next pass's check, and the time it takes out of the limit before the pass is sized.
-    next_check = 0;
-    if (rc) {
-      const double now = PassSchedule::error_estimate(std::max(noise, 0.0), bias());
-      next_check = sizing.new_pixels(pooled, pooled_error, now, batch_size, k == 0 ? int(first_check) : 0,
-                                     check_s_per_pixel, check_s, elapsed(), schedule.predict(done, record.size),
-                                     cached_pixels);
-    }
-    const double next_check_s = double(batch_size + size_t(next_check)) * check_s_per_pixel;
+    // rc: the next pass's check, and the time it takes out of the limit before the pass is sized;
     // pm: its pooled bias settles over the passes.
+    const double next_check_s =
+        rc ? check.plan_next(k == 0, PassSchedule::error_estimate(std::max(noise, 0.0), bias()), elapsed(),
+                             schedule.predict(done, record.size))
+           : 0.0;
     size = schedule.next_size(done, elapsed() + next_check_s, passes.weight(), noise, bias(), reason,
-                              rc ? pooled_error.stderr_ : pm ? pm_bias.stderr_ : 0.0);
+                              rc ? check.error().stderr_ : pm ? pm_bias.stderr_ : 0.0);
   }
   rgb = image();
   progressive["elapsed_s"] = elapsed();  // what the time limit bounds: the planner's time too

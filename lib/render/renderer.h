@@ -14,6 +14,7 @@ namespace vrc {
 
 class Device;
 class DeviceScene;
+struct PassSchedule;
 
 using ProgressFn = std::function<bool(double)>;  // return false to cancel
 // After each pass of a progressive render: the pass's index (from 0), the error estimate (relMSE,
@@ -129,6 +130,10 @@ class Renderer {
   void render_passes(const PlannedScene& planned_scene, const OptionMap& run,
                      std::chrono::steady_clock::time_point start, std::vector<float>& rgb, RenderStats& stats,
                      nlohmann::json& progressive);
+  // The progress function of pass k (of `size`), after passes of `done_weight` and with the
+  // estimate so far: over the whole render, never going back (`shown`: the last shown).
+  ProgressFn pass_progress_fn(int k, int size, double done_weight, double pass_start, double noise, double bias,
+                              double predicted_pass, const PassSchedule& schedule, double& shown) const;
 
   // "auto" (no integrator of its own; render/auto_choice.{h,cpp}): the renderers of the integrators
   // it runs, made at first use with the options both share.
