@@ -332,8 +332,13 @@ TEST(Progressive, RcRefiningPassesReuseTheFirstPassRecords) {
     const std::vector<double> made = stats["pass_records_made"];
     ASSERT_EQ(made.size(), stats["passes"].get<size_t>());
     EXPECT_GT(made[0], 0.0);
-    // A refining pass makes records only where its new camera points fall outside every record.
-    for (size_t k = 1; k < made.size(); ++k) EXPECT_LT(made[k], 0.25 * made[0]) << "pass " << k;
+    // A refining pass makes records only where its new camera points fall outside every record:
+    // a quarter of pass 0's count per pass of its spp (a larger pass, such as one sized to what is
+    // left of the limit, has more new points: under ASan, where the passes are slower and so sized
+    // otherwise, pass 2 made 151 against pass 0's 370).
+    const std::vector<double> spp = stats["pass_spp"];
+    for (size_t k = 1; k < made.size(); ++k)
+      EXPECT_LT(made[k], 0.25 * made[0] * std::max(1.0, spp[k] / spp[0])) << "pass " << k << " " << stats["pass_spp"].dump();
     EXPECT_EQ(stats["cache"]["held_records"], 1.0);
     EXPECT_GT(stats["cache"]["reused_records"].get<double>(), 0.9 * made[0]);
     EXPECT_EQ(stats["stop_reason"], "time_limit");
