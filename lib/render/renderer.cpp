@@ -19,7 +19,7 @@
 
 namespace vrc {
 
-// Held-out pixels of a progressive rc render's cache check (pass 0).
+// The first batch of held-out pixels of a progressive rc render's cache check (pass 1).
 constexpr int kProgressiveCacheCheckPixels = 64;
 
 Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator)
@@ -272,11 +272,12 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     const int k = int(done.size());
     pass_run[size_option] = size;
     // rc's refining passes reuse pass 0's records, so the cache's error is common to all of them:
-    // every pass checks it at pixels the passes before did not (render/cache_error.h), pooled.
-    // Pass 0 checks 64 (or the caller's count), 64 pixels x 4 points a side costing 13-45 % of a
-    // 32 px render, less at larger sizes (the check's cost is per point, the records' grows with
-    // the image); later passes as many as the pooled estimate's precision asks (CheckSizing).
-    if (rc) {  // pass 0 checks none: its error is not the image's (below)
+    // each refining pass checks the last pass's new pixels again and new ones (PassCacheCheck),
+    // pooled. Pass 1's batch is 64 (or the caller's count; 64 pixels x 4 points a side cost
+    // 13-45 % of a 32 px render, less at larger sizes: the check's cost is per point, the
+    // records' grows with the image); later batches as many as the pooled estimate's precision
+    // asks (CheckSizing). Pass 0 checks none: its error is not the image's (below).
+    if (rc) {
       const PassCacheCheck::Batch batch = check.next_batch();
       pass_run["cache_check_pixels"] = double(std::min(batch.pixels, size_t(1 << 24)));
       pass_run["cache_check_skip"] = double(batch.skip % size_t(1 << 24));
