@@ -45,6 +45,26 @@ TEST(AutoChoice, RcRacesOnlyForABudgetItCouldWin) {
   EXPECT_TRUE(rule.worth_racing(1.01 * RaceRule::kLeastRcSeconds / 0.3));
 }
 
+TEST(AutoChoice, PmsPredictedTimeFromItsPasses) {
+  RaceRule pm{0.5, RaceRule::kLeastPmSeconds};
+  EXPECT_FALSE(pm.worth_racing(1.9 * RaceRule::kLeastPmSeconds));
+  EXPECT_TRUE(pm.worth_racing(2.1 * RaceRule::kLeastPmSeconds));
+  EXPECT_FALSE((RaceRule{0.0, RaceRule::kLeastPmSeconds}.worth_racing(1e9)));  // share 0: pm does not race
+  // In its first pass, before half of its progress: nothing known yet.
+  EXPECT_EQ(pm_race_seconds(1e-3, 0, 0.0, -1, -1, 0.2, 0.3), 0.0);
+  // At 80 % of the first pass, 0.4 s in: 0.5 s a pass, two passes at least.
+  EXPECT_NEAR(pm_race_seconds(1e-3, 0, 0.0, -1, -1, 0.4, 0.8), 1.0, 1e-12);
+  // After it (0.5 s): its own noise 2.4e-3 and bias 5e-4 against 1e-3: 2.4e-3 / 5e-4 -> 5 passes.
+  EXPECT_NEAR(pm_race_seconds(1e-3, 1, 0.5, 2.4e-3, 5e-4, 0.0, 1.0), 2.5, 1e-12);
+  // Two passes in 1.0 s with the mean's noise 4e-4 and no bias: two are enough.
+  EXPECT_NEAR(pm_race_seconds(1e-3, 2, 1.0, 4e-4, 0.0, 0.0, 1.0), 1.0, 1e-12);
+  // Four needed (2 x 1.6e-3 / 1e-3), the third 0.7 s in, slower than the mean: at least its time
+  // so far, then one more pass.
+  EXPECT_NEAR(pm_race_seconds(1e-3, 2, 1.0, 1.6e-3, 0.0, 0.7, 0.5), 1.0 + 0.7 + 0.5, 1e-12);
+  // The bias alone at the target: it cannot get there.
+  EXPECT_TRUE(std::isinf(pm_race_seconds(1e-3, 1, 0.5, 1e-4, 1e-3, 0.0, 1.0)));
+}
+
 TEST(AutoChoice, WithoutATargetOrALimitItRefusesAndChangesNothing) {
   Renderer r(test::shared_device(), "auto");
   r.set_scene(fog_point(8));
@@ -61,15 +81,15 @@ TEST(AutoChoice, WithoutATargetOrALimitItRefusesAndChangesNothing) {
 }
 
 TEST(AutoChoice, AnEasyTargetIsPtsWithoutARace) {
-  // 16 px, relMSE 3e-3: pt needs ~70 spp (past its 32-spp forecast), a few hundredths of a second,
-  // less than rc's least render.
+  // 16 px, relMSE 1.5e-3: pt needs ~140 spp (past its 64-spp forecast), a few hundredths of a
+  // second, less than pm's and rc's least renders.
   auto scene = fog_point(16);
-  const Image im = test::render(scene, "auto", {{"target_error", 3e-3}, {"seed", 5}});
+  const Image im = test::render(scene, "auto", {{"target_error", 1.5e-3}, {"seed", 5}});
   EXPECT_EQ(im.stats["integrator"], "auto");
   EXPECT_EQ(im.stats["auto"]["chose"], "pt");
   EXPECT_FALSE(im.stats["auto"].contains("race"));
   EXPECT_EQ(im.stats["stop_reason"], "target_error");
-  EXPECT_LE(im.stats["error_estimate"].get<double>(), 3e-3);
+  EXPECT_LE(im.stats["error_estimate"].get<double>(), 1.5e-3);
   const nlohmann::json& f = im.stats["auto"]["pt_forecast"];
   EXPECT_GT(f["relmse_one_spp"].get<double>(), 0.0);
   EXPECT_GT(f["seconds_per_spp"].get<double>(), 0.0);
@@ -101,14 +121,44 @@ TEST(AutoChoice, ARaceEndsWithTheTargetMetWhoeverWins) {
   EXPECT_LE(im.stats["error_estimate"].get<double>(), target);
 }
 
+TEST(AutoChoice, APmRaceKeepsItsImageOrPtGoesOn) {
+  // pm may take all of pt's predicted time (pm_race_share 1) and rc none: whoever the race falls
+  // to (it rests on timings), the render meets the target and says what happened.
+  auto scene = fog_point(16);
+  const double target = 4e-4;
+  const Image im =
+      test::render(scene, "auto", {{"target_error", target}, {"pm_race_share", 1.0}, {"race_share", 0.01}, {"seed", 3}});
+  const nlohmann::json& a = im.stats["auto"];
+  const std::string chose = a["chose"];
+  EXPECT_TRUE(chose == "pm" || chose == "pt") << a.dump();
+  EXPECT_FALSE(a.contains("race")) << a.dump();  // rc's share is below its least render
+  if (a.contains("race_pm")) {
+    const nlohmann::json& r = a["race_pm"];
+    if (chose == "pt") {
+      const std::string why = r["stop_reason"];
+      EXPECT_TRUE(why == "over_budget" || why == "bias_floor") << a.dump();
+    } else {
+      EXPECT_LE(r["seconds"].get<double>(), r["budget_s"].get<double>() * 1.5) << a.dump();
+    }
+    EXPECT_GE(im.stats["time_s"].get<double>(), r["seconds"].get<double>());
+  } else {
+    EXPECT_EQ(chose, "pt") << a.dump();
+  }
+  EXPECT_EQ(im.stats["stop_reason"], "target_error");
+  EXPECT_LE(im.stats["error_estimate"].get<double>(), target);
+  // With pm_race_share 0 pm never races.
+  const Image none = test::render(scene, "auto", {{"target_error", target}, {"pm_race_share", 0.0}, {"seed", 3}});
+  EXPECT_FALSE(none.stats["auto"].contains("race_pm")) << none.stats["auto"].dump();
+}
+
 TEST(AutoChoice, ThePlanShowsThePrediction) {
   Renderer r(test::shared_device(), "auto");
   r.set_scene(fog_point(16));
   EXPECT_EQ(r.plan().effects.front().name, "integrator");
   EXPECT_EQ(r.plan().effects.front().method, "none chosen");  // no target, no limit
-  r.set_float("target_error", 3e-3f);
+  r.set_float("target_error", 1.5e-3f);
   const Effect row = r.plan().effects.front();
-  EXPECT_EQ(row.method, "pt");  // 3e-3 at 16 px: far below rc's least render
+  EXPECT_EQ(row.method, "pt");  // 1.5e-3 at 16 px: far below pm's and rc's least renders
   EXPECT_GT(row.numbers.at("relmse_one_spp"), 0.0);
   EXPECT_GT(row.numbers.at("seconds_per_spp"), 0.0);
   EXPECT_NEAR(row.estimate, row.numbers.at("pt_seconds_to_go"), 1e-12);

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <random>
 #include "device/device.h"
@@ -17,9 +18,11 @@
 #include "reference/image_metrics.h"
 #include "render/kernel_bias.h"
 #include "render/pass_kernel_bias.h"
+#include "render/pm_pass_noise.h"
 #include "render/renderer.h"
 #include "scene/device_scene.h"
 #include "scene/scene.h"
+#include "render_image.h"
 #include "scene_builders.h"
 
 using namespace vrc;
@@ -277,4 +280,82 @@ TEST(PhotonMap, RefusesBadOptions) {
   EXPECT_THROW(r.set_float("pm_k", 0.0f), std::exception);
   EXPECT_THROW(r.set_float("pm_radius", -1.0f), std::exception);
   EXPECT_THROW(r.set_int("tolerance", 1), std::exception);  // an rc option
+}
+
+// pm's noise from one pass's halves (render/pm_pass_noise.h), on synthetic quarters with known
+// parts: X_ab = mu + r_a + p_b + i_ab per pixel channel, whose mean of four has variance
+// var(r) / 2 + var(p) / 2 + var(i) / 4.
+TEST(PhotonMap, PassNoiseFromItsHalvesIsUnbiased) {
+  const size_t pixels = 20000;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const double sr = 0.3, sp = 0.5, si = 0.2;  // the parts' standard deviations
+  // Two rays a pixel: the rays split; a quarter is 4 x its sums x w (w = 1 / 2 a ray).
+  PmPassNoise split(pixels, 2);
+  // Three rays a pixel: unequal ray halves, only the photon halves split (the rays' part is missed).
+  PmPassNoise photons_only(pixels, 3);
+  for (size_t p = 0; p < pixels; ++p) {
+    for (int c = 0; c < 3; ++c) {
+      const double r[2] = {sr * normal(rng), sr * normal(rng)}, q[2] = {sp * normal(rng), sp * normal(rng)};
+      double x[2][2];
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) x[a][b] = 1.0 + r[a] + q[b] + si * normal(rng);
+      for (int a = 0; a < 2; ++a) {
+        LadderSums s{};
+        for (int b = 0; b < 2; ++b) s.sum[b][kOwnRung][c] = float(x[a][b] / 2.0);  // 4 x 0.5 x sum = x
+        vec3 w(0.0f, 0.0f, 0.0f);
+        w[c] = 0.5f;
+        split.add(p, a, w, s, 1.0);
+      }
+      // One "ray" carrying the photon halves: X_b = 2 x w x sum with w = 1 (the rays' part shared).
+      LadderSums t{};
+      for (int b = 0; b < 2; ++b) t.sum[b][kOwnRung][c] = float(x[0][b] / 2.0);
+      vec3 one(0.0f, 0.0f, 0.0f);
+      one[c] = 1.0f;
+      photons_only.add(p, 0, one, t, 1.0);
+    }
+  }
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return s / double(v.size());
+  };
+  const double whole = sr * sr / 2 + sp * sp / 2 + si * si / 4;
+  EXPECT_NEAR(mean(split.photon_variance()) / whole, 1.0, 0.04);
+  // The photon halves on shared rays: var(p) / 2 + var(i) / 2 (of X_0 and X_1 on ray half 0).
+  EXPECT_NEAR(mean(photons_only.photon_variance()) / (sp * sp / 2 + si * si / 2), 1.0, 0.04);
+  // The surface term's variance adds (S - S1)^2: a first half 0.1 off the whole.
+  const std::vector<float> surface(3 * pixels, 1.0f), surface_half(3 * pixels, 0.9f);
+  const std::vector<float> with = split.variance(surface, surface_half), without = split.variance(surface, {});
+  EXPECT_NEAR(with[5] - without[5], 0.01, 1e-6);
+  // In relMSE units against the image: b^2 from the image less the variance, as the spread's.
+  EXPECT_NEAR(PmPassNoise::rel_mse(std::vector<float>(3, 1.0f), std::vector<double>(3, 0.01)), 0.01 / (1.0 - 0.01 + 1e-2),
+              1e-12);
+  EXPECT_EQ(PmPassNoise::rel_mse({}, {}), -1.0);
+}
+
+// On rendered passes: one pass's noise from its halves against the spread of eight seeds' passes
+// (measured at 32 px: within 5 % on fog_point, spot_sphere, cornell_aniso, cloud, camera_in_fog and
+// dense_block_floor over 8-10 seeds).
+TEST(PhotonMap, PassNoiseMatchesTheSpreadOverSeeds) {
+  auto scene = test::test_scene("spot_sphere", 16);
+  const int seeds = 8;
+  std::vector<std::vector<float>> images;
+  double estimated = 0;
+  for (int s = 0; s < seeds; ++s) {
+    const test::Image im = test::render(scene, "pm", {{"seed", 40 + s}, {"photons", 1 << 16}});
+    images.push_back(im.rgb);
+    estimated += im.stats["pm"]["noise_estimate"].get<double>() / seeds;
+  }
+  const size_t n = images[0].size();
+  double measured = 0;
+  for (size_t i = 0; i < n; ++i) {
+    double m = 0, v = 0;
+    for (const auto& im : images) m += im[i] / double(seeds);
+    for (const auto& im : images) v += (im[i] - m) * (im[i] - m) / double(seeds - 1);
+    measured += v / (std::max(m * m - v / seeds, 0.0) + 1e-2) / double(n);
+  }
+  std::cout << "[ pm noise ] one pass's halves " << estimated << ", seeds' spread " << measured << "\n";
+  // The spread of 8 seeds has 7 degrees of freedom a pixel channel: over 768 it is within ~10 %.
+  EXPECT_NEAR(estimated / measured, 1.0, 0.25);
 }

@@ -244,6 +244,23 @@ TEST(Progressive, PmPassesShrinkOnlyNearTheEndAndNoBelowAQuarter) {
   EXPECT_EQ(reason, "time_limit");
 }
 
+TEST(Progressive, OwnNoiseOfTheMeanAndPooledWithTheSpread) {
+  PassOwnNoise own;
+  const std::vector<float> mean(6, 0.0f);  // b = 0: relMSE = variance / 1e-2
+  const std::vector<float> v1(6, 4e-5f), v2(6, 1e-5f);
+  EXPECT_EQ(own.of_mean(mean), -1.0);  // no pass yet
+  own.add(1.0, &v1);
+  EXPECT_NEAR(own.of_mean(mean), 4e-3, 1e-9);
+  own.add(2.0, &v2);  // (1 x 4e-5 + 4 x 1e-5) / 9
+  EXPECT_NEAR(own.of_mean(mean), 8e-5 / 9 / 1e-2, 1e-9);
+  // Pooled by degrees of freedom: the spread's passes - 1, the halves' passes.
+  EXPECT_NEAR(PassOwnNoise::pooled(3e-3, 1e-3, 2), (3e-3 + 2 * 1e-3) / 3, 1e-15);
+  EXPECT_EQ(PassOwnNoise::pooled(3e-3, -1.0, 2), 3e-3);  // no halves: the spread
+  EXPECT_EQ(PassOwnNoise::pooled(-1.0, 1e-3, 1), 1e-3);  // no spread: the halves
+  own.add(1.0, nullptr);  // a pass without its variance: the mean has none
+  EXPECT_EQ(own.of_mean(mean), -1.0);
+}
+
 TEST(Progressive, OptionsOffRenderOnePassAsBefore) {
   auto scene = fog_point(16);
   const Image plain = test::render(scene, "pt", {{"spp", 8}, {"seed", 3}});

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include "core/error.h"
+#include "render/progressive.h"
 #include "render/renderer.h"
 
 namespace vrc {
@@ -21,6 +22,28 @@ double PtForecast::relmse_after(double seconds) const {
   return spp > 0 ? relmse_one_spp / spp : relmse_one_spp;
 }
 
+// The first pass's progress from which its time over its progress predicts it (pm_race_seconds).
+constexpr double kLeastProgress = 0.5;
+
+double pm_race_seconds(double target, int done, double done_seconds, double noise, double bias, double pass_seconds,
+                       double pass_progress) {
+  if (!(target > 0) || bias >= target) return INFINITY;
+  const double room = target - std::max(bias, 0.0);
+  double needed = PassSchedule::kMinWholePasses;
+  if (done > 0 && noise > 0) needed = std::max(needed, std::ceil(double(done) * noise / room));
+  if (done > 0) {
+    const double per_pass = done_seconds / double(done);
+    if (needed <= done) return done_seconds;
+    const double under_way = pass_progress < 1 ? std::max(pass_seconds, per_pass) : per_pass;
+    return done_seconds + under_way + (needed - double(done) - 1) * per_pass;
+  }
+  // The first pass: its time over its progress (pm's progress follows its stages' usual times),
+  // once the photons are mostly traced (before, a stage's share off by a few percent of the pass
+  // is multiplied many times: after the surface term, at 5 %, cornell_aniso read 2 x its pass).
+  if (pass_progress < kLeastProgress) return 0.0;
+  return needed * pass_seconds / pass_progress;
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -33,28 +56,51 @@ bool cancelled(const Error& e) { return e.code == VRC_ERROR_CANCELLED; }
 // its records; fog_point at 1e-3: 3 refining passes after a 2.9 s first, 0.5 s in all).
 constexpr double kRefiningShare = 0.3;
 
-// pt's forecast from its first passes (1, 1, 2, 4, 8, 16 spp), made in pt's pass function once they
-// hold kForecastSpp samples per pixel. Fewer miss the rare bright paths: relMSE x spp, which the
-// forecast takes as constant, read on cornell_aniso (32 px) 1.25 at 8 spp, 2.34 at 24, 2.4-2.7 from
-// 71 to 2,507 spp (8 spp forecast 1,250 spp to 1e-3, pt took 2,507); on spot_sphere 2.76 at 11 spp,
-// 3.2-4.0 from 42 on. The forecast passes are pt's own: they cost auto nothing when pt renders,
-// and under a second of an rc render's time at 128 px when rc does. The time a sample costs is the difference of
-// the last two passes' times over that of their sizes: a small pass's launch does not fill the
-// device, and its time over its size was 2.7x what the large passes cost (spot_sphere, 32 px).
+// pt's forecast from its first passes, made in pt's pass function once they hold kForecastSpp
+// samples per pixel. Fewer miss the rare bright paths: relMSE x spp, which the forecast takes as
+// constant, read on cornell_aniso (32 px) 1.25 at 8 spp, 2.34 at 24, 2.4-2.7 from 71 to 2,507 spp
+// (an 8-spp forecast said 1,250 spp to 1e-3, pt took 2,507); on spot_sphere 2.76 at 11 spp,
+// 3.2-4.0 from 42 on. The forecast passes are pt's own: they cost auto nothing when pt renders, and
+// under a second of an rc render's time at 128 px when rc does.
+//
+// The time a sample costs is the slope of the passes' times over their samples over the image (an
+// adaptive pass renders a share of the pixels), fitted by least squares over the passes after the
+// two of 1 spp: a small pass's launch does not fill the device (its time over its size was 2.7x
+// what the large passes cost, spot_sphere at 32 px), and the difference of the last two passes of
+// 20-40 ms alone swung with the machine's timing from 0.22 to 1.4 ms a sample (the large passes:
+// 1.0) and the forecast with it from 0.7 to 4.1 s (pt took 3.9).
 struct ForecastWatch {
-  static constexpr double kForecastSpp = 32;
+  static constexpr double kForecastSpp = 64;
+  static constexpr size_t kFirstFitted = 2;
   bool made = false;
   PtForecast forecast;
+  std::vector<double> seconds, samples;  // per pass
   // True at the pass that made the forecast.
   bool update(double estimate, const Renderer::PassesSoFar& so_far) {
-    if (made || estimate < 0 || so_far.weight < kForecastSpp) return false;
+    if (made) return false;
+    seconds.push_back(so_far.last_seconds);
+    samples.push_back(so_far.last_samples);
+    if (estimate < 0 || so_far.weight < kForecastSpp) return false;
     forecast.spp_done = so_far.weight;
     forecast.relmse_one_spp = estimate * so_far.weight;
-    const double per_spp = so_far.last_seconds / std::max(so_far.last_size, 1);
-    const double growth = so_far.last_size - so_far.previous_size;
+    double n = 0, t = 0, s = 0, all_t = 0, all_s = 0;
+    for (size_t k = 0; k < seconds.size(); ++k) {
+      all_t += seconds[k];
+      all_s += samples[k];
+      if (k < kFirstFitted) continue;
+      n += 1;
+      t += seconds[k];
+      s += samples[k];
+    }
+    const double mean_t = t / std::max(n, 1.0), mean_s = s / std::max(n, 1.0);
+    double covariance = 0, variance = 0;
+    for (size_t k = kFirstFitted; k < seconds.size(); ++k) {
+      covariance += (samples[k] - mean_s) * (seconds[k] - mean_t);
+      variance += (samples[k] - mean_s) * (samples[k] - mean_s);
+    }
+    const double per_sample = all_t / std::max(all_s, 1e-12);
     // The fit's noise (a loaded machine's) is bounded below by a quarter of the plain ratio.
-    forecast.seconds_per_spp =
-        growth > 0 ? std::max((so_far.last_seconds - so_far.previous_seconds) / growth, 0.25 * per_spp) : per_spp;
+    forecast.seconds_per_spp = variance > 0 ? std::max(covariance / variance, 0.25 * per_sample) : per_sample;
     made = true;
     return true;
   }
@@ -113,22 +159,28 @@ const Plan& Renderer::plan_auto() {
       if (!cancelled(e)) throw;
     }
     pt.set_pass_function(nullptr);
-    const RaceRule rule{o.race_share};
+    const RaceRule rc_rule{o.race_share}, pm_rule{o.pm_race_share, RaceRule::kLeastPmSeconds};
     const double left = o.time_limit > 0 ? o.time_limit - seconds_since(start) : INFINITY;
     const double pt_seconds = watch.made ? pt_seconds_to_go(watch.forecast, o, left) : 0.0;
-    const bool race = watch.made && rule.worth_racing(pt_seconds);
-    row.method = race ? "rc races, else pt" : "pt";
+    const bool pm_races = watch.made && pm_rule.worth_racing(pt_seconds);
+    const bool rc_races = watch.made && rc_rule.worth_racing(pt_seconds);
+    row.method = pm_races && rc_races ? "pm races, then rc, else pt"
+                 : pm_races           ? "pm races, else pt"
+                 : rc_races           ? "rc races, else pt"
+                                      : "pt";
     row.estimate = pt_seconds;
     char text[256];
     std::snprintf(text, sizeof text,
                   "pt forecast: relMSE %.3g at 1 spp, %.3g s a spp: %.3g s to go; %s", watch.forecast.relmse_one_spp,
                   watch.forecast.seconds_per_spp, pt_seconds,
-                  race ? "rc may take a share of it to reach the target" : "too short for rc to race");
+                  pm_races || rc_races ? "a challenger may take a share of it to reach the target"
+                                       : "too short for pm or rc to race");
     row.reason = watch.made ? text : "pt's passes ended before its forecast";
     row.numbers = {{"pt_seconds_to_go", pt_seconds},
                    {"relmse_one_spp", watch.forecast.relmse_one_spp},
                    {"seconds_per_spp", watch.forecast.seconds_per_spp},
-                   {"race_budget_s", race ? rule.budget(pt_seconds) : 0.0}};
+                   {"race_budget_s", rc_races ? rc_rule.budget(pt_seconds) : 0.0},
+                   {"pm_race_budget_s", pm_races ? pm_rule.budget(pt_seconds) : 0.0}};
   }
   plan.effects.insert(plan.effects.begin(), row);
   auto_plan_ = std::move(plan);
@@ -151,12 +203,44 @@ void Renderer::keep_chosen(const std::string& name, const nlohmann::json& choice
   stats_json_ = j.dump();
 }
 
+bool Renderer::race(const std::string& name, double target, const std::function<double()>& left,
+                    const ProgressFn& progress, const std::function<bool(const RaceState&)>& loses,
+                    nlohmann::json& record) {
+  const AutoOptions o = AutoOptions::from(values());
+  const auto race_start = Clock::now();
+  Renderer& c = candidate(name);
+  c.set_float("target_error", float(o.target_error));
+  c.set_float("time_limit", float(o.time_limit > 0 ? std::max(left(), 1e-3) : 0.0));
+  bool proven = false, lost = false;
+  auto still_racing = [&](int pass, double p) {
+    if (proven) return true;  // reached the target: it renders on as it would alone
+    lost = loses(RaceState{pass, p, seconds_since(race_start), &c.passes_so_far_});
+    return !lost;
+  };
+  c.pass_progress_ = still_racing;
+  c.set_progress(progress);
+  c.set_pass_function([&](int pass, double estimate, const std::vector<float>& rgb, int w, int h) {
+    proven = proven || (estimate >= 0 && estimate <= target);
+    return still_racing(pass, 1.0) && (!pass_fn_ || pass_fn_(pass, estimate, rgb, w, h));
+  });
+  record["target"] = target;
+  try {
+    c.render();
+    record["stop_reason"] = nlohmann::json::parse(c.stats_json_).value("stop_reason", "");
+  } catch (const Error& e) {
+    if (!cancelled(e) || !lost) throw;
+    record["stop_reason"] = "over_budget";
+  }
+  record["seconds"] = seconds_since(race_start);
+  return proven;
+}
+
 void Renderer::render_auto(Clock::time_point start) {
   const AutoOptions o = AutoOptions::from(values());
   require(o.target_error > 0 || o.time_limit > 0,
           "integrator 'auto' chooses by the time to a target: set target_error or time_limit (docs/accuracy.md)",
           VRC_ERROR_INVALID_OPERATION);
-  const RaceRule rule{o.race_share};
+  const RaceRule rc_rule{o.race_share}, pm_rule{o.pm_race_share, RaceRule::kLeastPmSeconds};
   // The candidates' callbacks hold this call's locals: none outlives it.
   struct ClearCallbacks {
     Renderer& r;
@@ -169,7 +253,7 @@ void Renderer::render_auto(Clock::time_point start) {
     }
   } clear_callbacks{*this};
   auto elapsed = [&start] { return seconds_since(start); };
-  auto left = [&] { return o.time_limit > 0 ? o.time_limit - elapsed() : INFINITY; };
+  std::function<double()> left = [&] { return o.time_limit > 0 ? o.time_limit - elapsed() : INFINITY; };
   ProgressFn progress;
   double shown = 0;
   if (progress_)
@@ -188,84 +272,93 @@ void Renderer::render_auto(Clock::time_point start) {
   ForecastWatch watch;
   const PtForecast& forecast = watch.forecast;
   nlohmann::json choice;
-  std::string decision;
   double pt_seconds = 0;
+  // A challenger must reach the target (with a time limit alone: pt's predicted error at the
+  // limit, and then it renders on to the limit) within what its rule allows, or it is stopped.
+  auto target = [&] { return o.target_error > 0 ? o.target_error : forecast.relmse_after(pt_seconds); };
+
+  // The races, run from pt's pass function at its forecast while pt's render waits: a challenger
+  // that wins cancels pt; if none does pt goes on from its forecast passes (the race's time counts
+  // in its time limit, as in auto's). Returns the winner, or "".
+  auto run_races = [&]() -> std::string {
+    // pm first (its least render is the shorter): it loses once its predicted time to the target
+    // (pm_race_seconds) is past its budget.
+    if (pm_rule.worth_racing(pt_seconds)) {
+      const double budget = pm_rule.budget(pt_seconds), pm_target = target();
+      int done = 0;
+      double done_seconds = 0;
+      auto pm_loses = [&](const RaceState& s) {
+        if (s.pass_progress >= 1) {
+          done = s.pass + 1;
+          done_seconds = s.seconds;
+        }
+        // After one pass its own noise from its halves; after more the passes' estimate.
+        const double noise = done == 1 ? s.so_far->pass_noise : s.so_far->noise;
+        return s.seconds > budget || pm_race_seconds(pm_target, done, done_seconds, noise, s.so_far->bias,
+                                                     s.seconds - done_seconds, s.pass_progress) > budget;
+      };
+      nlohmann::json& record = choice["race_pm"];
+      record["budget_s"] = budget;
+      if (race("pm", pm_target, left, progress, pm_loses, record)) {
+        choice["reason"] = "pm reached the target within its share of pt's predicted time";
+        return "pm";
+      }
+      if (o.time_limit > 0) pt_seconds = pt_seconds_to_go(forecast, o, left());  // what pm's race left
+    }
+    // rc: past its budget it goes on while its first pass (the records: the refining passes after
+    // it cost a fraction of it) is predicted to end, with the refining passes, before pt's whole
+    // time. The prediction triples the time to go that the pass's progress gives: rc's progress
+    // counts paths and guesses its records' count until their waves end (RcProgress), and ran ahead
+    // of the clock (32 px, one pass: spot_sphere said 73 % at 54 % of its time, fog_point 50 % at 29 %).
+    if (rc_rule.worth_racing(pt_seconds)) {
+      const double budget = rc_rule.budget(pt_seconds);
+      double pass0_progress = 0;
+      auto rc_loses = [&](const RaceState& s) {
+        if (s.pass == 0) pass0_progress = std::max(pass0_progress, s.pass_progress);
+        const double t = s.seconds;
+        if (t <= budget) return false;
+        const double p = std::max(pass0_progress, 1e-3);
+        const double predicted = t + 3.0 * t * (1.0 / p - 1.0) + kRefiningShare * t / p;
+        return predicted > 0.9 * pt_seconds;  // after pass 0 (p = 1): its refining passes only
+      };
+      nlohmann::json& record = choice["race"];
+      record["budget_s"] = budget;
+      if (race("rc", target(), left, progress, rc_loses, record)) {
+        choice["reason"] = record["seconds"].get<double>() <= budget
+                               ? "rc reached the target within its share of pt's predicted time"
+                               : "rc reached the target past its share, its progress predicting it would end before pt";
+        return "rc";
+      }
+    }
+    return "";
+  };
+
+  std::string winner;
   pt.set_pass_function([&](int pass, double estimate, const std::vector<float>& rgb, int w, int h) {
     if (watch.update(estimate, pt.passes_so_far_)) {
       pt_seconds = pt_seconds_to_go(forecast, o, left());
       choice["pt_forecast"] = forecast_json(forecast, pt_seconds);
-      decision = rule.worth_racing(pt_seconds) ? "race" : "pt";
-      if (decision == "race") return false;  // stops pt: rc races
+      if (pm_rule.worth_racing(pt_seconds) || rc_rule.worth_racing(pt_seconds)) {
+        winner = run_races();
+        if (!winner.empty()) return false;  // cancels pt: the winner's image is the render
+        const nlohmann::json& last = choice.contains("race") ? choice["race"] : choice["race_pm"];
+        choice["reason"] = last.value("stop_reason", "") == "bias_floor"
+                               ? "the challenger's own bias estimate was above the target; pt went on"
+                               : "no challenger reached the target within its share of pt's predicted time; pt went on";
+      } else {
+        choice["reason"] = "pt's predicted time leaves pm and rc less than their least renders";
+      }
     }
     return !pass_fn_ || pass_fn_(pass, estimate, rgb, w, h);
   });
   try {
     pt.render();
   } catch (const Error& e) {
-    if (!cancelled(e) || decision != "race") throw;
-  }
-  if (decision != "race") {
-    choice["reason"] = decision == "pt" ? "pt's predicted time leaves rc less than its least render"
-                                        : "pt's passes ended before its forecast";
-    keep_chosen("pt", choice, elapsed());
+    if (!cancelled(e) || winner.empty()) throw;
+    keep_chosen(winner, choice, elapsed());
     return;
   }
-
-  // rc races: it must reach the target (with a time limit alone: pt's predicted error at the
-  // limit, and then it renders on to the limit) within the budget, or it is stopped and pt renders.
-  const double budget = rule.budget(pt_seconds), race_start = elapsed();
-  const double rc_target = o.target_error > 0 ? o.target_error : forecast.relmse_after(pt_seconds);
-  Renderer& rc = candidate("rc");
-  rc.set_float("target_error", float(o.target_error));
-  rc.set_float("time_limit", float(o.time_limit > 0 ? std::max(left(), 1e-3) : 0.0));
-  bool proven = false, over_budget = false;
-  double pass0_progress = 0;
-  // Past its budget rc goes on while its first pass (the records: the refining passes after it
-  // cost a fraction of it) is predicted to end, with the refining passes, before pt's whole time.
-  // The prediction triples the time to go that the pass's progress gives: rc's progress counts
-  // paths and guesses its records' count until their waves end (RcProgress), and ran ahead of the
-  // clock (32 px, one pass: spot_sphere said 73 % at 54 % of its time, fog_point 50 % at 29 %).
-  auto out_of_budget = [&] {
-    const double t = elapsed() - race_start;
-    if (proven || t <= budget) return over_budget = false;
-    const double p = std::max(pass0_progress, 1e-3);
-    const double predicted = t + 3.0 * t * (1.0 / p - 1.0) + kRefiningShare * t / p;
-    over_budget = predicted > 0.9 * pt_seconds;  // after pass 0 (p = 1): its refining passes only
-    return over_budget;
-  };
-  rc.pass_progress_ = [&](int pass, double p) {
-    if (pass == 0) pass0_progress = std::max(pass0_progress, p);
-    return !out_of_budget();
-  };
-  rc.set_progress(progress);
-  rc.set_pass_function([&](int pass, double estimate, const std::vector<float>& rgb, int w, int h) {
-    proven = proven || (estimate >= 0 && estimate <= rc_target);
-    return !out_of_budget() && (!pass_fn_ || pass_fn_(pass, estimate, rgb, w, h));
-  });
-  choice["race"] = {{"budget_s", budget}, {"target", rc_target}};
-  try {
-    rc.render();
-    choice["race"]["seconds"] = elapsed() - race_start;
-    choice["race"]["stop_reason"] = nlohmann::json::parse(rc.stats_json_).value("stop_reason", "");
-    if (proven) {
-      choice["reason"] = elapsed() - race_start <= budget
-                             ? "rc reached the target within its share of pt's predicted time"
-                             : "rc reached the target past its share, its progress predicting it would end before pt";
-      keep_chosen("rc", choice, elapsed());
-      return;
-    }
-  } catch (const Error& e) {
-    if (!cancelled(e) || !over_budget) throw;
-    choice["race"]["seconds"] = elapsed() - race_start;
-    choice["race"]["stop_reason"] = "over_budget";
-  }
-  // rc lost: pt from the start (its forecast passes were stopped), in what is left of the limit.
-  pt.set_pass_function(pass_fn_);
-  pt.set_float("time_limit", float(o.time_limit > 0 ? std::max(left(), 1e-3) : 0.0));
-  pt.render();
-  choice["reason"] = choice["race"]["stop_reason"] == "bias_floor"
-                         ? "rc's own bias estimate was above the target"
-                         : "rc did not reach the target within its share of pt's predicted time";
+  if (!watch.made) choice["reason"] = "pt's passes ended before its forecast";
   keep_chosen("pt", choice, elapsed());
 }
 

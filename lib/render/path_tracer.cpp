@@ -63,11 +63,19 @@ void PathTracer::trace(const DeviceScene& scene, const PathTraceParams& params, 
   // Launch a growing number of samples per pixel at a time: early feedback, then few launches.
   auto start = std::chrono::steady_clock::now();
   int done = 0, batch = 1;
+  const int half = params.first_half && spp >= 2 ? spp / 2 : 0;
   while (done < spp) {
     args.sample_begin = done;
-    args.sample_count = std::min(batch, spp - done);
+    args.sample_count = std::min(batch, (done < half ? half : spp) - done);
     k.run(args, traced);
     done += args.sample_count;
+    if (done == half) {
+      std::vector<cl_float4> sum(pixels);
+      accum.read(device_, sum.data(), pixels * sizeof(cl_float4));
+      params.first_half->resize(3 * pixels);
+      for (size_t i = 0; i < pixels; ++i)
+        for (int c = 0; c < 3; ++c) (*params.first_half)[3 * i + c] = sum[i].s[c] / float(half);
+    }
     double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed < 0.5) batch = std::min(batch * 2, 64);
     if (progress && !progress(double(done) / double(spp))) fail(VRC_ERROR_CANCELLED, "render cancelled by the progress callback");

@@ -20,6 +20,9 @@ struct PathTraceParams {
   // Adaptive sampling (render/adaptive_sampling.h): only these pixels (distinct, row-major indices)
   // are traced, the others are 0 in the image; null or empty: every pixel.
   const std::vector<int>* active_pixels = nullptr;
+  // When set, with 2 spp or more: the image of the first spp / 2 samples alone (pm's noise from its
+  // halves, render/pm_pass_noise.h); the launches end there, the image is the same samples'.
+  std::vector<float>* first_half = nullptr;
 };
 
 class PathTracer : public Integrator {

@@ -9,6 +9,7 @@
 #include "cache/ball_grid.h"
 #include "render/camera_pass.h"
 #include "render/kernel_bias.h"
+#include "render/pm_pass_noise.h"
 #include "render/scene_kernel.h"
 #include "scene/device_scene.h"
 #include "shared/streams.h"
@@ -158,7 +159,7 @@ LadderSums reflected_sums(const std::vector<Photon>& photons, const BallGrid& gr
 // ladder's sums are kept for one chunk at a time. `volume[j]`: the estimate's divisor at rung j.
 template <class Point, class Gather>
 void accumulate(const std::vector<Point>& points, const Gather& gather, const double volume[kRungs], int spp,
-                std::vector<double>& acc, KernelBias& bias) {
+                std::vector<double>& acc, KernelBias& bias, PmPassNoise& noise) {
   if (!(volume[kOwnRung] > 0)) return;  // an empty map (radius 0): nothing to add
   const size_t chunk = size_t(1) << 18;
   std::vector<LadderSums> sums;
@@ -172,6 +173,7 @@ void accumulate(const std::vector<Point>& points, const Gather& gather, const do
       const vec3 own = sums[i].own();
       for (int c = 0; c < 3; ++c) acc[3 * q.pixel + c] += double(w[c]) * double(own[c]) / volume[kOwnRung];
       bias.add(q.pixel, q.sample, w, sums[i], volume);
+      noise.add(q.pixel, q.sample, w, sums[i], volume[kOwnRung]);
     }
   }
 }
@@ -197,19 +199,23 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   // attenuate and take single scattering from the lights by direct connections, in every medium
   // (photon estimates serve any phase function: none is path traced).
   const fp64::vrc_cache_split split = fp64::vrc_cache_split_make(VRC_SPLIT_CAMERA, VRC_SPLIT_EVERY_MEDIUM);
-  const PathTraceParams surface_params = surface_term_params(opt.spp, opt.surface_spp, opt.seed, opt.rr_depth,
-                                                             opt.direct_lights, kDirectAtFirstSurface, split);
+  PathTraceParams surface_params = surface_term_params(opt.spp, opt.surface_spp, opt.seed, opt.rr_depth,
+                                                       opt.direct_lights, kDirectAtFirstSurface, split);
   RenderStats surface_stats;
-  std::vector<float> surface;
+  std::vector<float> surface, surface_half;
+  surface_params.first_half = &surface_half;
   auto t0 = Clock::now();
   surface_.trace(scene, surface_params, nullptr, surface, surface_stats);
   stats.extra["time.surface"] = seconds_since(t0);
-  check_cancel(0.1);
+  // The progress follows the stages' usual shares of a pass's time (32 px, 2^18 photons:
+  // surface term 4-6 %, photons 60-80 %, camera pass under 1 %, the gather 15-36 %), so that its
+  // time over its progress predicts the pass's (auto's race of pm, render/auto_choice.h).
+  check_cancel(0.05);
 
   t0 = Clock::now();
   const long long photons = (long long)opt.photons;
   PhotonMaps maps = trace_photons(scene, photons, seed ^ VRC_STREAM_PHOTONS, opt.max_depth,
-                                  opt.rr_depth, [&](double p) { check_cancel(0.1 + 0.4 * p); });
+                                  opt.rr_depth, [&](double p) { check_cancel(0.05 + 0.75 * p); });
   stats.extra["time.photons"] = seconds_since(t0);
 
   // Camera pass: march points in every medium, and the first diffuse surface of each camera ray.
@@ -222,7 +228,7 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   std::vector<SurfacePoint> surface_points;
   std::vector<MarchPoint> march = camera_pass(scene, cp, &surface_points);
   stats.extra["time.camera_pass"] = seconds_since(t0);
-  check_cancel(0.6);
+  check_cancel(0.85);
 
   // Radii: fixed per map. pm_radius > 0 sets both (world units); else each holds pm_k photons at
   // the map's mean density, over the media's volume or the reflecting surfaces' area.
@@ -254,11 +260,12 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   }
   std::vector<double> acc(3 * pixels, 0.0);
   KernelBias bias(pixels, spp);
+  PmPassNoise noise(pixels, spp);
   accumulate(march, [&](const MarchPoint& m) { return in_scattered_sums(scene, maps.volume, volume_grid, volume_rungs, m); },
-             ball, spp, acc, bias);
+             ball, spp, acc, bias, noise);
   accumulate(surface_points,
              [&](const SurfacePoint& q) { return reflected_sums(maps.surface, surface_grid, surface_rungs, q); }, disc,
-             spp, acc, bias);
+             spp, acc, bias, noise);
   rgb = surface;
   for (size_t p = 0; p < 3 * pixels; ++p) rgb[p] += float(acc[p]);
   stats.extra["time.estimate"] = seconds_since(t0);
@@ -266,6 +273,10 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   const KernelBias::Estimate b = bias.estimate(rgb);
   stats.extra["bias_estimate"] = b.bias;
   stats.extra["bias_estimate_stderr"] = b.stderr_;
+  // The pass's own noise, from its halves (render/pm_pass_noise.h): what auto predicts pm from.
+  const std::vector<float> variance = noise.variance(surface, surface_half);
+  stats.extra["pm.noise_estimate"] = PmPassNoise::rel_mse(rgb, std::vector<double>(variance.begin(), variance.end()));
+  stats.images["pm.noise_variance"] = variance;
   stats.extra["pm.bias.outer_step"] = b.outer_step;
   stats.extra["pm.bias.cross_step"] = b.cross_step;
   stats.extra["pm.bias.inner_step"] = b.inner_step;

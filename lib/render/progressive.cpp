@@ -61,6 +61,33 @@ void PassBias::set_pooled(double bias, double standard_error) {
   }
 }
 
+void PassOwnNoise::add(double weight, const std::vector<float>* variance) {
+  if (!variance || (!sum_.empty() && variance->size() != sum_.size()) || variance->empty()) {
+    complete_ = false;
+    return;
+  }
+  if (sum_.empty()) sum_.assign(variance->size(), 0.0);
+  for (size_t i = 0; i < sum_.size(); ++i) sum_[i] += weight * weight * double((*variance)[i]);
+  weight_ += weight;
+}
+
+double PassOwnNoise::of_mean(const std::vector<float>& mean) const {
+  if (!complete_ || sum_.empty() || !(weight_ > 0) || mean.size() != sum_.size()) return -1.0;
+  double sum = 0;
+  for (size_t i = 0; i < sum_.size(); ++i) {
+    const double var = sum_[i] / (weight_ * weight_);
+    const double b2 = std::max(double(mean[i]) * mean[i] - var, 0.0);
+    sum += var / (b2 + 1e-2);
+  }
+  return sum / double(sum_.size());
+}
+
+double PassOwnNoise::pooled(double spread, double own, int passes) {
+  if (own < 0) return spread;
+  if (spread < 0 || passes < 2) return own;
+  return (double(passes - 1) * spread + double(passes) * own) / double(2 * passes - 1);
+}
+
 std::vector<float> PassAccumulator::mean() const { return std::vector<float>(mean_.begin(), mean_.end()); }
 
 double PassAccumulator::pixel_rel_variance(size_t p) const {
@@ -204,8 +231,12 @@ int PassSchedule::next_size(const std::vector<PassRecord>& done, double elapsed,
     // the limit: the next pass then takes up the error of this one's prediction (a loaded
     // machine's pass times vary by tens of percent), and the last one, at most kTailShare of the
     // limit, moves the end by its prediction's error times kTailShare.
-    if (end > kTailShare * time_limit && !fits_within(size, 0.5) && fits_within(min_size, 0.5) &&
-        margin * (predict(done, min_size) + predict(done, min_size)) <= end)
+    // The pass after a halved one must have room for a smallest pass taken kTailSlack longer
+    // still: a pass of pm's, most of it a fixed part that does not shrink with its photons, came
+    // in 18 % over its prediction (cornell_aniso at 32 px, 5 s: 0.33 s for 0.28), and the
+    // quarter's pass after it no longer fit, ending the render at 0.939 x the limit.
+    if (end > kTailShare * time_limit && !fits_within(size, 0.5) &&
+        fits_within(min_size, 0.5 / (1.0 + kTailSlack)))
       size = largest_within(min_size, size, 0.5);
   }
   return int(size);

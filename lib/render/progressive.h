@@ -71,6 +71,28 @@ class PassBias {
   bool has_stderr_ = false;
 };
 
+// The noise of the passes' mean from each pass's own estimate of its variance (pm: from its
+// halves, render/pm_pass_noise.h): passes of weight w_k with per-pixel-channel variance V_k make a
+// mean of variance sum w_k^2 V_k / W^2, read in relMSE units against the mean image (as the spread
+// is: each pass's own image would put a noisier b^2 under it). Beside the passes' spread it is a
+// second, independent reading of the same noise: at 2 passes the spread has one degree of freedom
+// a pixel channel, and each pass's halves add about as many again.
+class PassOwnNoise {
+ public:
+  // A pass's variance (null or the wrong size: the pass has none, and the mean none after it).
+  void add(double weight, const std::vector<float>* variance);
+  // The mean's relMSE noise, for the passes' mean image; -1 unless every pass had its variance.
+  double of_mean(const std::vector<float>& mean) const;
+  // The spread and of_mean() pooled by degrees of freedom, passes - 1 and passes; the spread alone
+  // without of_mean() (< 0), of_mean() alone without a spread.
+  static double pooled(double spread, double own, int passes);
+
+ private:
+  std::vector<double> sum_;  // sum of w_k^2 V_k per pixel channel
+  double weight_ = 0;
+  bool complete_ = true;
+};
+
 // One finished pass as the schedule sees it.
 struct PassRecord {
   int size = 1;          // samples per pixel (pt, rc) or photons (pm)
@@ -111,6 +133,7 @@ struct PassSchedule {
   static constexpr double kEndShare = 0.985;
   static constexpr double kTimeMargin = 0.03;
   static constexpr double kTailShare = 0.1;  // see next_size: the last passes halve what is left
+  static constexpr double kTailSlack = 0.5;  // see next_size: the room a halving leaves
   // rc's records pass is not one of its image's passes (renderer.cpp): 4 refining passes.
   int min_passes() const { return grows ? kMinPasses + (records_pass ? 1 : 0) : kMinWholePasses; }
 

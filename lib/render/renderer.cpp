@@ -31,7 +31,7 @@ Renderer::Renderer(std::shared_ptr<Device> device, const std::string& integrator
   if (entry.create)
     integrator_ = entry.create(*device_);
   else  // "auto" (render_auto): its candidates are made here, as an integrator is, their kernels' build not render time
-    for (const char* name : {"pt", "rc"}) candidates_[name] = std::make_unique<Renderer>(device_, name);
+    for (const char* name : {"pt", "pm", "rc"}) candidates_[name] = std::make_unique<Renderer>(device_, name);
   plans_components_ = entry.plans_components;
   for (const OptionSpec& s : *entry.options) options_[s.name] = {&s, s.default_value};
 }
@@ -161,7 +161,7 @@ void write_pass_log(nlohmann::json& progressive, const PassAccumulator& passes, 
   const double estimate = PassSchedule::error_estimate(noise, shared.value());
   progressive["passes"] = log.times.size();  // rc: its records pass too
   progressive["error_estimate"] = number_or_null(estimate, estimate >= 0);       // noise + bias
-  progressive["noise_estimate"] = number_or_null(noise, noise >= 0);             // the passes' spread
+  progressive["noise_estimate"] = number_or_null(noise, noise >= 0);  // the passes' spread (pm: pooled with its halves)
   progressive["bias_estimate"] = number_or_null(shared.value(), shared.known());  // null: the integrator has none
   if (shared.has_stderr()) progressive["bias_estimate_stderr"] = shared.standard_error();
   progressive["stop_reason"] = reason;
@@ -263,6 +263,8 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   // rc: its cache check over the passes; the first batch 64 pixels or the caller's count.
   PassCacheCheck check(rc ? size_t(std::max(run.at("cache_check_pixels"), double(kProgressiveCacheCheckPixels))) : 0,
                        size_t(scene_->info().width) * size_t(scene_->info().height));
+  PassOwnNoise own_noise;  // pm: each pass's noise from its halves, beside the passes' spread
+  double spread = -1.0;
   PassKernelBias kernel_bias;  // pm's steps, pooled over the passes (render/pass_kernel_bias.h)
   PassKernelBias::Estimate pm_bias;
   std::string reason;
@@ -314,6 +316,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
       auto it = pass_stats.extra.find(key);
       return it == pass_stats.extra.end() ? -1.0 : it->second;
     };
+    const double pass_noise = extra("pm.noise_estimate");  // read before the stats move on
     if (pm && extra("time.photons") >= 0) record.fixed_s = std::max(record.time_s - extra("time.photons"), 0.0);
     // rc: its records' waves. Pass 0's are what the refining passes do not repeat; a refining
     // pass's (records where its new camera points fall outside every record) its fixed part until
@@ -332,7 +335,14 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     log.spp.push_back(pm ? run.at("spp") : double(size));
     if (pm) log.photons.push_back(size);
     if (rc) log.records.push_back(records_made(pass_stats));
-    noise = passes.rel_mse_estimate();
+    spread = passes.rel_mse_estimate();
+    double halves = -1.0;
+    if (pm) {
+      auto v = pass_stats.images.find("pm.noise_variance");
+      own_noise.add(size, v == pass_stats.images.end() ? nullptr : &v->second);
+      halves = own_noise.of_mean(passes.mean());
+    }
+    noise = pm && spread >= 0 ? PassOwnNoise::pooled(spread, halves, passes.passes()) : spread;
     if (rc) {
       const PooledCacheCheck::Estimate& e = check.estimate(image());
       shared.set_pooled(e.estimate, e.stderr_);
@@ -345,7 +355,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     stats.extra = std::move(pass_stats.extra);    // the last pass's details (its records, its times)
     stats.images = std::move(pass_stats.images);
     const double reported = PassSchedule::error_estimate(noise, bias());
-    passes_so_far_ = {passes.weight(), record.time_s, passes_so_far_.last_seconds, size, passes_so_far_.last_size};
+    passes_so_far_ = {passes.weight(), record.time_s, double(size) * record.share, noise, bias(), pass_noise};
     if (pass_fn_ && !pass_fn_(k, reported, image(), scene_->info().width, scene_->info().height))
       fail(VRC_ERROR_CANCELLED, "render cancelled by the pass function");
     // rc: the next pass's check, and the time it takes out of the limit before the pass is sized;
@@ -362,6 +372,11 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
   stats.time_s = elapsed() - before_passes;
   stats.samples_per_second = stats.time_s > 0 ? double(stats.samples) / stats.time_s : 0.0;
   write_pass_log(progressive, passes, noise, shared, reason, log, pm, rc);
+  if (pm) {  // the two readings of the noise that noise_estimate pools
+    progressive["pm_noise_spread"] = spread >= 0 ? nlohmann::json(spread) : nlohmann::json(nullptr);
+    const double halves = own_noise.of_mean(passes.mean());
+    progressive["pm_noise_halves"] = halves >= 0 ? nlohmann::json(halves) : nlohmann::json(nullptr);
+  }
 }
 
 void Renderer::render() {

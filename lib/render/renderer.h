@@ -60,11 +60,13 @@ class Integrator {
 
 class Renderer {
  public:
-  // A progressive render's passes so far: their weight (samples per pixel), the last two passes'
-  // seconds and sizes (render/auto_choice.cpp forecasts pt from them).
+  // A progressive render's passes so far: their weight (samples per pixel over the image), the last
+  // pass's seconds and samples over the image (spp x the share of the pixels it rendered;
+  // render/auto_choice.cpp forecasts pt from them).
   struct PassesSoFar {
-    double weight = 0, last_seconds = 0, previous_seconds = 0;
-    int last_size = 0, previous_size = 0;
+    double weight = 0, last_seconds = 0, last_samples = 0;
+    double noise = -1, bias = -1;  // the estimate's parts after them (-1: none yet)
+    double pass_noise = -1;        // pm: the last pass's own noise, from its halves (render/pm_pass_noise.h)
   };
   Renderer(std::shared_ptr<Device> device, const std::string& integrator);  // throws on unknown name
   // Options by name (the integrator's table, render/options.h); unknown names, wrong types and
@@ -148,6 +150,17 @@ class Renderer {
   const Plan& plan_auto();
   // The chosen renderer's image, images and stats as this renderer's, with `choice` in the stats.
   void keep_chosen(const std::string& name, const nlohmann::json& choice, double elapsed_s);
+  // One challenger's race (render/auto_choice.h): candidate `name` renders to the caller's target
+  // or limit, and is cancelled when `loses` says it can no longer beat pt; true when it reached
+  // `target` (its image is then the render). `record`: what happened.
+  struct RaceState {
+    int pass = 0;              // the pass under way, or the one that just ended
+    double pass_progress = 0;  // its own progress, 1 when it has ended
+    double seconds = 0;        // since the race began
+    const PassesSoFar* so_far = nullptr;
+  };
+  bool race(const std::string& name, double target, const std::function<double()>& left, const ProgressFn& progress,
+            const std::function<bool(const RaceState&)>& loses, nlohmann::json& record);
 };
 
 }  // namespace vrc
