@@ -2,8 +2,9 @@
 """pm's kernel-radius bias estimate checked (docs/photon-mapping.md, "Bias estimate"): per scene,
 PASSES pm renders (seeds 1..PASSES) at SIZE px across; their mean image's relMSE against
 bench/accuracy_vs_time.py's pt reference (its own noise subtracted) minus the passes' noise of the
-mean is the true squared bias, beside the passes' mean bias_estimate. Run with the bench Python
-(scripts/bench-venv.sh):
+mean is the true squared bias, beside the passes' mean bias_estimate; and each pass's noise from its
+own halves (pm.noise_estimate, docs/photon-mapping.md "Noise from one pass's halves") beside the
+passes' spread. Run with the bench Python (scripts/bench-venv.sh):
 
     "$(bash scripts/bench-venv.sh)" bench/pm_bias.py [--size 32] [--passes 8] [--option NAME=VALUE ...]
                                                       [SCENE.json ...]
@@ -42,8 +43,9 @@ def main(argv=None):
     options = sum((["--option", o] for o in a.option), [])
     lines = [f"{a.size} px across, {a.passes} passes, pt reference {a.reference_spp} spp; relMSE units.", "",
              "| scene | noise, one pass | bias true | bias_estimate, mean | one pass's sd | reported stderr, mean | "
-             "true / estimate | passes' mean: true / (noise/P + bias_estimate) | without it |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "true / estimate | passes' mean: true / (noise/P + bias_estimate) | without it | "
+             "noise from each pass's halves, mean | halves / noise |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for path in scenes:
         scene, name, key, size = study.prepare_scene(path, a.size, os.path.join(a.out, "scenes"))
         ref = study.reference(vrc, scene, key, size, a, progress, name, name)
@@ -64,9 +66,10 @@ def main(argv=None):
         est = np.array([s["bias_estimate"] for s in stats])
         stderr = np.array([s["bias_estimate_stderr"] for s in stats])
         ratio = f"{bias_true / est.mean():.2f}" if est.mean() > 0 else "-"
+        halves = np.array([s["pm"]["noise_estimate"] for s in stats])
         lines.append(f"| {name} | {noise:.2e} | {bias_true:.2e} | {est.mean():.2e} | {est.std(ddof=1):.1e} | "
                      f"{stderr.mean():.1e} | {ratio} | {true_mean / (noise / a.passes + est.mean()):.2f} | "
-                     f"{true_mean / (noise / a.passes):.2f} |")
+                     f"{true_mean / (noise / a.passes):.2f} | {halves.mean():.2e} | {halves.mean() / noise:.2f} |")
     sys.stderr.write("\n")
     text = "\n".join(lines) + "\n"
     with open(os.path.join(a.out, "report.md"), "w") as f:

@@ -103,7 +103,7 @@ def write_report(a, rows, limits):
         json.dump({"size": a.size, "reference_spp": a.reference_spp, "rows": rows, "limits": limits}, f, indent=1)
     lines = [f"{a.size} px across, reference pt {a.reference_spp} spp; relMSE true = against the reference, "
              "its own noise subtracted; time = the stats' elapsed_s (vrcRender's time: planner, auto's forecast and race included), "
-             f"the median of 5 runs for renders under {a.repeat_under:g} s (11 under {0.25 * a.repeat_under:g} s).", "",
+             f"the median of 5 or more runs for renders under {a.repeat_under:g} s (until they add up to {2 * a.repeat_under:g} s, at most 41).", "",
              "| scene | integrator | target | seed | estimate | noise | bias | true | true / estimate | passes | spp | stop | time (s) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -169,11 +169,13 @@ def main(argv=None):
                 # A render under a second is timed as the median of five (the same seed, the same
                 # image): at 32 px pt's renders take 10-100 ms, where one run's time is mostly the
                 # machine's load (on this shared 2-core machine 15-40 ms for one 17-spp render).
-                # Under a quarter of that, eleven: dense_block_floor's 0.02-0.3 s renders, timed
-                # five times, gave pt and auto (the same passes, 192 spp) 1.34x apart; alternated
-                # five times each, their medians were 0.26 and 0.23 s.
-                repeats = 11 if elapsed[0] < 0.25 * a.repeat_under else 5
-                while elapsed[0] < a.repeat_under and len(elapsed) < repeats:
+                # Shorter ones are run until the runs add up to twice that (at most 41 runs):
+                # dense_block_floor's 0.02-0.3 s renders, timed five times, gave pt and auto (the
+                # same passes, 192 spp) 1.34x apart, alternated five times each 0.26 and 0.23 s;
+                # fog_box_floor's 0.02 s ones, eleven times, 1.31x apart, nine alternated runs
+                # each gave medians 0.0224 and 0.0222 s.
+                while elapsed[0] < a.repeat_under and (len(elapsed) < 5 or (sum(elapsed) < 2 * a.repeat_under
+                                                                             and len(elapsed) < 41)):
                     again = vrc.render(scene, integrator, out, seed=seed, options=options)["stats"]
                     elapsed.append(float(again.get("elapsed_s", 0.0)))
                 true = study.relmse(r["img"], ref["img"]) - ref["noise"]

@@ -54,6 +54,8 @@ TEST(AutoChoice, PmsPredictedTimeFromItsPasses) {
   EXPECT_EQ(pm_race_seconds(1e-3, 0, 0.0, -1, -1, 0.2, 0.3), 0.0);
   // At 80 % of the first pass, 0.4 s in: 0.5 s a pass, two passes at least.
   EXPECT_NEAR(pm_race_seconds(1e-3, 0, 0.0, -1, -1, 0.4, 0.8), 1.0, 1e-12);
+  // At 87 %, 0.435 s in, an eighth of its pixels gathered: their noise 2.5e-3 asks 3 passes of 0.5 s.
+  EXPECT_NEAR(pm_race_seconds(1e-3, 0, 0.0, 2.5e-3, -1, 0.435, 0.87), 1.5, 1e-12);
   // After it (0.5 s): its own noise 2.4e-3 and bias 5e-4 against 1e-3: 2.4e-3 / 5e-4 -> 5 passes.
   EXPECT_NEAR(pm_race_seconds(1e-3, 1, 0.5, 2.4e-3, 5e-4, 0.0, 1.0), 2.5, 1e-12);
   // Two passes in 1.0 s with the mean's noise 4e-4 and no bias: two are enough.

@@ -341,11 +341,13 @@ TEST(PhotonMap, PassNoiseMatchesTheSpreadOverSeeds) {
   auto scene = test::test_scene("spot_sphere", 16);
   const int seeds = 8;
   std::vector<std::vector<float>> images;
-  double estimated = 0;
+  double estimated = 0, eighth = 0;
   for (int s = 0; s < seeds; ++s) {
     const test::Image im = test::render(scene, "pm", {{"seed", 40 + s}, {"photons", 1 << 16}});
     images.push_back(im.rgb);
     estimated += im.stats["pm"]["noise_estimate"].get<double>() / seeds;
+    // The same from the eighth of the pixels gathered first (auto's early reading).
+    eighth += im.stats["pm"]["noise_estimate_eighth"].get<double>() / seeds;
   }
   const size_t n = images[0].size();
   double measured = 0;
@@ -355,7 +357,9 @@ TEST(PhotonMap, PassNoiseMatchesTheSpreadOverSeeds) {
     for (const auto& im : images) v += (im[i] - m) * (im[i] - m) / double(seeds - 1);
     measured += v / (std::max(m * m - v / seeds, 0.0) + 1e-2) / double(n);
   }
-  std::cout << "[ pm noise ] one pass's halves " << estimated << ", seeds' spread " << measured << "\n";
+  std::cout << "[ pm noise ] one pass's halves " << estimated << " (its first eighth of the pixels " << eighth
+            << "), seeds' spread " << measured << "\n";
   // The spread of 8 seeds has 7 degrees of freedom a pixel channel: over 768 it is within ~10 %.
   EXPECT_NEAR(estimated / measured, 1.0, 0.25);
+  EXPECT_NEAR(eighth / measured, 1.0, 0.5);  // 32 random pixels of 256
 }

@@ -242,6 +242,19 @@ TEST(Progressive, PmPassesShrinkOnlyNearTheEndAndNoBelowAQuarter) {
   one[0].fixed_s = 0.3;
   EXPECT_EQ(s.next_size(one, PassSchedule::kEndShare * 10 - 0.4, 1 << 18, -1, -1, reason), 0);
   EXPECT_EQ(reason, "time_limit");
+  // cornell_aniso at 5 s: 0.565 s left after a pass of 84,983 photons in 0.24 s, 0.2 of it fixed.
+  // Halving what is left would leave 0.28 s for a quarter's pass predicted at 0.24 (it ran 18 %
+  // over its prediction and the render stopped at 0.939 x the limit); the pass takes all of it.
+  s.time_limit = 5;
+  std::vector<PassRecord> tail(1);
+  tail[0].size = 84983;
+  tail[0].time_s = 0.24;
+  tail[0].fixed_s = 0.2;
+  const double end = 0.565, elapsed = PassSchedule::kEndShare * 5 - end;
+  const int size = s.next_size(tail, elapsed, 3e6, -1, -1, reason);
+  EXPECT_GT(size, s.base_size);  // not halved: the rest of the limit in one pass
+  EXPECT_LE((1 + PassSchedule::kTimeMargin) * s.predict(tail, size), end);
+  EXPECT_GT((1 + PassSchedule::kTimeMargin) * s.predict(tail, size), 0.9 * end);
 }
 
 TEST(Progressive, OwnNoiseOfTheMeanAndPooledWithTheSpread) {

@@ -30,7 +30,7 @@ double pm_race_seconds(double target, int done, double done_seconds, double nois
   if (!(target > 0) || bias >= target) return INFINITY;
   const double room = target - std::max(bias, 0.0);
   double needed = PassSchedule::kMinWholePasses;
-  if (done > 0 && noise > 0) needed = std::max(needed, std::ceil(double(done) * noise / room));
+  if (noise > 0) needed = std::max(needed, std::ceil(double(std::max(done, 1)) * noise / room));
   if (done > 0) {
     const double per_pass = done_seconds / double(done);
     if (needed <= done) return done_seconds;
@@ -292,8 +292,9 @@ void Renderer::render_auto(Clock::time_point start) {
           done = s.pass + 1;
           done_seconds = s.seconds;
         }
-        // After one pass its own noise from its halves; after more the passes' estimate.
-        const double noise = done == 1 ? s.so_far->pass_noise : s.so_far->noise;
+        // In the first pass the noise of an eighth of its pixels once gathered (early_noise); after
+        // it the pass's own from its halves; after more the passes' estimate.
+        const double noise = done == 0 ? s.so_far->early_noise : done == 1 ? s.so_far->pass_noise : s.so_far->noise;
         return s.seconds > budget || pm_race_seconds(pm_target, done, done_seconds, noise, s.so_far->bias,
                                                      s.seconds - done_seconds, s.pass_progress) > budget;
       };

@@ -50,7 +50,8 @@ struct RaceRule {
 
 // pm's predicted seconds, from the start of its race, to reach `target`: its passes so far (`done`,
 // ended `done_seconds` into the race; the estimate's noise and bias after them, after one pass its
-// own noise from its halves, render/pm_pass_noise.h), the pass under way
+// own noise from its halves, render/pm_pass_noise.h; in the first, the noise of an eighth of its
+// pixels once gathered, or -1), the pass under way
 // (`pass_seconds` into it, at its progress `pass_progress`). Each pass is taken to cost the mean of
 // those that ended (the first: its time over its progress); the render needs two passes at least,
 // and noise x passes / (target - bias) in all (noise falls as 1 / passes, the bias does not).

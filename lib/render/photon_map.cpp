@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <random>
+#include <utility>
 #include "core/error.h"
 #include "cache/ball_grid.h"
 #include "render/camera_pass.h"
@@ -155,20 +157,21 @@ LadderSums reflected_sums(const std::vector<Photon>& photons, const BallGrid& gr
   return s;
 }
 
-// Adds weight * estimate / spp of every query to its pixel in `acc` and to `bias`, in chunks: the
-// ladder's sums are kept for one chunk at a time. `volume[j]`: the estimate's divisor at rung j.
+// Adds weight * estimate / spp of the queries `order` lists (indices into points) to their pixels in
+// `acc`, `bias` and `noise`, in chunks: the ladder's sums are kept for one chunk at a time.
+// `volume[j]`: the estimate's divisor at rung j.
 template <class Point, class Gather>
-void accumulate(const std::vector<Point>& points, const Gather& gather, const double volume[kRungs], int spp,
-                std::vector<double>& acc, KernelBias& bias, PmPassNoise& noise) {
+void accumulate(const std::vector<Point>& points, const std::vector<uint32_t>& order, const Gather& gather,
+                const double volume[kRungs], int spp, std::vector<double>& acc, KernelBias& bias, PmPassNoise& noise) {
   if (!(volume[kOwnRung] > 0)) return;  // an empty map (radius 0): nothing to add
   const size_t chunk = size_t(1) << 18;
   std::vector<LadderSums> sums;
-  for (size_t first = 0; first < points.size(); first += chunk) {
-    const size_t n = std::min(chunk, points.size() - first);
+  for (size_t first = 0; first < order.size(); first += chunk) {
+    const size_t n = std::min(chunk, order.size() - first);
     sums.resize(n);
-    tbb::parallel_for(size_t(0), n, [&](size_t i) { sums[i] = gather(points[first + i]); });
+    tbb::parallel_for(size_t(0), n, [&](size_t i) { sums[i] = gather(points[order[first + i]]); });
     for (size_t i = 0; i < n; ++i) {
-      const Point& q = points[first + i];
+      const Point& q = points[order[first + i]];
       const vec3 w = q.weight * (1.0f / float(spp));
       const vec3 own = sums[i].own();
       for (int c = 0; c < 3; ++c) acc[3 * q.pixel + c] += double(w[c]) * double(own[c]) / volume[kOwnRung];
@@ -176,6 +179,16 @@ void accumulate(const std::vector<Point>& points, const Gather& gather, const do
       noise.add(q.pixel, q.sample, w, sums[i], volume[kOwnRung]);
     }
   }
+}
+
+// The points of the pixels `first` marks, then the others, each in their own order (so that each
+// pixel's sums run in the points' order, whichever part it is in).
+template <class Point>
+std::pair<std::vector<uint32_t>, std::vector<uint32_t>> split_by_pixel(const std::vector<Point>& points,
+                                                                      const std::vector<char>& first) {
+  std::pair<std::vector<uint32_t>, std::vector<uint32_t>> parts;
+  for (size_t i = 0; i < points.size(); ++i) (first[points[i].pixel] ? parts.first : parts.second).push_back(uint32_t(i));
+  return parts;
 }
 
 }  // namespace
@@ -261,11 +274,35 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   std::vector<double> acc(3 * pixels, 0.0);
   KernelBias bias(pixels, spp);
   PmPassNoise noise(pixels, spp);
-  accumulate(march, [&](const MarchPoint& m) { return in_scattered_sums(scene, maps.volume, volume_grid, volume_rungs, m); },
-             ball, spp, acc, bias, noise);
-  accumulate(surface_points,
-             [&](const SurfacePoint& q) { return reflected_sums(maps.surface, surface_grid, surface_rungs, q); }, disc,
-             spp, acc, bias, noise);
+  auto in_scattered = [&](const MarchPoint& m) {
+    return in_scattered_sums(scene, maps.volume, volume_grid, volume_rungs, m);
+  };
+  auto reflected = [&](const SurfacePoint& q) { return reflected_sums(maps.surface, surface_grid, surface_rungs, q); };
+  // A random eighth of the pixels (the same every pass) is gathered first, and its noise handed to
+  // early_noise: auto's race reads it before the gather ends (on cornell_aniso at 32 px the gather
+  // is a third of the pass). Each pixel's sums keep the points' order: the image is the same bits.
+  std::vector<char> probe(pixels, 0);
+  std::vector<uint32_t> probe_pixels;
+  std::mt19937_64 pick(0x5EEDu);
+  for (size_t p = 0; p < pixels; ++p)
+    if (std::uniform_int_distribution<int>(0, 7)(pick) == 0) {
+      probe[p] = 1;
+      probe_pixels.push_back(uint32_t(p));
+    }
+  const auto march_parts = split_by_pixel(march, probe);
+  const auto surface_parts = split_by_pixel(surface_points, probe);
+  accumulate(march, march_parts.first, in_scattered, ball, spp, acc, bias, noise);
+  accumulate(surface_points, surface_parts.first, reflected, disc, spp, acc, bias, noise);
+  {
+    std::vector<float> so_far = surface;
+    for (size_t p = 0; p < 3 * pixels; ++p) so_far[p] += float(acc[p]);
+    const double eighth = noise.rel_mse_of(probe_pixels, so_far, surface, surface_half);
+    stats.extra["pm.noise_estimate_eighth"] = eighth;
+    if (early_noise) early_noise(eighth);
+  }
+  check_cancel(0.87);
+  accumulate(march, march_parts.second, in_scattered, ball, spp, acc, bias, noise);
+  accumulate(surface_points, surface_parts.second, reflected, disc, spp, acc, bias, noise);
   rgb = surface;
   for (size_t p = 0; p < 3 * pixels; ++p) rgb[p] += float(acc[p]);
   stats.extra["time.estimate"] = seconds_since(t0);

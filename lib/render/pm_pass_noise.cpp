@@ -18,20 +18,39 @@ void PmPassNoise::add(size_t pixel, int sample, const vec3& w, const LadderSums&
       quarter_[ray][h][3 * pixel + c] += scale_[ray] * double(w[c]) * double(s.sum[h][kOwnRung][c]) / volume;
 }
 
+double PmPassNoise::rel_mse_of(const std::vector<uint32_t>& pixels, const std::vector<float>& rgb,
+                               const std::vector<float>& surface, const std::vector<float>& surface_half) const {
+  std::vector<float> values;
+  std::vector<double> variance;
+  const bool halves = surface_half.size() == rgb.size() && surface.size() == rgb.size();
+  for (uint32_t p : pixels)
+    for (size_t i = 3 * size_t(p); i < 3 * size_t(p) + 3 && i < rgb.size(); ++i) {
+      double var = pixel_variance(i);
+      if (halves) {
+        const double d = double(surface[i]) - double(surface_half[i]);
+        var += d * d;
+      }
+      values.push_back(rgb[i]);
+      variance.push_back(var);
+    }
+  return rel_mse(values, variance);
+}
+
+double PmPassNoise::pixel_variance(size_t i) const {
+  if (split_rays_) {
+    const double x00 = quarter_[0][0][i], x01 = quarter_[0][1][i], x10 = quarter_[1][0][i], x11 = quarter_[1][1][i];
+    const double rays = 0.5 * (x00 + x01 - x10 - x11), photons = 0.5 * (x00 + x10 - x01 - x11),
+                 both = 0.5 * (x00 - x01 - x10 + x11);
+    return 0.25 * (rays * rays + photons * photons - both * both);
+  }
+  const double d = quarter_[0][0][i] - quarter_[0][1][i];
+  return 0.25 * d * d;
+}
+
 std::vector<double> PmPassNoise::photon_variance() const {
   const size_t n = quarter_[0][0].size();
   std::vector<double> v(n);
-  for (size_t i = 0; i < n; ++i) {
-    if (split_rays_) {
-      const double x00 = quarter_[0][0][i], x01 = quarter_[0][1][i], x10 = quarter_[1][0][i], x11 = quarter_[1][1][i];
-      const double rays = 0.5 * (x00 + x01 - x10 - x11), photons = 0.5 * (x00 + x10 - x01 - x11),
-                   both = 0.5 * (x00 - x01 - x10 + x11);
-      v[i] = 0.25 * (rays * rays + photons * photons - both * both);
-    } else {
-      const double d = quarter_[0][0][i] - quarter_[0][1][i];
-      v[i] = 0.25 * d * d;
-    }
-  }
+  for (size_t i = 0; i < n; ++i) v[i] = pixel_variance(i);
   return v;
 }
 

@@ -17,6 +17,7 @@
 // samples S1 against all of them S is (S - S1)^2.
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 #include "render/kernel_bias.h"
 
@@ -36,8 +37,13 @@ class PmPassNoise {
   static double rel_mse(const std::vector<float>& rgb, const std::vector<double>& variance);
   // Per pixel channel, the photon estimate's variance (C_R^2 + C_P^2 - C_I^2) / 4 (may be < 0).
   std::vector<double> photon_variance() const;
+  // The relMSE noise over the pixels `pixels` alone, their values rgb (their gather done): a
+  // random subset's is unbiased for the image's (Integrator::early_noise). -1 without pixels.
+  double rel_mse_of(const std::vector<uint32_t>& pixels, const std::vector<float>& rgb,
+                    const std::vector<float>& surface, const std::vector<float>& surface_half) const;
 
  private:
+  double pixel_variance(size_t i) const;  // of pixel channel i
   bool split_rays_;
   double scale_[2];
   std::vector<double> quarter_[2][2];  // [ray half][photon half], 3 channels a pixel

@@ -297,7 +297,10 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     // Adaptive sampling: this pass's pixels; empty: every pixel.
     std::vector<int> active = adaptive ? sampler.pixels(passes, scene_->info().width, size) : std::vector<int>();
     if (!active.empty() && !integrator_->set_active_pixels(active)) active.clear();
+    passes_so_far_.early_noise = -1.0;
+    if (pm) integrator_->early_noise = [this](double n) { passes_so_far_.early_noise = n; };
     run_pass(planned_scene, pass_run, pass_progress, pass_rgb, pass_stats);
+    integrator_->early_noise = nullptr;
     // rc's pass 0 is not in the image the passes average: its camera points are where its records
     // were made, so its lookups sit on records while a refining pass's fall between them, and its
     // error is not theirs (the interpolation between records that the check measures). Averaged
@@ -355,7 +358,7 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     stats.extra = std::move(pass_stats.extra);    // the last pass's details (its records, its times)
     stats.images = std::move(pass_stats.images);
     const double reported = PassSchedule::error_estimate(noise, bias());
-    passes_so_far_ = {passes.weight(), record.time_s, double(size) * record.share, noise, bias(), pass_noise};
+    passes_so_far_ = {passes.weight(), record.time_s, double(size) * record.share, noise, bias(), pass_noise, -1.0};
     if (pass_fn_ && !pass_fn_(k, reported, image(), scene_->info().width, scene_->info().height))
       fail(VRC_ERROR_CANCELLED, "render cancelled by the pass function");
     // rc: the next pass's check, and the time it takes out of the limit before the pass is sized;

@@ -56,6 +56,9 @@ class Integrator {
   // The last render's work per sample by pixel (pt: random numbers drawn), what adaptive sampling
   // weighs a pixel's samples by; empty: not measured (every sample taken to cost the same).
   virtual std::vector<float> pixel_cost() const { return {}; }
+  // pm: called in a render, before its gather ends, with its noise (relMSE) read on a random eighth
+  // of its pixels (render/pm_pass_noise.h), so that auto's race can stop a pass it cannot win.
+  std::function<void(double noise)> early_noise;
 };
 
 class Renderer {
@@ -67,6 +70,7 @@ class Renderer {
     double weight = 0, last_seconds = 0, last_samples = 0;
     double noise = -1, bias = -1;  // the estimate's parts after them (-1: none yet)
     double pass_noise = -1;        // pm: the last pass's own noise, from its halves (render/pm_pass_noise.h)
+    double early_noise = -1;       // pm: the pass under way's, from an eighth of its pixels (Integrator::early_noise)
   };
   Renderer(std::shared_ptr<Device> device, const std::string& integrator);  // throws on unknown name
   // Options by name (the integrator's table, render/options.h); unknown names, wrong types and
