@@ -24,6 +24,8 @@ double PtForecast::relmse_after(double seconds) const {
 
 // The first pass's progress from which its time over its progress predicts it (pm_race_seconds).
 constexpr double kLeastProgress = 0.5;
+// The low ends of pm's noise readings before its second pass (render_auto's pm race).
+constexpr double kEarlyNoiseLow = 0.6, kPassNoiseLow = 0.85;
 
 double pm_race_seconds(double target, int done, double done_seconds, double noise, double bias, double pass_seconds,
                        double pass_progress) {
@@ -292,11 +294,20 @@ void Renderer::render_auto(Clock::time_point start) {
           done = s.pass + 1;
           done_seconds = s.seconds;
         }
-        // In the first pass the noise of an eighth of its pixels once gathered (early_noise); after
-        // it the pass's own from its halves; after more the passes' estimate.
-        const double noise = done == 0 ? s.so_far->early_noise : done == 1 ? s.so_far->pass_noise : s.so_far->noise;
-        return s.seconds > budget || pm_race_seconds(pm_target, done, done_seconds, noise, s.so_far->bias,
-                                                     s.seconds - done_seconds, s.pass_progress) > budget;
+        // From two passes on, the render's own estimate (what it will stop on). Before, readings
+        // that scatter, taken at their low end, so that a race is lost only when even they say
+        // so: in the first pass the noise of an eighth of its pixels once gathered (early_noise;
+        // 0.72-1.68 x the true noise over 8 seeds on spot_sphere and cornell_aniso at 32 px),
+        // after it the pass's own from its halves (0.89-1.19 x), and the bias less its standard
+        // error (one pass's bias estimate scatters by 35-140 %, docs/photon-mapping.md).
+        const PassesSoFar& f = *s.so_far;
+        const double noise = done == 0   ? kEarlyNoiseLow * f.early_noise
+                             : done == 1 ? kPassNoiseLow * f.pass_noise
+                                         : f.noise;
+        const double bias = done >= 2 || f.bias < 0 ? f.bias : std::max(f.bias - f.bias_stderr, 0.0);
+        return s.seconds > budget ||
+               pm_race_seconds(pm_target, done, done_seconds, noise, bias, s.seconds - done_seconds, s.pass_progress) >
+                   budget;
       };
       nlohmann::json& record = choice["race_pm"];
       record["budget_s"] = budget;

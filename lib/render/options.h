@@ -111,7 +111,7 @@ struct OptionSpec {
   X(Int, light_sampler, 1, 0, 1, "how light connections choose a light: 1 the light hierarchy, 0 in proportion to power") \
   X(Float, plan_tolerance, 0.01, 1e-6, 1, "share of the image below which the planner skips an effect")          \
   X(Float, race_share, 0.25, 0.01, 1, "share of pt's predicted time rc may take to reach the target before pt renders") \
-  X(Float, pm_race_share, 0.5, 0, 1, "share of pt's predicted time pm may take to reach the target (0: pm does not race)") \
+  X(Float, pm_race_share, 0.6, 0, 1, "share of pt's predicted time pm may take to reach the target (0: pm does not race)") \
   VRC_PROGRESSIVE_OPTIONS(X)
 
 // The typed struct of an integrator: one field per option, of the option's type (float options are

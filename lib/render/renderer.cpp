@@ -358,7 +358,8 @@ void Renderer::render_passes(const PlannedScene& planned_scene, const OptionMap&
     stats.extra = std::move(pass_stats.extra);    // the last pass's details (its records, its times)
     stats.images = std::move(pass_stats.images);
     const double reported = PassSchedule::error_estimate(noise, bias());
-    passes_so_far_ = {passes.weight(), record.time_s, double(size) * record.share, noise, bias(), pass_noise, -1.0};
+    passes_so_far_ = {passes.weight(), record.time_s, double(size) * record.share, noise, bias(),
+                      shared.has_stderr() ? shared.standard_error() : 0.0, pass_noise, -1.0};
     if (pass_fn_ && !pass_fn_(k, reported, image(), scene_->info().width, scene_->info().height))
       fail(VRC_ERROR_CANCELLED, "render cancelled by the pass function");
     // rc: the next pass's check, and the time it takes out of the limit before the pass is sized;

@@ -69,6 +69,7 @@ class Renderer {
   struct PassesSoFar {
     double weight = 0, last_seconds = 0, last_samples = 0;
     double noise = -1, bias = -1;  // the estimate's parts after them (-1: none yet)
+    double bias_stderr = 0;        // the bias's standard error, where it has one
     double pass_noise = -1;        // pm: the last pass's own noise, from its halves (render/pm_pass_noise.h)
     double early_noise = -1;       // pm: the pass under way's, from an eighth of its pixels (Integrator::early_noise)
   };
