@@ -100,12 +100,13 @@ TEST(AutoChoice, AnEasyTargetIsPtsWithoutARace) {
 
 TEST(AutoChoice, ARaceEndsWithTheTargetMetWhoeverWins) {
   // A tight target at 16 px makes pt's forecast a few seconds, long enough for rc to race
-  // (race_share 1: rc may take all of it). The forecast rests on timings, so a loaded machine may
+  // (race_share 1: rc may take all of it; pm does not race). The forecast rests on timings, so a loaded machine may
   // still put it under rc's least render; whether rc races and whether it wins depend on the
   // machine, and every way the render meets the target and says what happened.
   auto scene = fog_point(16);
   const double target = 2e-5;
-  const Image im = test::render(scene, "auto", {{"target_error", target}, {"race_share", 1.0}, {"seed", 2}});
+  const Image im = test::render(scene, "auto",
+                                {{"target_error", target}, {"race_share", 1.0}, {"pm_race_share", 0.0}, {"seed", 2}});
   const nlohmann::json& a = im.stats["auto"];
   const std::string chose = a["chose"];
   EXPECT_TRUE(chose == "rc" || chose == "pt") << chose;
