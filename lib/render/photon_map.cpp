@@ -296,7 +296,7 @@ void PhotonMapIntegrator::render(const DeviceScene& scene, const OptionMap& opti
   {
     std::vector<float> so_far = surface;
     for (size_t p = 0; p < 3 * pixels; ++p) so_far[p] += float(acc[p]);
-    const double eighth = noise.rel_mse_of(probe_pixels, so_far, surface, surface_half);
+    const double eighth = PmPassNoise::rel_mse_of(probe_pixels, so_far, noise.variance(surface, surface_half));
     stats.extra["pm.noise_estimate_eighth"] = eighth;
     if (early_noise) early_noise(eighth);
   }

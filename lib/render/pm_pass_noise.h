@@ -33,19 +33,19 @@ class PmPassNoise {
   // the surface term `surface` and its first half of samples `surface_half` (empty: left out).
   std::vector<float> variance(const std::vector<float>& surface, const std::vector<float>& surface_half) const;
   // The relMSE noise of an image `rgb` whose per-pixel-channel variance is `variance`, as
-  // PassAccumulator::rel_mse_estimate defines it (b^2 from rgb^2 - variance). -1 without pixels.
+  // PassAccumulator::rel_mse_estimate defines it (render/progressive.h, relative_variance). -1
+  // without pixels.
   static double rel_mse(const std::vector<float>& rgb, const std::vector<double>& variance);
+  // The same over the pixels `pixels` alone, their gather done: a random subset's is unbiased for
+  // the image's (Integrator::early_noise).
+  static double rel_mse_of(const std::vector<uint32_t>& pixels, const std::vector<float>& rgb,
+                           const std::vector<float>& variance);
   // Per pixel channel, the photon estimate's variance (C_R^2 + C_P^2 - C_I^2) / 4 (may be < 0).
   std::vector<double> photon_variance() const;
-  // The relMSE noise over the pixels `pixels` alone, their values rgb (their gather done): a
-  // random subset's is unbiased for the image's (Integrator::early_noise). -1 without pixels.
-  double rel_mse_of(const std::vector<uint32_t>& pixels, const std::vector<float>& rgb,
-                    const std::vector<float>& surface, const std::vector<float>& surface_half) const;
 
  private:
-  double pixel_variance(size_t i) const;  // of pixel channel i
   bool split_rays_;
-  double scale_[2];
+  double scale_;  // a quarter to the whole: 2 for its photon half, 2 more for its ray half when split
   std::vector<double> quarter_[2][2];  // [ray half][photon half], 3 channels a pixel
 };
 

@@ -75,9 +75,7 @@ double PassOwnNoise::of_mean(const std::vector<float>& mean) const {
   if (!complete_ || sum_.empty() || !(weight_ > 0) || mean.size() != sum_.size()) return -1.0;
   double sum = 0;
   for (size_t i = 0; i < sum_.size(); ++i) {
-    const double var = sum_[i] / (weight_ * weight_);
-    const double b2 = std::max(double(mean[i]) * mean[i] - var, 0.0);
-    sum += var / (b2 + 1e-2);
+    sum += relative_variance(mean[i], sum_[i] / (weight_ * weight_));
   }
   return sum / double(sum_.size());
 }
@@ -110,9 +108,7 @@ double PassAccumulator::rel_mse_estimate() const {
     const size_t p = i / 3;
     if (passes_p_[p] < 2) continue;  // not reached: adaptive passes follow full ones
     const double scale = 1.0 / (double(passes_p_[p] - 1) * weight_p_[p]);  // as before per-pixel weights: same bits
-    const double var = spread_[i] * scale;
-    const double b2 = std::max(mean_[i] * mean_[i] - var, 0.0);  // E[mean^2] = b^2 + var
-    sum += var / (b2 + 1e-2);
+    sum += relative_variance(mean_[i], spread_[i] * scale);
   }
   return sum / double(mean_.size());
 }

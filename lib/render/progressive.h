@@ -9,6 +9,14 @@
 
 namespace vrc {
 
+// A pixel channel's variance `var` about an estimate `mean` in relMSE units, as lib/reference/
+// image_metrics.h weighs the true error: var / (b^2 + 1e-2), with b^2 estimated without bias by
+// mean^2 - var (E[mean^2] = b^2 + var).
+inline double relative_variance(double mean, double var) {
+  const double b2 = mean * mean - var;
+  return var / ((b2 > 0.0 ? b2 : 0.0) + 1e-2);
+}
+
 // The passes' running weighted mean and spread per pixel channel (West's weighted Welford update).
 // A pass of weight w (its samples per pixel, pm: its photons) is taken to have variance
 // sigma^2 / w, so the mean's variance is sigma^2 / W, with sigma^2 estimated from the passes'
